@@ -1,0 +1,1 @@
+"""Element families, one module each: DOF order, signs, integration rule and source at the top."""

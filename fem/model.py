@@ -1,0 +1,98 @@
+"""An assembled FE model of one body: mesh + element family → global K and M.
+
+Element families and their modules (each documents DOF order, signs and integration rule):
+
+=======  ============================  ==========================  =============
+family   mesh module                   element module              DOF per node
+=======  ============================  ==========================  =============
+beam     fem.mesh.beam (line, 2-node)  fem.element.timoshenko_beam  6
+shell    fem.mesh.shell (quad9)        fem.element.mindlin_shell    6
+solid    fem.mesh.solid (hex20)        fem.element.hex20            3
+=======  ============================  ==========================  =============
+"""
+
+from dataclasses import dataclass
+from importlib import import_module
+
+import numpy as np
+import scipy.sparse as sp
+
+from fem.assembly import assemble, element_dofs
+from fem.body import HollowCylinder
+from fem.errors import require
+from fem.mesh import Mesh
+
+FAMILIES = {
+    "beam": ("fem.mesh.beam", "fem.element.timoshenko_beam"),
+    "shell": ("fem.mesh.shell", "fem.element.mindlin_shell"),
+    "solid": ("fem.mesh.solid", "fem.element.hex20"),
+}
+LEVEL_NAMES = ("coarse", "default", "fine")
+
+
+@dataclass(frozen=True)
+class FEModel:
+    """Global stiffness K (N/m, N, N·m per DOF pair) and consistent mass M (kg, kg·m, kg·m²),
+    node-major DOF numbering (see :mod:`fem.assembly`), body frame of :mod:`fem.body`."""
+
+    family: str
+    body: HollowCylinder
+    mesh: Mesh
+    dofs_per_node: int
+    K: sp.csr_matrix
+    M: sp.csr_matrix
+    level: str | None = None
+
+    @property
+    def n_dof(self) -> int:
+        return self.mesh.n_nodes * self.dofs_per_node
+
+
+def _modules(family: str):
+    require(family in FAMILIES, "model", family, f"one of {sorted(FAMILIES)}")
+    mesh_mod, elem_mod = FAMILIES[family]
+    return import_module(mesh_mod), import_module(elem_mod)
+
+
+def mesh_counts(family: str, level: str) -> dict:
+    """The division counts of a named mesh level (chosen from the refinement study in bench/)."""
+    require(level in LEVEL_NAMES, "mesh", level, f"one of {list(LEVEL_NAMES)}")
+    return dict(_modules(family)[0].LEVELS[level])
+
+
+def build_mesh(body: HollowCylinder, family: str, level: str = "default", **counts) -> Mesh:
+    """Mesh ``body`` for ``family`` at a named ``level``, or with explicit division ``counts``."""
+    mesh_mod, _ = _modules(family)
+    return mesh_mod.make_mesh(body, **(counts or mesh_counts(family, level)))
+
+
+def assemble_model(body: HollowCylinder, mesh: Mesh, family: str, level: str | None = None) -> FEModel:
+    """Batched element matrices → global CSR K and M (one COO → CSR each)."""
+    _, elem = _modules(family)
+    ke, me = elem.element_matrices(mesh, body)
+    dofs = element_dofs(mesh.cells, elem.DOFS_PER_NODE)
+    n = mesh.n_nodes * elem.DOFS_PER_NODE
+    return FEModel(family, body, mesh, elem.DOFS_PER_NODE, assemble(ke, dofs, n), assemble(me, dofs, n), level)
+
+
+def build_model(body: HollowCylinder, family: str, level: str = "default", **counts) -> FEModel:
+    """Mesh and assemble in one call; ``counts`` override the named level."""
+    mesh = build_mesh(body, family, level, **counts)
+    return assemble_model(body, mesh, family, None if counts else level)
+
+
+def rigid_body_field(points: np.ndarray, dofs_per_node: int, point) -> np.ndarray:
+    """Nodal DOF values (n_dof × 6) of the six unit rigid motions about ``point``:
+    column j is the motion for unit DOF j of (tx, ty, tz, rx, ry, rz) at ``point``;
+    u(x) = u_P + θ × (x − P), and θ itself at nodes that carry rotations."""
+    r = points - np.asarray(point, dtype=float)
+    n = points.shape[0]
+    g = np.zeros((n, dofs_per_node, 6))
+    g[:, :3, :3] = np.eye(3)
+    # θ × r = −r × θ = −S(r) θ
+    g[:, 0, 4], g[:, 0, 5] = r[:, 2], -r[:, 1]
+    g[:, 1, 3], g[:, 1, 5] = -r[:, 2], r[:, 0]
+    g[:, 2, 3], g[:, 2, 4] = r[:, 1], -r[:, 0]
+    if dofs_per_node == 6:
+        g[:, 3:, 3:] = np.eye(3)
+    return g.reshape(n * dofs_per_node, 6)

@@ -1,0 +1,73 @@
+"""The thesis's own modal data as modal sets (``source: thesis``).
+
+These are *inputs quoted from the thesis*, not results: the single-body frequencies of
+Figure 17 (rad/s; the Figure 13 Hz values × 2π, i.e. NASTRAN ÷ 10) and the Figure 14
+rigid-elastic coupling M_AEO, which the thesis chose by hand and used for *both* bodies.
+Figure 14 is given in the system body frame {B} (t-axes) at the system centre of mass B*,
+rotation columns only (rx, ry, rz), in kg·m² as printed (the thesis's unit; with unit modal
+mass it is kg^½·m). No rigid mass M_AR is given: the thesis built M_ARO from the geometry.
+"""
+
+import numpy as np
+
+from modal_data.modal_set import Coupling, ModalSet
+
+# Figure 17, "List of Single Body Modes" (rad/s), split by body: the transmitter's are
+# 2π × Figure 13 transmitter column (0.86, 1.03, 1.67, 1.85, 2.76 Hz), the receiver's the rest.
+FIGURE17_SINGLE_BODY_RAD_S = {
+    "transmitter": (5.3949, 6.4756, 10.5144, 11.637, 17.3696),
+    "receiver": (8.2272, 9.8752, 16.0343, 17.7463, 26.4884),
+}
+# Figure 17, "with coupling" column (rad/s); the three "0" rows are not rigid modes (see brm_dyn).
+FIGURE17_WITH_COUPLING_RAD_S = (6.947, 8.349, 11.374, 13.737, 17.299, 17.426, 26.411)
+FIGURE17_ZERO_ROWS = 3
+
+# Figure 14: M_AEO = diag(coupling factors) · unit coupling vectors, as printed (kg·m²).
+FIGURE14_COUPLING_FACTORS = (7000.0, 5425.0, 3850.0, 2275.0, 700.0)
+FIGURE14_M_AEO = np.array([
+    [7000.0, 0.0, 0.0],
+    [0.0, 5425.0, 0.0],
+    [0.0, 0.0, 3850.0],
+    [1608.67, 0.0, 1608.67],
+    [494.975, 494.975, 0.0],
+])
+# Section V.C.1.c: modes 1, 2 bend about x and y, mode 3 twists about z, 4 and 5 combine them.
+FIGURE14_MODE_TYPES = ("bending_t1", "bending_t2", "torsion", "combined", "combined")
+
+# Figure 12 (NASTRAN, Hz) and Figure 13 (used in simulation, Hz), ten modes per body.
+FIGURE12_NASTRAN_HZ = {
+    "transmitter": (8.59, 10.31, 16.73, 18.52, 27.64, 39.58, 47.99, 49.67, 51.92, 67.57),
+    "receiver": (13.09, 15.72, 25.52, 28.24, 42.16, 60.35, 73.18, 75.75, 79.18, 103.04),
+}
+FIGURE13_SIMULATION_HZ = {
+    "transmitter": (0.86, 1.03, 1.67, 1.85, 2.76, 3.96, 4.80, 4.97, 5.19, 6.76),
+    "receiver": (1.31, 1.57, 2.55, 2.82, 4.22, 6.04, 7.32, 7.58, 7.92, 10.30),
+}
+# Figure 11 masses (kg) as printed.
+FIGURE11_MASS_KG = {"transmitter": 2267.6, "receiver": 972.36}
+
+
+def thesis_modal_set(body: str) -> ModalSet:
+    """The thesis modal set of one body: five modes, Figure 17 ω, Figure 14 coupling at B*."""
+    if body not in FIGURE17_SINGLE_BODY_RAD_S:
+        raise ValueError(f"body = {body!r} is not in the thesis set; allowed: {sorted(FIGURE17_SINGLE_BODY_RAD_S)}")
+    omega = np.array(FIGURE17_SINGLE_BODY_RAD_S[body])
+    return ModalSet(
+        name=f"{body}.thesis",
+        body=body,
+        model="thesis",
+        source="thesis",
+        frequencies_hz=omega / (2.0 * np.pi),
+        generalized_mass=np.ones(omega.size),
+        generalized_stiffness=omega**2,
+        M_AE=FIGURE14_M_AEO.copy(),
+        M_AR=None,
+        mode_types=FIGURE14_MODE_TYPES,
+        coupling=Coupling(point="B*", coordinates=(0.0, 0.0, 0.0), frame="B", columns=("rx", "ry", "rz")),
+        provenance={"source": "thesis Figure 17 (single-body ω, rad/s) and Figure 14 (M_AEO, kg·m²)"},
+    )
+
+
+def thesis_modal_sets() -> dict:
+    """Both bodies' thesis sets, keyed by body name."""
+    return {b: thesis_modal_set(b) for b in FIGURE17_SINGLE_BODY_RAD_S}
