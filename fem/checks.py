@@ -1,0 +1,41 @@
+"""The FE self-checks of a cantilever solution (Standards: identities that could fail).
+
+Each check returns ``{"value", "limit", "passed"}``; the pipeline writes them to the modal
+set's ``checks`` and to ``checks.csv``, and exits 1 if one fails.
+"""
+
+import numpy as np
+
+from fem.model import rigid_body_field
+from fem.modes import CantileverModes
+
+# Discretization error allowed on the rigid mass by family: the beam integrates rigid motion
+# exactly; quadratic shells/solids with nodes on the arcs differ by the arc-approximation error.
+RIGID_MASS_RTOL = {"beam": 1e-9, "shell": 1e-3, "solid": 1e-3}
+ORTHONORMALITY_TOL = 1e-10
+RESIDUAL_TOL = 1e-8
+RIGID_CONSTRAINT_MODE_TOL = 1e-8
+
+
+def _check(value: float, limit: float) -> dict:
+    return {"value": float(value), "limit": float(limit), "passed": bool(value < limit)}
+
+
+def self_checks(res: CantileverModes) -> dict:
+    """Orthonormality, eigen residuals, Φ_R = rigid motion about A, M_AR vs exact geometry."""
+    p = res.part
+    phi = res.phi_E
+    gram = phi.T @ (p.M_II @ phi)
+    kphi = p.K_II @ phi
+    resid = np.linalg.norm(kphi - (p.M_II @ phi) * res.omega2, axis=0) / np.linalg.norm(kphi, axis=0)
+    g_int = rigid_body_field(res.model.mesh.points, res.model.dofs_per_node, res.point)[p.interior]
+    exact = res.model.body.rigid_mass_about(res.point)
+    family = res.model.family
+    return {
+        "orthonormality_max_abs": _check(np.abs(gram - np.eye(res.n_modes)).max(), ORTHONORMALITY_TOL),
+        "eigen_residual_max_rel": _check(resid.max(), RESIDUAL_TOL),
+        "constraint_modes_rigid_rel": _check(np.linalg.norm(res.phi_R - g_int) / np.linalg.norm(g_int),
+                                             RIGID_CONSTRAINT_MODE_TOL),
+        "M_AR_vs_geometry_rel": _check(np.linalg.norm(res.M_AR - exact) / np.linalg.norm(exact),
+                                       RIGID_MASS_RTOL[family]),
+    }

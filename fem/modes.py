@@ -1,0 +1,177 @@
+"""Fixed-interface (cantilever) modes and the rigid-elastic coupling, thesis Eq 11–13.
+
+With the interior DOF ``I`` and the attachment point A (6 DOF, body frame, about A; see
+:mod:`fem.attachment`):
+
+- Eq 12: U_I = Φ_E q_A + Φ_R U_A with K_II Φ_E = M_II Φ_E ω², Φ_Eᵀ M_II Φ_E = I, and the
+  constraint modes Φ_R = −K_II⁻¹ K_IA (for a rigid interface: the rigid-body motions about A);
+- Eq 13: M_AE = Φ_Eᵀ M_II Φ_R + Φ_Eᵀ M_IA (n × 6; kg^½, kg^½·m),
+  M_AR = Φ_Rᵀ M_II Φ_R + M_AI Φ_R + Φ_Rᵀ M_IA + M_AA (6 × 6; kg, kg·m, kg·m²),
+  ω² = Φ_Eᵀ K_II Φ_E (rad²/s²).
+
+Degenerate pairs (bending pairs, ovalling pairs of the axisymmetric tube) are rotated within
+their span to a deterministic orientation, then each mode's sign is fixed (largest-magnitude
+component positive), so results repeat across machines.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fem.attachment import BaseRegion, Partition, partition
+from fem.errors import require
+from fem.model import FEModel
+from fem.solver import factorize, lowest_modes
+
+# Relative frequency gap below which two modes count as a degenerate pair.
+PAIR_RTOL = 1e-6
+# Participation (fraction of the direction's rigid mass) below which a mode counts as not
+# coupled to rigid motion (shell/ovalling modes couple exactly zero by symmetry).
+UNCOUPLED_FRACTION = 1e-6
+MAX_MODES = 50
+MODE_TYPE_GROUPS = {  # bending about t1 deflects along t2, and so on
+    "bending_t1": (1, 3),
+    "bending_t2": (0, 4),
+    "axial": (2,),
+    "torsion": (5,),
+}
+
+
+@dataclass(frozen=True)
+class CantileverModes:
+    """Result of :func:`cantilever_modes` (SI units; DOF order tx ty tz rx ry rz about A)."""
+
+    model: FEModel
+    region: object
+    point: np.ndarray  # A in the body frame, m
+    part: Partition
+    omega2: np.ndarray  # (n,) rad²/s², Eq 13 diagonal
+    phi_E: np.ndarray  # (n_I, n), M_II-orthonormal
+    phi_R: np.ndarray  # (n_I, 6)
+    M_AE: np.ndarray  # (n, 6)
+    M_AR: np.ndarray  # (6, 6)
+    mode_types: tuple
+    factor_method: str
+
+    @property
+    def n_modes(self) -> int:
+        return self.omega2.size
+
+    @property
+    def omega_rad_s(self) -> np.ndarray:
+        return np.sqrt(self.omega2)
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return self.omega_rad_s / (2.0 * np.pi)
+
+    @property
+    def effective_mass(self) -> np.ndarray:
+        """(n, 6): diagonal of M_AE,kᵀ M_AE,k per mode and direction (kg, kg·m²)."""
+        return self.M_AE**2
+
+    @property
+    def effective_mass_fraction(self) -> np.ndarray:
+        """(n, 6): effective mass as a fraction of the diagonal of M_AR."""
+        return self.effective_mass / np.diag(self.M_AR)
+
+    def expand(self, vectors: np.ndarray, a_part: np.ndarray) -> np.ndarray:
+        """Interior vectors (n_I × k) plus A motions (6 × k) → node arrays (k, n_nodes, dpn)."""
+        full = np.zeros((self.model.n_dof, vectors.shape[1]))
+        full[self.part.interior] = vectors
+        full[self.part.region_dofs] = self.part.G_region @ a_part
+        return full.T.reshape(vectors.shape[1], self.model.mesh.n_nodes, self.model.dofs_per_node)
+
+    def node_shapes(self):
+        """(Φ_E, Φ_R) at every node: (n, n_nodes, dpn) and (6, n_nodes, dpn); region nodes carry
+        zero for Φ_E (A clamped) and the slaved rigid motion for Φ_R."""
+        return (self.expand(self.phi_E, np.zeros((6, self.n_modes))),
+                self.expand(self.phi_R, np.eye(6)))
+
+
+def rigid_elastic_coupling(part: Partition, phi_E: np.ndarray, phi_R: np.ndarray):
+    """Eq 13: (M_AE, M_AR) from the partitions, the cantilever modes and the constraint modes."""
+    m_ii_phi_r = part.M_II @ phi_R
+    m_ae = phi_E.T @ (m_ii_phi_r + part.M_IA)
+    m_ar = phi_R.T @ m_ii_phi_r + part.M_IA.T @ phi_R + phi_R.T @ part.M_IA + part.M_AA
+    return m_ae, 0.5 * (m_ar + m_ar.T)
+
+
+def _orient_pairs(omega2: np.ndarray, phi: np.ndarray, m_ae: np.ndarray):
+    """Rotate each degenerate pair to a deterministic orientation: the pair's coupling row is
+    made to vanish in the first direction where the pair couples at all (so a bending pair
+    splits into bending about t1 and about t2); uncoupled pairs by their largest DOF."""
+    phi, m_ae = phi.copy(), m_ae.copy()
+    k = 0
+    while k < omega2.size - 1:
+        if abs(omega2[k + 1] - omega2[k]) > 2 * PAIR_RTOL * omega2[k]:
+            k += 1
+            continue
+        pair = slice(k, k + 2)
+        c = m_ae[pair]
+        scale = np.abs(c).max(axis=0)
+        if scale.max() > 1e-6 * np.abs(m_ae).max():
+            j = int(np.argmax(scale > 1e-3 * scale.max()))
+            a, b = c[0, j], c[1, j]
+        else:
+            d = int(np.argmax((phi[:, pair] ** 2).sum(axis=1)))
+            a, b = phi[d, k + 1], -phi[d, k]  # makes the second mode vanish at DOF d
+        # rotation making mode 0's component (a, b)·(cos, sin) zero in direction j
+        t = np.arctan2(-a, b)
+        rot = np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
+        phi[:, pair] = phi[:, pair] @ rot
+        m_ae[pair] = rot.T @ m_ae[pair]
+        k += 2
+    return phi, m_ae
+
+
+def _fix_signs(phi: np.ndarray, m_ae: np.ndarray):
+    """Largest-magnitude component of each mode positive (ties: lowest index)."""
+    idx = np.argmax(np.abs(phi), axis=0)
+    s = np.sign(phi[idx, np.arange(phi.shape[1])])
+    s[s == 0] = 1.0
+    return phi * s, m_ae * s[:, None]
+
+
+def classify_modes(m_ae: np.ndarray, m_ar: np.ndarray) -> tuple:
+    """Mode type from the shape's coupling to rigid motion about A: the direction group
+    (bending about t1 = ty + rx, about t2 = tx + ry, axial = tz, torsion = rz) with the largest
+    effective-mass fraction; ``shell`` (ovalling/breathing) when it couples to none."""
+    frac = m_ae**2 / np.diag(m_ar)
+    types = []
+    for f in frac:
+        if f.max() < UNCOUPLED_FRACTION:
+            types.append("shell")
+            continue
+        scores = {name: f[list(cols)].sum() for name, cols in MODE_TYPE_GROUPS.items()}
+        types.append(max(scores, key=scores.get))
+    return tuple(types)
+
+
+def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0, 0.0, 0.0),
+                     dense: bool = False, factor_method: str = "auto") -> CantileverModes:
+    """Fixed-interface normal modes of ``model`` clamped at A (Eq 11–13).
+
+    ``region``: the attachment region (default :class:`~fem.attachment.BaseRegion`);
+    ``point``: A in the body frame (m); ``n_modes``: 1..50 and below the free DOF count
+    (``dense=True`` solves with LAPACK and allows every mode, for small models)."""
+    region = region if region is not None else BaseRegion()
+    part = partition(model, region, point)
+    n_free = part.interior.size
+    require(isinstance(n_modes, (int, np.integer)) and not isinstance(n_modes, bool), "n_modes", n_modes, "an integer")
+    if dense:
+        require(1 <= n_modes <= n_free, "n_modes", n_modes, f"1 <= n_modes <= {n_free} (free DOFs)")
+    else:
+        require(1 <= n_modes <= min(MAX_MODES, n_free - 1), "n_modes", n_modes,
+                f"1 <= n_modes <= {min(MAX_MODES, n_free - 1)} (at most {MAX_MODES}, fewer than the {n_free} free DOFs)")
+    factor = factorize(part.K_II, factor_method)
+    # Two extra modes so that a degenerate pair cut by n_modes is still oriented with its partner.
+    n_solve = min(n_modes + 2, n_free if dense else n_free - 1)
+    omega2, phi = lowest_modes(part.K_II, part.M_II, n_solve, factor=factor, dense=dense)
+    phi_r = -factor.solve(np.asarray(part.K_IA))
+    m_ae, m_ar = rigid_elastic_coupling(part, phi, phi_r)
+    phi, m_ae = _orient_pairs(omega2, phi, m_ae)
+    phi, m_ae = _fix_signs(phi[:, :n_modes], m_ae[:n_modes])
+    omega2 = omega2[:n_modes]
+    return CantileverModes(model, region, np.asarray(point, float), part, omega2, phi, phi_r,
+                           m_ae, m_ar, classify_modes(m_ae, m_ar), factor.method)

@@ -1,0 +1,94 @@
+"""Eq 11–13 identities of the cantilever solution, independent of the element family."""
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from fem.attachment import BaseRegion, SidePatch
+from fem.body import receiver, transmitter
+from fem.checks import self_checks
+from fem.errors import FEInputError
+from fem.modal_export import as_modal_set
+from fem.model import build_model
+from fem.modes import cantilever_modes
+
+
+@pytest.fixture(scope="module")
+def beam_small():
+    return build_model(transmitter(), "beam", n_elements=6)
+
+
+def test_sum_rule_all_modes(beam_small):
+    """Σ_k M_AE,kᵀ M_AE,k = M_AR − (M_AA − M_AI M_II⁻¹ M_IA) with the complete modal basis."""
+    n_free = beam_small.n_dof - 6
+    res = cantilever_modes(beam_small, n_modes=n_free, dense=True)
+    p = res.part
+    lhs = res.M_AE.T @ res.M_AE
+    rhs = res.M_AR - (p.M_AA - p.M_IA.T @ sla.solve(p.M_II.toarray(), p.M_IA))
+    assert np.linalg.norm(lhs - rhs) / np.linalg.norm(rhs) < 1e-8
+
+
+def test_lanczos_matches_dense(beam_small):
+    dense = cantilever_modes(beam_small, n_modes=8, dense=True)
+    sparse = cantilever_modes(beam_small, n_modes=8)
+    assert np.allclose(sparse.frequencies_hz, dense.frequencies_hz, rtol=1e-10)
+    # the orientation/sign rule makes the shapes themselves repeatable, not only the frequencies
+    assert np.allclose(np.abs(sparse.M_AE), np.abs(dense.M_AE), rtol=1e-6, atol=1e-8 * np.abs(dense.M_AE).max())
+
+
+def test_self_checks_pass_and_could_fail(beam_small):
+    res = cantilever_modes(beam_small, n_modes=6)
+    checks = self_checks(res)
+    assert all(c["passed"] for c in checks.values()), checks
+    # a wrong point A moves the exact rigid mass, so the geometry check must catch a mix-up
+    shifted = build_model(transmitter(), "beam", n_elements=6)
+    wrong = cantilever_modes(shifted, n_modes=6, point=(0.0, 0.0, 0.0))
+    exact_elsewhere = shifted.body.rigid_mass_about((0.0, 0.0, 1.0))
+    assert np.linalg.norm(wrong.M_AR - exact_elsewhere) / np.linalg.norm(exact_elsewhere) > 1e-2
+
+
+def test_pairs_oriented_and_typed():
+    res = cantilever_modes(build_model(transmitter(), "beam", n_elements=20), n_modes=6)
+    assert res.mode_types[:3] == ("bending_t1", "bending_t2", "torsion")
+    # bending about t1 deflects along t2: no tx coupling, a ty and an rx coupling
+    assert abs(res.M_AE[0, 0]) < 1e-9 * np.abs(res.M_AE[0]).max()
+    assert abs(res.M_AE[0, 1]) > 0 and abs(res.M_AE[0, 3]) > 0
+
+
+def test_modal_set_fields(beam_small):
+    ms = as_modal_set(cantilever_modes(beam_small, n_modes=5))
+    assert ms.name == "transmitter.beam" and ms.M_AE.shape == (5, 6) and ms.M_AR.shape == (6, 6)
+    assert ms.shapes.phi_E.shape == (5, beam_small.mesh.n_nodes, 6)
+    assert np.allclose(ms.generalized_mass, 1.0, rtol=1e-12)
+    assert np.all(ms.effective_mass_fraction["cumulative"][-1] <= 1.0 + 1e-12)
+    # Φ_R at the nodes is the rigid motion about A: unit rz rotates node x into +y
+    assert np.allclose(ms.shapes.phi_R[5, :, 5], 1.0)
+
+
+@pytest.mark.parametrize("n_modes, match", [(0, "n_modes"), (51, "n_modes"), (2.5, "n_modes")])
+def test_bad_n_modes(beam_small, n_modes, match):
+    with pytest.raises(FEInputError, match=match):
+        cantilever_modes(beam_small, n_modes=n_modes)
+
+
+def test_n_modes_not_below_free_dofs():
+    tiny = build_model(transmitter(), "beam", n_elements=1)
+    with pytest.raises(FEInputError, match="free DOFs"):
+        cantilever_modes(tiny, n_modes=6)
+
+
+def test_region_catching_no_node(beam_small):
+    with pytest.raises(FEInputError, match="catches no node"):
+        cantilever_modes(beam_small, region=SidePatch(z_centre=10.0, z_length=0.5, angular_width_deg=30.0))
+    with pytest.raises(FEInputError, match="z_length"):
+        SidePatch(z_centre=1.0, z_length=-1.0, angular_width_deg=30.0)
+
+
+def test_receiver_ratio(beam_small):
+    t = cantilever_modes(beam_small, n_modes=5)
+    r = cantilever_modes(build_model(receiver(), "beam", n_elements=6), n_modes=5)
+    assert np.allclose(r.frequencies_hz / t.frequencies_hz, np.sqrt(233.23 / 100.01), rtol=1e-6)
+
+
+def test_base_region_default_is_base():
+    assert BaseRegion().describe()["kind"] == "base"
