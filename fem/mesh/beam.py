@@ -1,0 +1,32 @@
+"""Beam mesh of the hollow cylinder: 2-node line elements along the axis.
+
+Nodes at x = y = 0, z = 0 … L (body frame, m), node i at z = i·L/n, element e = (e, e + 1);
+cell type meshio ``"line"``. The section (A, I, J) lives in the body, not in the mesh.
+"""
+
+import numpy as np
+
+from fem.body import HollowCylinder
+from fem.errors import require
+from fem.mesh.base import Mesh
+
+# Measured on the base-clamped transmitter, first six distinct frequencies (bending 1 12.166 Hz,
+# torsion 1 25.38, bending 2 39.33, axial 1 40.93, torsion 2 76.15, bending 3 77.60): the
+# largest change is 0.87 % from 10 → 20, 0.22 % from 20 → 40 and 0.056 % from 40 → 80 elements
+# (O(h²), bending 3 worst), so the two finest levels agree well within 0.3 %.
+LEVELS = {
+    "coarse": {"n_elements": 10},
+    "default": {"n_elements": 40},
+    "fine": {"n_elements": 80},
+}
+
+
+def make_mesh(body: HollowCylinder, n_elements: int) -> Mesh:
+    """``n_elements`` equal 2-node line elements from z = 0 to z = body.length on the axis (m)."""
+    require(isinstance(n_elements, (int, np.integer)) and not isinstance(n_elements, bool) and n_elements >= 1,
+            "n_elements", n_elements, "an integer >= 1")
+    n = int(n_elements)
+    points = np.zeros((n + 1, 3))
+    points[:, 2] = np.linspace(0.0, body.length, n + 1)
+    cells = np.column_stack([np.arange(n), np.arange(1, n + 1)])
+    return Mesh(points, cells, "line", {"n_elements": n})

@@ -1,0 +1,57 @@
+"""Mid-surface mesh of the hollow cylinder for the Reissner–Mindlin shell (9-node quadrilaterals).
+
+The surface is the cylinder of radius (ri + ro)/2 (body frame, m; z from 0 to L along the axis),
+cut into ``n_theta`` elements around and ``n_z`` along. Cells are meshio ``quad9`` (VTK
+biquadratic quad): corners 0–3 counter-clockwise seen from outside, mid-sides 4 (0–1), 5 (1–2),
+6 (2–3), 7 (3–0), centre 8. Local ξ runs with θ (from t1 towards t2), η with z, so
+x,ξ × x,η points radially outward. Every node lies exactly on the cylinder: mid-side and centre
+nodes sit at the half angles on the arc, not on chords. The mesh is closed around θ (the seam
+nodes are shared, none duplicated).
+
+Node numbering: ring-major, ``node = j · (2 n_theta) + i`` with i the angular index
+(θ_i = π i / n_theta) and j the axial index (z_j = L j / (2 n_z)).
+"""
+
+import numpy as np
+
+from fem.body import HollowCylinder
+from fem.errors import require
+from fem.mesh.base import Mesh
+
+# Refinement study (bench/shell_study.py, MITC9 element, base-clamped transmitter, first 10 modes,
+# measured 2026-12-13). Largest change of the first 6 distinct frequencies (bending pair, torsion,
+# ovalling pair, 2nd bending pair, axial, 2nd ovalling pair) from the previous rung, always on an
+# ovalling pair: 12x6 0.93 %, 16x8 0.20 %, 24x12 0.10 %, 32x16 0.023 %, 48x24 0.011 %.
+# default 16x8 → fine 32x16: 0.121 % (ovalling 32.914 → 32.874 Hz; bending 12.2427 → 12.2426,
+# torsion 25.3811 → 25.3806, axial 41.0544 → 41.0539 Hz). coarse 8x4 is 1.3 % stiff on ovalling.
+LEVELS = {
+    "coarse": {"n_theta": 8, "n_z": 4},
+    "default": {"n_theta": 16, "n_z": 8},
+    "fine": {"n_theta": 32, "n_z": 16},
+}
+
+# The 3 × 3 node pattern of element (p, q) as (di, dj) offsets, in meshio quad9 order.
+_QUAD9_OFFSETS = np.array([(0, 0), (2, 0), (2, 2), (0, 2), (1, 0), (2, 1), (1, 2), (0, 1), (1, 1)])
+MIN_N_THETA = 3  # three quadratic arcs (six nodes around) are the fewest that close the tube
+
+
+def _require_count(name: str, value, minimum: int) -> None:
+    ok = isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= minimum
+    require(ok, name, value, f"an integer >= {minimum}")
+
+
+def make_mesh(body: HollowCylinder, n_theta: int, n_z: int) -> Mesh:
+    """quad9 mesh of the mid-surface: ``n_theta`` (≥ 3) elements around, ``n_z`` (≥ 1) along."""
+    _require_count("n_theta", n_theta, MIN_N_THETA)
+    _require_count("n_z", n_z, 1)
+    n_i, n_j = 2 * n_theta, 2 * n_z + 1
+    theta = np.pi * np.arange(n_i) / n_theta
+    z = np.linspace(0.0, body.length, n_j)
+    r = body.mid_radius
+    tt, zz = np.meshgrid(theta, z)  # (n_j, n_i): ring-major
+    points = np.column_stack([r * np.cos(tt).ravel(), r * np.sin(tt).ravel(), zz.ravel()])
+    p, q = np.meshgrid(np.arange(n_theta), np.arange(n_z), indexing="ij")
+    i = (2 * p.ravel()[:, None] + _QUAD9_OFFSETS[:, 0]) % n_i  # periodic in θ
+    j = 2 * q.ravel()[:, None] + _QUAD9_OFFSETS[:, 1]
+    cells = j * n_i + i
+    return Mesh(points, cells, "quad9", {"n_theta": int(n_theta), "n_z": int(n_z)})

@@ -1,0 +1,69 @@
+"""Solid mesh of the hollow cylinder through the wall: 20-node hexahedra ("hexahedron20").
+
+``n_theta`` elements around, ``n_r`` through the wall (ri..ro), ``n_z`` along the axis (z = 0..L),
+body frame of :mod:`fem.body`, metres. Every node lies on its true radius: mid-edge nodes of
+circumferential edges sit on the arc at the mid angle, so the isoparametric map bends the
+elements onto the cylinder. The mesh is closed in θ (no duplicated seam nodes).
+
+Node order per cell is meshio "hexahedron20" (see :data:`fem.element.hex20.NATURAL_COORDS`),
+with the natural axes ξ → r, η → θ, ζ → z, which makes the Jacobian positive
+(e_r × e_θ = e_z).
+
+Nodes are the points of a structured quadratic (θ, r, z) grid with 2·n_theta × (2·n_r + 1) ×
+(2·n_z + 1) points, minus the face and body centres a serendipity element does not use (grid
+points with two or three odd indices), numbered θ-major, then r, then z.
+"""
+
+import numpy as np
+
+from fem.element.hex20 import NATURAL_COORDS
+from fem.errors import require
+from fem.mesh.base import Mesh
+
+# Refinement study (bench/refinement_study.py: base-clamped transmitter, fem.modes.cantilever_modes,
+# SuperLU-MMD on the shared 2-core machine): frequencies in Hz of the first six distinct modes —
+# bending pair, torsion, ovalling pair, 2nd bending pair, axial, 2nd ovalling pair — and the
+# assembly / solve times.
+#   n_theta×n_r×n_z  n_dof   bend1     torsion   oval1     bend2     axial     oval2     asm/solve
+#   16×1×6 (coarse)   2256   12.34609  25.38067  33.82074  40.50280  41.24227  47.83347  0.1/0.1 s
+#   24×2×8            6912   12.31213  25.38059  33.19089  40.37970  41.19621  47.08871  0.2/0.6 s
+#   32×2×12 (default) 13440  12.29657  25.38056  33.13441  40.34507  41.16690  46.99488  0.4/2.2 s
+#   48×3×16 (fine)    36144  12.28612  25.38056  33.07994  40.32261  41.14982  46.91027  1.3/12 s
+#   64×4×24           90240  12.27941  25.38056  33.06721  40.31114  41.13790  46.88069  3.7/137 s
+# default → fine moves every one of them < 0.19 % (ovalling pairs most), fine → 64×4×24 < 0.07 %;
+# coarse is for quick runs only (ovalling pairs 2 % high).
+LEVELS = {
+    "coarse": {"n_theta": 16, "n_r": 1, "n_z": 6},
+    "default": {"n_theta": 32, "n_r": 2, "n_z": 12},
+    "fine": {"n_theta": 48, "n_r": 3, "n_z": 16},
+}
+
+
+def _check_count(name: str, value, minimum: int) -> int:
+    ok = isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= minimum
+    require(ok, name, value, f"an integer >= {minimum}")
+    return int(value)
+
+
+def make_mesh(body, n_theta: int, n_r: int, n_z: int) -> Mesh:
+    """Hex20 mesh of ``body`` (a :class:`fem.body.HollowCylinder`) with the given element counts."""
+    n_theta = _check_count("n_theta", n_theta, 3)
+    n_r = _check_count("n_r", n_r, 1)
+    n_z = _check_count("n_z", n_z, 1)
+    gt, gr, gz = 2 * n_theta, 2 * n_r + 1, 2 * n_z + 1
+    it, ir, iz = np.meshgrid(np.arange(gt), np.arange(gr), np.arange(gz), indexing="ij")
+    keep = (it % 2 + ir % 2 + iz % 2) <= 1  # corners and mid-edge points only
+    number = np.full(keep.shape, -1, dtype=np.int64)
+    number[keep] = np.arange(np.count_nonzero(keep))
+
+    theta = np.pi * it[keep] / n_theta
+    radius = body.ri + (body.ro - body.ri) * ir[keep] / (2 * n_r)
+    z = body.length * iz[keep] / (2 * n_z)
+    points = np.column_stack([radius * np.cos(theta), radius * np.sin(theta), z])
+
+    et, er, ez = np.meshgrid(np.arange(n_theta), np.arange(n_r), np.arange(n_z), indexing="ij")
+    off = (NATURAL_COORDS + 1).astype(np.int64)  # grid offsets of the 20 nodes: (ξ→r, η→θ, ζ→z)
+    cells = number[(2 * et.reshape(-1, 1) + off[:, 1]) % gt,
+                   2 * er.reshape(-1, 1) + off[:, 0],
+                   2 * ez.reshape(-1, 1) + off[:, 2]]
+    return Mesh(points, cells, "hexahedron20", {"n_theta": n_theta, "n_r": n_r, "n_z": n_z})
