@@ -11,7 +11,7 @@ With the interior DOF ``I`` and the attachment point A (6 DOF, body frame, about
 
 Degenerate pairs (bending pairs, ovalling pairs of the axisymmetric tube) are rotated within
 their span to a deterministic orientation, then each mode's sign is fixed (largest-magnitude
-component positive), so results repeat across machines.
+component positive, :func:`modal_data.mode_signs`), so results repeat across machines.
 """
 
 from dataclasses import dataclass
@@ -22,6 +22,8 @@ from fem.attachment import BaseRegion, Partition, partition
 from fem.errors import require
 from fem.model import FEModel
 from fem.solver import factorize, lowest_modes
+from modal_data import mode_signs
+from modal_data.mac import SIGN_TIE_RTOL
 
 # Relative frequency gap below which two modes count as a degenerate pair.
 PAIR_RTOL = 1e-6
@@ -114,7 +116,10 @@ def _orient_pairs(omega2: np.ndarray, phi: np.ndarray, m_ae: np.ndarray):
             j = int(np.argmax(scale > 1e-3 * scale.max()))
             a, b = c[0, j], c[1, j]
         else:
-            d = int(np.argmax((phi[:, pair] ** 2).sum(axis=1)))
+            # the pair's energy is equal at every node around the axis: take the first DOF
+            # within round-off of the largest, so the choice does not depend on round-off
+            e = (phi[:, pair] ** 2).sum(axis=1)
+            d = int(np.argmax(e >= (1.0 - SIGN_TIE_RTOL) * e.max()))
             a, b = phi[d, k + 1], -phi[d, k]  # makes the second mode vanish at DOF d
         # rotation making mode 0's component (a, b)·(cos, sin) zero in direction j
         t = np.arctan2(-a, b)
@@ -126,10 +131,9 @@ def _orient_pairs(omega2: np.ndarray, phi: np.ndarray, m_ae: np.ndarray):
 
 
 def _fix_signs(phi: np.ndarray, m_ae: np.ndarray):
-    """Largest-magnitude component of each mode positive (ties: lowest index)."""
-    idx = np.argmax(np.abs(phi), axis=0)
-    s = np.sign(phi[idx, np.arange(phi.shape[1])])
-    s[s == 0] = 1.0
+    """The modal-data sign rule (largest-magnitude component positive, near-ties to the lowest
+    index), applied to Φ_E and its M_AE rows together."""
+    s = mode_signs(phi, mode_axis=1)
     return phi * s, m_ae * s[:, None]
 
 

@@ -1,5 +1,18 @@
-"""The modal file format: the one contract between the FE stage and the dynamics."""
+"""The modal file format: the one contract between the FE stage and the dynamics.
 
+Write/read: :func:`write_modal_set`, :func:`read_modal_set`; all findings without raising:
+``modal_data.validate.validate(path)`` (not re-exported: the name would hide the submodule).
+"""
+
+from modal_data.errors import ModalDataError
+from modal_data.export import write_csv, write_vtu
+from modal_data.io import read_modal_set, write_modal_set
+from modal_data.mac import apply_mode_sign_rule, effective_mass_fraction, fix_mode_signs, mac, mode_signs
 from modal_data.modal_set import DOF_NAMES, SCHEMA_NAME, SCHEMA_VERSION, Coupling, ModalSet, ModeShapes
+from modal_data.validate import Finding
 
-__all__ = ["DOF_NAMES", "SCHEMA_NAME", "SCHEMA_VERSION", "Coupling", "ModalSet", "ModeShapes"]
+__all__ = [
+    "DOF_NAMES", "SCHEMA_NAME", "SCHEMA_VERSION", "Coupling", "ModalSet", "ModeShapes",
+    "Finding", "ModalDataError", "apply_mode_sign_rule", "effective_mass_fraction", "fix_mode_signs",
+    "mac", "mode_signs", "read_modal_set", "write_csv", "write_modal_set", "write_vtu",
+]

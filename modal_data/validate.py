@@ -1,0 +1,501 @@
+"""The schema of a modal-set file and its checks: one implementation, used by the reader, the
+writer (which refuses to write a set the reader would refuse) and :func:`validate`.
+
+A set named ``<name>`` is ``<dir>/<name>.json`` plus, for sets with mode shapes,
+``<name>.npz`` (phi_E, phi_R, points, cells; no pickle), ``<name>.vtu`` and ``<name>.csv``,
+each named with its SHA-256 in the JSON (keys ``arrays`` and ``exports``; ``null`` for the
+thesis set, which has no shapes).
+
+Units are SI and stated per quantity (``UNITS``); conventions (``CONVENTIONS``) are restated in
+every file and must match exactly. Thesis Eq 12–13 define Φ_E (unit modal mass,
+Φ_Eᵀ M_II Φ_E = I), M_AE (n_modes × columns) and M_AR (6 × 6 about the coupling point).
+
+:func:`validate` returns every :class:`Finding` (severity ``error``, ``warning`` or ``info``)
+and never raises; the reader raises :class:`ModalDataError` on the first error.
+"""
+
+import hashlib
+import json
+import math
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from modal_data.errors import ModalDataError
+from modal_data.mac import SIGN_TIE_RTOL, effective_mass_fraction, mode_signs
+from modal_data.modal_set import DOF_NAMES, SCHEMA_NAME, SCHEMA_VERSION
+
+SOURCES = ("fem", "thesis")
+MODELS = {"fem": ("beam", "shell", "solid"), "thesis": ("thesis",)}
+FRAMES = ("body", "B")  # the body frame of the set; the system body frame {B} of the thesis
+N_COMP = {"beam": 6, "shell": 6, "solid": 3}  # components per node of the shapes
+NODES_PER_CELL = {"line": 2, "line3": 3, "quad": 4, "quad8": 8, "quad9": 9,
+                  "hexahedron": 8, "hexahedron20": 20, "hexahedron27": 27}
+ARRAY_NAMES = ("cells", "phi_E", "phi_R", "points")
+
+UNITS = {
+    "coordinates": "m",
+    "points": "m",
+    "frequencies_hz": "Hz",
+    "omega_rad_s": "rad/s",
+    "generalized_mass": "1 (unit modal mass: Phi_E^T M_II Phi_E = I)",
+    "generalized_stiffness": "1/s^2 (= omega^2 for unit modal mass)",
+    "M_AE": "kg^(1/2) (tx ty tz columns), kg^(1/2)*m (rx ry rz columns)",
+    "M_AR": "kg (translation block), kg*m (translation-rotation blocks), kg*m^2 (rotation block)",
+    "phi_E": "m*kg^(-1/2) (tx ty tz), rad*kg^(-1/2) (rx ry rz)",
+    "phi_R": "per unit interface DOF (m or rad): m (tx ty tz), rad (rx ry rz)",
+    "effective_mass_fraction": "1",
+    "geometry": "m",
+    "material": "youngs_modulus Pa, poisson_ratio 1, density kg/m^3",
+}
+CONVENTIONS = {
+    "dof_order": list(DOF_NAMES),
+    "body_frame": "t3 along telescope axis, base face z=0",
+    "normalization": "Phi_E^T M_II Phi_E = I",
+    "inertia_tensor": "I = ∫ρ(|r|²1 − r rᵀ)dV, products of inertia carry the minus sign inside the matrix",
+    "mode_sign_rule": (
+        "in each mode of phi_E the largest-magnitude component is positive; components within "
+        f"relative {SIGN_TIE_RTOL:g} of the largest are tied and the lowest flat index "
+        "(node-major, component-minor) wins; the mode's M_AE row carries the same sign"),
+    "array_layout": ("phi_E (n_modes, n_nodes, n_comp), phi_R (6, n_nodes, n_comp) with rows in "
+                     "dof_order; n_comp 6 (tx ty tz rx ry rz) or 3 (tx ty tz); zero at fixed DOF"),
+    "coupling": ("Eq 13: M_AE = Phi_E^T M_II Phi_R + Phi_E^T M_IA (row = mode, columns = "
+                 "coupling.columns), M_AR 6x6 in dof_order, both about coupling.point in coupling.frame"),
+    "effective_mass_fraction": ("per_mode[k, j] = M_AE[k, j]^2 / M_AR[j, j]; cumulative = "
+                                "running sum over modes"),
+}
+REQUIRED_KEYS = (
+    "schema", "name", "body", "model", "source", "units", "conventions", "geometry", "material",
+    "mesh", "attachment", "coupling", "frequencies_hz", "omega_rad_s", "generalized_mass",
+    "generalized_stiffness", "M_AE", "M_AR", "mode_types", "effective_mass_fraction", "checks",
+    "provenance", "arrays", "exports",
+)
+DICT_KEYS = ("geometry", "material", "mesh", "attachment", "checks", "provenance")
+EXPORTS = ("csv", "vtu")
+
+RTOL_OMEGA = 1e-12
+RTOL_UNIT_MASS = 1e-8
+RTOL_STIFFNESS = 1e-8
+RTOL_SYMMETRY = 1e-10
+RTOL_RESIDUAL_MASS = 1e-9
+ATOL_FRACTION = 1e-9
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One outcome of a check: the file, the key in it, the reason and ``severity``
+    (``error`` = the set is refused, ``warning`` = readable but suspicious, ``info`` = a note)."""
+
+    file: str
+    key: str
+    reason: str
+    severity: str = "error"
+
+    def __str__(self) -> str:
+        return f"{self.severity}: {self.file}: {self.key}: {self.reason}"
+
+    def to_error(self) -> ModalDataError:
+        return ModalDataError(self.key, self.reason, file=self.file)
+
+
+def sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+class _Report:
+    """Collects findings; numeric getters return None (after recording why) when unusable."""
+
+    def __init__(self, json_file: Path, array_file: Path | None):
+        self.json_file = str(json_file)
+        self.array_file = str(array_file) if array_file is not None else None
+        self.findings: list[Finding] = []
+
+    def add(self, key, reason, severity="error", file=None):
+        self.findings.append(Finding(str(file or self.json_file), key, reason, severity))
+
+    def array(self, doc, key, shape, label=None):
+        """doc[key] as a finite float array of ``shape`` (None entries = any size), or None.
+        ``label`` is the dotted key reported (default ``key``)."""
+        label = label or key
+        if key not in doc:
+            return None  # reported as missing already
+        try:
+            if not _numbers_only(doc[key]):
+                raise TypeError
+            a = np.asarray(doc[key], dtype=float)
+        except (TypeError, ValueError):  # null, text, objects, ragged lists
+            self.add(label, "is not a rectangular array of numbers")
+            return None
+        if a.ndim != len(shape) or any(s is not None and s != d for s, d in zip(shape, a.shape)):
+            want = " × ".join("any" if s is None else str(s) for s in shape)
+            self.add(label, f"has shape {a.shape}, expected ({want})")
+            return None
+        return a if np.all(np.isfinite(a)) else None  # non-finite reported by _check_finite
+
+
+def _numbers_only(node) -> bool:
+    """True when every leaf of the nested list ``node`` is an int or float (not bool/None/str)."""
+    if isinstance(node, list):
+        return all(_numbers_only(v) for v in node)
+    return isinstance(node, (int, float)) and not isinstance(node, bool)
+
+
+def _check_finite(rep: _Report, node, path: str) -> None:
+    """Every float in the JSON tree is finite (json.loads accepts NaN and Infinity)."""
+    if isinstance(node, dict):
+        for k, v in node.items():
+            _check_finite(rep, v, f"{path}.{k}" if path else str(k))
+    elif isinstance(node, list):
+        bad = [i for i, v in enumerate(node) if isinstance(v, float) and not math.isfinite(v)]
+        if bad:
+            rep.add(path, f"contains NaN/Inf at index {bad[0]} ({node[bad[0]]!r}); all numbers must be finite")
+        for v in node:
+            if isinstance(v, (dict, list)):
+                _check_finite(rep, v, path)
+    elif isinstance(node, float) and not math.isfinite(node):
+        rep.add(path, f"is {node!r}; all numbers must be finite")
+
+
+def _rel_mismatch(a, b):
+    """Index and relative difference of the worst entry of a vs b."""
+    rel = np.abs(a - b) / np.maximum(np.abs(b), np.finfo(float).tiny)
+    k = int(np.argmax(rel))
+    return k, float(rel[k])
+
+
+def _check_schema(rep, doc) -> bool:
+    schema = doc.get("schema")
+    if not isinstance(schema, dict):
+        rep.add("schema", f"is {schema!r}; expected {{'name': {SCHEMA_NAME!r}, 'version': {SCHEMA_VERSION}}}")
+        return False
+    if schema.get("name") != SCHEMA_NAME:
+        rep.add("schema.name", f"is {schema.get('name')!r}; expected {SCHEMA_NAME!r}")
+        return False
+    version = schema.get("version")
+    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+        rep.add("schema.version", f"is {version!r}; expected an integer from 1 to {SCHEMA_VERSION}")
+        return False
+    if version > SCHEMA_VERSION:
+        rep.add("schema.version", f"is {version}, newer than the supported version {SCHEMA_VERSION}")
+        return False
+    return True
+
+
+def _check_identity(rep, doc, json_file: Path):
+    source, model = doc.get("source"), doc.get("model")
+    if "source" in doc and source not in SOURCES:
+        rep.add("source", f"is {source!r}; allowed: {list(SOURCES)}")
+    elif "model" in doc and model not in MODELS.get(source, ()):
+        rep.add("model", f"is {model!r}; allowed for source {source!r}: {list(MODELS[source])}")
+    for key in ("name", "body"):
+        if key in doc and not (isinstance(doc[key], str) and doc[key]):
+            rep.add(key, f"is {doc[key]!r}; expected a non-empty string")
+    if isinstance(doc.get("name"), str) and doc["name"] != json_file.stem:
+        rep.add("name", f"is {doc['name']!r} but the file is {json_file.name!r}; a set is <name>.json")
+
+
+def _check_text_tables(rep, doc):
+    for key, table in (("units", UNITS), ("conventions", CONVENTIONS)):
+        got = doc.get(key)
+        if key not in doc:
+            continue
+        if not isinstance(got, dict):
+            rep.add(key, f"is {type(got).__name__}; expected an object")
+            continue
+        for k, v in table.items():
+            if got.get(k) != v:
+                rep.add(f"{key}.{k}", f"is {got.get(k)!r}; this reader knows only {v!r}")
+        for k in sorted(set(got) - set(table)):
+            rep.add(f"{key}.{k}", "is not a known entry; the reader would ignore it", "warning")
+
+
+def _check_coupling(rep, doc):
+    """Returns the column names, or None when unusable."""
+    c = doc.get("coupling")
+    if "coupling" not in doc:
+        return None
+    if not isinstance(c, dict) or set(c) != {"point", "coordinates", "frame", "columns"}:
+        rep.add("coupling", f"is {c!r}; expected an object with keys point, coordinates, frame, columns")
+        return None
+    if not (isinstance(c["point"], str) and c["point"]):
+        rep.add("coupling.point", f"is {c['point']!r}; expected a non-empty label such as 'A' or 'B*'")
+    rep.array(c, "coordinates", (3,), "coupling.coordinates")
+    if c["frame"] not in FRAMES:
+        rep.add("coupling.frame", f"is {c['frame']!r}; allowed: {list(FRAMES)}")
+    cols = c["columns"]
+    if (not isinstance(cols, list) or not cols or any(x not in DOF_NAMES for x in cols)
+            or sorted(cols, key=DOF_NAMES.index) != cols or len(set(cols)) != len(cols)):
+        rep.add("coupling.columns", f"is {cols!r}; expected a non-empty subset of {list(DOF_NAMES)} in that order")
+        return None
+    return cols
+
+
+def _check_spectrum(rep, doc):
+    """Frequencies, ω, generalized mass and stiffness. Returns n_modes or None."""
+    f = rep.array(doc, "frequencies_hz", (None,))
+    if f is None:
+        return None
+    n = f.size
+    if n == 0:
+        rep.add("frequencies_hz", "is empty; a set has at least one mode")
+        return None
+    if np.any(f <= 0.0):
+        k = int(np.argmax(f <= 0.0))
+        rep.add("frequencies_hz", f"mode {k + 1} has {float(f[k])!r} Hz; cantilever frequencies must be positive")
+    if np.any(np.diff(f) < 0.0):
+        k = int(np.argmax(np.diff(f) < 0.0))
+        rep.add("frequencies_hz", f"not ascending: mode {k + 2} ({float(f[k + 1])!r} Hz) is below mode {k + 1} ({float(f[k])!r} Hz)")
+    omega = rep.array(doc, "omega_rad_s", (n,))
+    if omega is not None:
+        k, rel = _rel_mismatch(omega, 2.0 * np.pi * f)
+        if rel > RTOL_OMEGA:
+            rep.add("omega_rad_s", f"mode {k + 1}: {float(omega[k])!r} ≠ 2π·frequencies_hz (relative difference "
+                                   f"{rel:.3g} > {RTOL_OMEGA:g})")
+    gm = rep.array(doc, "generalized_mass", (n,))
+    if gm is not None:
+        k, rel = _rel_mismatch(gm, np.ones(n))
+        if rel > RTOL_UNIT_MASS:
+            rep.add("generalized_mass", f"mode {k + 1}: {float(gm[k])!r} ≠ 1 (relative {rel:.3g} > {RTOL_UNIT_MASS:g}) "
+                                        f"but conventions.normalization claims Phi_E^T M_II Phi_E = I")
+    gk = rep.array(doc, "generalized_stiffness", (n,))
+    if gk is not None and omega is not None:
+        k, rel = _rel_mismatch(gk, omega**2 * (gm if gm is not None else 1.0))
+        if rel > RTOL_STIFFNESS:
+            rep.add("generalized_stiffness", f"mode {k + 1}: {float(gk[k])!r} ≠ ω²·generalized_mass (relative "
+                                             f"{rel:.3g} > {RTOL_STIFFNESS:g})")
+    types = doc.get("mode_types")
+    if "mode_types" in doc and not (isinstance(types, list) and len(types) == n
+                                    and all(isinstance(t, str) and t for t in types)):
+        rep.add("mode_types", f"is {types!r}; expected {n} non-empty strings, one per mode")
+    return n
+
+
+def _check_coupling_matrices(rep, doc, n, cols):
+    """M_AE shape, M_AR symmetric positive definite, Σ effective mass ≤ M_AR, fractions."""
+    M_AE = rep.array(doc, "M_AE", (n, len(cols))) if n is not None and cols is not None else None
+    if "M_AR" not in doc:
+        return
+    if doc["M_AR"] is None:
+        if doc.get("source") == "fem":
+            rep.add("M_AR", "is null; an FE set carries its Eq 13 rigid mass (6 × 6)")
+        else:
+            rep.add("M_AR", "is null (the source gives no rigid mass): the check Σ_k M_AE,kᵀ M_AE,k ≤ M_AR "
+                            "and the effective-mass fractions cannot be evaluated", "info")
+        if doc.get("effective_mass_fraction", {}) != {}:
+            rep.add("effective_mass_fraction", "is given but M_AR is null; fractions need M_AR, expected {}")
+        return
+    M_AR = rep.array(doc, "M_AR", (6, 6))
+    if M_AR is None:
+        return
+    scale = float(np.max(np.abs(M_AR)))
+    asym = float(np.max(np.abs(M_AR - M_AR.T)))
+    if asym > RTOL_SYMMETRY * scale:
+        rep.add("M_AR", f"is not symmetric: max |M_AR − M_ARᵀ| = {asym:.3g} > {RTOL_SYMMETRY:g}·max|M_AR|")
+        return
+    eig_min = float(np.linalg.eigvalsh(M_AR)[0])
+    if eig_min <= 0.0:
+        rep.add("M_AR", f"is not positive definite: smallest eigenvalue {eig_min:.6g}")
+        return
+    if M_AE is None:
+        return
+    idx = [DOF_NAMES.index(c) for c in cols]
+    residual = M_AR[np.ix_(idx, idx)] - M_AE.T @ M_AE
+    res_min = float(np.linalg.eigvalsh(0.5 * (residual + residual.T))[0])
+    norm = float(np.linalg.norm(M_AR, 2))
+    if res_min < -RTOL_RESIDUAL_MASS * norm:
+        rep.add("M_AE", f"Σ effective mass exceeds M_AR: M_AR − Σ_k M_AE,kᵀ M_AE,k has eigenvalue {res_min:.6g} "
+                        f"< −{RTOL_RESIDUAL_MASS:g}·‖M_AR‖ = {-RTOL_RESIDUAL_MASS * norm:.6g}")
+        return
+    _check_fractions(rep, doc, effective_mass_fraction(M_AE, M_AR, cols), n, len(cols))
+
+
+def _check_fractions(rep, doc, expected, n, c):
+    emf = doc.get("effective_mass_fraction")
+    if "effective_mass_fraction" not in doc:
+        return
+    if not isinstance(emf, dict) or set(emf) != {"per_mode", "cumulative"}:
+        rep.add("effective_mass_fraction", "expected {'per_mode': (n, c), 'cumulative': (n, c)}; compute it with "
+                                           "modal_data.effective_mass_fraction(M_AE, M_AR, columns)")
+        return
+    for part in ("per_mode", "cumulative"):
+        got = rep.array(emf, part, (n, c), f"effective_mass_fraction.{part}")
+        if got is None:
+            continue
+        err = float(np.max(np.abs(got - expected[part])))
+        if err > ATOL_FRACTION:
+            rep.add(f"effective_mass_fraction.{part}", f"differs from M_AE²/diag(M_AR) by {err:.3g} > {ATOL_FRACTION:g}")
+
+
+def _check_checks(rep, doc):
+    for key in DICT_KEYS:
+        if key in doc and not isinstance(doc[key], dict):
+            rep.add(key, f"is {type(doc[key]).__name__}; expected an object")
+    checks = doc.get("checks")
+    if isinstance(checks, dict):
+        for name, c in sorted(checks.items()):
+            if isinstance(c, dict) and c.get("passed") is False:
+                rep.add(f"checks.{name}", f"the FE stage recorded a failed check: {c}", "warning")
+
+
+def _check_arrays(rep, doc, arrays, n):
+    """The npz contents: names, declared shapes, finiteness, mesh consistency, mode sign rule."""
+    block = doc["arrays"]
+    fa = rep.array_file
+    model = doc.get("model")
+    declared = block.get("contents")
+    actual = [{"name": k, "shape": list(arrays[k].shape), "dtype": arrays[k].dtype.str} for k in sorted(arrays)]
+    if declared != actual:
+        rep.add("arrays.contents", f"declares {declared!r} but the file holds {actual!r}", file=fa)
+        return
+    if sorted(arrays) != list(ARRAY_NAMES):
+        rep.add("arrays.contents", f"holds {sorted(arrays)}; expected exactly {list(ARRAY_NAMES)}", file=fa)
+        return
+    pts, cells, phi_E, phi_R = (arrays[k] for k in ("points", "cells", "phi_E", "phi_R"))
+    for k in ("points", "phi_E", "phi_R"):
+        if arrays[k].dtype.kind != "f":
+            rep.add(k, f"has dtype {arrays[k].dtype}; expected float64", file=fa)
+            return
+        if not np.all(np.isfinite(arrays[k])):
+            rep.add(k, f"contains {int(np.sum(~np.isfinite(arrays[k])))} NaN/Inf values", file=fa)
+            return
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        rep.add("points", f"has shape {pts.shape}; expected (n_nodes, 3)", file=fa)
+        return
+    n_nodes = pts.shape[0]
+    cell_type = block.get("cell_type")
+    if cell_type not in NODES_PER_CELL:
+        rep.add("arrays.cell_type", f"is {cell_type!r}; allowed: {sorted(NODES_PER_CELL)}")
+    elif cells.ndim != 2 or cells.shape[1] != NODES_PER_CELL[cell_type] or cells.dtype.kind not in "iu":
+        rep.add("cells", f"has shape {cells.shape} and dtype {cells.dtype}; expected integer "
+                         f"(n_elements, {NODES_PER_CELL[cell_type]}) for {cell_type}", file=fa)
+    elif cells.size and (cells.min() < 0 or cells.max() >= n_nodes):
+        rep.add("cells", f"node indices span [{cells.min()}, {cells.max()}]; expected [0, {n_nodes - 1}]", file=fa)
+    n_comp = N_COMP.get(model)
+    for k, rows in (("phi_E", n), ("phi_R", 6)):
+        a = arrays[k]
+        want = (rows, n_nodes, n_comp)
+        if a.ndim != 3 or any(w is not None and w != s for w, s in zip(want, a.shape)):
+            shown = tuple("?" if w is None else w for w in want)
+            rep.add(k, f"has shape {a.shape}; expected {shown} (modes, points, components for model {model!r})", file=fa)
+            return
+    signs = mode_signs(phi_E)
+    if np.any(signs < 0):
+        k = int(np.argmax(signs < 0))
+        rep.add("phi_E", f"mode {k + 1} violates conventions.mode_sign_rule (its leading component is negative); "
+                         "apply modal_data.apply_mode_sign_rule before writing", file=fa)
+
+
+def _arrays_block(doc):
+    """The ``arrays`` block when it is well formed, else None."""
+    block = doc.get("arrays")
+    if (isinstance(block, dict) and set(block) == {"file", "sha256", "cell_type", "contents"}
+            and block["file"] == f"{doc.get('name')}.npz"):
+        return block
+    return None
+
+
+def _exports_block(doc):
+    """The ``exports`` block when it is well formed, else None."""
+    exports = doc.get("exports")
+    if isinstance(exports, dict) and set(exports) == set(EXPORTS) and all(
+            isinstance(v, dict) and set(v) == {"file", "sha256"} and v["file"] == f"{doc.get('name')}.{k}"
+            for k, v in exports.items()):
+        return exports
+    return None
+
+
+def _check_blocks(rep, doc):
+    """Structure of the ``arrays`` and ``exports`` blocks (null = no shapes)."""
+    if doc.get("arrays") is not None and _arrays_block(doc) is None:
+        rep.add("arrays", f"is {doc['arrays']!r}; expected null or {{file: <name>.npz, sha256, cell_type, contents}}")
+    if doc.get("exports") is not None and _exports_block(doc) is None:
+        rep.add("exports", f"is {doc['exports']!r}; expected null or {{csv|vtu: {{file: <name>.<ext>, sha256}}}}")
+    if "exports" in doc and (doc.get("arrays") is None) != (doc["exports"] is None):
+        rep.add("exports", "must be given exactly when arrays are: the VTU and CSV of a set with shapes are part of it")
+
+
+def check_document(doc: dict, arrays: dict | None, json_file, array_file=None) -> list[Finding]:
+    """All findings for a parsed JSON ``doc`` and its loaded ``arrays`` (None = none loaded).
+    File-level checks (existence, checksums) are the loader's; this is shared with the writer."""
+    json_file = Path(json_file)
+    rep = _Report(json_file, array_file)
+    if not isinstance(doc, dict):
+        rep.add("<root>", f"is {type(doc).__name__}; expected a JSON object")
+        return rep.findings
+    if not _check_schema(rep, doc):
+        return rep.findings
+    for key in REQUIRED_KEYS:
+        if key not in doc:
+            rep.add(key, "is missing")
+    for key in sorted(set(doc) - set(REQUIRED_KEYS)):
+        rep.add(key, "is not a known key; the reader ignores it", "warning")
+    _check_finite(rep, doc, "")
+    _check_identity(rep, doc, json_file)
+    _check_text_tables(rep, doc)
+    cols = _check_coupling(rep, doc)
+    n = _check_spectrum(rep, doc)
+    _check_coupling_matrices(rep, doc, n, cols)
+    _check_checks(rep, doc)
+    _check_blocks(rep, doc)
+    if arrays is not None and _arrays_block(doc) is not None:
+        _check_arrays(rep, doc, arrays, n)
+    return rep.findings
+
+
+def _load_arrays(rep: _Report, json_file: Path, block) -> dict | None:
+    """Read the npz named in ``block``: existence, checksum, no pickle. None when unusable."""
+    path = json_file.parent / str(block["file"])
+    if not path.is_file():
+        rep.add("arrays.file", f"names {block['file']!r}, which does not exist", file=path)
+        return None
+    data = path.read_bytes()
+    if sha256(data) != block["sha256"]:
+        rep.add("arrays.sha256", f"checksum mismatch: file has {sha256(data)}, JSON says {block['sha256']!r}", file=path)
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            return {k: npz[k] for k in npz.files}
+    except ValueError as e:  # object arrays need pickle, which is refused
+        rep.add("arrays.contents", f"cannot be read without pickle ({e})", file=path)
+    except (OSError, zipfile.BadZipFile, EOFError) as e:
+        rep.add("arrays.file", f"is not a readable npz archive ({e})", file=path)
+    return None
+
+
+def _check_exports(rep: _Report, json_file: Path, exports: dict) -> None:
+    for k in EXPORTS:
+        path = json_file.parent / exports[k]["file"]
+        if not path.is_file():
+            rep.add(f"exports.{k}.file", f"names {exports[k]['file']!r}, which does not exist", file=path)
+        elif sha256(path.read_bytes()) != exports[k]["sha256"]:
+            rep.add(f"exports.{k}.sha256", "checksum mismatch: the file is not the one this JSON was written with",
+                    file=path)
+
+
+def load(path) -> tuple[dict | None, dict | None, list[Finding]]:
+    """(doc, arrays, findings) of the set whose JSON is ``path``; doc is None if unreadable."""
+    json_file = Path(path)
+    rep = _Report(json_file, None)
+    if not json_file.is_file():
+        rep.add("<file>", "does not exist (a set is complete only when its JSON exists)")
+        return None, None, rep.findings
+    try:
+        doc = json.loads(json_file.read_bytes().decode("utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        rep.add("<file>", f"cannot be read as UTF-8 JSON ({e})")
+        return None, None, rep.findings
+    arrays = None
+    array_file = json_file.parent / f"{doc.get('name')}.npz" if isinstance(doc, dict) else None
+    files = _Report(json_file, array_file)
+    if isinstance(doc, dict) and _check_schema(_Report(json_file, None), doc):
+        if _arrays_block(doc) is not None:
+            arrays = _load_arrays(files, json_file, doc["arrays"])
+        if _exports_block(doc) is not None:
+            _check_exports(files, json_file, doc["exports"])
+    return doc, arrays, files.findings + check_document(doc, arrays, json_file, array_file)
+
+
+def validate(path) -> list[Finding]:
+    """Every finding for the set whose JSON is ``path`` (``<dir>/<name>.json``); never raises."""
+    return load(path)[2]

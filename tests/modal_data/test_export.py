@@ -1,0 +1,75 @@
+"""VTU (meshio, one vector field per mode) and CSV (pandas, one row per mode) exports."""
+
+import dataclasses
+
+import meshio
+import numpy as np
+import pandas as pd
+import pytest
+
+from modal_data import ModalDataError, ModeShapes, apply_mode_sign_rule, read_modal_set, write_modal_set
+from modal_data.export import mode_field_name, vtu_mesh
+
+
+def test_field_name_format():
+    assert mode_field_name(0, 12.279) == "mode_01_12.2790Hz"
+    assert mode_field_name(9, 103.04) == "mode_10_103.0400Hz"
+
+
+def test_vtu_of_written_set_has_every_mode(written_fe_set, fe_set):
+    m = meshio.read(written_fe_set.with_suffix(".vtu"))
+    s = fe_set.shapes
+    assert np.array_equal(m.points, s.points)
+    assert [c.type for c in m.cells] == ["line"] and np.array_equal(m.cells[0].data, s.cells)
+    for k, f in enumerate(fe_set.frequencies_hz):
+        name = mode_field_name(k, f)
+        assert np.array_equal(m.point_data[name], s.phi_E[k, :, :3])  # Warp By Vector input
+        assert np.array_equal(m.point_data[f"{name}_rot"], s.phi_E[k, :, 3:])
+    for j, dof in enumerate(("tx", "ty", "tz", "rx", "ry", "rz")):
+        assert np.array_equal(m.point_data[f"constraint_{dof}"], s.phi_R[j, :, :3])
+    assert len(m.point_data) == 2 * fe_set.n_modes + 6
+
+
+def test_vtu_hexahedron20_three_components(tmp_path, fe_set):
+    """A solid-like set: one hex20 brick, 3 components, no rotation fields."""
+    corners = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float)
+    edges = [(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7)]
+    points = np.vstack([corners, [(corners[a] + corners[b]) / 2 for a, b in edges]])
+    rng = np.random.default_rng(7)
+    shapes = ModeShapes(points=points, cells=np.arange(20)[None, :], cell_type="hexahedron20",
+                        phi_E=rng.normal(size=(fe_set.n_modes, 20, 3)), phi_R=rng.normal(size=(6, 20, 3)))
+    ms = apply_mode_sign_rule(dataclasses.replace(fe_set, name="transmitter.solid", model="solid", shapes=shapes))
+    path = write_modal_set(tmp_path, ms)
+    assert np.array_equal(read_modal_set(path).shapes.phi_E, ms.shapes.phi_E)
+    m = meshio.read(path.with_suffix(".vtu"))
+    assert m.cells[0].type == "hexahedron20" and m.cells[0].data.shape == (1, 20)
+    names = sorted(m.point_data)
+    assert not any(n.endswith("_rot") for n in names) and len(names) == fe_set.n_modes + 6
+    assert np.array_equal(m.point_data[mode_field_name(1, fe_set.frequencies_hz[1])], ms.shapes.phi_E[1])
+
+
+def test_vtu_needs_shapes(thesis_sets):
+    with pytest.raises(ModalDataError, match="shapes"):
+        vtu_mesh(thesis_sets["transmitter"])
+
+
+def test_csv_one_row_per_mode(written_fe_set, fe_set):
+    table = pd.read_csv(written_fe_set.with_suffix(".csv"))
+    dofs = ("tx", "ty", "tz", "rx", "ry", "rz")
+    assert list(table.columns) == (["mode", "frequency_hz", "omega_rad_s", "type"]
+                                   + [f"effective_mass_fraction_{d}" for d in dofs] + [f"cumulative_{d}" for d in dofs])
+    assert len(table) == fe_set.n_modes and list(table["mode"]) == [1, 2, 3, 4]
+    text = pd.read_csv(written_fe_set.with_suffix(".csv"), dtype=str)  # repr-exact, whatever the pandas
+    assert np.array_equal([float(x) for x in text["frequency_hz"]], fe_set.frequencies_hz)
+    assert np.array_equal([float(x) for x in text["omega_rad_s"]], fe_set.omega_rad_s)
+    assert list(table["type"]) == list(fe_set.mode_types)
+    per_mode = table[[f"effective_mass_fraction_{d}" for d in dofs]].to_numpy()
+    cumulative = table[[f"cumulative_{d}" for d in dofs]].to_numpy()
+    assert np.allclose(per_mode, fe_set.M_AE**2 / np.diag(fe_set.M_AR), rtol=1e-14)
+    assert np.allclose(cumulative, np.cumsum(per_mode, axis=0), rtol=1e-14)
+    assert np.all(cumulative[-1] <= 1.0)
+
+
+def test_thesis_set_has_no_exports(tmp_path, thesis_sets):
+    write_modal_set(tmp_path, thesis_sets["receiver"])
+    assert sorted(p.suffix for p in tmp_path.iterdir()) == [".json"]
