@@ -1,1 +1,12 @@
-"""The two-body BRM spacecraft: inertia, Eq 14–18 transforms, free-free eigenvalues (Eq 24–25)."""
+"""The two-body BRM spacecraft: inertia, Eq 14–18 transforms, free-free eigenvalues (Eq 24–25).
+
+Modules (SI units throughout; frames {B} = t frame at B*, ρ = t rotated by α about t1):
+- ``layout``: body placements relative to B* (``data/default_layout.toml``, ``load_layout``);
+- ``inertia``: rigid bodies from M_AR, II.B.1 I_τ, I_ρ(α), I_S(α);
+- ``transforms``: Eq 15–18 T_τ, T_ρ(α), M_AEO = M_AE T, M_ARO = Tᵀ M_AR T (``transform_to_body``);
+- ``freefree``: Eq 24 assembly and the batched Eq 25 solver (``free_free_eigen``);
+- ``thesis_case``: Figure 17 from the thesis inputs; ``fe_case``: the same for FE modal sets;
+- ``coupling``: FE M_AEO beside Figure 14 and the bound Σ M_AEOᵀM_AEO ≤ M_ARO;
+- ``output``: CSV and PNG of the roots over α; ``errors``: BrmDynError and subclasses.
+This package reads modal sets (``modal_data``) only; it never imports ``fem``.
+"""

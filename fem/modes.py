@@ -138,10 +138,17 @@ def _fix_signs(phi: np.ndarray, m_ae: np.ndarray):
 
 
 def classify_modes(m_ae: np.ndarray, m_ar: np.ndarray) -> tuple:
-    """Mode type from the shape's coupling to rigid motion about A: the direction group
-    (bending about t1 = ty + rx, about t2 = tx + ry, axial = tz, torsion = rz) with the largest
-    effective-mass fraction; ``shell`` (ovalling/breathing) when it couples to none."""
-    frac = m_ae**2 / np.diag(m_ar)
+    """Mode type from the shape's coupling to rigid motion about the body's centre of mass
+    (not A, so that a side attachment does not mix rotations into translations): the
+    direction group (bending about t1 = ty + rx, about t2 = tx + ry, axial = tz, torsion = rz)
+    with the largest effective-mass fraction; ``shell`` (ovalling/breathing) when it couples to
+    none. With c the CM relative to A (from M_AR's first moments), u_A = u_C + S(c) θ."""
+    m = m_ar[0, 0]
+    s = m_ar[3:, :3] / m  # = S(c)
+    t = np.eye(6)
+    t[:3, 3:] = s
+    m_ae_c, m_ar_c = m_ae @ t, t.T @ m_ar @ t
+    frac = m_ae_c**2 / np.diag(m_ar_c)
     types = []
     for f in frac:
         if f.max() < UNCOUPLED_FRACTION:

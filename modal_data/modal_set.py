@@ -13,6 +13,7 @@ Conventions (restated in every file written, key ``conventions``):
   M_AR in kg, kg·m, kg·m²; mode shapes Φ in m·kg^-½ (translations), rad·kg^-½ (rotations).
 """
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -80,3 +81,14 @@ class ModalSet:
     @property
     def omega_rad_s(self) -> np.ndarray:
         return 2.0 * np.pi * self.frequencies_hz
+
+    def with_frequency_scale(self, scale: float) -> "ModalSet":
+        """The set with every ω multiplied by ``scale`` (the thesis's "flexibility factor": it
+        divided the NASTRAN frequencies by ten, scale = 0.1, to get Figure 13) and nothing
+        else changed: shapes, couplings and masses stay as computed. Provenance records it."""
+        if not (isinstance(scale, (int, float)) and np.isfinite(scale) and scale > 0.0):
+            raise ValueError(f"frequency scale = {scale!r} is not allowed; allowed: a finite number > 0")
+        return dataclasses.replace(
+            self, frequencies_hz=self.frequencies_hz * scale,
+            generalized_stiffness=self.generalized_stiffness * scale**2,
+            provenance={**self.provenance, "frequency_scale": float(scale)})

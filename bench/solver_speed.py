@@ -1,0 +1,98 @@
+"""Assembly and cantilever-solve time against DOF count, per element family and factorization,
+with CalculiX (``ccx``, C3D20) on the same hex20 mesh as the baseline run in this same script.
+
+Each configuration runs in a fresh subprocess so its peak memory (ru_maxrss) is its own.
+Target (issue 2): the ~90 000-DOF hex20 solid, 10 modes, assembled and solved in ≤ 10 s and
+≤ 4 GiB on this 2-core machine. Prints a table of times and ratios; asserts nothing.
+
+Usage: python bench/solver_speed.py [--quick]
+"""
+
+import json
+import os
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+CASES = {
+    "beam": [{"n_elements": n} for n in (40, 160, 640)],
+    "shell": [{"n_theta": 16, "n_z": 8}, {"n_theta": 32, "n_z": 16}, {"n_theta": 64, "n_z": 32}],
+    "solid": [{"n_theta": 32, "n_r": 2, "n_z": 12}, {"n_theta": 48, "n_r": 3, "n_z": 16},
+              {"n_theta": 64, "n_r": 4, "n_z": 24}],
+}
+METHODS = ("cholmod", "superlu-mmd")
+
+CHILD = r"""
+import json, resource, sys, time
+from fem.body import transmitter
+from fem.model import build_model
+from fem.modes import cantilever_modes
+family, counts, method = sys.argv[1], json.loads(sys.argv[2]), sys.argv[3]
+t0 = time.perf_counter(); model = build_model(transmitter(), family, **counts); t1 = time.perf_counter()
+res = cantilever_modes(model, n_modes=10, factor_method=method); t2 = time.perf_counter()
+print(json.dumps({"n_dof": model.n_dof, "assemble": t1 - t0, "solve": t2 - t1, "f1": res.frequencies_hz[0],
+                  "peak_gib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}))
+"""
+
+
+def run_case(family, counts, method):
+    out = subprocess.run([sys.executable, "-c", CHILD, family, json.dumps(counts), method],
+                         capture_output=True, text=True, check=False)
+    if out.returncode != 0:
+        return {"error": out.stderr.strip().splitlines()[-1]}
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def run_calculix(counts):
+    """Wall time of ccx on the same base-clamped hex20 mesh, 10 modes."""
+    from fem.attachment import BaseRegion
+    from fem.body import transmitter
+    from fem.model import build_mesh
+    from modal_data.calculix import write_calculix_deck
+
+    body = transmitter()
+    mesh = build_mesh(body, "solid", **counts)
+    with tempfile.TemporaryDirectory() as d:
+        write_calculix_deck(os.path.join(d, "tube.inp"), mesh.points, mesh.cells, body.as_dict(),
+                            BaseRegion().select(mesh), 10)
+        before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        t0 = time.perf_counter()
+        subprocess.run(["ccx", "tube"], cwd=d, capture_output=True, check=True,
+                       env={**os.environ, "OMP_NUM_THREADS": "2"})
+        wall = time.perf_counter() - t0
+        peak = max(before, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) / 2**20
+    return wall, peak
+
+
+def main(quick: bool) -> None:
+    print(f"{'family':6s} {'counts':38s} {'method':12s} {'n_dof':>7s} {'assemble s':>10s} {'solve s':>8s} "
+          f"{'total s':>8s} {'peak GiB':>8s}  f1 Hz")
+    totals = {}
+    for family, ladder in CASES.items():
+        for counts in ladder[: 2 if quick else None]:
+            for method in METHODS:
+                r = run_case(family, counts, method)
+                if "error" in r:
+                    print(f"{family:6s} {counts!s:38s} {method:12s} unavailable: {r['error']}")
+                    continue
+                total = r["assemble"] + r["solve"]
+                totals[(family, json.dumps(counts), method)] = total
+                print(f"{family:6s} {counts!s:38s} {method:12s} {r['n_dof']:7d} {r['assemble']:10.2f} "
+                      f"{r['solve']:8.2f} {total:8.2f} {r['peak_gib']:8.2f}  {r['f1']:.5f}", flush=True)
+    if shutil.which("ccx"):
+        counts = CASES["solid"][1 if quick else -1]
+        wall, peak = run_calculix(counts)
+        print(f"\nCalculiX ccx, same hex20 mesh {counts}: {wall:.1f} s wall, peak {peak:.2f} GiB")
+        for method in METHODS:
+            ours = totals.get(("solid", json.dumps(counts), method))
+            if ours:
+                print(f"  ours ({method}) / CalculiX = {ours / wall:.2f}")
+    else:
+        print("\nccx not on PATH: no CalculiX baseline")
+
+
+if __name__ == "__main__":
+    main("--quick" in sys.argv)

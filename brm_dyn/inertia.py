@@ -1,0 +1,122 @@
+"""Rigid-body inertia of the two telescopes and of the spacecraft (thesis section II.B.1).
+
+Conventions: SI units (kg, m, kg·m²); inertia tensors I = ∫ρ(|r|²1 − r rᵀ) dV (positive
+diagonal, products of inertia with the minus sign included, as the thesis writes I_τ).
+A 6 × 6 rigid mass M_AR about a point A has DOF order (tx, ty, tz, rx, ry, rz) and, for rigid
+motion u(x) = u_A + θ × (x − A), the blocks
+
+    M_AR = [[m 1, −m S(c)], [m S(c), I_cm + m(|c|² 1 − c cᵀ)]],   c = CM − A,
+
+which is what Eq 13's Φ_Rᵀ M_II Φ_R + … + M_AA gives for a rigid attachment.
+
+Spacecraft (II.B.1), in the t frame {B} at the system centre of mass B*:
+    I_ρ(α) = ᵗC^ρ I′_ρ ^ρC^ᵗ,
+    I_S(α) = I_τ + I_ρ(α) + m_τ P(r_τ) + m_ρ P(r_ρ(α)),   P(r) = |r|² 1 − r rᵀ,
+with r_b the vector between B* and body b's centre of mass in {B} components.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from brm_dyn.errors import InertiaError, check
+from brm_dyn.frames import rotation_rho_from_B, skew
+
+
+def parallel_axis(mass: float, r) -> np.ndarray:
+    """m (|r|² 1 − r rᵀ) (kg·m²) for r of shape (..., 3): the II.B.1 offset matrices."""
+    r = np.asarray(r, dtype=float)
+    rr = np.einsum("...i,...i->...", r, r)[..., None, None]
+    return mass * (rr * np.eye(3) - r[..., :, None] * r[..., None, :])
+
+
+@dataclass(frozen=True)
+class RigidBody:
+    """Mass (kg), centre of mass relative to the reference point (m) and inertia about the
+    centre of mass (kg·m²), both in the body frame."""
+
+    mass_kg: float
+    cm_offset_m: np.ndarray  # (3,) CM − reference point
+    inertia_cm: np.ndarray  # (3, 3)
+
+    def rigid_mass_about_reference(self) -> np.ndarray:
+        """The 6 × 6 M_AR about the reference point (module docstring)."""
+        m, c = self.mass_kg, self.cm_offset_m
+        out = np.zeros((6, 6))
+        out[:3, :3] = m * np.eye(3)
+        out[:3, 3:] = -m * skew(c)
+        out[3:, :3] = m * skew(c)
+        out[3:, 3:] = self.inertia_cm + parallel_axis(m, c)
+        return out
+
+
+def rigid_body_from_mass_matrix(M_AR, name: str = "M_AR", rtol: float = 1e-8) -> RigidBody:
+    """Mass, CM offset from A and inertia about the CM extracted from a 6 × 6 M_AR about A.
+
+    m = tr(M_tt)/3, S(c) = M_rt / m, I_cm = M_rr − m P(c). Raises InertiaError unless M_AR is
+    symmetric, its translational block is m·1 with m > 0, its coupling block is skew and the
+    inertia about the CM is positive definite (all to ``rtol``)."""
+    M = np.asarray(M_AR, dtype=float)
+    check(M.shape == (6, 6) and np.all(np.isfinite(M)), InertiaError, f"{name} (shape)", M.shape,
+          "finite 6 × 6 array")
+    scale = np.max(np.abs(M))
+    check(np.allclose(M, M.T, rtol=0.0, atol=rtol * scale), InertiaError, f"{name} (symmetry)",
+          float(np.max(np.abs(M - M.T))), f"|M − Mᵀ| ≤ {rtol} · max|M|")
+    m = np.trace(M[:3, :3]) / 3.0
+    check(m > 0 and np.allclose(M[:3, :3], m * np.eye(3), rtol=0.0, atol=rtol * m), InertiaError,
+          f"{name}[:3, :3]", M[:3, :3].tolist(), "m · identity with m > 0 (kg)")
+    s = M[3:, :3] / m
+    check(np.allclose(s, -s.T, rtol=0.0, atol=rtol * max(1.0, np.max(np.abs(s)))), InertiaError,
+          f"{name}[3:, :3]", M[3:, :3].tolist(), "m · S(c), a skew matrix (kg·m)")
+    c = np.array([s[2, 1], s[0, 2], s[1, 0]])
+    i_cm = M[3:, 3:] - parallel_axis(m, c)
+    i_cm = 0.5 * (i_cm + i_cm.T)
+    check(np.linalg.eigvalsh(i_cm)[0] > 0, InertiaError, f"{name}[3:, 3:] − m P(c)",
+          np.linalg.eigvalsh(i_cm).tolist(), "positive definite inertia about the CM (kg·m²)")
+    return RigidBody(float(m), c, i_cm)
+
+
+def hollow_cylinder(mass_kg: float, inner_diameter_m: float, outer_diameter_m: float,
+                    length_m: float) -> RigidBody:
+    """Closed-form uniform hollow cylinder about its base centre (axis z, base face z = 0):
+    I_xx = I_yy = m(3(ro² + ri²) + L²)/12, I_zz = m(ro² + ri²)/2 about the CM at (0, 0, L/2)."""
+    check(mass_kg > 0, InertiaError, "mass_kg", mass_kg, "> 0 kg")
+    check(0 <= inner_diameter_m < outer_diameter_m, InertiaError, "inner_diameter_m",
+          inner_diameter_m, f"[0, outer_diameter_m = {outer_diameter_m}) m")
+    check(length_m > 0, InertiaError, "length_m", length_m, "> 0 m")
+    ri, ro = 0.5 * inner_diameter_m, 0.5 * outer_diameter_m
+    a2 = ro**2 + ri**2
+    ixx = mass_kg * (3.0 * a2 + length_m**2) / 12.0
+    return RigidBody(mass_kg, np.array([0.0, 0.0, 0.5 * length_m]),
+                     np.diag([ixx, ixx, 0.5 * mass_kg * a2]))
+
+
+@dataclass(frozen=True)
+class SpacecraftInertia:
+    """II.B.1 at each gimbal angle: I_τ (3, 3), I_ρ(α) (n_α, 3, 3), I_S(α) (n_α, 3, 3), all
+    about the respective centres of mass in {B} (kg·m²); system mass (kg)."""
+
+    alpha_rad: np.ndarray
+    I_tau: np.ndarray
+    I_rho: np.ndarray
+    I_S: np.ndarray
+    mass_kg: float
+
+
+def spacecraft_inertia(layout, bodies: dict, alpha) -> SpacecraftInertia:
+    """I_τ, I_ρ(α) = ᵗC^ρ I′_ρ ^ρC^ᵗ and I_S(α) about B* in {B} (thesis II.B.1).
+
+    ``layout``: a brm_dyn.layout.Layout; ``bodies``: {"transmitter": RigidBody,
+    "receiver": RigidBody} about each body's attachment point A (e.g. from
+    ``rigid_body_from_mass_matrix(M_AR)``); ``alpha``: gimbal angles (rad)."""
+    alpha = np.atleast_1d(np.asarray(alpha, dtype=float))
+    tau, rho = bodies["transmitter"], bodies["receiver"]
+    r_tau = layout.cm_position("transmitter", tau)  # {B}, fixed
+    r_rho_rho = layout.cm_position("receiver", rho)  # ρ components, fixed (Eq 14)
+    C = rotation_rho_from_B(alpha)  # ^ρC^B
+    Ct = np.swapaxes(C, -1, -2)  # ᵗC^ρ
+    I_rho = Ct @ rho.inertia_cm @ C
+    r_rho = np.einsum("aij,j->ai", Ct, r_rho_rho)
+    I_S = (tau.inertia_cm + parallel_axis(tau.mass_kg, r_tau))[None] + I_rho \
+        + parallel_axis(rho.mass_kg, r_rho)
+    return SpacecraftInertia(alpha, tau.inertia_cm.copy(), I_rho, I_S, tau.mass_kg + rho.mass_kg)
