@@ -66,7 +66,10 @@ def lowest_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor | 
     n = k.shape[0]
     op = spla.LinearOperator((n, n), matvec=factor.solve, dtype=float)
     with threadpool_limits(limits=1, user_api="blas"):
-        lam, phi = spla.eigsh(k, k=n_modes, M=m, sigma=0.0, which="LM", OPinv=op)
+        # a seeded start vector: ARPACK's own is random per process, and byte-identical
+        # modal files across runs need identical round-off
+        v0 = np.random.default_rng(0).standard_normal(n)
+        lam, phi = spla.eigsh(k, k=n_modes, M=m, sigma=0.0, which="LM", OPinv=op, v0=v0)
     order = np.argsort(lam)
     lam, phi = lam[order], phi[:, order]
     # ARPACK's vectors are M-orthonormal to its tolerance; renormalize exactly (Eq 12: Φᵀ M Φ = I).

@@ -1,0 +1,166 @@
+"""Run configuration of the main job: documented defaults, a TOML file, command-line overrides.
+
+Precedence: command line > ``--config`` TOML > defaults below. Every bad value raises
+:class:`ConfigError` naming the option or config key, the value and the allowed range; the
+pipeline turns it into exit code 2 and a one-line message.
+
+TOML keys (all optional)::
+
+    models = ["beam", "shell", "solid"]
+    mesh = "default"                 # coarse | default | fine
+    n_modes = 10                     # 5..50 (Figure 14 / 17 compare five modes)
+    alpha_points = 181               # gimbal angles on [0, π], ≥ 2
+    frequency_scale = 1.0            # the thesis's flexibility factor (it used 0.1), > 0
+    layout = "my_layout.toml"        # brm_dyn layout, relative to this file
+    [attachment]                     # kind = "base" (default) or "side" + the SidePatch fields
+    kind = "side"
+    z_centre = 2.0                   # m
+    z_length = 1.0                   # m
+    angular_width_deg = 90.0
+    azimuth_deg = 0.0
+    [bodies.transmitter]             # overrides of the Figure 11 parameters (SI)
+    density = 233.23
+    [meshes.solid]                   # explicit division counts instead of the named level
+    n_theta = 32
+"""
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+MODELS = ("beam", "shell", "solid")
+MESH_LEVELS = ("coarse", "default", "fine")
+BODY_KEYS = ("inner_diameter", "outer_diameter", "length", "youngs_modulus", "poisson_ratio", "density")
+SIDE_KEYS = ("z_centre", "z_length", "angular_width_deg", "azimuth_deg")
+# The default side patch: centred on the wall's mid-length, facing +t1 (towards the gimbal
+# of the transmitter in the default layout), 1 m long and a quarter of the circumference.
+DEFAULT_SIDE_PATCH = {"z_centre": 2.0, "z_length": 1.0, "angular_width_deg": 90.0, "azimuth_deg": 0.0}
+N_MODES_RANGE = (5, 50)
+TOP_KEYS = ("models", "mesh", "n_modes", "alpha_points", "frequency_scale", "layout", "attachment",
+            "bodies", "meshes")
+
+
+class ConfigError(ValueError):
+    """Bad option or config key: the message names it, the value and the allowed range."""
+
+
+def _require(ok: bool, key: str, value, allowed: str) -> None:
+    if not ok:
+        raise ConfigError(f"{key} = {value!r} is not allowed; allowed: {allowed}")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything the main job needs; SI units."""
+
+    out: Path = Path("out")
+    models: tuple = MODELS
+    mesh: str = "default"
+    n_modes: int = 10
+    attachment: dict = field(default_factory=lambda: {"kind": "base"})
+    alpha_points: int = 181
+    frequency_scale: float = 1.0
+    layout: Path | None = None
+    bodies: dict = field(default_factory=dict)  # body -> {parameter: value} overrides
+    meshes: dict = field(default_factory=dict)  # model -> explicit counts
+    quiet: bool = False
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def parse_models(value, key: str = "--models") -> tuple:
+    names = [m.strip() for m in value.split(",")] if isinstance(value, str) else list(value)
+    _require(len(names) > 0 and all(m in MODELS for m in names) and len(set(names)) == len(names),
+             key, value, f"a non-empty list of distinct models from {list(MODELS)}")
+    return tuple(m for m in MODELS if m in names)
+
+
+def _attachment(value, key: str) -> dict:
+    if isinstance(value, str):
+        _require(value in ("base", "side"), key, value, "'base' or 'side'")
+        return {"kind": "base"} if value == "base" else {"kind": "side", **DEFAULT_SIDE_PATCH}
+    _require(isinstance(value, dict), key, value, "'base', 'side' or a table")
+    kind = value.get("kind", "base")
+    _require(kind in ("base", "side"), f"{key}.kind", kind, "'base' or 'side'")
+    extra = set(value) - {"kind", *SIDE_KEYS}
+    _require(not extra, f"{key}.{sorted(extra)[0] if extra else ''}", None, f"keys kind, {', '.join(SIDE_KEYS)}")
+    if kind == "base":
+        _require(set(value) <= {"kind"}, key, value, "no patch fields with kind = 'base'")
+        return {"kind": "base"}
+    out = {"kind": "side", **DEFAULT_SIDE_PATCH}
+    for k in SIDE_KEYS:
+        if k in value:
+            _require(_is_number(value[k]), f"{key}.{k}", value[k], "a number")
+            out[k] = float(value[k])
+    return out
+
+
+def _from_toml(path: Path) -> dict:
+    _require(path.is_file(), "--config", str(path), "an existing TOML file")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"--config {path}: not valid TOML ({e})") from None
+    unknown = sorted(set(data) - set(TOP_KEYS))
+    _require(not unknown, f"{path.name}: {unknown[0] if unknown else ''}", None, f"keys {', '.join(TOP_KEYS)}")
+    out = {}
+    if "models" in data:
+        out["models"] = parse_models(data["models"], f"{path.name}: models")
+    for key, check, allowed in (("mesh", lambda v: v in MESH_LEVELS, f"one of {list(MESH_LEVELS)}"),
+                                ("n_modes", _is_int, "an integer"),
+                                ("alpha_points", _is_int, "an integer"),
+                                ("frequency_scale", _is_number, "a number")):
+        if key in data:
+            _require(check(data[key]), f"{path.name}: {key}", data[key], allowed)
+            out[key] = data[key]
+    if "layout" in data:
+        _require(isinstance(data["layout"], str), f"{path.name}: layout", data["layout"], "a file path")
+        lay = (path.parent / data["layout"]).resolve()
+        _require(lay.is_file(), f"{path.name}: layout", data["layout"], "an existing layout TOML file")
+        out["layout"] = lay
+    if "attachment" in data:
+        out["attachment"] = _attachment(data["attachment"], f"{path.name}: attachment")
+    for table, allowed_keys in (("bodies", BODY_KEYS), ("meshes", None)):
+        if table not in data:
+            continue
+        t = data[table]
+        _require(isinstance(t, dict), f"{path.name}: {table}", t, "a table")
+        names = ("transmitter", "receiver") if table == "bodies" else MODELS
+        for name, params in t.items():
+            _require(name in names and isinstance(params, dict), f"{path.name}: {table}.{name}", params,
+                     f"a table named one of {list(names)}")
+            for k, v in params.items():
+                ok = (k in allowed_keys and _is_number(v)) if allowed_keys else _is_int(v)
+                _require(ok, f"{path.name}: {table}.{name}.{k}", v,
+                         f"a number, key one of {list(allowed_keys)}" if allowed_keys else "an integer count")
+        out[table] = {name: dict(p) for name, p in t.items()}
+    return out
+
+
+def load_config(args) -> RunConfig:
+    """Merge defaults, the ``--config`` TOML and the command-line options of ``args``
+    (an argparse namespace from pipeline.py) into a validated :class:`RunConfig`."""
+    values = _from_toml(Path(args.config)) if args.config else {}
+    if args.models is not None:
+        values["models"] = parse_models(args.models)
+    for key in ("mesh", "n_modes", "alpha_points", "frequency_scale"):
+        if getattr(args, key) is not None:
+            values[key] = getattr(args, key)
+    if args.attachment is not None:
+        values["attachment"] = _attachment(args.attachment, "--attachment")
+    cfg = RunConfig(out=Path(args.out), quiet=bool(args.quiet), **values)
+    _require(cfg.mesh in MESH_LEVELS, "--mesh", cfg.mesh, f"one of {list(MESH_LEVELS)}")
+    lo, hi = N_MODES_RANGE
+    _require(_is_int(cfg.n_modes) and lo <= cfg.n_modes <= hi, "--n-modes", cfg.n_modes,
+             f"an integer {lo} <= N <= {hi} (five modes are compared with Figures 14 and 17)")
+    _require(_is_int(cfg.alpha_points) and cfg.alpha_points >= 2, "--alpha-points", cfg.alpha_points,
+             "an integer >= 2")
+    _require(_is_number(cfg.frequency_scale) and 0.0 < cfg.frequency_scale < float("inf"),
+             "--frequency-scale", cfg.frequency_scale, "a finite number > 0")
+    return cfg

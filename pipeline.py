@@ -1,0 +1,150 @@
+"""The main job: regenerate the telescopes' cantilever modes → write modal sets → compare with
+the thesis (Figures 12–14, 17) → free-free eigenvalues over the gimbal angle α → report.
+
+    python pipeline.py [--out DIR] [--config FILE] [--models beam,shell,solid]
+                       [--mesh coarse|default|fine] [--n-modes N] [--attachment base|side]
+                       [--alpha-points N] [--frequency-scale S] [--quiet]
+
+Exit codes: 0 success; 1 a self-check failed (the report is written and shows which);
+2 bad input (one line naming the option or config key).
+"""
+
+import argparse
+import sys
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+from tqdm import tqdm
+
+from brm_dyn.coupling import compare_coupling
+from brm_dyn.errors import BrmDynError
+from brm_dyn.fe_case import fe_free_free
+from brm_dyn.layout import load_layout
+from brm_dyn.thesis_case import thesis_free_free, thesis_sensitivity
+from brm_report import report, tables
+from brm_report.config import ConfigError, load_config
+from fem.attachment import region_from_config
+from fem.attachment_study import side_patch_search
+from fem.body import HollowCylinder, preset
+from fem.errors import FEInputError
+from fem.modal_export import as_modal_set
+from fem.model import assemble_model, build_mesh
+from fem.modes import cantilever_modes
+from modal_data import ModalDataError, write_modal_set
+from modal_data.thesis import FIGURE12_NASTRAN_HZ, thesis_modal_sets
+
+BODIES = ("transmitter", "receiver")
+
+
+def parse_args(argv):
+    p = argparse.ArgumentParser(prog="pipeline.py", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--out", default="out", help="output directory (default: out/)")
+    p.add_argument("--config", help="TOML file: bodies, meshes, attachment, layout, n_modes, alpha grid, "
+                                    "frequency scale (keys in brm_report/config.py)")
+    p.add_argument("--models", help="comma-separated element families (default: beam,shell,solid)")
+    p.add_argument("--mesh", help="mesh level coarse|default|fine (default: default)")
+    p.add_argument("--n-modes", type=int, dest="n_modes", help="cantilever modes per body, 5..50 (default 10)")
+    p.add_argument("--attachment", help="base (the z = 0 face, default) or side (a clamped patch on the wall)")
+    p.add_argument("--alpha-points", type=int, dest="alpha_points",
+                   help="gimbal angles on [0, π] for the free-free sweep (default 181)")
+    p.add_argument("--frequency-scale", type=float, dest="frequency_scale",
+                   help="multiply every modal ω fed to the dynamics by S (the thesis used 0.1); "
+                        "the modal files keep the FE values (default 1)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    return p.parse_args(argv)
+
+
+class Stages:
+    """Wall time of each stage, and progress bars on stderr."""
+
+    def __init__(self, quiet: bool):
+        self.quiet, self.times = quiet, {}
+
+    @contextmanager
+    def stage(self, name: str):
+        t0 = time.perf_counter()
+        yield
+        self.times[name] = self.times.get(name, 0.0) + time.perf_counter() - t0
+
+    def bar(self, items, desc: str):
+        return tqdm(items, desc=desc, file=sys.stderr, disable=self.quiet, leave=False)
+
+
+def make_body(name: str, overrides: dict) -> HollowCylinder:
+    base = preset(name).as_dict()
+    return HollowCylinder(**{**base, **overrides.get(name, {})})
+
+
+def run(cfg) -> int:
+    st = Stages(cfg.quiet)
+    modal_dir, report_dir = cfg.out / "modal", cfg.out / "report"
+    for d in (modal_dir, report_dir):
+        d.mkdir(parents=True, exist_ok=True)
+    bodies = {b: make_body(b, cfg.bodies) for b in BODIES}
+    region = region_from_config(**cfg.attachment)
+    jobs = [(b, m) for b in BODIES for m in cfg.models]
+
+    with st.stage("meshing"):
+        meshes = {j: build_mesh(bodies[j[0]], j[1], cfg.mesh, **cfg.meshes.get(j[1], {}))
+                  for j in st.bar(jobs, "meshing")}
+    with st.stage("assembly"):
+        models = {j: assemble_model(bodies[j[0]], meshes[j], j[1], None if j[1] in cfg.meshes else cfg.mesh)
+                  for j in st.bar(jobs, "assembly")}
+    with st.stage("eigen solves"):
+        results = {j: cantilever_modes(models[j], region, cfg.n_modes) for j in st.bar(jobs, "eigen solves")}
+    with st.stage("modal files"):
+        sets = {j: as_modal_set(results[j]) for j in jobs}
+        for j in st.bar(jobs, "modal files"):
+            write_modal_set(modal_dir, sets[j])
+        thesis = thesis_modal_sets()
+        for s in thesis.values():
+            write_modal_set(modal_dir, s)
+
+    with st.stage("comparisons"):
+        convergence = tables.convergence(
+            {m: results[("transmitter", m)] for m in cfg.models}, cfg.mesh,
+            lambda m, level: cantilever_modes(assemble_model(bodies["transmitter"],
+                                                             build_mesh(bodies["transmitter"], m, level), m, level),
+                                              region, cfg.n_modes))
+        study = side_patch_search(bodies["transmitter"], FIGURE12_NASTRAN_HZ["transmitter"][:3], progress=st.bar)
+
+    layout = load_layout(cfg.layout)
+    scaled = {j: sets[j].with_frequency_scale(cfg.frequency_scale) for j in jobs}
+    alpha = tables.alpha_grid(cfg.alpha_points)
+    with st.stage("α sweep"):
+        freefree = {m: fe_free_free({b: scaled[(b, m)] for b in BODIES}, layout, alpha)
+                    for m in st.bar(cfg.models, "α sweep")}
+        fig17 = {"with": thesis_free_free([0.0]), "without": thesis_free_free([0.0], with_coupling=False)}
+        sensitivity = thesis_sensitivity()
+        coupling = {m: compare_coupling({b: sets[(b, m)] for b in BODIES}, layout) for m in cfg.models}
+
+    with st.stage("report"):
+        checks = tables.checks(sets, freefree)
+        report.write(report_dir, cfg=cfg, sets=sets, thesis=thesis, convergence=convergence, study=study,
+                     freefree=freefree, fig17=fig17, sensitivity=sensitivity, coupling=coupling,
+                     checks=checks, times=st.times, layout=layout)
+    failed = checks[checks["status"] == "FAIL"]
+    if not cfg.quiet:
+        print(tables.timing_summary(st.times), file=sys.stderr)
+    print(f"report: {report_dir / 'report.md'}  ({len(checks)} checks, {len(failed)} failed)")
+    if len(failed):
+        print("self-check failed: " + ", ".join(failed["scope"] + ":" + failed["check"]), file=sys.stderr)
+        return 1
+    return 0
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    try:
+        cfg = load_config(args)
+        return run(cfg)
+    except (ConfigError, FEInputError, ModalDataError, BrmDynError) as e:  # bad input, not a bug
+        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+        print(f"pipeline.py: error: {msg}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
