@@ -26,13 +26,14 @@ from brm_report import report, tables
 from brm_report.config import ConfigError, load_config
 from fem.attachment import region_from_config
 from fem.attachment_study import side_patch_search
+from fem.calculix_check import calculix_cross_check, ccx_available
 from fem.body import HollowCylinder, preset
 from fem.errors import FEInputError
 from fem.modal_export import as_modal_set
 from fem.model import assemble_model, build_mesh
 from fem.modes import cantilever_modes
-from modal_data import ModalDataError, write_modal_set
-from modal_data.thesis import FIGURE12_NASTRAN_HZ, thesis_modal_sets
+from modal_data import ModalDataError, write_collection, write_modal_set
+from modal_data.thesis import FIGURE12_NASTRAN_HZ, THESIS_DESCRIPTION, thesis_modal_sets
 
 BODIES = ("transmitter", "receiver")
 
@@ -99,8 +100,7 @@ def run(cfg) -> int:
         for j in st.bar(jobs, "modal files"):
             write_modal_set(modal_dir, sets[j])
         thesis = thesis_modal_sets()
-        for s in thesis.values():
-            write_modal_set(modal_dir, s)
+        write_collection(modal_dir / "thesis.json", THESIS_DESCRIPTION, thesis)
 
     with st.stage("comparisons"):
         convergence = tables.convergence(
@@ -109,6 +109,11 @@ def run(cfg) -> int:
                                                              build_mesh(bodies["transmitter"], m, level), m, level),
                                               region, cfg.n_modes))
         study = side_patch_search(bodies["transmitter"], FIGURE12_NASTRAN_HZ["transmitter"][:3], progress=st.bar)
+
+    calculix = None
+    if "solid" in cfg.models and ccx_available():
+        with st.stage("CalculiX check"):
+            calculix = calculix_cross_check(results[("transmitter", "solid")], sets[("transmitter", "solid")])
 
     layout = load_layout(cfg.layout)
     scaled = {j: sets[j].with_frequency_scale(cfg.frequency_scale) for j in jobs}
@@ -121,10 +126,10 @@ def run(cfg) -> int:
         coupling = {m: compare_coupling({b: sets[(b, m)] for b in BODIES}, layout) for m in cfg.models}
 
     with st.stage("report"):
-        checks = tables.checks(sets, freefree)
+        checks = tables.checks(sets, freefree, calculix)
         report.write(report_dir, cfg=cfg, sets=sets, thesis=thesis, convergence=convergence, study=study,
                      freefree=freefree, fig17=fig17, sensitivity=sensitivity, coupling=coupling,
-                     checks=checks, times=st.times, layout=layout)
+                     calculix=calculix, checks=checks, times=st.times, layout=layout)
     failed = checks[checks["status"] == "FAIL"]
     if not cfg.quiet:
         print(tables.timing_summary(st.times), file=sys.stderr)

@@ -32,7 +32,7 @@ def _csv(df: pd.DataFrame, path: Path) -> None:
 
 
 def write(report_dir: Path, *, cfg, sets, thesis, convergence, study, freefree, fig17, sensitivity,
-          coupling, checks, times, layout) -> Path:
+          coupling, calculix, checks, times, layout) -> Path:
     d = Path(report_dir)
     models = list(cfg.models)
     nastran = tables.modes_vs_nastran(sets)
@@ -44,6 +44,8 @@ def write(report_dir: Path, *, cfg, sets, thesis, convergence, study, freefree, 
                      ("figure17", fig17_df), ("checks", checks), ("convergence", convergence),
                      ("model_form_vs_solid", model_form), ("effective_mass_captured", captured)):
         _csv(df, d / f"{name}.csv")
+    if calculix is not None:
+        _csv(calculix, d / "calculix_crosscheck.csv")
     for m, r in freefree.items():
         write_frequency_csv(r, d / f"freefree_{m}.csv")
         plot_frequencies(r, d / f"freefree_{m}.png",
@@ -164,11 +166,30 @@ def write(report_dir: Path, *, cfg, sets, thesis, convergence, study, freefree, 
     for m in freefree:
         add(f"![free-free {m}](freefree_{m}.png)\n")
 
-    add("## 6. Self-checks\n")
+    add("## 6. CalculiX cross-check of the solid\n")
+    if calculix is None:
+        add("Not run: it needs the solid model and CalculiX's `ccx` on the PATH (`apt-get install calculix-ccx`).\n")
+    else:
+        a = calculix.attrs
+        add(f"The transmitter solid ({a['n_dof']} DOF) was written as a CalculiX deck (C3D20, the same nodes, "
+            "material and attachment: DOF 1–3 of the region nodes fixed) and solved by `ccx`. Frequencies agree to "
+            f"{a['max_freq_rel_diff']:.2e} relative and CalculiX's participation factors (Φ_Eᵀ M r over the free DOF, "
+            f"rotations about the global origin) agree with ours computed the same way to "
+            f"{a['max_participation_rel_diff']:.2e} (degenerate pairs compared by their sums of squares).\n")
+        add("CalculiX's factor is *not* our M_AE: Eq 13 adds the interface term Φ_Eᵀ M_IA, the consistent-mass "
+            "coupling between interior DOF and the attachment region, which CalculiX drops with the fixed nodes' "
+            f"mass. Here that term is at most {100 * a['interface_over_M_AE_max']:.3f} % of M_AE, and the "
+            f"attachment region holds {100 * a['region_mass_fraction']:.2f} % of the body's mass (M_AA), which "
+            "is in M_AR but in no modal participation. Per group (√Σ² per direction):\n")
+        cols = ["modes", "type", "ours_hz", "ccx_hz", "freq_rel_diff", "ccx_tx", "M_AE_tx", "interface_tx",
+                "ccx_rz", "M_AE_rz", "interface_rz"]
+        add(_md(calculix[cols], ".6g") + "\n")
+
+    add("## 7. Self-checks\n")
     n_fail = int((checks["status"] == "FAIL").sum())
     add(f"{len(checks)} checks, {n_fail} failed (`checks.csv`).\n")
     add(_md(checks, ".3g") + "\n")
-    add("## 7. Wall time\n")
+    add("## 8. Wall time\n")
     add("```\n" + tables.timing_summary(times) + "\n```\n")
     path = d / "report.md"
     path.write_text("\n".join(lines))

@@ -132,10 +132,19 @@ def coupling(comparisons: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def checks(sets: dict, freefree: dict) -> pd.DataFrame:
+CALCULIX_RTOL = 1e-5  # issue 3: frequencies and participation factors equal to 1e-5
+
+
+def checks(sets: dict, freefree: dict, calculix: pd.DataFrame | None = None) -> pd.DataFrame:
     """Every self-check with its figure, limit and PASS/FAIL: the FE checks of each modal set,
-    and per model the free-free solve (rigid modes found at every angle, residual)."""
+    per model the free-free solve (rigid modes found at every angle, residual), and the
+    CalculiX cross-check of the transmitter solid when it ran."""
     rows = []
+    if calculix is not None:
+        for key in ("max_freq_rel_diff", "max_participation_rel_diff"):
+            v = calculix.attrs[key]
+            rows.append({"scope": "calculix.transmitter.solid", "check": key, "value": v, "limit": CALCULIX_RTOL,
+                         "status": "PASS" if v < CALCULIX_RTOL else "FAIL"})
     for (body, model), s in sets.items():
         for name, c in s.checks.items():
             rows.append({"scope": f"{body}.{model}", "check": name, "value": c["value"], "limit": c["limit"],

@@ -4,6 +4,7 @@ Write/read: :func:`write_modal_set`, :func:`read_modal_set`; all findings withou
 ``modal_data.validate.validate(path)`` (not re-exported: the name would hide the submodule).
 """
 
+from modal_data.collection import read_collection, write_collection
 from modal_data.errors import ModalDataError
 from modal_data.export import write_csv, write_vtu
 from modal_data.io import read_modal_set, write_modal_set
@@ -14,5 +15,6 @@ from modal_data.validate import Finding
 __all__ = [
     "DOF_NAMES", "SCHEMA_NAME", "SCHEMA_VERSION", "Coupling", "ModalSet", "ModeShapes",
     "Finding", "ModalDataError", "apply_mode_sign_rule", "effective_mass_fraction", "fix_mode_signs",
-    "mac", "mode_signs", "read_modal_set", "write_csv", "write_modal_set", "write_vtu",
+    "mac", "mode_signs", "read_collection", "read_modal_set", "write_collection", "write_csv",
+    "write_modal_set", "write_vtu",
 ]

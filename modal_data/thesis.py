@@ -43,6 +43,9 @@ FIGURE13_SIMULATION_HZ = {
     "transmitter": (0.86, 1.03, 1.67, 1.85, 2.76, 3.96, 4.80, 4.97, 5.19, 6.76),
     "receiver": (1.31, 1.57, 2.55, 2.82, 4.22, 6.04, 7.32, 7.58, 7.92, 10.30),
 }
+THESIS_DESCRIPTION = ("The thesis's own modal data: five modes per body with the single-body omega of Figure 17 "
+                      "(rad/s) and the Figure 14 coupling M_AEO shared by both bodies, rotations only, about B* "
+                      "in {B}. Quoted inputs, not results.")
 # Figure 11 masses (kg) as printed.
 FIGURE11_MASS_KG = {"transmitter": 2267.6, "receiver": 972.36}
 

@@ -11,33 +11,21 @@ import pytest
 import scipy.sparse.linalg as spla
 
 from fem.body import transmitter
+from fem.calculix_check import degenerate_groups, pair_invariants
 from fem.model import build_model, rigid_body_field
 from modal_data import ModalSet, ModeShapes
 from modal_data.calculix import export_calculix, read_calculix_dat, write_calculix_deck
 from modal_data.errors import ModalDataError
 
 N_MODES = 10
-PAIR_RTOL = 1e-6
 COUNTS = {"n_theta": 16, "n_r": 1, "n_z": 4}
 needs_ccx = pytest.mark.skipif(shutil.which("ccx") is None, reason="CalculiX ccx not on PATH")
 
 
-def groups(freqs):
-    """Index groups of (numerically) degenerate modes, in order."""
-    out, k = [], 0
-    while k < len(freqs):
-        j = k + 1
-        while j < len(freqs) and abs(freqs[j] - freqs[k]) <= PAIR_RTOL * freqs[k]:
-            j += 1
-        out.append(list(range(k, j)))
-        k = j
-    return out
-
-
-def pair_invariants(freqs, factors):
-    """Per group and direction the sum of squared factors: independent of the basis chosen
-    inside a degenerate pair and of mode signs."""
-    return np.array([(factors[g] ** 2).sum(axis=0) for g in groups(freqs)])
+def invariants(freqs, factors):
+    """Per degenerate group and direction √(Σ factor²): independent of the basis chosen inside
+    a degenerate pair and of mode signs."""
+    return pair_invariants(degenerate_groups(freqs), factors)
 
 
 def assert_close_by_column(actual, desired, rtol, floor):
@@ -100,8 +88,8 @@ def test_frequencies_match_calculix(ours, calculix):
 
 @needs_ccx
 def test_participation_factors_match_calculix(ours, calculix):
-    mine = pair_invariants(ours["freq"], ours["ccx_way"])
-    theirs = pair_invariants(ours["freq"], calculix.participation)
+    mine = invariants(ours["freq"], ours["ccx_way"])
+    theirs = invariants(ours["freq"], calculix.participation)
     assert_close_by_column(mine, theirs, 1e-5, 1e-5)
     if calculix.effective_mass is not None:  # CalculiX prints the squares as effective mass
         assert_close_by_column(calculix.effective_mass, calculix.participation**2, 1e-5, 1e-9)
@@ -113,16 +101,16 @@ def test_calculix_factor_versus_eq13_coupling(ours, calculix):
     interface term Φ_Eᵀ M_IA (about A = the global origin here)."""
     freq = ours["freq"]
     m_ae = ours["ccx_way"] + ours["interface"]
-    inv_ccx = pair_invariants(freq, calculix.participation)
-    inv_mae = pair_invariants(freq, m_ae)
-    inv_int = pair_invariants(freq, ours["interface"])
+    inv_ccx = invariants(freq, calculix.participation)
+    inv_mae = invariants(freq, m_ae)
+    inv_int = invariants(freq, ours["interface"])
     print("\ngroup  f (Hz)    sqrt(sum sq) per direction tx ty tz rx ry rz: CalculiX | M_AE | interface")
-    for g, a, b, c in zip(groups(freq), inv_ccx, inv_mae, inv_int):
-        print(f"{g}  {freq[g[0]]:9.5f}  " + " ".join(f"{x:9.4g}" for x in np.sqrt(a)) + " | "
-              + " ".join(f"{x:9.4g}" for x in np.sqrt(b)) + " | " + " ".join(f"{x:9.4g}" for x in np.sqrt(c)))
+    for g, a, b, c in zip(degenerate_groups(freq), inv_ccx, inv_mae, inv_int):
+        print(f"{g}  {freq[g[0]]:9.5f}  " + " ".join(f"{x:9.4g}" for x in a) + " | "
+              + " ".join(f"{x:9.4g}" for x in b) + " | " + " ".join(f"{x:9.4g}" for x in c))
     # the interface term is small but not negligible: some % of the coupled factors
     coupled = inv_mae > 1e-6 * inv_mae.max(axis=0)
-    rel = np.sqrt(inv_int[coupled] / inv_mae[coupled])
+    rel = inv_int[coupled] / inv_mae[coupled]
     print(f"|Φ_Eᵀ M_IA| / |M_AE| over coupled entries: {rel.min():.3e} .. {rel.max():.3e}")
     assert 1e-4 < rel.max() < 0.5
 
@@ -134,8 +122,8 @@ def test_pipeline_cantilever_modes_agree(ours, calculix):
     modes = pytest.importorskip("fem.modes")
     cm = modes.cantilever_modes(ours["model"], n_modes=N_MODES, point=(0.0, 0.0, 0.0))
     np.testing.assert_allclose(cm.frequencies_hz, calculix.frequencies_hz, rtol=1e-5)
-    mine = pair_invariants(ours["freq"], ours["ccx_way"] + ours["interface"])
-    theirs = pair_invariants(ours["freq"], cm.M_AE)
+    mine = invariants(ours["freq"], ours["ccx_way"] + ours["interface"])
+    theirs = invariants(ours["freq"], cm.M_AE)
     assert_close_by_column(theirs, mine, 1e-6, 1e-9)
 
 
@@ -162,3 +150,18 @@ def test_deck_layout_and_bad_input(tmp_path):
         write_calculix_deck(path, mesh.points, mesh.cells, {"youngs_modulus": 1e8, "poisson_ratio": 0.3}, base, 4)
     with pytest.raises(ModalDataError, match="EIGENVALUE"):
         read_calculix_dat(path)  # an .inp, not a .dat
+
+
+@needs_ccx
+def test_production_cross_check_function():
+    """fem.calculix_check (used by the pipeline report) on the production path."""
+    from fem.calculix_check import calculix_cross_check
+    from fem.modal_export import as_modal_set
+    from fem.modes import cantilever_modes
+
+    res = cantilever_modes(build_model(transmitter(), "solid", **COUNTS), n_modes=6)
+    df = calculix_cross_check(res, as_modal_set(res))
+    assert df.attrs["max_freq_rel_diff"] < 1e-5
+    assert df.attrs["max_participation_rel_diff"] < 1e-5
+    assert 1e-5 < df.attrs["interface_over_M_AE_max"] < 0.1
+    assert 0.0 < df.attrs["region_mass_fraction"] < 0.1

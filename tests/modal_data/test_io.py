@@ -144,3 +144,21 @@ def test_crash_mid_write_leaves_no_readable_half_set(tmp_path, monkeypatch, make
             read_modal_set(path)
         assert ("checksum mismatch" in str(info.value)) == with_old_set
         assert ("does not exist" in str(info.value)) == (not with_old_set)
+
+
+def test_thesis_collection_round_trip_and_refusals(tmp_path):
+    from modal_data import read_collection, write_collection
+    from modal_data.thesis import THESIS_DESCRIPTION, thesis_modal_sets
+
+    sets = thesis_modal_sets()
+    path = write_collection(tmp_path / "thesis.json", THESIS_DESCRIPTION, sets)
+    back = read_collection(path)
+    assert set(back) == {"transmitter", "receiver"}
+    assert np.array_equal(back["receiver"].omega_rad_s, sets["receiver"].omega_rad_s)
+    member = tmp_path / "receiver.thesis.json"
+    member.write_text(member.read_text().replace('"thesis Figure', '"edited thesis Figure'))
+    with pytest.raises(ModalDataError, match="checksum"):
+        read_collection(path)
+    member.unlink()
+    with pytest.raises(ModalDataError, match="does not exist"):
+        read_collection(path)

@@ -1,0 +1,63 @@
+"""A collection: one JSON naming several modal sets that belong together, with their checksums.
+
+The thesis's numbers are one such collection (``thesis.json``): five modes per body, the
+transmitter's and the receiver's sets, sharing the Figure 14 coupling. Each member is an
+ordinary modal set beside the collection file; the collection stores the SHA-256 of each
+member's JSON, so a reader notices a member replaced or edited after the collection was written.
+"""
+
+import json
+import os
+from pathlib import Path
+
+from modal_data.errors import ModalDataError
+from modal_data.io import _json_bytes, _stage, read_modal_set, write_modal_set
+from modal_data.validate import sha256
+
+COLLECTION_SCHEMA = {"name": "brm.modal_collection", "version": 1}
+
+
+def write_collection(path, description: str, sets: dict) -> Path:
+    """Write every set of ``sets`` ({label: ModalSet}) beside ``path`` and then the collection
+    JSON ``path`` itself (atomically, last: the collection exists only once its members do)."""
+    path = Path(path)
+    if path.suffix != ".json" or not path.parent.is_dir():
+        raise ModalDataError("path", f"{str(path)!r} is not allowed; allowed: <existing dir>/<name>.json")
+    members = {}
+    for label, s in sets.items():
+        member = write_modal_set(path.parent, s)
+        members[label] = {"file": member.name, "sha256": sha256(member.read_bytes())}
+    doc = {"schema": COLLECTION_SCHEMA, "name": path.stem, "description": description, "sets": members}
+    temps = {}
+    try:
+        _stage(path.parent, path.name, _json_bytes(doc), temps)
+        os.replace(temps.pop(path.name), path)
+    finally:
+        for tmp in temps.values():
+            tmp.unlink(missing_ok=True)
+    return path
+
+
+def read_collection(path) -> dict:
+    """{label: ModalSet} of a collection; refuses (ModalDataError naming file, key, reason) an
+    unknown schema, a missing member or a member whose checksum does not match."""
+    path = Path(path)
+    if not path.is_file():
+        raise ModalDataError("path", "does not exist", file=path)
+    try:
+        doc = json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise ModalDataError("<document>", f"not valid JSON ({e})", file=path) from None
+    if doc.get("schema") != COLLECTION_SCHEMA:
+        raise ModalDataError("schema", f"{doc.get('schema')!r} is not {COLLECTION_SCHEMA}", file=path)
+    if not isinstance(doc.get("sets"), dict) or not doc["sets"]:
+        raise ModalDataError("sets", "missing or empty", file=path)
+    out = {}
+    for label, m in doc["sets"].items():
+        member = path.parent / str(m.get("file"))
+        if not member.is_file():
+            raise ModalDataError(f"sets.{label}.file", f"{member.name} does not exist", file=path)
+        if sha256(member.read_bytes()) != m.get("sha256"):
+            raise ModalDataError(f"sets.{label}.sha256", f"{member.name} does not match its checksum", file=path)
+        out[label] = read_modal_set(member)
+    return out
