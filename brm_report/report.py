@@ -71,19 +71,26 @@ def write(report_dir: Path, *, cfg, sets, thesis, convergence, study, freefree, 
     add("## 1. Cantilever modes against NASTRAN (Figure 12)\n")
     add(f"Bodies from Figure 11; our computed masses are {sets[('transmitter', models[0])].M_AR[0, 0]:.2f} kg and "
         f"{sets[('receiver', models[0])].M_AR[0, 0]:.2f} kg against the printed {FIGURE11_MASS_KG['transmitter']} / "
-        f"{FIGURE11_MASS_KG['receiver']} kg (the printed masses are π-rounded: 0.015 % low).\n")
+        f"{FIGURE11_MASS_KG['receiver']} kg (ours is the exact annulus volume × ρ, 0.015 % above the printed values, which are not used).\n")
     first = nastran[nastran["mode"] <= 5].pivot_table(index=["body", "mode"], columns="model", values="ours_hz")
     first = first.reset_index().sort_values(["body", "mode"], ascending=[False, True])
     first["figure12_hz"] = [FIGURE12_NASTRAN_HZ[b][k - 1] for b, k in zip(first["body"], first["mode"])]
     add(_md(first, ".4f") + "\n")
-    f1 = float(t1.frequencies_hz[0])
-    add(f"**We disagree with Figure 12.** With the base face clamped, every model gives a *degenerate* first "
-        f"bending pair at {f1:.2f} Hz for the transmitter (torsion at {float(t1.frequencies_hz[2]):.2f} Hz, the "
-        f"closed form (1/4L)√(G/ρ) = 25.38 Hz), where NASTRAN lists 8.59 and 10.31 Hz, a split pair, and 16.73 Hz. "
-        "An axisymmetric tube on an axisymmetric clamp cannot split its bending pair, so the thesis's NASTRAN "
-        "model was not base-clamped in this way; the receiver/transmitter ratio √(233.23/100.01) = 1.527 holds in "
-        "both (Figure 12's ratio is 1.524), so material and geometry agree and the boundary condition does not. "
-        "The full table is `modes_vs_nastran.csv` (with Figure 13 = ours × 0.1).\n")
+    ratio = t1.frequencies_hz[0] / sets[("receiver", models[0])].frequencies_hz[0]
+    pairs = ", ".join(f"{m} {sets[('transmitter', m)].frequencies_hz[0]:.2f} Hz" for m in models)
+    if cfg.attachment["kind"] == "base":
+        add(f"**We disagree with Figure 12.** With the base face clamped, every model gives a *degenerate* first "
+            f"bending pair ({pairs} "
+            f"for the transmitter), where NASTRAN lists 8.59 and 10.31 Hz, a split pair, then 16.73 Hz; our "
+            "torsion sits at the closed form (1/4L)√(G/ρ) = 25.38 Hz. An axisymmetric tube on an axisymmetric "
+            "clamp cannot split its bending pair, so the thesis's NASTRAN model was not clamped this way. "
+            f"Our transmitter/receiver ratio is {1 / ratio:.4f} = √(233.23/100.01) (Figure 12's first-mode ratio "
+            f"{13.09 / 8.59:.4f}): material and geometry agree, the boundary condition does not. Full table: "
+            "`modes_vs_nastran.csv` (with Figure 13 = ours × 0.1).\n")
+    else:
+        add(f"Attachment: the side patch {cfg.attachment}. A side clamp splits the bending pair, as in Figure 12. "
+            "The beam has no wall: its 'patch' clamps the beam nodes inside the patch's axial extent, which makes "
+            "two short cantilevers — its numbers are not comparable here. Full table: `modes_vs_nastran.csv`.\n")
     best = study[study["closest"]].iloc[0]
     base = study[study["attachment"] == "base"].iloc[0]
     add("### Why NASTRAN's bending pair is split: base clamp vs side patch\n")
