@@ -89,7 +89,8 @@ def _attachment(value, key: str) -> dict:
     kind = value.get("kind", "base")
     _require(kind in ("base", "side"), f"{key}.kind", kind, "'base' or 'side'")
     extra = set(value) - {"kind", *SIDE_KEYS}
-    _require(not extra, f"{key}.{sorted(extra)[0] if extra else ''}", None, f"keys kind, {', '.join(SIDE_KEYS)}")
+    bad = sorted(extra)[0] if extra else ""
+    _require(not extra, f"{key}.{bad}", value.get(bad), f"keys kind, {', '.join(SIDE_KEYS)}")
     if kind == "base":
         _require(set(value) <= {"kind"}, key, value, "no patch fields with kind = 'base'")
         return {"kind": "base"}
@@ -108,7 +109,8 @@ def _from_toml(path: Path) -> dict:
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"--config {path}: not valid TOML ({e})") from None
     unknown = sorted(set(data) - set(TOP_KEYS))
-    _require(not unknown, f"{path.name}: {unknown[0] if unknown else ''}", None, f"keys {', '.join(TOP_KEYS)}")
+    bad = unknown[0] if unknown else ""
+    _require(not unknown, f"{path.name}: {bad}", data.get(bad), f"keys {', '.join(TOP_KEYS)}")
     out = {}
     if "models" in data:
         out["models"] = parse_models(data["models"], f"{path.name}: models")
@@ -145,22 +147,31 @@ def _from_toml(path: Path) -> dict:
 
 def load_config(args) -> RunConfig:
     """Merge defaults, the ``--config`` TOML and the command-line options of ``args``
-    (an argparse namespace from pipeline.py) into a validated :class:`RunConfig`."""
+    (an argparse namespace from pipeline.py) into a validated :class:`RunConfig`; a range
+    error names where the value came from (the option, or the file and key)."""
     values = _from_toml(Path(args.config)) if args.config else {}
+    origin = {k: f"{Path(args.config).name}: {k}" for k in values}
     if args.models is not None:
         values["models"] = parse_models(args.models)
     for key in ("mesh", "n_modes", "alpha_points", "frequency_scale"):
         if getattr(args, key) is not None:
             values[key] = getattr(args, key)
+            origin[key] = "--" + key.replace("_", "-")
     if args.attachment is not None:
         values["attachment"] = _attachment(args.attachment, "--attachment")
+    if "frequency_scale" in values and _is_number(values["frequency_scale"]):
+        values["frequency_scale"] = float(values["frequency_scale"])
     cfg = RunConfig(out=Path(args.out), quiet=bool(args.quiet), **values)
-    _require(cfg.mesh in MESH_LEVELS, "--mesh", cfg.mesh, f"one of {list(MESH_LEVELS)}")
+
+    def name(key):
+        return origin.get(key, "--" + key.replace("_", "-"))
+
+    _require(cfg.mesh in MESH_LEVELS, name("mesh"), cfg.mesh, f"one of {list(MESH_LEVELS)}")
     lo, hi = N_MODES_RANGE
-    _require(_is_int(cfg.n_modes) and lo <= cfg.n_modes <= hi, "--n-modes", cfg.n_modes,
+    _require(_is_int(cfg.n_modes) and lo <= cfg.n_modes <= hi, name("n_modes"), cfg.n_modes,
              f"an integer {lo} <= N <= {hi} (five modes are compared with Figures 14 and 17)")
-    _require(_is_int(cfg.alpha_points) and cfg.alpha_points >= 2, "--alpha-points", cfg.alpha_points,
+    _require(_is_int(cfg.alpha_points) and cfg.alpha_points >= 2, name("alpha_points"), cfg.alpha_points,
              "an integer >= 2")
     _require(_is_number(cfg.frequency_scale) and 0.0 < cfg.frequency_scale < float("inf"),
-             "--frequency-scale", cfg.frequency_scale, "a finite number > 0")
+             name("frequency_scale"), cfg.frequency_scale, "a finite number > 0")
     return cfg

@@ -61,9 +61,13 @@ def mesh_counts(family: str, level: str) -> dict:
 
 
 def build_mesh(body: HollowCylinder, family: str, level: str = "default", **counts) -> Mesh:
-    """Mesh ``body`` for ``family`` at a named ``level``, or with explicit division ``counts``."""
+    """Mesh ``body`` for ``family`` at a named ``level``; explicit division ``counts`` override
+    the level's counts one by one."""
     mesh_mod, _ = _modules(family)
-    return mesh_mod.make_mesh(body, **(counts or mesh_counts(family, level)))
+    base = mesh_counts(family, level)
+    unknown = sorted(set(counts) - set(base))
+    require(not unknown, f"{family} mesh count", unknown[0] if unknown else None, f"one of {sorted(base)}")
+    return mesh_mod.make_mesh(body, **{**base, **counts})
 
 
 def assemble_model(body: HollowCylinder, mesh: Mesh, family: str, level: str | None = None) -> FEModel:

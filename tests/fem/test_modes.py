@@ -92,3 +92,12 @@ def test_receiver_ratio(beam_small):
 
 def test_base_region_default_is_base():
     assert BaseRegion().describe()["kind"] == "base"
+
+
+def test_explicit_counts_override_the_level_and_unknown_keys_refused():
+    from fem.model import build_mesh
+
+    mesh = build_mesh(transmitter(), "solid", "coarse", n_theta=8)
+    assert mesh.counts["n_theta"] == 8 and mesh.counts["n_z"] == 6
+    with pytest.raises(FEInputError, match="mesh count"):
+        build_mesh(transmitter(), "beam", "coarse", n_theta=8)

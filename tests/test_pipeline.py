@@ -1,0 +1,360 @@
+"""The main job end to end (pipeline.py): output files, physical numbers in them, exit codes,
+determinism and the frequency scale S.
+
+One full coarse run (all three models, 181 angles) is shared by the module; the determinism and
+S tests use three small runs (beam + shell, 11 angles); the exit-1 test one beam-only run.
+Frequencies in Hz unless a column says rad/s.
+"""
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import meshio
+import numpy as np
+import pandas as pd
+import pytest
+
+import fem.checks
+import pipeline
+from fem.body import preset
+from fem.calculix_check import ccx_available
+from modal_data import read_collection, read_modal_set
+
+REPO = Path(pipeline.__file__).resolve().parent
+MODELS = ("beam", "shell", "solid")
+BODIES = ("transmitter", "receiver")
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+OPTIONS = ("--out", "--config", "--models", "--mesh", "--n-modes", "--attachment", "--alpha-points",
+           "--frequency-scale", "--quiet")
+SMALL = ["--models", "beam,shell", "--mesh", "coarse", "--alpha-points", "11", "--quiet"]
+# Figure 17 with coupling, the seven real roots (rad/s, α = 0) the thesis prints.
+FIGURE17_REAL_RAD_S = (6.947, 8.349, 11.374, 13.737, 17.299, 17.426, 26.411)
+DENSITY_RATIO = 233.23 / 100.01  # transmitter / receiver (Figure 11)
+
+
+def _run(out: Path, *args) -> int:
+    return pipeline.main(["--out", str(out), *args])
+
+
+@pytest.fixture(scope="module")
+def coarse(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("coarse")
+    assert _run(out, "--mesh", "coarse", "--quiet") == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def small_runs(tmp_path_factory) -> dict:
+    """Two identical beam+shell runs and one with S = 0.1: {"a", "b", "s01"} → output dir."""
+    runs = {}
+    for key, extra in (("a", []), ("b", []), ("s01", ["--frequency-scale", "0.1"])):
+        runs[key] = tmp_path_factory.mktemp(f"small_{key}")
+        assert _run(runs[key], *SMALL, *extra) == 0
+    return runs
+
+
+def _csv(out: Path, name: str) -> pd.DataFrame:
+    return pd.read_csv(out / "report" / f"{name}.csv")
+
+
+def _freefree_hz(out: Path, model: str) -> np.ndarray:
+    df = _csv(out, f"freefree_{model}")
+    cols = [c for c in df.columns if c.startswith("f") and c.endswith("_hz")]
+    return df[cols].to_numpy(dtype=float)  # fails if an imaginary root ("…j") is present
+
+
+# ---------------------------------------------------------------------------------- files
+
+
+def test_every_modal_file_is_written(coarse):
+    modal = coarse / "modal"
+    for body in BODIES:
+        for model in MODELS:
+            for ext in ("json", "npz", "vtu", "csv"):
+                assert (modal / f"{body}.{model}.{ext}").is_file(), f"{body}.{model}.{ext}"
+    thesis = read_collection(modal / "thesis.json")  # checksums of both members verified
+    assert {s.body for s in thesis.values()} == set(BODIES)
+    assert all(s.source == "thesis" and s.n_modes == 5 for s in thesis.values())
+
+
+def test_every_report_file_is_written(coarse):
+    rep = coarse / "report"
+    csvs = ["modes_vs_nastran", "attachment_study", "coupling_vs_thesis", "figure17", "checks",
+            *(f"freefree_{m}" for m in MODELS)]
+    for name in csvs:
+        assert (rep / f"{name}.csv").stat().st_size > 0, name
+    assert (rep / "calculix_crosscheck.csv").is_file() == ccx_available()
+    pngs = ["mode_shapes_transmitter", "coupling_bars", *(f"freefree_{m}" for m in MODELS)]
+    for name in pngs:
+        assert (rep / f"{name}.png").read_bytes()[:8] == PNG_MAGIC, name
+    text = (rep / "report.md").read_text()
+    for name in pngs:
+        assert f"({name}.png)" in text, f"report.md does not embed {name}.png"
+
+
+# ---------------------------------------------------------------------- modal sets, physics
+
+
+def _torsion_closed_form_hz(body) -> float:
+    """First torsion mode of a clamped–free shaft: f = (1/4L)·√(G/ρ)."""
+    return math.sqrt(body.shear_modulus / body.density) / (4.0 * body.length)
+
+
+def test_torsion_closed_form_value():
+    assert _torsion_closed_form_hz(preset("transmitter")) == pytest.approx(25.3806, rel=2e-6)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_transmitter_modes_physical(coarse, model):
+    s = read_modal_set(coarse / "modal" / f"transmitter.{model}.json")
+    assert s.name == f"transmitter.{model}" and s.model == model and s.n_modes == 10
+    f = s.frequencies_hz
+    assert np.all(np.diff(f) >= 0)
+    # Axisymmetric tube on an axisymmetric clamp: a degenerate first bending pair.
+    assert {s.mode_types[0], s.mode_types[1]} == {"bending_t1", "bending_t2"}
+    assert f[1] == pytest.approx(f[0], rel=1e-9)
+    assert 12.1 < f[0] < 12.4
+    assert s.mode_types[2] == "torsion"
+    # The 10-element beam's torsion is 0.10 % stiff (consistent mass, O(h²)); shell/solid < 0.1 %.
+    rtol = 1.5e-3 if model == "beam" else 1e-3
+    assert f[2] == pytest.approx(_torsion_closed_form_hz(preset("transmitter")), rel=rtol)
+    assert all(c["passed"] for c in s.checks.values())
+    # M_AR about A holds the body's mass (Figure 11 geometry, ρ = 233.23 kg/m³).
+    assert s.M_AR[0, 0] == pytest.approx(preset("transmitter").mass, rel=1e-3)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_receiver_over_transmitter_is_sqrt_density_ratio(coarse, model):
+    """Same geometry and E, M ∝ ρ: every frequency scales by √(ρ_t/ρ_r) = 1.52711."""
+    ft = read_modal_set(coarse / "modal" / f"transmitter.{model}.json").frequencies_hz
+    fr = read_modal_set(coarse / "modal" / f"receiver.{model}.json").frequencies_hz
+    np.testing.assert_allclose(fr / ft, math.sqrt(DENSITY_RATIO), rtol=1e-6)
+
+
+def test_modal_exports_agree_with_json(coarse):
+    s = read_modal_set(coarse / "modal" / "transmitter.solid.json")
+    table = pd.read_csv(coarse / "modal" / "transmitter.solid.csv")
+    np.testing.assert_allclose(table["frequency_hz"], s.frequencies_hz, rtol=1e-12)
+    assert tuple(table["type"]) == s.mode_types
+    vtu = meshio.read(coarse / "modal" / "transmitter.solid.vtu")
+    np.testing.assert_allclose(vtu.points, s.shapes.points)
+    assert len([k for k in vtu.point_data if k.startswith("mode")]) >= s.n_modes
+
+
+# ------------------------------------------------------------------------------ report CSVs
+
+
+def test_modes_vs_nastran(coarse):
+    df = _csv(coarse, "modes_vs_nastran")
+    assert {"body", "model", "mode", "ours_hz", "type", "figure12_nastran_hz", "diff_vs_figure12_pct",
+            "ours_x0.1_hz", "figure13_hz", "diff_x0.1_vs_figure13_pct"} <= set(df.columns)
+    assert len(df) == len(BODIES) * len(MODELS) * 10
+    s = read_modal_set(coarse / "modal" / "receiver.shell.json")
+    rows = df[(df["body"] == "receiver") & (df["model"] == "shell")].sort_values("mode")
+    np.testing.assert_allclose(rows["ours_hz"], s.frequencies_hz[:len(rows)], rtol=1e-9)
+    np.testing.assert_allclose(df["diff_vs_figure12_pct"], 100 * (df["ours_hz"] / df["figure12_nastran_hz"] - 1),
+                               rtol=1e-8, atol=1e-9)
+    np.testing.assert_allclose(df["ours_x0.1_hz"], 0.1 * df["ours_hz"], rtol=1e-9)
+
+
+def test_attachment_study(coarse):
+    df = _csv(coarse, "attachment_study")
+    assert {"attachment", "z_length_m", "angular_width_deg", "f1_hz", "f2_hz", "f3_hz", "rms_rel_diff",
+            "closest"} <= set(df.columns)
+    assert df["closest"].sum() == 1
+    assert df.loc[df["closest"], "rms_rel_diff"].iloc[0] == df["rms_rel_diff"].min()
+    base, side = df[df["attachment"] == "base"], df[df["attachment"] == "side"]
+    assert len(base) == 1 and len(side) >= 4
+    assert base["f1_hz"].iloc[0] == pytest.approx(base["f2_hz"].iloc[0], rel=1e-9)  # pair stays degenerate
+    assert np.all(side["f2_hz"] >= side["f1_hz"])
+    best = df[df["closest"]].iloc[0]
+    assert best["attachment"] == "side" and best["f2_hz"] > 1.1 * best["f1_hz"]  # the patch splits the pair
+    # The study's base row is the coarse hex20 transmitter: the same solve as the modal set.
+    solid = read_modal_set(coarse / "modal" / "transmitter.solid.json")
+    assert base["f1_hz"].iloc[0] == pytest.approx(solid.frequencies_hz[0], rel=1e-8)
+
+
+def test_figure17_roots(coarse):
+    df = _csv(coarse, "figure17")
+    assert len(df) == 10
+    imag = df[df["imaginary"]]
+    real = df[~df["imaginary"]]
+    assert len(imag) == 3 and all(str(v).endswith("i") for v in imag["ours_with_coupling_rad_s"])
+    np.testing.assert_allclose(real["ours_with_coupling_rad_s"].astype(float), FIGURE17_REAL_RAD_S, atol=2e-3)
+    # Without coupling the ten single-body ω come back exactly.
+    np.testing.assert_allclose(df["ours_without_coupling_rad_s"], df["thesis_without_coupling_rad_s"], atol=1e-9)
+
+
+def test_checks_all_pass(coarse):
+    df = _csv(coarse, "checks")
+    assert list(df.columns) == ["scope", "check", "value", "limit", "status"]
+    n_calculix = 2 if ccx_available() else 0  # frequencies and participation factors vs ccx
+    assert len(df) == len(BODIES) * len(MODELS) * 4 + len(MODELS) * 2 + n_calculix
+    assert (df["scope"] == "calculix.transmitter.solid").sum() == n_calculix
+    assert set(df["status"]) == {"PASS"}
+    assert np.all(df["value"] < df["limit"])
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_freefree_table(coarse, model):
+    df = _csv(coarse, f"freefree_{model}")
+    assert len(df) == 181
+    np.testing.assert_allclose(df["alpha_deg"], np.linspace(0.0, 180.0, 181), atol=1e-9)
+    f = _freefree_hz(coarse, model)
+    assert f.shape[1] == 2 * 10  # both bodies' elastic modes
+    assert np.all(np.isfinite(f)) and np.all(f > 0)
+    assert np.all(np.diff(f, axis=1) >= -1e-9)
+    assert df["rigid_ok"].all() and df["m_positive_definite"].all() and (df["n_unstable"] == 0).all()
+
+
+def test_coupling_vs_thesis(coarse):
+    df = _csv(coarse, "coupling_vs_thesis")
+    assert {"model", "body", "mode", "fe_rx", "fe_ry", "fe_rz", "figure14_rx", "row_norm_ratio_fe_over_thesis",
+            "fe_bound_ratio", "thesis_bound_ratio"} <= set(df.columns)
+    assert set(df["model"]) == set(MODELS)
+    assert set(df["body"]) == {*BODIES, "spacecraft"}
+    assert np.all(df["thesis_bound_ratio"] > 1e3)  # Figure 14 violates Σ M_AEOᵀ M_AEO ≤ M_ARO
+    assert np.all((df["fe_bound_ratio"] > 0) & (df["fe_bound_ratio"] <= 1.0))  # every FE set satisfies it
+    modes = df[df["body"] != "spacecraft"]
+    assert set(modes["mode"]) == {1, 2, 3, 4, 5}
+
+
+def test_report_states_disagreements_with_numbers(coarse):
+    text = (coarse / "report" / "report.md").read_text()
+    assert "We disagree with Figure 12" in text and "We disagree with Figure 14" in text
+    for model in MODELS:  # each model's computed first bending frequency, as printed in section 1
+        f1 = read_modal_set(coarse / "modal" / f"transmitter.{model}.json").frequencies_hz[0]
+        assert f"{f1:.2f} Hz" in text, model
+    assert f"{_torsion_closed_form_hz(preset('transmitter')):.2f} Hz" in text
+    sc = _csv(coarse, "coupling_vs_thesis").query("body == 'spacecraft'").iloc[0]
+    assert f"spacecraft ratio {sc['fe_bound_ratio']:.3f}" in text
+    assert f"{sc['thesis_bound_ratio']:.3g}" in text
+    assert "three imaginary roots" in text
+    assert f"{len(_csv(coarse, 'checks'))} checks, 0 failed" in text
+    assert "frequency scale S = 1." in text and "**Frequency scale.**" not in text
+
+
+# ------------------------------------------------------------------------------ exit codes
+
+
+def _one_line_error(capsys, *names):
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("pipeline.py: error: "), err
+    for name in names:
+        assert name in lines[0], f"{name!r} not in {lines[0]!r}"
+    return lines[0]
+
+
+@pytest.mark.parametrize("args, names", [
+    (["--mesh", "bogus"], ["--mesh", "bogus"]),
+    (["--models", "beam,foo"], ["--models", "foo"]),
+    (["--n-modes", "3"], ["--n-modes", "3"]),
+    (["--n-modes", "99"], ["--n-modes", "99"]),
+    (["--alpha-points", "1"], ["--alpha-points"]),
+    (["--frequency-scale", "-1"], ["--frequency-scale", "-1"]),
+    (["--frequency-scale", "nan"], ["--frequency-scale"]),
+    (["--attachment", "top"], ["--attachment", "top"]),
+])
+def test_bad_option_exits_2(tmp_path, capsys, args, names):
+    assert _run(tmp_path, "--quiet", *args) == 2
+    _one_line_error(capsys, *names)
+
+
+@pytest.mark.parametrize("text, args, names", [
+    ("colour = 1\n", [], ["cfg.toml", "colour"]),
+    ("models = [\n", [], ["cfg.toml", "not valid TOML"]),
+    # A full count table so the mesh module itself rejects n_theta (FEInputError from fem).
+    ("[meshes.solid]\nn_theta = -4\nn_r = 1\nn_z = 6\n", ["--models", "solid", "--mesh", "coarse"],
+     ["n_theta", "-4"]),
+    ('[attachment]\nkind = "side"\nz_length = -1\n', ["--models", "beam", "--mesh", "coarse"],
+     ["z_length", "-1"]),
+    ("[bodies.transmitter]\ndensity = -1.0\n", ["--models", "beam", "--mesh", "coarse"], ["density"]),
+])
+def test_bad_config_exits_2(tmp_path, capsys, text, args, names):
+    cfg = tmp_path / "cfg.toml"
+    cfg.write_text(text)
+    assert _run(tmp_path / "out", "--quiet", "--config", str(cfg), *args) == 2
+    _one_line_error(capsys, *names)
+
+
+def test_missing_config_exits_2(tmp_path, capsys):
+    assert _run(tmp_path, "--quiet", "--config", str(tmp_path / "absent.toml")) == 2
+    _one_line_error(capsys, "--config", "absent.toml")
+
+
+def test_partial_mesh_counts_bad_n_theta_exits_2(tmp_path, capsys):
+    cfg = tmp_path / "cfg.toml"
+    cfg.write_text("[meshes.solid]\nn_theta = -4\n")
+    assert _run(tmp_path / "out", "--quiet", "--config", str(cfg), "--models", "solid", "--mesh", "coarse") == 2
+    _one_line_error(capsys, "n_theta", "-4")
+
+
+def test_subprocess_bad_mesh_exit_code():
+    r = subprocess.run([sys.executable, "pipeline.py", "--mesh", "bogus", "--out", "/nonexistent/never"],
+                       cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2
+    assert r.stdout == "" and "Traceback" not in r.stderr
+    assert r.stderr.strip().splitlines() == [
+        "pipeline.py: error: --mesh = 'bogus' is not allowed; allowed: one of ['coarse', 'default', 'fine']"]
+
+
+def test_help_lists_every_option():
+    r = subprocess.run([sys.executable, "pipeline.py", "--help"], cwd=REPO, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0 and r.stderr == ""
+    for opt in OPTIONS:
+        assert opt in r.stdout, opt
+        assert opt in pipeline.__doc__, opt  # the module docstring's usage line too
+
+
+def test_failed_self_check_exits_1_and_still_reports(tmp_path, monkeypatch, capsys):
+    # The beam's M_AR is exact to ~2e-14; a zero tolerance must fail that check for both bodies.
+    monkeypatch.setitem(fem.checks.RIGID_MASS_RTOL, "beam", 0.0)
+    assert _run(tmp_path, "--models", "beam", "--mesh", "coarse", "--alpha-points", "3", "--quiet") == 1
+    err = capsys.readouterr().err
+    assert "self-check failed" in err and "transmitter.beam:M_AR_vs_geometry_rel" in err
+    checks = pd.read_csv(tmp_path / "report" / "checks.csv")
+    failed = checks[checks["status"] == "FAIL"]
+    assert sorted(failed["scope"] + ":" + failed["check"]) == [
+        "receiver.beam:M_AR_vs_geometry_rel", "transmitter.beam:M_AR_vs_geometry_rel"]
+    assert (checks["status"] == "PASS").sum() == len(checks) - 2
+    text = (tmp_path / "report" / "report.md").read_text()
+    assert f"{len(checks)} checks, 2 failed" in text and "FAIL" in text
+    # The failing check is recorded in the modal set as well.
+    s = read_modal_set(tmp_path / "modal" / "transmitter.beam.json")
+    assert s.checks["M_AR_vs_geometry_rel"]["passed"] is False
+
+
+# ------------------------------------------------------------------- determinism, scale S
+
+
+def _files(out: Path, sub: str, exts) -> dict:
+    return {p.name: p.read_bytes() for p in sorted((out / sub).iterdir()) if p.suffix.lstrip(".") in exts}
+
+
+def test_two_runs_are_byte_identical(small_runs):
+    a, b = small_runs["a"], small_runs["b"]
+    modal_a = _files(a, "modal", {"json", "npz", "csv", "vtu"})
+    assert len(modal_a) == 2 * 2 * 4 + 3  # 2 bodies × 2 models × 4 files + thesis collection and members
+    assert modal_a == _files(b, "modal", {"json", "npz", "csv", "vtu"})
+    report_a = _files(a, "report", {"csv"})
+    assert "freefree_beam.csv" in report_a and "checks.csv" in report_a
+    for name, data in report_a.items():
+        assert data == (b / "report" / name).read_bytes(), name
+
+
+def test_frequency_scale_leaves_modal_files_and_scales_freefree(small_runs):
+    a, s = small_runs["a"], small_runs["s01"]
+    assert _files(s, "modal", {"json", "npz", "csv"}) == _files(a, "modal", {"json", "npz", "csv"})
+    for name in ("modes_vs_nastran", "coupling_vs_thesis"):  # unscaled FE values
+        assert (s / "report" / f"{name}.csv").read_bytes() == (a / "report" / f"{name}.csv").read_bytes()
+    for model in ("beam", "shell"):
+        # Eq 25: K_EE = diag(ω²) and M unchanged, so every root scales by S exactly
+        # (to the 9 significant digits of the CSV).
+        np.testing.assert_allclose(_freefree_hz(s, model), 0.1 * _freefree_hz(a, model), rtol=2e-8)
+    text = (s / "report" / "report.md").read_text()
+    assert "**Frequency scale.**" in text and "S = 0.1" in text
