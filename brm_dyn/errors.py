@@ -18,6 +18,14 @@ class FreeFreeInputError(BrmDynError):
     """The Eq 24 matrices or the angle grid have the wrong shape or structure."""
 
 
+class ControlInputError(BrmDynError):
+    """A gain, time constant or filter parameter is outside its allowed range."""
+
+
+class SimulationInputError(BrmDynError):
+    """A plant, command, initial state or solver setting is outside its allowed range."""
+
+
 def check(ok: bool, error: type, name: str, value, allowed: str) -> None:
     """Raise ``error`` naming ``name``, ``value`` and the ``allowed`` range unless ``ok``."""
     if not ok:
