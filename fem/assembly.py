@@ -2,7 +2,15 @@
 
 Global DOF numbering: node-major, ``dof = node * dofs_per_node + local``; with 6 DOF per node
 the local order is (tx, ty, tz, rx, ry, rz), with 3 it is (tx, ty, tz).
+
+Assembly works on node blocks (dofs_per_node × dofs_per_node): the block sparsity pattern and
+the map from element blocks to it are computed once per connectivity (:class:`Pattern`, one
+sort of the node pairs: 9–36× fewer keys than scalar entries) and reused for every matrix on
+the same mesh (K and M); the sums are ``bincount`` passes in element order (deterministic).
 """
+
+import hashlib
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -13,12 +21,87 @@ def element_dofs(cells: np.ndarray, dofs_per_node: int) -> np.ndarray:
     return (cells[:, :, None] * dofs_per_node + np.arange(dofs_per_node)).reshape(cells.shape[0], -1)
 
 
-def assemble(matrices: np.ndarray, dofs: np.ndarray, n_dof: int) -> sp.csr_matrix:
-    """Sum the element matrices (n_elements × nd × nd) into one CSR matrix: one COO → CSR.
+def _block_size(dofs: np.ndarray) -> int:
+    """Largest b ≤ 6 such that the element DOF lists are whole aligned runs of b DOF
+    (b·node + 0..b−1): the node-major layout of :func:`element_dofs` with b DOF per node."""
+    for b in (6, 3, 2):
+        if dofs.shape[1] % b == 0:
+            runs = dofs.reshape(dofs.shape[0], -1, b)
+            if np.all(runs[..., 0] % b == 0) and np.array_equal(runs, runs[..., :1] + np.arange(b)):
+                return b
+    return 1
 
-    The result is symmetrized as (A + Aᵀ)/2 to remove round-off asymmetry of the batched products."""
-    rows = np.broadcast_to(dofs[:, :, None], matrices.shape).ravel()
-    cols = np.broadcast_to(dofs[:, None, :], matrices.shape).ravel()
-    a = sp.coo_matrix((matrices.ravel(), (rows, cols)), shape=(n_dof, n_dof)).tocsr()
-    a.sum_duplicates()
-    return ((a + a.T) * 0.5).tocsr()
+
+@dataclass(frozen=True)
+class Pattern:
+    """The block sparsity pattern of one connectivity and the map from element blocks to it.
+
+    ``inverse``: global block of each element node-pair block (element-major order);
+    ``indptr``/``indices``: block CSR pattern (sorted); ``transpose``: position of block (J, I)
+    for each block (I, J)."""
+
+    n_dof: int
+    block: int
+    inverse: np.ndarray
+    indptr: np.ndarray
+    indices: np.ndarray
+    transpose: np.ndarray
+
+    @classmethod
+    def of(cls, dofs: np.ndarray, n_dof: int) -> "Pattern":
+        b = _block_size(dofs)
+        n_blocks = -(-n_dof // b)
+        nodes = dofs[:, ::b].astype(np.int64) // b
+        keys = (nodes[:, :, None] * n_blocks + nodes[:, None, :]).ravel()
+        order = np.argsort(keys)
+        sorted_keys = keys[order]
+        first = np.r_[True, sorted_keys[1:] != sorted_keys[:-1]]
+        unique = sorted_keys[first]
+        inverse = np.empty_like(order)
+        inverse[order] = np.cumsum(first) - 1
+        rows, cols = np.divmod(unique, n_blocks)
+        indptr = np.r_[0, np.cumsum(np.bincount(rows, minlength=n_blocks))]
+        # element matrices couple node pairs both ways, so the pattern is symmetric
+        transpose = np.searchsorted(unique, cols * n_blocks + rows)
+        return cls(n_dof, b, inverse, indptr, cols, transpose)
+
+    def assemble(self, matrices: np.ndarray) -> sp.csr_matrix:
+        """Sum element matrices (n_elements × nd × nd, DOF order of the pattern's ``dofs``)
+        into CSR, symmetrized as (A + Aᵀ)/2 block by block (exactly symmetric result) to remove
+        the round-off asymmetry of the batched products; exact zeros are not stored."""
+        b = self.block
+        ne, nd, _ = matrices.shape
+        nn = nd // b
+        parts = matrices.reshape(ne, nn, b, nn, b)
+        n_blocks = self.indices.size
+        # one component (i, j) of every node block at a time: bincount sums in element order
+        summed = [[np.bincount(self.inverse, weights=parts[:, :, i, :, j].ravel(), minlength=n_blocks)
+                   for j in range(b)] for i in range(b)]
+        data = np.empty((n_blocks, b, b))
+        for i in range(b):
+            for j in range(b):
+                data[:, i, j] = 0.5 * (summed[i][j] + summed[j][i][self.transpose])
+        n_pad = (len(self.indptr) - 1) * b
+        a = sp.bsr_matrix((data, self.indices, self.indptr), shape=(n_pad, n_pad)).tocsr()
+        a.eliminate_zeros()
+        return a[: self.n_dof, : self.n_dof] if n_pad != self.n_dof else a
+
+
+_cache: dict = {}  # one entry: the K and M of a mesh share their pattern
+
+
+def pattern(dofs: np.ndarray, n_dof: int) -> Pattern:
+    """The :class:`Pattern` of ``dofs``, reused while the same connectivity is assembled
+    (keyed by a digest of its contents, so a new mesh never sees a stale pattern)."""
+    dofs = np.ascontiguousarray(dofs)
+    key = (n_dof, dofs.shape, dofs.dtype.str, hashlib.blake2b(dofs.data, digest_size=16).digest())
+    if key not in _cache:
+        _cache.clear()
+        _cache[key] = Pattern.of(dofs, n_dof)
+    return _cache[key]
+
+
+def assemble(matrices: np.ndarray, dofs: np.ndarray, n_dof: int) -> sp.csr_matrix:
+    """Sum the element matrices (n_elements × nd × nd) into one symmetric CSR matrix
+    (n_dof × n_dof) at the global DOF ``dofs`` (n_elements × nd)."""
+    return pattern(dofs, n_dof).assemble(matrices)

@@ -113,9 +113,9 @@ def partition(model: FEModel, region, point=(0.0, 0.0, 0.0)) -> Partition:
     g = rigid_body_field(model.mesh.points[nodes], dpn, point)
 
     def blocks(a):
-        a_ir = a[interior][:, region_dofs]
+        a_i = a.tocsr()[interior]  # the interior rows once, for both column selections
         a_rr = a[region_dofs][:, region_dofs]
-        return a[interior][:, interior].tocsr(), np.asarray(a_ir @ g), g.T @ (a_rr @ g)
+        return a_i[:, interior].tocsr(), np.asarray(a_i[:, region_dofs] @ g), g.T @ (a_rr @ g)
 
     k_ii, k_ia, k_aa = blocks(model.K)
     m_ii, m_ia, m_aa = blocks(model.M)

@@ -4,16 +4,20 @@ K_II φ = λ M_II φ, lowest ``n`` modes by shift-invert Lanczos (ARPACK ``eigsh
 positive definite once A is clamped). The factorization of K_II decides the cost
 (shared/PERF-NOTES.md, re-measured in bench/solver_speed.py):
 
-- CHOLMOD (scikit-sparse), when importable: supernodal Cholesky with a fill-reducing ordering,
-  the fastest path measured here;
+- CHOLMOD (scikit-sparse), when importable: supernodal Cholesky P K Pᵀ = L Lᵀ with CHOLMOD's
+  default fill-reducing ordering (best of AMD and METIS; METIS alone and NESDIS were slower
+  here). Lanczos then runs in ARPACK's standard mode on the symmetric C = L⁻¹ P M Pᵀ L⁻ᵀ
+  (eigenvalues 1/λ, φ = Pᵀ L⁻ᵀ z): one M product per step instead of the three of the
+  generalized shift-invert mode;
 - otherwise SuperLU with the symmetric ``MMD_AT_PLUS_A`` ordering, no partial pivoting
   (``diag_pivot_thresh=0``, valid for SPD matrices) in symmetric mode: ~5× faster and ~half the
-  memory of scipy's default COLAMD ordering on the hex20 tube.
+  memory of scipy's default COLAMD ordering on the hex20 tube; Lanczos in shift-invert mode.
 
 The same factor is reused for Φ_R = −K_II⁻¹ K_IA (Eq 12). BLAS threads are capped at one in
 the Lanczos phase: two thread pools on two cores halve its speed.
 """
 
+import os
 from dataclasses import dataclass
 from typing import Callable
 
@@ -23,18 +27,61 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
-try:  # optional fast path
-    from sksparse.cholmod import cholesky as _cholmod
-except ImportError:  # pragma: no cover - depends on the machine
-    _cholmod = None
+# ARPACK tolerance on the Ritz residual relative to the Ritz value: machine precision. A looser
+# 1e-10 halves the solves on the hex20 tube but let ARPACK skip the partner of a degenerate pair
+# (single-vector Lanczos sees the second copy of a symmetric pair only through round-off).
+LANCZOS_TOL = 0.0
+
+
+def _openblas_coretype() -> str | None:
+    """An OpenBLAS kernel family for this x86-64 CPU, from its instruction-set flags.
+
+    Debian's OpenBLAS 0.3.21 (the BLAS under Debian's CHOLMOD) does not recognize some recent
+    Xeons and falls back to its "Prescott" (SSE3) kernels, which made the factorization 2–3×
+    slower here; numpy's own OpenBLAS is unaffected. None where the flags are unknown."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            flags = next((line.split(":", 1)[1].split() for line in f if line.startswith("flags")), [])
+    except OSError:
+        return None
+    if {"avx512f", "avx512bw", "avx512vl", "avx512dq", "avx512cd"} <= set(flags):
+        return "SkylakeX"
+    if {"avx2", "fma"} <= set(flags):
+        return "Haswell"
+    return None
+
+
+def _import_cholmod():
+    """scikit-sparse's ``cholesky`` or None. OpenBLAS reads OPENBLAS_CORETYPE only while it
+    loads, so the variable is set (unless the user set it) just around the import."""
+    coretype = None if "OPENBLAS_CORETYPE" in os.environ else _openblas_coretype()
+    if coretype:
+        os.environ["OPENBLAS_CORETYPE"] = coretype
+    try:
+        from sksparse.cholmod import cholesky
+    except ImportError:  # pragma: no cover - depends on the machine
+        cholesky = None
+    finally:
+        if coretype:
+            del os.environ["OPENBLAS_CORETYPE"]
+    return cholesky
+
+
+_cholmod = _import_cholmod()
 
 
 @dataclass(frozen=True)
 class Factor:
-    """A factorization of an SPD matrix: ``solve(b)`` for b of shape (n,) or (n, k)."""
+    """A factorization of an SPD matrix A: ``solve(b)`` for b of shape (n,) or (n, k).
+
+    A Cholesky factor also carries ``perm`` and the triangular solves ``solve_l`` (L⁻¹ b),
+    ``solve_lt`` (L⁻ᵀ b) of A[perm][:, perm] = L Lᵀ; they are None for an LU factor."""
 
     method: str
     solve: Callable[[np.ndarray], np.ndarray]
+    perm: np.ndarray | None = None
+    solve_l: Callable[[np.ndarray], np.ndarray] | None = None
+    solve_lt: Callable[[np.ndarray], np.ndarray] | None = None
 
 
 def factorize(a: sp.spmatrix, method: str = "auto") -> Factor:
@@ -44,8 +91,9 @@ def factorize(a: sp.spmatrix, method: str = "auto") -> Factor:
     if method == "auto":
         method = "cholmod" if _cholmod is not None else "superlu-mmd"
     if method == "cholmod":
-        f = _cholmod(a)
-        return Factor(method, f)
+        f = _cholmod(a, mode="supernodal")
+        return Factor(method, f, f.P(), lambda b: f.solve_L(b, use_LDLt_decomposition=False),
+                      lambda b: f.solve_Lt(b, use_LDLt_decomposition=False))
     if method == "superlu-mmd":
         lu = spla.splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
     elif method == "superlu-colamd":
@@ -53,6 +101,29 @@ def factorize(a: sp.spmatrix, method: str = "auto") -> Factor:
     else:
         raise ValueError(f"factorization method = {method!r}; allowed: auto, cholmod, superlu-mmd, superlu-colamd")
     return Factor(method, lu.solve)
+
+
+def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor):
+    """(λ, φ) unsorted from ARPACK with a seeded start vector: ARPACK's own is random per
+    process, and byte-identical modal files across runs need identical round-off."""
+    n = k.shape[0]
+    v0 = np.random.default_rng(0).standard_normal(n)
+    if factor.solve_l is None:
+        op = spla.LinearOperator((n, n), matvec=factor.solve, dtype=float)
+        return spla.eigsh(k, k=n_modes, M=m, sigma=0.0, which="LM", OPinv=op, v0=v0, tol=LANCZOS_TOL)
+    p = factor.perm
+
+    def unpermute(y):  # Pᵀ y
+        x = np.empty_like(y)
+        x[p] = y
+        return x
+
+    def c_matvec(z):  # C z = L⁻¹ P M Pᵀ L⁻ᵀ z
+        return factor.solve_l((m @ unpermute(factor.solve_lt(z)))[p])
+
+    c = spla.LinearOperator((n, n), matvec=c_matvec, dtype=float)
+    mu, z = spla.eigsh(c, k=n_modes, which="LA", v0=v0, tol=LANCZOS_TOL)
+    return 1.0 / mu, unpermute(factor.solve_lt(z))
 
 
 def lowest_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor | None = None, dense: bool = False):
@@ -63,15 +134,10 @@ def lowest_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor | 
         lam, phi = sla.eigh(k.toarray(), m.toarray(), subset_by_index=[0, n_modes - 1])
         return lam, phi
     factor = factor or factorize(k)
-    n = k.shape[0]
-    op = spla.LinearOperator((n, n), matvec=factor.solve, dtype=float)
     with threadpool_limits(limits=1, user_api="blas"):
-        # a seeded start vector: ARPACK's own is random per process, and byte-identical
-        # modal files across runs need identical round-off
-        v0 = np.random.default_rng(0).standard_normal(n)
-        lam, phi = spla.eigsh(k, k=n_modes, M=m, sigma=0.0, which="LM", OPinv=op, v0=v0)
+        lam, phi = _lanczos(k, m, n_modes, factor)
     order = np.argsort(lam)
     lam, phi = lam[order], phi[:, order]
-    # ARPACK's vectors are M-orthonormal to its tolerance; renormalize exactly (Eq 12: Φᵀ M Φ = I).
+    # ARPACK's vectors are orthonormal to its tolerance; renormalize exactly (Eq 12: Φᵀ M Φ = I).
     phi = phi / np.sqrt(np.einsum("ik,ik->k", phi, m @ phi))
     return lam, phi
