@@ -10,7 +10,6 @@ Usage: python bench/solver_speed.py [--quick]
 
 import json
 import os
-import resource
 import shutil
 import subprocess
 import sys
@@ -58,12 +57,15 @@ def run_calculix(counts):
     with tempfile.TemporaryDirectory() as d:
         write_calculix_deck(os.path.join(d, "tube.inp"), mesh.points, mesh.cells, body.as_dict(),
                             BaseRegion().select(mesh), 10)
-        before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
         t0 = time.perf_counter()
-        subprocess.run(["ccx", "tube"], cwd=d, capture_output=True, check=True,
-                       env={**os.environ, "OMP_NUM_THREADS": "2"})
+        proc = subprocess.Popen(["ccx", "tube"], cwd=d, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                env={**os.environ, "OMP_NUM_THREADS": "2"})
+        # wait4 gives this child's own peak (RUSAGE_CHILDREN would be the max over all children)
+        _, status, usage = os.wait4(proc.pid, 0)
         wall = time.perf_counter() - t0
-        peak = max(before, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) / 2**20
+        if status != 0:
+            raise RuntimeError(f"ccx failed with status {status}")
+        peak = usage.ru_maxrss / 2**20
     return wall, peak
 
 

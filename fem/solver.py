@@ -27,6 +27,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
+from fem.errors import FEInputError
+
 # ARPACK tolerance on the Ritz residual relative to the Ritz value: machine precision. A looser
 # 1e-10 halves the solves on the hex20 tube but let ARPACK skip the partner of a degenerate pair
 # (single-vector Lanczos sees the second copy of a symmetric pair only through round-off).
@@ -99,7 +101,8 @@ def factorize(a: sp.spmatrix, method: str = "auto") -> Factor:
     elif method == "superlu-colamd":
         lu = spla.splu(a)
     else:
-        raise ValueError(f"factorization method = {method!r}; allowed: auto, cholmod, superlu-mmd, superlu-colamd")
+        raise FEInputError(f"factorization method = {method!r} is not allowed; allowed: auto, cholmod, "
+                           "superlu-mmd, superlu-colamd")
     return Factor(method, lu.solve)
 
 
