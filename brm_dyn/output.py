@@ -41,8 +41,11 @@ def write_frequency_csv(result: FreeFreeResult, path) -> Path:
     return path
 
 
-def plot_frequencies(result: FreeFreeResult, path, title: str = "Free-free frequencies") -> Path:
-    """PNG of f (Hz) vs α (deg) for the real elastic roots (module docstring)."""
+def plot_frequencies(result: FreeFreeResult, path, title: str = "Free-free frequencies",
+                     reference_hz: dict | None = None) -> Path:
+    """PNG of f (Hz) vs α (deg) for the real elastic roots (module docstring); ``reference_hz``
+    ({label: frequencies}, e.g. each body's cantilever modes) is drawn as dotted lines at the
+    right edge, for comparison."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -57,8 +60,13 @@ def plot_frequencies(result: FreeFreeResult, path, title: str = "Free-free frequ
     suffix = f" ({n_imag} imaginary roots not drawn)" if n_imag else ""
     ax.set(xlabel="gimbal angle α (deg)", ylabel="frequency (Hz)",
            title=f"{title}: {f.shape[1]} elastic modes, {result.n_rigid} rigid omitted{suffix}")
+    for (label, freqs), style in zip((reference_hz or {}).items(), ("k:", "r:", "b:", "g:")):
+        ax.hlines(freqs, 180.0, 186.0, colors=style[0], linestyles="dotted", lw=1.5,
+                  label=f"{label} ({len(freqs)} modes)")
+    if reference_hz:
+        ax.legend(fontsize=8, loc="upper left")
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=120, metadata={"Software": None})
     plt.close(fig)
     return path

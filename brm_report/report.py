@@ -49,7 +49,9 @@ def write(report_dir: Path, *, cfg, sets, thesis, convergence, study, freefree, 
     for m, r in freefree.items():
         write_frequency_csv(r, d / f"freefree_{m}.csv")
         plot_frequencies(r, d / f"freefree_{m}.png",
-                         title=f"Free-free ({m}, rigid interface, S = {cfg.frequency_scale:g})")
+                         title=f"Free-free ({m}, rigid interface, S = {cfg.frequency_scale:g})",
+                         reference_hz={f"cantilever {b}": sets[(b, m)].frequencies_hz * cfg.frequency_scale
+                                       for b in ("transmitter", "receiver")})
     shape_model = next(m for m in ("solid", "shell", "beam") if m in models)
     plots.mode_shapes(sets[("transmitter", shape_model)], d / "mode_shapes_transmitter.png")
     plots.coupling_bars(coupling, d / "coupling_bars.png")
