@@ -16,19 +16,11 @@ import numpy as np
 
 from fem.body import transmitter
 from fem.model import build_model, mesh_counts
-from fem.modes import PAIR_RTOL, cantilever_modes
+from fem.modes import cantilever_modes
+from modal_data import distinct_frequencies
 
 BEYOND_FINE = {"beam": {"n_elements": 160}, "shell": {"n_theta": 48, "n_z": 24},
                "solid": {"n_theta": 64, "n_r": 4, "n_z": 24}}
-
-
-def distinct(freqs: np.ndarray, n: int = 6) -> np.ndarray:
-    """The first ``n`` frequencies with degenerate pairs counted once."""
-    out = [freqs[0]]
-    for f in freqs[1:]:
-        if abs(f - out[-1]) > 2 * PAIR_RTOL * f:
-            out.append(f)
-    return np.array(out[:n])
 
 
 def study(family: str) -> None:
@@ -41,7 +33,7 @@ def study(family: str) -> None:
         t0 = time.perf_counter()
         model = build_model(body, family, **counts)
         res = cantilever_modes(model, n_modes=12)
-        f = distinct(res.frequencies_hz)
+        f = distinct_frequencies(res.frequencies_hz, 6)
         change = "" if prev is None else f"  max change {100 * np.max(np.abs(f / prev - 1)):.3f} %"
         print(f"  {name:8s} {counts!s:42s} dof={model.n_dof:7d} {time.perf_counter() - t0:6.1f} s  "
               + " ".join(f"{x:9.4f}" for x in f) + change, flush=True)

@@ -21,6 +21,7 @@ from fem.element import mindlin_shell
 from fem.mesh.shell import make_mesh
 from fem.model import FEModel, rigid_body_field
 from fem.modes import cantilever_modes
+from modal_data import distinct_frequencies
 
 BODY = transmitter()
 LADDER = [(8, 4), (12, 6), (16, 8), (24, 12), (32, 16), (48, 24)]
@@ -38,15 +39,6 @@ def frequencies(n_theta, n_z, **element_options) -> np.ndarray:
     return cantilever_modes(shell_model(n_theta, n_z, **element_options), n_modes=10).frequencies_hz
 
 
-def distinct(f: np.ndarray, n: int = 6, rtol: float = 1e-6) -> np.ndarray:
-    """The first ``n`` distinct values of the ascending ``f`` (pairs counted once)."""
-    out = [f[0]]
-    for v in f[1:]:
-        if v > out[-1] * (1 + rtol):
-            out.append(v)
-    return np.array(out[:n])
-
-
 def row(label, f):
     print(f"{label:>22s} " + " ".join(f"{v:8.4f}" for v in f))
 
@@ -58,7 +50,7 @@ def main():
         t0 = time.perf_counter()
         f = frequencies(nt, nz)
         dt = time.perf_counter() - t0
-        change = "" if prev is None else f"  max change of 6 distinct: {100 * np.max(np.abs(distinct(f) / distinct(prev) - 1)):.3f} %"
+        change = "" if prev is None else f"  max change of 6 distinct: {100 * np.max(np.abs(distinct_frequencies(f, 6) / distinct_frequencies(prev, 6) - 1)):.3f} %"
         row(f"{nt}x{nz} ({dt:.1f} s)", f)
         if change:
             print(" " * 23 + change)

@@ -7,24 +7,15 @@ import numpy as np
 import pandas as pd
 
 from brm_dyn.freefree import default_alpha_grid
+from modal_data import degenerate_groups, distinct_frequencies
 from modal_data.thesis import (FIGURE12_NASTRAN_HZ, FIGURE13_SIMULATION_HZ, FIGURE17_SINGLE_BODY_RAD_S,
                                FIGURE17_WITH_COUPLING_RAD_S, FIGURE17_ZERO_ROWS)
 
 THESIS_FLEXIBILITY_FACTOR = 0.1  # Figure 13 = Figure 12 / 10 (section V.C.1.b)
-PAIR_RTOL = 1e-6  # relative gap below which two frequencies are one degenerate pair
 
 
 def alpha_grid(n: int) -> np.ndarray:
     return default_alpha_grid(n)
-
-
-def distinct(freqs, n: int = 6) -> np.ndarray:
-    """The first ``n`` frequencies with degenerate pairs counted once."""
-    out = [freqs[0]]
-    for f in freqs[1:]:
-        if abs(f - out[-1]) > 2 * PAIR_RTOL * f:
-            out.append(f)
-    return np.array(out[:n])
 
 
 def modes_vs_nastran(sets: dict) -> pd.DataFrame:
@@ -44,15 +35,11 @@ def modes_vs_nastran(sets: dict) -> pd.DataFrame:
 
 def _typed_distinct(modal_set, n: int = 6) -> dict:
     """{(type, occurrence): Hz} of the first ``n`` distinct modes (pairs counted once)."""
-    out, seen, last = {}, {}, None
-    for f, t in zip(modal_set.frequencies_hz, modal_set.mode_types):
-        if last is not None and abs(f - last) <= 2 * PAIR_RTOL * f:
-            continue
-        last = f
+    out, seen = {}, {}
+    for g in degenerate_groups(modal_set.frequencies_hz)[:n]:
+        t = modal_set.mode_types[g[0]]
         seen[t] = seen.get(t, 0) + 1
-        out[(t, seen[t])] = float(f)
-        if len(out) == n:
-            break
+        out[(t, seen[t])] = float(modal_set.frequencies_hz[g[0]])
     return out
 
 
@@ -81,7 +68,7 @@ def convergence(results: dict, level: str, solve) -> pd.DataFrame:
         return pd.DataFrame(rows)
     for model, res in results.items():
         other = solve(model, coarser)
-        f, fc = distinct(res.frequencies_hz), distinct(other.frequencies_hz)
+        f, fc = distinct_frequencies(res.frequencies_hz, 6), distinct_frequencies(other.frequencies_hz, 6)
         for k in range(min(f.size, fc.size)):
             rows.append({"model": model, "distinct_mode": k + 1, f"{level}_hz": f[k], f"{coarser}_hz": fc[k],
                          "change_pct": 100 * (f[k] / fc[k] - 1),

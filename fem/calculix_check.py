@@ -22,26 +22,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from fem.modes import PAIR_RTOL, CantileverModes
+from fem.modes import CantileverModes
 from fem.model import rigid_body_field
-from modal_data import DOF_NAMES
+from modal_data import DOF_NAMES, degenerate_groups
 from modal_data.calculix import export_calculix, read_calculix_dat
 
 
 def ccx_available() -> bool:
     return shutil.which("ccx") is not None
-
-
-def degenerate_groups(freqs) -> list:
-    """Index groups of (numerically) degenerate modes, in order."""
-    out, k = [], 0
-    while k < len(freqs):
-        j = k + 1
-        while j < len(freqs) and abs(freqs[j] - freqs[k]) <= 2 * PAIR_RTOL * freqs[k]:
-            j += 1
-        out.append(list(range(k, j)))
-        k = j
-    return out
 
 
 def pair_invariants(groups, factors) -> np.ndarray:

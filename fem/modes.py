@@ -22,11 +22,9 @@ from fem.attachment import BaseRegion, Partition, partition
 from fem.errors import require
 from fem.model import FEModel
 from fem.solver import factorize, lowest_modes
-from modal_data import mode_signs
+from modal_data import PAIR_RTOL, mode_signs
 from modal_data.mac import SIGN_TIE_RTOL
 
-# Relative frequency gap below which two modes count as a degenerate pair.
-PAIR_RTOL = 1e-6
 # Participation (fraction of the direction's rigid mass) below which a mode counts as not
 # coupled to rigid motion (shell/ovalling modes couple exactly zero by symmetry).
 UNCOUPLED_FRACTION = 1e-6
@@ -106,7 +104,7 @@ def _orient_pairs(omega2: np.ndarray, phi: np.ndarray, m_ae: np.ndarray):
     phi, m_ae = phi.copy(), m_ae.copy()
     k = 0
     while k < omega2.size - 1:
-        if abs(omega2[k + 1] - omega2[k]) > 2 * PAIR_RTOL * omega2[k]:
+        if abs(omega2[k + 1] - omega2[k]) > 2 * PAIR_RTOL * omega2[k]:  # ω² gap = 2 × frequency gap
             k += 1
             continue
         pair = slice(k, k + 2)

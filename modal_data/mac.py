@@ -87,3 +87,28 @@ def effective_mass_fraction(M_AE, M_AR, columns=DOF_NAMES) -> dict:
     require(bool(np.all(diag > 0.0)), "diag(M_AR)", diag, "positive rigid masses and inertias")
     per_mode = M_AE**2 / diag
     return {"per_mode": per_mode, "cumulative": np.cumsum(per_mode, axis=0)}
+
+
+# Relative frequency gap below which two modes count as one degenerate pair (the axisymmetric
+# tube's pairs agree to ~1e-12; distinct modes here differ by > 1e-4).
+PAIR_RTOL = 2e-6
+
+
+def degenerate_groups(frequencies, rtol: float = PAIR_RTOL) -> list:
+    """Index groups of numerically degenerate modes of an ascending frequency list, in order:
+    consecutive modes within ``rtol`` (relative) of the group's first frequency."""
+    f = np.asarray(frequencies, dtype=float)
+    out, k = [], 0
+    while k < f.size:
+        j = k + 1
+        while j < f.size and abs(f[j] - f[k]) <= rtol * f[k]:
+            j += 1
+        out.append(list(range(k, j)))
+        k = j
+    return out
+
+
+def distinct_frequencies(frequencies, n: int | None = None, rtol: float = PAIR_RTOL) -> np.ndarray:
+    """The first ``n`` frequencies with each degenerate group counted once."""
+    f = np.asarray(frequencies, dtype=float)
+    return np.array([f[g[0]] for g in degenerate_groups(f, rtol)][:n])

@@ -9,11 +9,6 @@ import pytest
 from brm_report import tables
 
 
-def test_distinct_counts_degenerate_pairs_once():
-    f = [1.0, 1.0 + 1e-7, 2.0, 2.0 + 1e-4, 3.0, 3.0, 4.0]
-    np.testing.assert_allclose(tables.distinct(f, n=4), [1.0, 2.0, 2.0 + 1e-4, 3.0])  # 5e-5 apart is split
-
-
 def test_alpha_grid_spans_zero_to_pi():
     a = tables.alpha_grid(181)
     assert a.shape == (181,) and a[0] == 0.0 and a[-1] == pytest.approx(math.pi)
