@@ -6,6 +6,13 @@ Formulation: isoparametric displacement element with the quadratic serendipity s
 Ke = ∫ Bᵀ D B dV and consistent mass Me = ρ ∫ Nᵀ N dV. It is the same element as CalculiX's
 C3D20 (full integration), against which ``tests/modal_data/test_calculix.py`` checks it.
 
+The stiffness is evaluated with the isotropic identity (Lamé λ, μ), mathematically identical
+to Bᵀ D B for the isotropic D and several times cheaper than forming B:
+    K_{ai,bj} = λ H_{ai,bj} + μ H_{aj,bi} + μ δ_ij Σ_k H_{ak,bk},
+    H_{ak,bl} = Σ_gp w det J ∂_k N_a ∂_l N_b,
+one (60 × 27)·(27 × 60) product per element (a, b nodes; i, j, k, l axes). The mass is the
+20 × 20 scalar matrix ρ Σ_gp w det J N_a N_b expanded by ⊗ I3.
+
 Node order: meshio "hexahedron20" = VTK quadratic hexahedron = Abaqus/CalculiX C3D20:
 corners 0–7 at the natural coordinates (ξ, η, ζ) of ``NATURAL_COORDS``, then the mid-edge
 nodes of edges 0-1, 1-2, 2-3, 3-0, 4-5, 5-6, 6-7, 7-4, 0-4, 1-5, 2-6, 3-7.
@@ -13,8 +20,7 @@ nodes of edges 0-1, 1-2, 2-3, 3-0, 4-5, 5-6, 6-7, 7-4, 0-4, 1-5, 2-6, 3-7.
 DOF order: 3 per node (tx, ty, tz), translations in m along the body-frame axes; element DOF
 vectors are node-major, index = 3·local_node + component (matches :mod:`fem.assembly`).
 
-Voigt order of strain and stress: (εxx, εyy, εzz, γyz, γzx, γxy) with engineering shear
-strains γ = 2ε, stresses (σxx, σyy, σzz, τyz, τzx, τxy).
+Material: σ_ij = λ δ_ij ε_kk + 2μ ε_ij, λ = Eν/((1+ν)(1−2ν)), μ = E/(2(1+ν)); tension positive.
 
 Integration: full 3 × 3 × 3 Gauss–Legendre (points 0, ±√(3/5); weights 8/9, 5/9) for both K
 and M, as C3D20 does. It integrates the mass of an affine element exactly.
@@ -36,7 +42,7 @@ NATURAL_COORDS = np.array([
     [-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0],
 ], dtype=float)
 
-_CHUNK = 512  # elements per batch: the B array is 78 kB per element (27 × 6 × 60 doubles)
+_CHUNK = 512  # elements per batch: ~0.1 MB of gradient and H work arrays per element
 
 
 def gauss_3x3x3():
@@ -81,58 +87,56 @@ def shape_functions(xi):
     return n, dn
 
 
-def elasticity_matrix(youngs_modulus: float, poisson_ratio: float) -> np.ndarray:
-    """Isotropic D (6 × 6, Pa) in the Voigt order (xx, yy, zz, yz, zx, xy), engineering shear."""
+def lame_parameters(youngs_modulus: float, poisson_ratio: float) -> tuple[float, float]:
+    """Lamé constants (λ, μ) in Pa of the isotropic material (E in Pa, ν)."""
     lam = youngs_modulus * poisson_ratio / ((1.0 + poisson_ratio) * (1.0 - 2.0 * poisson_ratio))
-    mu = youngs_modulus / (2.0 * (1.0 + poisson_ratio))
-    d = np.zeros((6, 6))
-    d[:3, :3] = lam
-    d[np.arange(3), np.arange(3)] += 2.0 * mu
-    d[np.arange(3, 6), np.arange(3, 6)] = mu
-    return d
+    return lam, youngs_modulus / (2.0 * (1.0 + poisson_ratio))
 
 
-def strain_displacement(grad):
-    """B (…, 6, 60) from the physical shape-function gradients ``grad`` (…, 20, 3):
-    rows (εxx, εyy, εzz, γyz, γzx, γxy), columns node-major (tx, ty, tz)."""
-    b = np.zeros(grad.shape[:-2] + (6, 20, 3))
-    gx, gy, gz = grad[..., 0], grad[..., 1], grad[..., 2]
-    b[..., 0, :, 0] = gx
-    b[..., 1, :, 1] = gy
-    b[..., 2, :, 2] = gz
-    b[..., 3, :, 1], b[..., 3, :, 2] = gz, gy
-    b[..., 4, :, 0], b[..., 4, :, 2] = gz, gx
-    b[..., 5, :, 0], b[..., 5, :, 1] = gy, gx
-    return b.reshape(grad.shape[:-2] + (6, 60))
-
-
-def _chunk_matrices(x, d, rho, n, dn, w):
-    """Ke, Me for one chunk of element coordinates ``x`` (ne, 20, 3)."""
-    jac = np.einsum("eni,gnj->egij", x, dn)  # J_ij = ∂x_i/∂ξ_j, (ne, 27, 3, 3)
-    det = np.linalg.det(jac)
+def physical_gradients(x, dn):
+    """Shape-function gradients ∂N_a/∂x_i (ne, n_pts, 20, 3) and det J (ne, n_pts) for element
+    coordinates ``x`` (ne, 20, 3) in m and natural derivatives ``dn`` (n_pts, 20, 3)."""
+    jac = np.matmul(x.transpose(0, 2, 1)[:, None], dn)  # J_ij = ∂x_i/∂ξ_j, (ne, n_pts, 3, 3)
+    r0, r1, r2 = jac[..., 0, :], jac[..., 1, :], jac[..., 2, :]
+    # closed-form 3 × 3 inverse (columns r1×r2, r2×r0, r0×r1 over det): ~4× faster than LAPACK here
+    cof = np.stack([np.cross(r1, r2), np.cross(r2, r0), np.cross(r0, r1)], axis=-1)
+    det = np.einsum("...j,...j->...", r0, cof[..., 0])
     require(bool(np.all(det > 0.0)), "mesh", f"min det J = {det.min():.3e}",
             "positive Jacobian at every Gauss point (node order of meshio hexahedron20)")
-    grad = np.einsum("gnj,egji->egni", dn, np.linalg.inv(jac))  # ∂N/∂x_i
-    b = strain_displacement(grad)  # (ne, 27, 6, 60)
-    wdet = det * w  # (ne, 27)
-    db = np.einsum("kl,eglj->egkj", d, b) * wdet[..., None, None]
+    return np.matmul(dn, cof / det[..., None, None]), det
+
+
+def _stiffness_chunk(x, lam, mu, dn, w, out):
+    """Write Ke of the elements with coordinates ``x`` (ne, 20, 3) into ``out`` (ne, 60, 60)
+    by the isotropic identity (module docstring); return w·det J (ne, n_pts) for the mass."""
     ne = x.shape[0]
-    ke = np.matmul(b.reshape(ne, -1, 60).transpose(0, 2, 1), db.reshape(ne, -1, 60))
-    m = rho * np.einsum("ga,gb,eg->eab", n, n, wdet)  # scalar mass (ne, 20, 20)
-    me = np.einsum("eab,ij->eaibj", m, np.eye(3)).reshape(ne, 60, 60)
-    return ke, me
+    grad, det = physical_gradients(x, dn)
+    wdet = det * w
+    g = grad.reshape(ne, -1, 60)  # column 3·a + k holds ∂N_a/∂x_k
+    h = np.matmul((g * wdet[..., None]).transpose(0, 2, 1), g).reshape(ne, 20, 3, 20, 3)
+    k = out.reshape(ne, 20, 3, 20, 3)  # (e, a, i, b, j) view of the output
+    np.multiply(h, lam, out=k)  # λ H_{ai,bj}
+    k += mu * h.transpose(0, 1, 4, 3, 2)  # μ H_{aj,bi}
+    tr = mu * np.einsum("eakbk->eab", h)  # μ Σ_k H_{ak,bk}
+    for i in range(3):
+        k[:, :, i, :, i] += tr
+    return wdet
 
 
 def element_matrices(mesh, body):
     """Batched Ke and Me (n_elements, 60, 60) for a "hexahedron20" mesh of ``body``
     (E, ν, ρ from the body; SI units), node-major (tx, ty, tz) DOF order."""
     require(mesh.cell_type == "hexahedron20", "mesh.cell_type", mesh.cell_type, "'hexahedron20'")
-    d = elasticity_matrix(body.youngs_modulus, body.poisson_ratio)
+    lam, mu = lame_parameters(body.youngs_modulus, body.poisson_ratio)
     pts, w = gauss_3x3x3()
     n, dn = shape_functions(pts)
     x = mesh.points[mesh.cells]
     ne = x.shape[0]
-    ke, me = np.empty((ne, 60, 60)), np.empty((ne, 60, 60))
+    ke, wdet = np.empty((ne, 60, 60)), np.empty((ne, len(w)))
     for s in range(0, ne, _CHUNK):
-        ke[s:s + _CHUNK], me[s:s + _CHUNK] = _chunk_matrices(x[s:s + _CHUNK], d, body.density, n, dn, w)
-    return ke, me
+        wdet[s:s + _CHUNK] = _stiffness_chunk(x[s:s + _CHUNK], lam, mu, dn, w, ke[s:s + _CHUNK])
+    m = body.density * wdet @ (n[:, :, None] * n[:, None, :]).reshape(len(w), -1)  # ρ Σ w detJ N_a N_b
+    me = np.zeros((ne, 20, 3, 20, 3))
+    for i in range(3):  # ⊗ I3: the same scalar mass for tx, ty, tz
+        me[:, :, i, :, i] = m.reshape(ne, 20, 20)
+    return ke, me.reshape(ne, 60, 60)

@@ -1,5 +1,8 @@
-"""Hex20 solid family: mesh topology, shape functions, rigid-body modes, rigid mass (exact and
-trimesh), patch test and the axial rod mode (small meshes, dense LAPACK)."""
+"""Hex20 solid family: mesh topology, shape functions, stiffness identity against an explicit
+Bᵀ D B, rigid-body modes, rigid mass (exact and trimesh), patch test and the axial rod mode
+(small meshes, dense LAPACK)."""
+
+import dataclasses
 
 import numpy as np
 import pytest
@@ -70,6 +73,30 @@ def test_shape_functions():
     fd = np.stack([(hex20.shape_functions(xi + h * e)[0] - hex20.shape_functions(xi - h * e)[0]) / (2 * h)
                    for e in np.eye(3)], axis=-1)
     np.testing.assert_allclose(dn, fd, atol=1e-9)
+
+
+def test_stiffness_identity_equals_explicit_btdb():
+    """The isotropic-identity Ke equals Σ w det J Bᵀ D B, with B in Voigt order (xx, yy, zz, yz,
+    zx, xy; engineering shear) and D the inverted compliance, on curved elements whose nodes are
+    randomly displaced (non-affine, no symmetry)."""
+    mesh = make_mesh(BODY, n_theta=6, n_r=1, n_z=1)
+    noise = np.random.default_rng(2).normal(scale=0.02, size=mesh.points.shape)
+    mesh = dataclasses.replace(mesh, points=mesh.points + noise)
+    ke, _ = hex20.element_matrices(mesh, BODY)
+    xi, w = hex20.gauss_3x3x3()
+    grad, det = hex20.physical_gradients(mesh.points[mesh.cells], hex20.shape_functions(xi)[1])
+    b = np.zeros(grad.shape[:2] + (6, 20, 3))
+    for row, (i, j) in enumerate([(0, 0), (1, 1), (2, 2), (1, 2), (2, 0), (0, 1)]):
+        b[:, :, row, :, i] = grad[..., j]  # ε_ij row: ∂u_i/∂x_j + ∂u_j/∂x_i (once if i = j)
+        b[:, :, row, :, j] = grad[..., i]
+    b = b.reshape(grad.shape[:2] + (6, 60))
+    e, nu = BODY.youngs_modulus, BODY.poisson_ratio
+    compliance = np.zeros((6, 6))
+    compliance[:3, :3] = -nu / e
+    compliance[np.arange(3), np.arange(3)] = 1.0 / e
+    compliance[np.arange(3, 6), np.arange(3, 6)] = 2.0 * (1.0 + nu) / e
+    ref = np.einsum("eg,egki,kl,eglj->eij", det * w, b, np.linalg.inv(compliance), b, optimize=True)
+    assert np.abs(ke - ref).max() < 1e-12 * np.abs(ref).max()
 
 
 def test_free_free_has_exactly_six_rigid_modes(small_model):
