@@ -13,8 +13,10 @@ positive definite once A is clamped). The factorization of K_II decides the cost
   (``diag_pivot_thresh=0``, valid for SPD matrices) in symmetric mode: ~5× faster and ~half the
   memory of scipy's default COLAMD ordering on the hex20 tube; Lanczos in shift-invert mode.
 
-The same factor is reused for Φ_R = −K_II⁻¹ K_IA (Eq 12). BLAS threads are capped at one in
-the Lanczos phase: two thread pools on two cores halve its speed.
+The same factor is reused for Φ_R = −K_II⁻¹ K_IA (Eq 12). In the Lanczos phase every BLAS
+pool except the one under CHOLMOD is capped at one thread: two pools on two cores oversubscribe
+and halve its speed, while CHOLMOD's triangular solves gain from both cores (6.4 s against 8.4 s
+with every pool at one thread, on the 90 240-DOF hex20).
 """
 
 import os
@@ -25,7 +27,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from threadpoolctl import threadpool_limits
+from threadpoolctl import threadpool_info, threadpool_limits
 
 from fem.errors import FEInputError
 
@@ -54,11 +56,13 @@ def _openblas_coretype() -> str | None:
 
 
 def _import_cholmod():
-    """scikit-sparse's ``cholesky`` or None. OpenBLAS reads OPENBLAS_CORETYPE only while it
-    loads, so the variable is set (unless the user set it) just around the import."""
+    """(scikit-sparse's ``cholesky`` or None, the file paths of the BLAS libraries that came in
+    with it). OpenBLAS reads OPENBLAS_CORETYPE only while it loads, so the variable is set
+    (unless the user set it) just around the import."""
     coretype = None if "OPENBLAS_CORETYPE" in os.environ else _openblas_coretype()
     if coretype:
         os.environ["OPENBLAS_CORETYPE"] = coretype
+    before = {lib["filepath"] for lib in threadpool_info()}
     try:
         from sksparse.cholmod import cholesky
     except ImportError:  # pragma: no cover - depends on the machine
@@ -66,10 +70,23 @@ def _import_cholmod():
     finally:
         if coretype:
             del os.environ["OPENBLAS_CORETYPE"]
-    return cholesky
+    blas = frozenset(lib["filepath"] for lib in threadpool_info() if lib["user_api"] == "blas"
+                     and lib["filepath"] not in before) if cholesky else frozenset()
+    return cholesky, blas
 
 
-_cholmod = _import_cholmod()
+def _lanczos_thread_limits(method: str):
+    """Thread caps for the Lanczos phase: one thread for every BLAS pool but CHOLMOD's own
+    (all of them where CHOLMOD is not used or shares a pool name with another library)."""
+    blas = [lib for lib in threadpool_info() if lib["user_api"] == "blas"]
+    mine = {lib["prefix"] for lib in blas if lib["filepath"] in _CHOLMOD_BLAS}
+    others = {lib["prefix"] for lib in blas if lib["filepath"] not in _CHOLMOD_BLAS}
+    if method != "cholmod" or not mine or mine & others:
+        return threadpool_limits(limits=1, user_api="blas")
+    return threadpool_limits(limits={prefix: 1 for prefix in others})
+
+
+_cholmod, _CHOLMOD_BLAS = _import_cholmod()
 
 
 @dataclass(frozen=True)
@@ -137,7 +154,7 @@ def lowest_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor | 
         lam, phi = sla.eigh(k.toarray(), m.toarray(), subset_by_index=[0, n_modes - 1])
         return lam, phi
     factor = factor or factorize(k)
-    with threadpool_limits(limits=1, user_api="blas"):
+    with _lanczos_thread_limits(factor.method):
         lam, phi = _lanczos(k, m, n_modes, factor)
     order = np.argsort(lam)
     lam, phi = lam[order], phi[:, order]
