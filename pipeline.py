@@ -81,8 +81,11 @@ def make_body(name: str, overrides: dict) -> HollowCylinder:
 def run(cfg) -> int:
     st = Stages(cfg.quiet)
     modal_dir, report_dir = cfg.out / "modal", cfg.out / "report"
-    for d in (modal_dir, report_dir):
-        d.mkdir(parents=True, exist_ok=True)
+    try:
+        for d in (modal_dir, report_dir):
+            d.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ConfigError(f"--out = {str(cfg.out)!r} is not allowed: {e.strerror}; allowed: a writable directory") from None
     bodies = {b: make_body(b, cfg.bodies) for b in BODIES}
     region = region_from_config(**cfg.attachment)
     jobs = [(b, m) for b in BODIES for m in cfg.models]

@@ -358,3 +358,11 @@ def test_frequency_scale_leaves_modal_files_and_scales_freefree(small_runs):
         np.testing.assert_allclose(_freefree_hz(s, model), 0.1 * _freefree_hz(a, model), rtol=2e-8)
     text = (s / "report" / "report.md").read_text()
     assert "**Frequency scale.**" in text and "S = 0.1" in text
+
+
+def test_unwritable_out_exits_2(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert pipeline.main(["--quiet", "--out", str(blocker / "sub")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--out" in err[0] and "Traceback" not in err[0]
