@@ -42,3 +42,36 @@ def test_repeatable(blocks):
 def test_unknown_method(blocks):
     with pytest.raises(ValueError, match="factorization method"):
         solver.factorize(blocks[0], "magic")
+
+
+@pytest.mark.parametrize("max_dim", [None, 40])
+def test_block_lanczos_pairs_and_restart(max_dim):
+    # Exactly degenerate pairs among the wanted and at the cut (as on the axisymmetric tube);
+    # max_dim = 40 forces thick restarts, None runs unrestarted; n = 600 > max_dim either way.
+    rng = np.random.default_rng(3)
+    lam = np.repeat(1.0 + np.arange(300.0), 2)
+    q = np.linalg.qr(rng.standard_normal((600, 600)))[0]
+    a = (q / lam) @ q.T
+    mu, z = solver._block_lanczos(lambda x: a @ x, 600, 7, block=4, max_dim=max_dim)
+    assert np.allclose(mu, 1.0 / lam[:7], rtol=1e-12)
+    assert np.allclose(z.T @ z, np.eye(7), atol=1e-12)
+    assert np.linalg.norm(a @ z - z * mu, axis=0).max() < 1e-11 * mu[0]
+
+
+def test_block_lanczos_dense_branch():
+    a = np.diag(1.0 / (1.0 + np.arange(20.0)))
+    mu, z = solver._block_lanczos(lambda x: a @ x, 20, 3)
+    assert np.allclose(mu, [1.0, 0.5, 1.0 / 3.0], rtol=1e-14) and np.allclose(np.abs(z), np.eye(20)[:, :3])
+
+
+def test_block_lanczos_gives_up_instead_of_hanging(blocks, dense, monkeypatch):
+    """A block Lanczos that cannot reach its tolerance raises after max_steps, and lowest_modes
+    then falls back to ARPACK on the same operator, with the same answer."""
+    d = 1.0 / (1.0 + np.arange(400.0))
+    with pytest.raises(solver._NotConverged):
+        solver._block_lanczos(lambda x: d[:, None] * x, 400, 3, block=2, tol=0.0, max_dim=20, max_steps=5)
+    if solver._cholmod is None:
+        pytest.skip("the block path needs CHOLMOD")
+    monkeypatch.setattr(solver, "BLOCK_MAX_STEPS", 1)
+    lam, _ = solver.lowest_modes(*blocks, 8)
+    assert np.allclose(lam, dense[0], rtol=1e-10)
