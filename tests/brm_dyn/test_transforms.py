@@ -75,6 +75,7 @@ def test_T_moves_rigid_motion_to_the_body_frame(geo, u, theta, xi):
         np.testing.assert_allclose(U_A[:, 3:], np.einsum("aij,j->ai", C, theta), atol=1e-12)
 
 
+@settings(deadline=None)  # no wall-clock limit on a shared CI machine
 @given(vec, vec)
 def test_eq15_R_is_theta_cross_r(r, theta):
     np.testing.assert_allclose(offset_matrix(r) @ theta, np.cross(theta, r), atol=1e-12)
