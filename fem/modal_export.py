@@ -6,7 +6,7 @@ import numpy as np
 
 from fem.checks import self_checks
 from fem.modes import CantileverModes
-from modal_data import DOF_NAMES, Coupling, ModalSet, ModeShapes
+from modal_data import DOF_NAMES, Coupling, ModalSet, ModeShapes, effective_mass_fraction
 
 
 def _package_version() -> str:
@@ -21,7 +21,6 @@ def as_modal_set(res: CantileverModes, checks: dict | None = None) -> ModalSet:
     frame, effective masses, mode shapes at the nodes, self-checks and provenance."""
     model, body = res.model, res.model.body
     phi_e, phi_r = res.node_shapes()
-    frac = res.effective_mass_fraction
     region = res.region.describe()
     return ModalSet(
         name=f"{body.name}.{model.family}",
@@ -35,7 +34,7 @@ def as_modal_set(res: CantileverModes, checks: dict | None = None) -> ModalSet:
         M_AR=res.M_AR,
         mode_types=res.mode_types,
         coupling=Coupling(point="A", coordinates=tuple(float(x) for x in res.point), frame="body", columns=DOF_NAMES),
-        effective_mass_fraction={"per_mode": frac, "cumulative": np.cumsum(frac, axis=0)},
+        effective_mass_fraction=effective_mass_fraction(res.M_AE, res.M_AR),
         geometry={k: getattr(body, k) for k in ("inner_diameter", "outer_diameter", "length")},
         material={k: getattr(body, k) for k in ("youngs_modulus", "poisson_ratio", "density")},
         mesh={"family": model.family, "cell_type": model.mesh.cell_type, "level": model.level,

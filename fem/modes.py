@@ -22,7 +22,7 @@ from fem.attachment import BaseRegion, Partition, partition
 from fem.errors import require
 from fem.model import FEModel
 from fem.solver import factorize, lowest_modes
-from modal_data import PAIR_RTOL, mode_signs
+from modal_data import degenerate_groups, effective_mass_fraction, mode_signs
 from modal_data.mac import SIGN_TIE_RTOL
 
 # Participation (fraction of the direction's rigid mass) below which a mode counts as not
@@ -66,14 +66,9 @@ class CantileverModes:
         return self.omega_rad_s / (2.0 * np.pi)
 
     @property
-    def effective_mass(self) -> np.ndarray:
-        """(n, 6): diagonal of M_AE,kᵀ M_AE,k per mode and direction (kg, kg·m²)."""
-        return self.M_AE**2
-
-    @property
     def effective_mass_fraction(self) -> np.ndarray:
-        """(n, 6): effective mass as a fraction of the diagonal of M_AR."""
-        return self.effective_mass / np.diag(self.M_AR)
+        """(n, 6): effective mass (diagonal of M_AE,kᵀ M_AE,k) as a fraction of M_AR's diagonal."""
+        return effective_mass_fraction(self.M_AE, self.M_AR)["per_mode"]
 
     def expand(self, vectors: np.ndarray, a_part: np.ndarray) -> np.ndarray:
         """Interior vectors (n_I × k) plus A motions (6 × k) → node arrays (k, n_nodes, dpn)."""
@@ -102,11 +97,10 @@ def _orient_pairs(omega2: np.ndarray, phi: np.ndarray, m_ae: np.ndarray):
     made to vanish in the first direction where the pair couples at all (so a bending pair
     splits into bending about t1 and about t2); uncoupled pairs by their largest DOF."""
     phi, m_ae = phi.copy(), m_ae.copy()
-    k = 0
-    while k < omega2.size - 1:
-        if abs(omega2[k + 1] - omega2[k]) > 2 * PAIR_RTOL * omega2[k]:  # ω² gap = 2 × frequency gap
-            k += 1
+    for group in degenerate_groups(np.sqrt(omega2)):
+        if len(group) != 2:
             continue
+        k = group[0]
         pair = slice(k, k + 2)
         c = m_ae[pair]
         scale = np.abs(c).max(axis=0)
@@ -124,7 +118,6 @@ def _orient_pairs(omega2: np.ndarray, phi: np.ndarray, m_ae: np.ndarray):
         rot = np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
         phi[:, pair] = phi[:, pair] @ rot
         m_ae[pair] = rot.T @ m_ae[pair]
-        k += 2
     return phi, m_ae
 
 
@@ -146,7 +139,7 @@ def classify_modes(m_ae: np.ndarray, m_ar: np.ndarray) -> tuple:
     t = np.eye(6)
     t[:3, 3:] = s
     m_ae_c, m_ar_c = m_ae @ t, t.T @ m_ar @ t
-    frac = m_ae_c**2 / np.diag(m_ar_c)
+    frac = effective_mass_fraction(m_ae_c, m_ar_c)["per_mode"]
     types = []
     for f in frac:
         if f.max() < UNCOUPLED_FRACTION:
