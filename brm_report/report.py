@@ -130,7 +130,7 @@ def write(report_dir: Path, *, cfg, sets, thesis, convergence, study, freefree, 
     add("Figure 14 was chosen by hand; ours is Eq 13, M_AE = Φ_Eᵀ M_II Φ_R + Φ_Eᵀ M_IA, transformed to B* by Eq 16 "
         "(first five modes, rotation columns, α = 0). The physical bound: Σ_k M_AEO,kᵀ M_AEO,k ≤ M_ARO,rot, "
         "reported as the largest eigenvalue of Σ·M_ARO,rot⁻¹ (≤ 1 physical).\n")
-    bounds = coupling_df[coupling_df["mode"].isna()] if "mode" in coupling_df else coupling_df
+    bounds = coupling_df[coupling_df["body"] == "spacecraft"]
     add(_md(coupling_df[coupling_df["body"] != "spacecraft"].groupby(["model", "body"], as_index=False)[
         ["row_norm_ratio_fe_over_thesis", "fe_bound_ratio", "thesis_bound_ratio"]].max(), ".4g") + "\n")
     sc = bounds.iloc[0]
