@@ -6,11 +6,14 @@ the local order is (tx, ty, tz, rx, ry, rz), with 3 it is (tx, ty, tz).
 Assembly works on node blocks (dofs_per_node × dofs_per_node): the block sparsity pattern and
 the map from element blocks to it are computed once per connectivity (:class:`Pattern`, one
 sort of the node pairs: 9–36× fewer keys than scalar entries) and reused for every matrix on
-the same mesh (K and M); the sums are ``bincount`` passes in element order (deterministic).
+the same mesh (K and M); the sum is one ``bincount`` pass in element order (deterministic) over
+the symmetrized element matrices, so entries (i, j) and (j, i) add the same numbers in the same
+order and the result is exactly symmetric.
 """
 
 import hashlib
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
@@ -37,15 +40,14 @@ class Pattern:
     """The block sparsity pattern of one connectivity and the map from element blocks to it.
 
     ``inverse``: global block of each element node-pair block (element-major order);
-    ``indptr``/``indices``: block CSR pattern (sorted); ``transpose``: position of block (J, I)
-    for each block (I, J)."""
+    ``indptr``/``indices``: block CSR pattern (sorted)."""
 
     n_dof: int
     block: int
+    nodes_per_element: int
     inverse: np.ndarray
     indptr: np.ndarray
     indices: np.ndarray
-    transpose: np.ndarray
 
     @classmethod
     def of(cls, dofs: np.ndarray, n_dof: int) -> "Pattern":
@@ -61,28 +63,27 @@ class Pattern:
         inverse[order] = np.cumsum(first) - 1
         rows, cols = np.divmod(unique, n_blocks)
         indptr = np.r_[0, np.cumsum(np.bincount(rows, minlength=n_blocks))]
-        # element matrices couple node pairs both ways, so the pattern is symmetric
-        transpose = np.searchsorted(unique, cols * n_blocks + rows)
-        return cls(n_dof, b, inverse, indptr, cols, transpose)
+        return cls(n_dof, b, nodes.shape[1], inverse, indptr, cols)
+
+    @cached_property
+    def entry_index(self) -> np.ndarray:
+        """Position in the block data array (n_blocks, b, b) of every element-matrix entry
+        (n_elements, nn·b, nn·b), flattened in the element matrices' memory order."""
+        b, nn = self.block, self.nodes_per_element
+        inv = self.inverse.reshape(-1, nn, 1, nn, 1) * (b * b)
+        i, j = np.arange(b).reshape(b, 1, 1) * b, np.arange(b)  # component (i, j) of each block
+        return (inv + i + j).ravel()
 
     def assemble(self, matrices: np.ndarray) -> sp.csr_matrix:
         """Sum element matrices (n_elements × nd × nd, DOF order of the pattern's ``dofs``)
-        into CSR, symmetrized as (A + Aᵀ)/2 block by block (exactly symmetric result) to remove
-        the round-off asymmetry of the batched products; exact zeros are not stored."""
+        into CSR after symmetrizing each as (Ke + Keᵀ)/2 (removes the round-off asymmetry of the
+        batched products); exact zeros are not stored."""
         b = self.block
-        ne, nd, _ = matrices.shape
-        nn = nd // b
-        parts = matrices.reshape(ne, nn, b, nn, b)
+        sym = 0.5 * (matrices + matrices.transpose(0, 2, 1))
         n_blocks = self.indices.size
-        # one component (i, j) of every node block at a time: bincount sums in element order
-        summed = [[np.bincount(self.inverse, weights=parts[:, :, i, :, j].ravel(), minlength=n_blocks)
-                   for j in range(b)] for i in range(b)]
-        data = np.empty((n_blocks, b, b))
-        for i in range(b):
-            for j in range(b):
-                data[:, i, j] = 0.5 * (summed[i][j] + summed[j][i][self.transpose])
+        data = np.bincount(self.entry_index, weights=sym.ravel(), minlength=n_blocks * b * b)
         n_pad = (len(self.indptr) - 1) * b
-        a = sp.bsr_matrix((data, self.indices, self.indptr), shape=(n_pad, n_pad)).tocsr()
+        a = sp.bsr_matrix((data.reshape(n_blocks, b, b), self.indices, self.indptr), shape=(n_pad, n_pad)).tocsr()
         a.eliminate_zeros()
         return a[: self.n_dof, : self.n_dof] if n_pad != self.n_dof else a
 
