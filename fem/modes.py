@@ -23,7 +23,7 @@ from fem.errors import require
 from fem.model import FEModel
 from fem.solver import factorize, lowest_modes
 from modal_data import degenerate_groups, effective_mass_fraction, mode_signs
-from modal_data.mac import SIGN_TIE_RTOL
+from modal_data.mac import PAIR_RTOL, SIGN_TIE_RTOL
 
 # Participation (fraction of the direction's rigid mass) below which a mode counts as not
 # coupled to rigid motion (shell/ovalling modes couple exactly zero by symmetry).
@@ -166,10 +166,10 @@ def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0,
     else:
         require(1 <= n_modes <= min(MAX_MODES, n_free - 1), "n_modes", n_modes,
                 f"1 <= n_modes <= {min(MAX_MODES, n_free - 1)} (at most {MAX_MODES}, fewer than the {n_free} free DOFs)")
-    factor = factorize(part.K_II, factor_method)
-    # Two extra modes so that a degenerate pair cut by n_modes is still oriented with its partner.
-    n_solve = min(n_modes + 2, n_free if dense else n_free - 1)
-    omega2, phi = lowest_modes(part.K_II, part.M_II, n_solve, factor=factor, dense=dense)
+    factor = factorize(part.K_II, factor_method, model.dofs_per_node)
+    # A degenerate pair cut by n_modes is solved with its partner, so that it is oriented as a pair.
+    omega2, phi = lowest_modes(part.K_II, part.M_II, n_modes, factor=factor, dense=dense,
+                               group_rtol=(1.0 + PAIR_RTOL) ** 2 - 1.0)
     phi_r = -factor.solve(np.asarray(part.K_IA))
     m_ae, m_ar = rigid_elastic_coupling(part, phi, phi_r)
     phi, m_ae = _orient_pairs(omega2, phi, m_ae)

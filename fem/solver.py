@@ -4,9 +4,12 @@ K_II φ = λ M_II φ, lowest ``n`` modes by shift-invert Lanczos (σ = 0: K_II i
 positive definite once A is clamped). The factorization of K_II decides the cost
 (shared/PERF-NOTES.md, re-measured in bench/solver_speed.py):
 
-- CHOLMOD (scikit-sparse), when importable: supernodal Cholesky P K Pᵀ = L Lᵀ with CHOLMOD's
-  default fill-reducing ordering (best of AMD and METIS; METIS alone and NESDIS were slower
-  here). Lanczos then runs in standard mode on the symmetric C = L⁻¹ P M Pᵀ L⁻ᵀ
+- CHOLMOD (scikit-sparse), when importable: supernodal Cholesky P K Pᵀ = L Lᵀ. The fill-reducing
+  ordering is CHOLMOD's default (best of AMD and METIS; METIS alone and NESDIS were slower here)
+  applied to the *node* graph when the DOF come in node-major runs (``dofs_per_node``), then
+  expanded to the DOF, and the permuted matrix factored in that order: the same fill as ordering
+  the DOF graph, from a graph dofs_per_node² times smaller (ordering 0.8 s instead of 2.3–2.6 s on
+  the 90 240-DOF hex20). Lanczos then runs in standard mode on the symmetric C = L⁻¹ P M Pᵀ L⁻ᵀ
   (eigenvalues 1/λ, φ = Pᵀ L⁻ᵀ z), blocked (below): one M product per vector instead of the
   three of the generalized shift-invert mode;
 - otherwise SuperLU with the symmetric ``MMD_AT_PLUS_A`` ordering, no partial pivoting
@@ -18,12 +21,18 @@ thick restart: block Lanczos as in Golub & Van Loan, Matrix Computations, 4th ed
 Stewart's Krylov–Schur restart, SIAM J. Matrix Anal. Appl. 23 (2002) 601): CHOLMOD's
 triangular solves cost ~3× less per vector with 6–8 right-hand sides than with one, and a block
 of b ≥ 2 random vectors holds both copies of each exactly degenerate pair of the axisymmetric
-tube directly, where single-vector ARPACK sees the second copy only through round-off.
+tube directly, where single-vector ARPACK sees the second copy only through round-off. It stops
+when the wanted modes have converged and every further Ritz value is either converged or
+provably outside the group window of the last wanted one (``group_rtol``): a pair cut by
+``n_modes`` is returned whole, and no extra mode is converged for nothing (the two extra modes
+ARPACK is asked for — 75.40 Hz on the tube, next to a 76.14 Hz mode — took 18 block steps
+instead of 12).
 
-The same factor is reused for Φ_R = −K_II⁻¹ K_IA (Eq 12). In the Lanczos phase every BLAS
-pool except the one under CHOLMOD is capped at one thread: two pools on two cores oversubscribe
-and halve its speed, while CHOLMOD's triangular solves gain from both cores (6.4 s against 8.4 s
-with every pool at one thread, on the 90 240-DOF hex20).
+The same factor is reused for Φ_R = −K_II⁻¹ K_IA (Eq 12). The factorization uses every core;
+the Lanczos phase runs with every BLAS pool at one thread: two pools (numpy's, CHOLMOD's) on two
+cores oversubscribe, and with the node-graph ordering even CHOLMOD's own triangular solves were
+no faster on two threads (90 240-DOF hex20, three alternating pairs: 3.14–3.40 s one thread,
+3.22–3.56 s with CHOLMOD's pool at two, 4.8–5.4 s uncapped).
 """
 
 import os
@@ -34,7 +43,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from threadpoolctl import threadpool_info, threadpool_limits
+from threadpoolctl import threadpool_limits
 
 from fem.errors import FEInputError
 
@@ -43,10 +52,12 @@ from fem.errors import FEInputError
 # of a degenerate pair (single-vector Lanczos sees the second copy only through round-off).
 LANCZOS_TOL = 0.0
 # Block Lanczos on C (CHOLMOD path): block size, and the Ritz residual ‖C z − μ z‖ allowed
-# relative to μ. 1e-12 gives ‖Kφ − λMφ‖/‖Kφ‖ at the round-off floor of the tol = 0 ARPACK solve
-# (1.1e-11 on the hex20 tube) and frequencies equal to it within 1e-14.
+# relative to μ. Measured on the 90 240-DOF hex20 tube (bench/solver_speed.py), 10 modes:
+# tol 1e-12 → 14 block steps, ‖Kφ − λMφ‖/‖Kφ‖ ≤ 1.1e-11 (the round-off floor); 1e-10 → 12 steps,
+# ≤ 7.5e-10, 13× inside the 1e-8 the self-checks require; frequencies equal to 1e-15 either way
+# (the eigenvalue error is quadratic in the residual).
 BLOCK_SIZE = 6
-BLOCK_TOL = 1e-12
+BLOCK_TOL = 1e-10
 # Block applications after which block Lanczos gives up (the 90k-DOF tube needs 18) and the
 # solve falls back to ARPACK on C: a stagnating residual must not hang the run.
 BLOCK_MAX_STEPS = 200
@@ -75,37 +86,22 @@ def _openblas_coretype() -> str | None:
 
 
 def _import_cholmod():
-    """(scikit-sparse's ``cholesky`` or None, the file paths of the BLAS libraries that came in
-    with it). OpenBLAS reads OPENBLAS_CORETYPE only while it loads, so the variable is set
-    (unless the user set it) just around the import."""
+    """scikit-sparse's ``cholmod`` module, or None. OpenBLAS reads OPENBLAS_CORETYPE only while
+    it loads, so the variable is set (unless the user set it) just around the import."""
     coretype = None if "OPENBLAS_CORETYPE" in os.environ else _openblas_coretype()
     if coretype:
         os.environ["OPENBLAS_CORETYPE"] = coretype
-    before = {lib["filepath"] for lib in threadpool_info()}
     try:
-        from sksparse.cholmod import cholesky
+        from sksparse import cholmod
     except ImportError:  # pragma: no cover - depends on the machine
-        cholesky = None
+        cholmod = None
     finally:
         if coretype:
             del os.environ["OPENBLAS_CORETYPE"]
-    blas = frozenset(lib["filepath"] for lib in threadpool_info() if lib["user_api"] == "blas"
-                     and lib["filepath"] not in before) if cholesky else frozenset()
-    return cholesky, blas
+    return cholmod
 
 
-def _lanczos_thread_limits(method: str):
-    """Thread caps for the Lanczos phase: one thread for every BLAS pool but CHOLMOD's own
-    (all of them where CHOLMOD is not used or shares a pool name with another library)."""
-    blas = [lib for lib in threadpool_info() if lib["user_api"] == "blas"]
-    mine = {lib["prefix"] for lib in blas if lib["filepath"] in _CHOLMOD_BLAS}
-    others = {lib["prefix"] for lib in blas if lib["filepath"] not in _CHOLMOD_BLAS}
-    if method != "cholmod" or not mine or mine & others:
-        return threadpool_limits(limits=1, user_api="blas")
-    return threadpool_limits(limits={prefix: 1 for prefix in others})
-
-
-_cholmod, _CHOLMOD_BLAS = _import_cholmod()
+_cholmod = _import_cholmod()
 
 
 @dataclass(frozen=True)
@@ -122,16 +118,47 @@ class Factor:
     solve_lt: Callable[[np.ndarray], np.ndarray] | None = None
 
 
-def factorize(a: sp.spmatrix, method: str = "auto") -> Factor:
+def _fill_reducing_order(a: sp.csr_matrix, dofs_per_node: int) -> np.ndarray:
+    """CHOLMOD's default ordering of the node graph of ``a``, expanded to its node-major DOF.
+
+    The node graph is the union of the direction-diagonal sub-patterns a[i::d, i::d]; a node
+    coupling absent from all of them would only cost fill, never accuracy."""
+    d = dofs_per_node if dofs_per_node > 1 and a.shape[0] % dofs_per_node == 0 else 1
+    graph = sum(abs(a[i::d][:, i::d]) for i in range(d)).tocsc()
+    nodes = _cholmod.analyze(graph, mode="simplicial").P()
+    return (nodes[:, None] * d + np.arange(d)).ravel()
+
+
+def _symmetric_permutation(a: sp.csr_matrix, p: np.ndarray) -> sp.csc_matrix:
+    """a[p][:, p] of symmetric ``a`` as CSC with sorted indices, by two row selections and one
+    transposition (for symmetric a, (a[p])ᵀ = a[:, p]): no index sort, no CSR → CSC copy."""
+    return a[p].T.tocsr()[p].T
+
+
+def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1) -> Factor:
     """Factorize SPD ``a``: ``auto`` picks CHOLMOD when available, else SuperLU with the
-    symmetric minimum-degree ordering; ``superlu-colamd`` is scipy's default (the baseline)."""
-    a = sp.csc_matrix(a)
+    symmetric minimum-degree ordering; ``superlu-colamd`` is scipy's default (the baseline).
+    ``dofs_per_node``: a's DOF are node-major runs of this many (as :mod:`fem.assembly` numbers
+    them); CHOLMOD then orders the node graph."""
     if method == "auto":
         method = "cholmod" if _cholmod is not None else "superlu-mmd"
     if method == "cholmod":
-        f = _cholmod(a, mode="supernodal")
-        return Factor(method, f, f.P(), lambda b: f.solve_L(b, use_LDLt_decomposition=False),
+        if _cholmod is None:
+            raise FEInputError("factorization method = 'cholmod' needs scikit-sparse, which is not importable "
+                               "here; allowed: auto, superlu-mmd, superlu-colamd (or pip install -e \".[fast]\")")
+        a = sp.csr_matrix(a)
+        p = _fill_reducing_order(a, dofs_per_node)
+        f = _cholmod.cholesky(_symmetric_permutation(a, p), mode="supernodal", ordering_method="natural")
+        perm = p[f.P()]  # A[perm][:, perm] = L Lᵀ (f.P() is the identity for the natural order)
+
+        def solve(b):
+            x = np.empty_like(b, dtype=float)
+            x[p] = f(b[p])
+            return x
+
+        return Factor(method, solve, perm, lambda b: f.solve_L(b, use_LDLt_decomposition=False),
                       lambda b: f.solve_Lt(b, use_LDLt_decomposition=False))
+    a = sp.csc_matrix(a)
     if method == "superlu-mmd":
         lu = spla.splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
     elif method == "superlu-colamd":
@@ -143,10 +170,12 @@ def factorize(a: sp.spmatrix, method: str = "auto") -> Factor:
 
 
 def _block_lanczos(apply: Callable[[np.ndarray], np.ndarray], n: int, n_wanted: int,
-                   block: int = BLOCK_SIZE, tol: float = BLOCK_TOL, max_dim: int | None = None,
-                   max_steps: int | None = None):
+                   block: int = BLOCK_SIZE, tol: float = BLOCK_TOL, group_rtol: float = 0.0,
+                   max_dim: int | None = None, max_steps: int | None = None):
     """(μ descending, z) the ``n_wanted`` largest eigenpairs of the symmetric n × n operator
-    ``apply`` (an (n, b) block → its image), by block Lanczos from a seeded random block.
+    ``apply`` (an (n, b) block → its image), by block Lanczos from a seeded random block, plus
+    the further eigenpairs within ``group_rtol`` (relative) of the n_wanted-th, so that a
+    degenerate group is never cut.
 
     The basis V is kept orthonormal (classical Gram–Schmidt against the recurrence's blocks,
     then once more against all of V), so C V = V H + Q R Eᵀ holds with H = Vᵀ C V formed
@@ -160,7 +189,9 @@ def _block_lanczos(apply: Callable[[np.ndarray], np.ndarray], n: int, n_wanted: 
     max_steps = max_steps or BLOCK_MAX_STEPS
     if n <= max_dim:
         mu, z = np.linalg.eigh(apply(np.eye(n)))
-        return mu[::-1][:n_wanted], z[:, ::-1][:, :n_wanted]
+        mu, z = mu[::-1], z[:, ::-1]
+        count = _with_partners(mu, n_wanted, group_rtol)
+        return mu[:count], z[:, :count]
     keep = n_wanted + 2 * block
     v = np.empty((n, max_dim), order="F")
     v[:, :block] = _orthonormal(np.random.default_rng(0).standard_normal((n, block)))[0]
@@ -182,8 +213,12 @@ def _block_lanczos(apply: Callable[[np.ndarray], np.ndarray], n: int, n_wanted: 
         q, r = _orthonormal(r)
         theta, y = np.linalg.eigh(h[:m, :m])
         theta, y = theta[::-1], y[:, ::-1]
-        if np.all(np.linalg.norm(r @ y[m - block:m, :n_wanted], axis=0) <= tol * theta[:n_wanted]):
-            return theta[:n_wanted], v[:, :m] @ y[:, :n_wanted]
+        if m >= n_wanted + block:
+            # the wanted pairs and the next ``block`` (candidates for a group cut at n_wanted)
+            res = np.linalg.norm(r @ y[m - block:m, :n_wanted + block], axis=0)
+            count = _converged_count(theta[:n_wanted + block], res, n_wanted, tol, group_rtol)
+            if count:
+                return theta[:count], v[:, :m] @ y[:, :count]
         if m + block > max_dim:
             v[:, :keep] = v[:, :m] @ y[:, :keep]
             h[:] = 0.0
@@ -193,20 +228,43 @@ def _block_lanczos(apply: Callable[[np.ndarray], np.ndarray], n: int, n_wanted: 
     raise _NotConverged(f"block Lanczos: {max_steps} block steps without reaching tol {tol}")
 
 
+def _with_partners(mu: np.ndarray, n_wanted: int, group_rtol: float) -> int:
+    """n_wanted plus the number of the following (descending) values within group_rtol of
+    the n_wanted-th (none for group_rtol = 0)."""
+    if group_rtol <= 0.0:
+        return n_wanted
+    edge = mu[n_wanted - 1] * (1.0 - group_rtol)
+    return n_wanted + int(np.argmin(np.r_[mu[n_wanted:] >= edge, False]))
+
+
+def _converged_count(theta: np.ndarray, res: np.ndarray, n_wanted: int, tol: float, group_rtol: float) -> int:
+    """How many leading Ritz pairs to return (0: not yet): the wanted ones have converged
+    (res ≤ tol θ) and every candidate beyond them is either converged, or provably outside the
+    group window (a true eigenvalue lies within res of θ: θ + res below the window's edge)."""
+    done = res <= tol * theta
+    edge = theta[n_wanted - 1] * (1.0 - group_rtol)
+    undecided = theta[n_wanted:] + res[n_wanted:] >= edge
+    if not (done[:n_wanted].all() and np.all(done[n_wanted:] | ~undecided)):
+        return 0
+    return _with_partners(theta, n_wanted, group_rtol)
+
+
 def _orthonormal(a: np.ndarray):
     """Thin Householder QR (scipy's economic mode: 2–3× faster than numpy's for n × 8)."""
     return sla.qr(a, mode="economic", check_finite=False)
 
 
-def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor):
+def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor, group_rtol: float):
     """(λ, φ) unsorted, from a seeded start (ARPACK's own is random per process, and
     byte-identical modal files across runs need identical round-off): ARPACK shift-invert on an
-    LU factor, block Lanczos on C for a Cholesky factor."""
+    LU factor, block Lanczos on C for a Cholesky factor. ARPACK, which cannot tell where a
+    group ends, is asked for two extra modes (at most n − 1 in all)."""
     n = k.shape[0]
+    n_arpack = min(n_modes + 2, n - 1)
+    v0 = np.random.default_rng(0).standard_normal(n)
     if factor.solve_l is None:
         op = spla.LinearOperator((n, n), matvec=factor.solve, dtype=float)
-        v0 = np.random.default_rng(0).standard_normal(n)
-        return spla.eigsh(k, k=n_modes, M=m, sigma=0.0, which="LM", OPinv=op, v0=v0, tol=LANCZOS_TOL)
+        return spla.eigsh(k, k=n_arpack, M=m, sigma=0.0, which="LM", OPinv=op, v0=v0, tol=LANCZOS_TOL)
     p = factor.perm
 
     def unpermute(y):  # Pᵀ y
@@ -218,25 +276,31 @@ def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor):
         return factor.solve_l((m @ unpermute(factor.solve_lt(z)))[p])
 
     try:
-        mu, z = _block_lanczos(c_block, n, n_modes)
+        mu, z = _block_lanczos(c_block, n, n_modes, group_rtol=group_rtol)
     except _NotConverged:
         c = spla.LinearOperator((n, n), matvec=c_block, dtype=float)
-        mu, z = spla.eigsh(c, k=n_modes, which="LA", v0=np.random.default_rng(0).standard_normal(n), tol=LANCZOS_TOL)
+        mu, z = spla.eigsh(c, k=n_arpack, which="LA", v0=v0, tol=LANCZOS_TOL)
     return 1.0 / mu, unpermute(factor.solve_lt(z))
 
 
-def lowest_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor | None = None, dense: bool = False):
-    """Lowest ``n_modes`` eigenpairs of K φ = λ M φ (λ ascending, φ M-orthonormal).
+def lowest_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor | None = None,
+                 dense: bool = False, group_rtol: float = 0.0):
+    """Lowest ``n_modes`` eigenpairs of K φ = λ M φ (λ ascending, φ M-orthonormal), followed by
+    the modes whose λ lies within ``group_rtol`` (relative) of the n_modes-th — the rest of a
+    degenerate group that n_modes would cut (none for group_rtol = 0).
 
     ``dense=True`` uses LAPACK on the full matrices (small models; allows every mode)."""
     if dense:
-        lam, phi = sla.eigh(k.toarray(), m.toarray(), subset_by_index=[0, n_modes - 1])
-        return lam, phi
-    factor = factor or factorize(k)
-    with _lanczos_thread_limits(factor.method):
-        lam, phi = _lanczos(k, m, n_modes, factor)
-    order = np.argsort(lam)
-    lam, phi = lam[order], phi[:, order]
-    # ARPACK's vectors are orthonormal to its tolerance; renormalize exactly (Eq 12: Φᵀ M Φ = I).
-    phi = phi / np.sqrt(np.einsum("ik,ik->k", phi, m @ phi))
-    return lam, phi
+        n_dense = min(n_modes + BLOCK_SIZE, k.shape[0])
+        lam, phi = sla.eigh(k.toarray(), m.toarray(), subset_by_index=[0, n_dense - 1])
+    else:
+        factor = factor or factorize(k)
+        with threadpool_limits(limits=1, user_api="blas"):
+            lam, phi = _lanczos(k, m, n_modes, factor, group_rtol)
+        order = np.argsort(lam)
+        lam, phi = lam[order], phi[:, order]
+        # ARPACK's vectors are orthonormal to its tolerance; renormalize exactly (Eq 12: Φᵀ M Φ = I).
+        phi = phi / np.sqrt(np.einsum("ik,ik->k", phi, m @ phi))
+    edge = lam[n_modes - 1] + group_rtol * abs(lam[n_modes - 1])
+    count = n_modes + int(np.argmin(np.r_[lam[n_modes:] <= edge, False])) if group_rtol > 0.0 else n_modes
+    return lam[:count], phi[:, :count]

@@ -55,7 +55,36 @@ def test_block_lanczos_pairs_and_restart(max_dim):
     mu, z = solver._block_lanczos(lambda x: a @ x, 600, 7, block=4, max_dim=max_dim)
     assert np.allclose(mu, 1.0 / lam[:7], rtol=1e-12)
     assert np.allclose(z.T @ z, np.eye(7), atol=1e-12)
-    assert np.linalg.norm(a @ z - z * mu, axis=0).max() < 1e-11 * mu[0]
+    assert np.all(np.linalg.norm(a @ z - z * mu, axis=0) <= solver.BLOCK_TOL * mu)
+    # asked to keep groups whole, it also returns the partner of the pair cut at 7, converged
+    mu, z = solver._block_lanczos(lambda x: a @ x, 600, 7, block=4, max_dim=max_dim, group_rtol=1e-9)
+    assert mu.size == 8 and np.allclose(mu, 1.0 / lam[:8], rtol=1e-12)
+    assert np.all(np.linalg.norm(a @ z - z * mu, axis=0) <= solver.BLOCK_TOL * mu)
+
+
+def test_group_window_excludes_a_close_but_distinct_mode():
+    """A mode 1e-3 above the wanted one is not its partner at group_rtol 1e-6, and the solve
+    stops once the residual bound separates it (it need not converge)."""
+    rng = np.random.default_rng(5)
+    lam = np.r_[1.0, 2.0, 2.002, 3.0 + np.arange(297.0)]
+    q = np.linalg.qr(rng.standard_normal((300, 300)))[0]
+    a = (q / lam) @ q.T
+    mu, _ = solver._block_lanczos(lambda x: a @ x, 300, 2, block=2, max_dim=60, group_rtol=1e-6)
+    assert np.allclose(mu, [1.0, 0.5], rtol=1e-12)
+
+
+@pytest.mark.parametrize("dense", [False, True])
+def test_lowest_modes_keeps_a_cut_pair_whole(blocks, dense):
+    """The coarse shell's 4th and 5th modes are a pair (33.29 Hz): asked for 4 with a group
+    window, the solve returns both copies; without one, exactly 4."""
+    k, m = blocks
+    ref = solver.lowest_modes(k, m, 8, dense=True)[0]
+    assert abs(ref[4] / ref[3] - 1) < 1e-9 and abs(ref[5] / ref[4] - 1) > 1e-3  # (the premise)
+    lam, phi = solver.lowest_modes(k, m, 4, dense=dense, group_rtol=1e-6)
+    assert lam.size == 5 and np.allclose(lam, ref[:5], rtol=1e-10)
+    assert np.allclose(phi.T @ (m @ phi), np.eye(5), atol=1e-10)
+    assert solver.lowest_modes(k, m, 4, dense=dense)[0].size == 4
+    assert solver.lowest_modes(k, m, 3, dense=dense, group_rtol=1e-6)[0].size == 3
 
 
 def test_block_lanczos_dense_branch():
