@@ -3,9 +3,14 @@ with CalculiX (``ccx``, C3D20) on the same hex20 mesh as the baseline run in thi
 
 Each configuration runs in a fresh subprocess so its peak memory (ru_maxrss) is its own.
 Target (issue 2): the ~90 000-DOF hex20 solid, 10 modes, assembled and solved in ≤ 10 s and
-≤ 4 GiB on this 2-core machine. Prints a table of times and ratios; asserts nothing.
+≤ 4 GiB on this 2-core machine (where CalculiX takes ~40 s: ≈ 0.25× CalculiX). Prints a table
+of times and ratios; asserts nothing.
 
-Usage: python bench/solver_speed.py [--quick]
+Usage: python bench/solver_speed.py [--quick | --target N]
+  --quick     the two smaller meshes of each family
+  --target N  only the target mesh: N rounds of (CalculiX, then each fast method), interleaved
+              so that every ratio compares runs minutes apart (this machine's speed drifts up
+              to 2× over an hour); prints each round and the median ratio
 """
 
 import json
@@ -16,13 +21,15 @@ import sys
 import tempfile
 import time
 
+from fem.solver import available_methods
+
 CASES = {
     "beam": [{"n_elements": n} for n in (40, 160, 640)],
     "shell": [{"n_theta": 16, "n_z": 8}, {"n_theta": 32, "n_z": 16}, {"n_theta": 64, "n_z": 32}],
     "solid": [{"n_theta": 32, "n_r": 2, "n_z": 12}, {"n_theta": 48, "n_r": 3, "n_z": 16},
               {"n_theta": 64, "n_r": 4, "n_z": 24}],
 }
-METHODS = ("cholmod", "superlu-mmd")
+METHODS = tuple(m for m in available_methods() if m != "superlu-colamd")
 
 CHILD = r"""
 import json, resource, sys, time
@@ -96,5 +103,27 @@ def main(quick: bool) -> None:
         print("\nccx not on PATH: no CalculiX baseline")
 
 
+def target(rounds: int) -> None:
+    counts = CASES["solid"][-1]
+    fast = [m for m in METHODS if not m.startswith("superlu")]
+    ratios = {m: [] for m in fast}
+    print(f"target mesh {counts}: assemble + solve (s), peak (GiB), ratio to CalculiX in the same round")
+    for k in range(rounds):
+        wall, peak = run_calculix(counts)
+        line = f"round {k + 1}: CalculiX {wall:.1f} s {peak:.2f} GiB"
+        for m in fast:
+            r = run_case("solid", counts, m)
+            total = r["assemble"] + r["solve"]
+            ratios[m].append(total / wall)
+            line += (f" | {m} {r['assemble']:.2f} + {r['solve']:.2f} = {total:.2f} s {r['peak_gib']:.2f} GiB "
+                     f"{total / wall:.2f}x")
+        print(line, flush=True)
+    for m, rs in ratios.items():
+        print(f"{m}: median ratio {sorted(rs)[len(rs) // 2]:.2f}x CalculiX (target 10 s / 40 s = 0.25x)")
+
+
 if __name__ == "__main__":
-    main("--quick" in sys.argv)
+    if "--target" in sys.argv:
+        target(int(sys.argv[sys.argv.index("--target") + 1]))
+    else:
+        main("--quick" in sys.argv)

@@ -4,22 +4,25 @@ K_II φ = λ M_II φ, lowest ``n`` modes by shift-invert Lanczos (σ = 0: K_II i
 positive definite once A is clamped). The factorization of K_II decides the cost
 (shared/PERF-NOTES.md, re-measured in bench/solver_speed.py):
 
-- CHOLMOD (scikit-sparse), when importable: supernodal Cholesky P K Pᵀ = L Lᵀ. The fill-reducing
-  ordering is CHOLMOD's default (best of AMD and METIS; METIS alone and NESDIS were slower here)
-  applied to the *node* graph when the DOF come in node-major runs (``dofs_per_node``), then
-  expanded to the DOF, and the permuted matrix factored in that order: the same fill as ordering
-  the DOF graph, from a graph dofs_per_node² times smaller (ordering 0.8 s instead of 2.3–2.6 s on
-  the 90 240-DOF hex20). Lanczos then runs in standard mode on the symmetric C = L⁻¹ P M Pᵀ L⁻ᵀ
-  (eigenvalues 1/λ, φ = Pᵀ L⁻ᵀ z), blocked (below): one M product per vector instead of the
-  three of the generalized shift-invert mode;
+- a Cholesky factorization P K Pᵀ = L Lᵀ where one is installed (:func:`available_methods`,
+  fastest first): MKL's PARDISO (:mod:`fem.pardiso`), else CHOLMOD (scikit-sparse, supernodal).
+  The fill-reducing ordering is METIS nested dissection of the *node* graph when the DOF come in
+  node-major runs (``dofs_per_node``), expanded to the DOF: the same fill as ordering the DOF
+  graph, from a graph dofs_per_node² times smaller. On the 90 240-DOF hex20 (one sitting,
+  bench/solver_speed.py): PARDISO 0.2 s node graph + 0.5 s ordering + 2.7–2.9 s analysis and
+  factorization, against 4.0–4.3 s with PARDISO ordering the DOF graph itself; CHOLMOD (its
+  default ordering, best of AMD and METIS, on the node graph; the matrix permuted and factored in
+  natural order) 4.6–5.1 s, against 2.3–2.6 s for ordering alone on the DOF graph. Lanczos then
+  runs in standard mode on the symmetric C = L⁻¹ P M Pᵀ L⁻ᵀ (eigenvalues 1/λ, φ = Pᵀ L⁻ᵀ z),
+  blocked (below): one M product per vector instead of the three of generalized shift-invert;
 - otherwise SuperLU with the symmetric ``MMD_AT_PLUS_A`` ordering, no partial pivoting
   (``diag_pivot_thresh=0``, valid for SPD matrices) in symmetric mode: ~5× faster and ~half the
   memory of scipy's default COLAMD ordering on the hex20 tube; Lanczos in shift-invert mode.
 
 On C the Lanczos recurrence is blocked (block size ``BLOCK_SIZE``, full reorthogonalization,
 thick restart: block Lanczos as in Golub & Van Loan, Matrix Computations, 4th ed., ch. 10, with
-Stewart's Krylov–Schur restart, SIAM J. Matrix Anal. Appl. 23 (2002) 601): CHOLMOD's
-triangular solves cost ~3× less per vector with 6–8 right-hand sides than with one, and a block
+Stewart's Krylov–Schur restart, SIAM J. Matrix Anal. Appl. 23 (2002) 601): the triangular
+solves of both libraries cost ~3× less per vector with 6 right-hand sides than with one, and a block
 of b ≥ 2 random vectors holds both copies of each exactly degenerate pair of the axisymmetric
 tube directly, where single-vector ARPACK sees the second copy only through round-off. It stops
 when the wanted modes have converged and every further Ritz value is either converged or
@@ -29,10 +32,10 @@ ARPACK is asked for — 75.40 Hz on the tube, next to a 76.14 Hz mode — took 1
 instead of 12).
 
 The same factor is reused for Φ_R = −K_II⁻¹ K_IA (Eq 12). The factorization uses every core;
-the Lanczos phase runs with every BLAS pool at one thread: two pools (numpy's, CHOLMOD's) on two
-cores oversubscribe, and with the node-graph ordering even CHOLMOD's own triangular solves were
-no faster on two threads (90 240-DOF hex20, three alternating pairs: 3.14–3.40 s one thread,
-3.22–3.56 s with CHOLMOD's pool at two, 4.8–5.4 s uncapped).
+the Lanczos phase runs with every BLAS pool at one thread: two pools (numpy's, the solver's) on
+two cores oversubscribe, and the triangular solves themselves were no faster on two threads
+(90 240-DOF hex20, CHOLMOD, three alternating pairs: 3.14–3.40 s one thread, 3.22–3.56 s with
+CHOLMOD's pool at two, 4.8–5.4 s uncapped; PARDISO's 6-vector solves 115–118 ms on one or two).
 """
 
 import os
@@ -45,6 +48,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
+from fem import pardiso
 from fem.errors import FEInputError
 
 # ARPACK tolerance (SuperLU path) on the Ritz residual relative to the Ritz value: machine
@@ -102,31 +106,37 @@ def _import_cholmod():
 
 
 _cholmod = _import_cholmod()
+METHODS = ("pardiso", "cholmod", "superlu-mmd", "superlu-colamd")
+# the optional fast paths and what installs them
+OPTIONAL = {"pardiso": 'MKL (pip install -e ".[pardiso]", x86-64 only)',
+            "cholmod": 'scikit-sparse (pip install -e ".[cholmod]", needs libsuitesparse-dev)'}
 
 
 @dataclass(frozen=True)
 class Factor:
-    """A factorization of an SPD matrix A: ``solve(b)`` for b of shape (n,) or (n, k).
+    """A factorization of an SPD matrix A: ``solve(b)`` = A⁻¹ b for b of shape (n,) or (n, k).
 
-    A Cholesky factor also carries ``perm`` and the triangular solves ``solve_l`` (L⁻¹ b),
-    ``solve_lt`` (L⁻ᵀ b) of A[perm][:, perm] = L Lᵀ; they are None for an LU factor."""
+    A Cholesky factor P A Pᵀ = L Lᵀ also carries the half solves ``forward(b)`` = L⁻¹ P b and
+    ``backward(y)`` = Pᵀ L⁻ᵀ y (A⁻¹ = backward ∘ forward); they are None for an LU factor."""
 
     method: str
     solve: Callable[[np.ndarray], np.ndarray]
-    perm: np.ndarray | None = None
-    solve_l: Callable[[np.ndarray], np.ndarray] | None = None
-    solve_lt: Callable[[np.ndarray], np.ndarray] | None = None
+    forward: Callable[[np.ndarray], np.ndarray] | None = None
+    backward: Callable[[np.ndarray], np.ndarray] | None = None
 
 
-def _fill_reducing_order(a: sp.csr_matrix, dofs_per_node: int) -> np.ndarray:
-    """CHOLMOD's default ordering of the node graph of ``a``, expanded to its node-major DOF.
-
-    The node graph is the union of the direction-diagonal sub-patterns a[i::d, i::d]; a node
-    coupling absent from all of them would only cost fill, never accuracy."""
+def _node_graph(a: sp.csr_matrix, dofs_per_node: int):
+    """(graph, d): the node graph of ``a`` when its DOF come in node-major runs of d =
+    dofs_per_node (else the DOF graph, d = 1), as the union of the direction-diagonal
+    sub-patterns a[i::d, i::d]; a node coupling absent from all of them would only cost fill,
+    never accuracy."""
     d = dofs_per_node if dofs_per_node > 1 and a.shape[0] % dofs_per_node == 0 else 1
-    graph = sum(abs(a[i::d][:, i::d]) for i in range(d)).tocsc()
-    nodes = _cholmod.analyze(graph, mode="simplicial").P()
-    return (nodes[:, None] * d + np.arange(d)).ravel()
+    return sum(abs(a[i::d][:, i::d]) for i in range(d)), d
+
+
+def _expand(order: np.ndarray, d: int) -> np.ndarray:
+    """A node ordering (either direction) as the ordering of the node-major DOF."""
+    return (order[:, None] * d + np.arange(d)).ravel()
 
 
 def _symmetric_permutation(a: sp.csr_matrix, p: np.ndarray) -> sp.csc_matrix:
@@ -136,18 +146,24 @@ def _symmetric_permutation(a: sp.csr_matrix, p: np.ndarray) -> sp.csc_matrix:
 
 
 def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1) -> Factor:
-    """Factorize SPD ``a``: ``auto`` picks CHOLMOD when available, else SuperLU with the
-    symmetric minimum-degree ordering; ``superlu-colamd`` is scipy's default (the baseline).
-    ``dofs_per_node``: a's DOF are node-major runs of this many (as :mod:`fem.assembly` numbers
-    them); CHOLMOD then orders the node graph."""
+    """Factorize SPD ``a``: ``auto`` picks PARDISO, else CHOLMOD, where installed, else SuperLU
+    with the symmetric minimum-degree ordering; ``superlu-colamd`` is scipy's default (the
+    baseline). ``dofs_per_node``: a's DOF are node-major runs of this many (as
+    :mod:`fem.assembly` numbers them); CHOLMOD then orders the node graph."""
     if method == "auto":
-        method = "cholmod" if _cholmod is not None else "superlu-mmd"
-    if method == "cholmod":
-        if _cholmod is None:
-            raise FEInputError("factorization method = 'cholmod' needs scikit-sparse, which is not importable "
-                               "here; allowed: auto, superlu-mmd, superlu-colamd (or pip install -e \".[fast]\")")
+        method = available_methods()[0]
+    if method in OPTIONAL and method not in available_methods():
+        raise FEInputError(f"factorization method = {method!r} needs {OPTIONAL[method]}, which is not importable "
+                           f"here; allowed here: auto, {', '.join(available_methods())}")
+    if method == "pardiso":
         a = sp.csr_matrix(a)
-        p = _fill_reducing_order(a, dofs_per_node)
+        graph, d = _node_graph(a, dofs_per_node)
+        f = pardiso.PardisoCholesky(a, _expand(pardiso.nested_dissection(graph), d))
+        return Factor(method, f.solve, f.forward, f.backward)
+    if method == "cholmod":
+        a = sp.csr_matrix(a)
+        graph, d = _node_graph(a, dofs_per_node)
+        p = _expand(_cholmod.analyze(graph.tocsc(), mode="simplicial").P(), d)  # CHOLMOD's default ordering
         f = _cholmod.cholesky(_symmetric_permutation(a, p), mode="supernodal", ordering_method="natural")
         perm = p[f.P()]  # A[perm][:, perm] = L Lᵀ (f.P() is the identity for the natural order)
 
@@ -156,17 +172,27 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1) -> F
             x[p] = f(b[p])
             return x
 
-        return Factor(method, solve, perm, lambda b: f.solve_L(b, use_LDLt_decomposition=False),
-                      lambda b: f.solve_Lt(b, use_LDLt_decomposition=False))
+        def backward(y):
+            x = np.empty_like(y, dtype=float)
+            x[perm] = f.solve_Lt(y, use_LDLt_decomposition=False)
+            return x
+
+        return Factor(method, solve, lambda b: f.solve_L(b[perm], use_LDLt_decomposition=False), backward)
     a = sp.csc_matrix(a)
     if method == "superlu-mmd":
         lu = spla.splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
     elif method == "superlu-colamd":
         lu = spla.splu(a)
     else:
-        raise FEInputError(f"factorization method = {method!r} is not allowed; allowed: auto, cholmod, "
-                           "superlu-mmd, superlu-colamd")
+        raise FEInputError(f"factorization method = {method!r} is not allowed; allowed: auto, "
+                           f"{', '.join(METHODS)}")
     return Factor(method, lu.solve)
+
+
+def available_methods() -> list:
+    """The factorization methods usable on this machine, fastest first (``auto`` picks it)."""
+    usable = {"pardiso": pardiso.available, "cholmod": _cholmod is not None}
+    return [m for m in METHODS if usable.get(m, True)]
 
 
 def _block_lanczos(apply: Callable[[np.ndarray], np.ndarray], n: int, n_wanted: int,
@@ -262,25 +288,19 @@ def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor, group
     n = k.shape[0]
     n_arpack = min(n_modes + 2, n - 1)
     v0 = np.random.default_rng(0).standard_normal(n)
-    if factor.solve_l is None:
+    if factor.forward is None:
         op = spla.LinearOperator((n, n), matvec=factor.solve, dtype=float)
         return spla.eigsh(k, k=n_arpack, M=m, sigma=0.0, which="LM", OPinv=op, v0=v0, tol=LANCZOS_TOL)
-    p = factor.perm
-
-    def unpermute(y):  # Pᵀ y
-        x = np.empty_like(y)
-        x[p] = y
-        return x
 
     def c_block(z):  # C z = L⁻¹ P M Pᵀ L⁻ᵀ z, z of shape (n, b)
-        return factor.solve_l((m @ unpermute(factor.solve_lt(z)))[p])
+        return factor.forward(m @ factor.backward(z))
 
     try:
         mu, z = _block_lanczos(c_block, n, n_modes, group_rtol=group_rtol)
     except _NotConverged:
         c = spla.LinearOperator((n, n), matvec=c_block, dtype=float)
         mu, z = spla.eigsh(c, k=n_arpack, which="LA", v0=v0, tol=LANCZOS_TOL)
-    return 1.0 / mu, unpermute(factor.solve_lt(z))
+    return 1.0 / mu, factor.backward(z)
 
 
 def lowest_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor | None = None,

@@ -30,6 +30,7 @@ Units: SI — coordinates m, E in Pa, ρ in kg/m³; K in N/m, M in kg.
 
 import numpy as np
 
+from fem.element.chunks import for_each_chunk
 from fem.errors import require
 
 DOFS_PER_NODE = 3
@@ -133,8 +134,11 @@ def element_matrices(mesh, body):
     x = mesh.points[mesh.cells]
     ne = x.shape[0]
     ke, wdet = np.empty((ne, 60, 60)), np.empty((ne, len(w)))
-    for s in range(0, ne, _CHUNK):
-        wdet[s:s + _CHUNK] = _stiffness_chunk(x[s:s + _CHUNK], lam, mu, dn, w, ke[s:s + _CHUNK])
+
+    def kernel(s: slice):
+        wdet[s] = _stiffness_chunk(x[s], lam, mu, dn, w, ke[s])
+
+    for_each_chunk(kernel, ne, _CHUNK)
     m = body.density * wdet @ (n[:, :, None] * n[:, None, :]).reshape(len(w), -1)  # ρ Σ w detJ N_a N_b
     me = np.zeros((ne, 20, 3, 20, 3))
     for i in range(3):  # ⊗ I3: the same scalar mass for tx, ty, tz

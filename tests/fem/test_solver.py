@@ -1,5 +1,5 @@
-"""The factorization paths of the cantilever solve agree (CHOLMOD where installed, SuperLU
-with the symmetric minimum-degree ordering, SuperLU's default ordering, dense LAPACK)."""
+"""The factorization paths of the cantilever solve agree (PARDISO and CHOLMOD where installed,
+SuperLU with the symmetric minimum-degree ordering, SuperLU's default ordering, dense LAPACK)."""
 
 import numpy as np
 import pytest
@@ -9,7 +9,7 @@ from fem.attachment import BaseRegion, partition
 from fem.body import transmitter
 from fem.model import build_model
 
-METHODS = ["superlu-mmd", "superlu-colamd"] + (["cholmod"] if solver._cholmod is not None else [])
+METHODS = solver.available_methods()
 
 
 @pytest.fixture(scope="module")
@@ -42,6 +42,28 @@ def test_repeatable(blocks):
 def test_unknown_method(blocks):
     with pytest.raises(ValueError, match="factorization method"):
         solver.factorize(blocks[0], "magic")
+
+
+@pytest.mark.parametrize("method", sorted(solver.OPTIONAL))
+def test_missing_fast_path_is_a_clear_error(blocks, method, monkeypatch):
+    monkeypatch.setattr(solver, "available_methods", lambda: ["superlu-mmd", "superlu-colamd"])
+    with pytest.raises(ValueError, match=f"factorization method = '{method}' needs .*allowed here: auto, superlu-mmd"):
+        solver.factorize(blocks[0], method)
+
+
+@pytest.mark.parametrize("method", [m for m in METHODS if m in solver.OPTIONAL])
+@pytest.mark.parametrize("dofs_per_node", [1, 6])
+def test_half_solves(blocks, method, dofs_per_node):
+    """forward = L⁻¹ P, backward = Pᵀ L⁻ᵀ: backward ∘ forward = K⁻¹, and C = forward M backward
+    is symmetric — whether the ordering is of the DOF graph or of the node graph."""
+    k, m = blocks
+    f = solver.factorize(k, method, dofs_per_node)
+    b = np.random.default_rng(2).standard_normal((k.shape[0], 3))
+    x = f.solve(b)
+    assert np.linalg.norm(k @ x - b) / np.linalg.norm(b) < 1e-10
+    assert np.allclose(f.backward(f.forward(b)), x, rtol=0, atol=1e-12 * np.abs(x).max())
+    c = f.forward(m @ f.backward(b))
+    assert np.allclose(b.T @ c, c.T @ b, rtol=1e-12, atol=0)
 
 
 @pytest.mark.parametrize("max_dim", [None, 40])

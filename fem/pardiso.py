@@ -1,0 +1,145 @@
+"""Intel MKL PARDISO for a real symmetric positive-definite matrix, through ctypes.
+
+PARDISO (Schenk & Gärtner, Future Gener. Comput. Syst. 20 (2004) 475; the MKL build) is the
+sparse direct solver of several commercial FE codes and one of CalculiX's. It is used here when
+the ``mkl`` wheel is installed (``pip install -e ".[pardiso]"``, x86-64 only): on the 90 240-DOF
+hex20 tube its METIS analysis plus numerical factorization took 3.5 s against 4.5 s for
+CHOLMOD's, with the same triangular-solve speed (bench/solver_speed.py).
+
+Matrix type 2 (real SPD): Cholesky P A Pᵀ = L Lᵀ with PARDISO's METIS nested-dissection
+ordering (iparm[1] = 2), the upper triangle passed in zero-based CSR (iparm[34] = 1). Phases:
+12 analysis + factorization, 33 solve, 331 forward substitution (L⁻¹ P b), 333 backward
+substitution (Pᵀ L⁻ᵀ y), −1 release. Conditional numerical reproducibility is on
+(iparm[33] = the thread count of the factorization), so a run repeats bit for bit on a machine.
+iparm indices below are zero-based, as in MKL's C interface.
+"""
+
+import ctypes
+import glob
+import os
+import sys
+import weakref
+
+import numpy as np
+import scipy.sparse as sp
+
+MTYPE_REAL_SPD = 2
+# PARDISO error codes (MKL developer reference, pardiso "error" parameter)
+ERRORS = {-1: "input inconsistent", -2: "not enough memory", -3: "reordering problem",
+          -4: "zero pivot (the matrix is not positive definite)", -5: "unclassified internal error",
+          -6: "reordering failed", -7: "diagonal matrix is singular", -8: "32-bit integer overflow",
+          -9: "not enough memory for out-of-core", -10: "error opening out-of-core files",
+          -11: "read/write error with out-of-core files", -12: "wrong pardiso_64 call"}
+
+
+def _load_mkl():
+    """MKL's single dynamic library (from the ``mkl`` wheel in this environment, or the
+    system), or None."""
+    names = sorted(glob.glob(os.path.join(sys.prefix, "lib", "libmkl_rt.so*")), key=len) + ["libmkl_rt.so.2"]
+    for name in names:
+        try:
+            lib = ctypes.CDLL(name)
+        except OSError:
+            continue
+        p, i32 = ctypes.POINTER, ctypes.c_int32
+        lib.pardiso.argtypes = [p(ctypes.c_int64), p(i32), p(i32), p(i32), p(i32), p(i32), ctypes.c_void_p,
+                                ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, p(i32), ctypes.c_void_p,
+                                p(i32), ctypes.c_void_p, ctypes.c_void_p, p(i32)]
+        lib.pardiso.restype = None
+        lib.MKL_Get_Max_Threads.restype = ctypes.c_int
+        return lib
+    return None
+
+
+_mkl = _load_mkl()
+available = _mkl is not None
+
+
+def _upper_csr(a: sp.csr_matrix):
+    """Zero-based CSR arrays (indptr, indices as int32; data) of the upper triangle of ``a``."""
+    a = sp.csr_matrix(a)
+    a.sort_indices()
+    rows = np.repeat(np.arange(a.shape[0], dtype=np.int32), np.diff(a.indptr))
+    keep = a.indices >= rows
+    indptr = np.r_[0, np.cumsum(np.bincount(rows[keep], minlength=a.shape[0]))].astype(np.int32)
+    return indptr, np.ascontiguousarray(a.indices[keep], dtype=np.int32), np.ascontiguousarray(a.data[keep])
+
+
+class _Handle:
+    """One PARDISO instance (its internal handle ``pt``) on the upper triangle of ``a``; memory is
+    released with the object (phase −1), not at exit. ``perm``: a fill-reducing ordering (the new
+    position of each row) to use, or None for PARDISO's own METIS."""
+
+    def __init__(self, a: sp.spmatrix, perm: np.ndarray | None = None):
+        if _mkl is None:
+            raise RuntimeError("MKL (libmkl_rt) is not loadable here")
+        self.n = a.shape[0]
+        self._indptr, self._indices, self._data = _upper_csr(a)
+        self.pt = np.zeros(64, dtype=np.int64)
+        self.iparm = np.zeros(64, dtype=np.int32)
+        self.iparm[[0, 1, 9, 17, 18, 34]] = [1, 2, 8, -1, -1, 1]
+        self.iparm[33] = _mkl.MKL_Get_Max_Threads()
+        self.perm = np.zeros(self.n, dtype=np.int32)
+        if perm is not None:
+            self.iparm[4] = 1
+            self.perm[:] = perm
+        weakref.finalize(self, _release, self.pt, self.iparm, self.n)
+
+    def call(self, phase: int, b: np.ndarray) -> np.ndarray:
+        b2 = np.asfortranarray(b.reshape(self.n, -1), dtype=float)
+        x = np.zeros_like(b2)
+        _pardiso(self.pt, phase, self.n, self._data, self._indptr, self._indices, self.perm, b2.shape[1],
+                 self.iparm, b2, x)
+        return x.reshape(b.shape)
+
+
+def nested_dissection(graph: sp.spmatrix) -> np.ndarray:
+    """PARDISO's METIS nested-dissection ordering of the symmetric pattern ``graph`` (values
+    unused): the new position of each row (analysis phase 11 only, iparm[4] = 2 returns it)."""
+    h = _Handle(graph)
+    h.iparm[4] = 2
+    h.call(11, np.zeros((h.n, 1)))
+    return h.perm.copy()
+
+
+class PardisoCholesky:
+    """PARDISO's Cholesky factor of SPD ``a`` (sparse, n × n; only its upper triangle is read),
+    in PARDISO's own ordering or in ``perm`` (the new position of each row).
+
+    ``solve(b)`` = A⁻¹ b, ``forward(b)`` = L⁻¹ P b, ``backward(y)`` = Pᵀ L⁻ᵀ y, for b of shape
+    (n,) or (n, k). Raises RuntimeError with PARDISO's reason if the factorization fails."""
+
+    def __init__(self, a: sp.spmatrix, perm: np.ndarray | None = None):
+        self._h = _Handle(a, perm)
+        self._h.call(12, np.zeros((a.shape[0], 1)))
+
+    @property
+    def nnz_factor(self) -> int:
+        """Nonzeros in L (PARDISO's iparm[17] after the factorization)."""
+        return int(self._h.iparm[17])
+
+    def solve(self, b):
+        return self._h.call(33, np.asarray(b, dtype=float))
+
+    def forward(self, b):
+        return self._h.call(331, np.asarray(b, dtype=float))
+
+    def backward(self, y):
+        return self._h.call(333, np.asarray(y, dtype=float))
+
+
+def _pardiso(pt, phase, n, data, indptr, indices, perm, nrhs, iparm, b, x):
+    i32, err = ctypes.c_int32, ctypes.c_int32(0)
+    one = ctypes.byref(i32(1))
+    _mkl.pardiso(pt.ctypes.data_as(ctypes.POINTER(ctypes.c_int64)), one, one, ctypes.byref(i32(MTYPE_REAL_SPD)),
+                 ctypes.byref(i32(phase)), ctypes.byref(i32(n)), data.ctypes.data, indptr.ctypes.data,
+                 indices.ctypes.data, perm.ctypes.data, ctypes.byref(i32(nrhs)), iparm.ctypes.data,
+                 ctypes.byref(i32(0)), b.ctypes.data, x.ctypes.data, ctypes.byref(err))
+    if err.value != 0:
+        raise RuntimeError(f"PARDISO phase {phase} failed: error {err.value} "
+                           f"({ERRORS.get(err.value, 'unknown')})")
+
+
+def _release(pt, iparm, n):
+    _pardiso(pt, -1, n, np.zeros(0), np.zeros(1, np.int32), np.zeros(0, np.int32), np.zeros(0, np.int32), 1, iparm,
+             np.zeros(1), np.zeros(1))
