@@ -3,11 +3,13 @@
 PARDISO (Schenk & Gärtner, Future Gener. Comput. Syst. 20 (2004) 475; the MKL build) is the
 sparse direct solver of several commercial FE codes and one of CalculiX's. It is used here when
 the ``mkl`` wheel is installed (``pip install -e ".[pardiso]"``, x86-64 only): on the 90 240-DOF
-hex20 tube its METIS analysis plus numerical factorization took 3.5 s against 4.5 s for
-CHOLMOD's, with the same triangular-solve speed (bench/solver_speed.py).
+hex20 tube, ordering the node graph and factoring took 3.2–3.4 s against 4.6–5.1 s for CHOLMOD,
+with the same triangular-solve speed (fem/solver.py, bench/solver_speed.py).
 
-Matrix type 2 (real SPD): Cholesky P A Pᵀ = L Lᵀ with PARDISO's METIS nested-dissection
-ordering (iparm[1] = 2), the upper triangle passed in zero-based CSR (iparm[34] = 1). Phases:
+Matrix type 2 (real SPD): Cholesky P A Pᵀ = L Lᵀ in a given fill-reducing ordering (iparm[4] = 1)
+or PARDISO's own METIS nested dissection, in its OpenMP version (iparm[1] = 3: the same
+permutation as the serial METIS here, 0.35 s against 0.53 s on the tube's node graph), the upper
+triangle passed in zero-based CSR (iparm[34] = 1). Phases:
 12 analysis + factorization, 33 solve, 331 forward substitution (L⁻¹ P b), 333 backward
 substitution (Pᵀ L⁻ᵀ y), −1 release. Conditional numerical reproducibility is on
 (iparm[33] = the thread count of the factorization), so a run repeats bit for bit on a machine.
@@ -77,7 +79,7 @@ class _Handle:
         self._indptr, self._indices, self._data = _upper_csr(a)
         self.pt = np.zeros(64, dtype=np.int64)
         self.iparm = np.zeros(64, dtype=np.int32)
-        self.iparm[[0, 1, 9, 17, 18, 34]] = [1, 2, 8, -1, -1, 1]
+        self.iparm[[0, 1, 9, 17, 18, 34]] = [1, 3, 8, -1, -1, 1]
         self.iparm[33] = _mkl.MKL_Get_Max_Threads()
         self.perm = np.zeros(self.n, dtype=np.int32)
         if perm is not None:

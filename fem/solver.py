@@ -9,7 +9,7 @@ positive definite once A is clamped). The factorization of K_II decides the cost
   The fill-reducing ordering is METIS nested dissection of the *node* graph when the DOF come in
   node-major runs (``dofs_per_node``), expanded to the DOF: the same fill as ordering the DOF
   graph, from a graph dofs_per_node² times smaller. On the 90 240-DOF hex20 (one sitting,
-  bench/solver_speed.py): PARDISO 0.2 s node graph + 0.5 s ordering + 2.7–2.9 s analysis and
+  bench/solver_speed.py): PARDISO 0.2 s node graph + 0.35 s ordering + 2.7–2.9 s analysis and
   factorization, against 4.0–4.3 s with PARDISO ordering the DOF graph itself; CHOLMOD (its
   default ordering, best of AMD and METIS, on the node graph; the matrix permuted and factored in
   natural order) 4.6–5.1 s, against 2.3–2.6 s for ordering alone on the DOF graph. Lanczos then
