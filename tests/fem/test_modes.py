@@ -55,6 +55,18 @@ def test_pairs_oriented_and_typed():
     assert abs(res.M_AE[0, 1]) > 0 and abs(res.M_AE[0, 3]) > 0
 
 
+@pytest.mark.parametrize("dense", [False, True])
+def test_pair_cut_by_n_modes_is_solved_and_oriented_whole(dense):
+    """n_modes = 1 cuts the first bending pair: its partner is solved too, so the one mode
+    returned is the same oriented mode (bending about t1) as in a solve that holds the pair."""
+    model = build_model(transmitter(), "beam", n_elements=20)
+    one = cantilever_modes(model, n_modes=1, dense=dense)
+    six = cantilever_modes(model, n_modes=6, dense=dense)
+    assert one.n_modes == 1 and one.mode_types == ("bending_t1",)
+    assert np.allclose(one.phi_E[:, 0], six.phi_E[:, 0], rtol=0, atol=1e-7 * np.abs(six.phi_E[:, 0]).max())
+    assert np.allclose(one.M_AE, six.M_AE[:1], rtol=0, atol=1e-7 * np.abs(six.M_AE[0]).max())
+
+
 def test_modal_set_fields(beam_small):
     ms = as_modal_set(cantilever_modes(beam_small, n_modes=5))
     assert ms.name == "transmitter.beam" and ms.M_AE.shape == (5, 6) and ms.M_AR.shape == (6, 6)
