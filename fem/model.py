@@ -17,7 +17,7 @@ from importlib import import_module
 import numpy as np
 import scipy.sparse as sp
 
-from fem.assembly import assemble, element_dofs
+from fem.assembly import assemble_each, element_dofs
 from fem.body import HollowCylinder
 from fem.errors import require
 from fem.mesh import Mesh
@@ -71,12 +71,12 @@ def build_mesh(body: HollowCylinder, family: str, level: str = "default", **coun
 
 
 def assemble_model(body: HollowCylinder, mesh: Mesh, family: str, level: str | None = None) -> FEModel:
-    """Batched element matrices → global CSR K and M (one COO → CSR each)."""
+    """Batched element matrices → global CSR K and M (summed concurrently on one pattern)."""
     _, elem = _modules(family)
     ke, me = elem.element_matrices(mesh, body)
     dofs = element_dofs(mesh.cells, elem.DOFS_PER_NODE)
-    n = mesh.n_nodes * elem.DOFS_PER_NODE
-    return FEModel(family, body, mesh, elem.DOFS_PER_NODE, assemble(ke, dofs, n), assemble(me, dofs, n), level)
+    k, m = assemble_each((ke, me), dofs, mesh.n_nodes * elem.DOFS_PER_NODE)
+    return FEModel(family, body, mesh, elem.DOFS_PER_NODE, k, m, level)
 
 
 def build_model(body: HollowCylinder, family: str, level: str = "default", **counts) -> FEModel:

@@ -64,6 +64,7 @@ assembled K and M are what :mod:`fem.attachment` partitions for thesis Eq 11–1
 import numpy as np
 
 from fem.body import HollowCylinder, skew
+from fem.element.chunks import for_each_chunk
 from fem.errors import require
 from fem.mesh import Mesh
 
@@ -72,6 +73,7 @@ NODES_PER_ELEMENT = 9
 SHEAR_CORRECTION = 5.0 / 6.0
 DRILLING_FACTOR = 1.0e-3
 N_THICKNESS = 3
+_CHUNK = 128  # elements per batch of the kernel (its einsum work arrays: ~0.5 MB per element)
 NODE_XI = np.array([(-1, -1), (1, -1), (1, 1), (-1, 1), (0, -1), (1, 0), (0, 1), (-1, 0), (0, 0)], float)
 
 
@@ -204,25 +206,14 @@ def lamina_elasticity(body: HollowCylinder) -> np.ndarray:
     return c
 
 
-def element_matrices(mesh: Mesh, body: HollowCylinder, n_thickness: int = N_THICKNESS,
-                     drilling_factor: float = DRILLING_FACTOR, assumed_strain: bool = True):
-    """Batched (Ke, Me), each (n_elements, 54, 54), node-major DOF (tx, ty, tz, rx, ry, rz) per
-    node in global axes; K in N/m…N·m, M in kg…kg·m². ``n_thickness`` Gauss points through the
-    wall (≥ 2); ``drilling_factor`` α of k_d = α κ G t (> 0); ``assumed_strain`` False gives the
-    plain displacement-based element (kept as the locking reference of the tests and bench)."""
-    require(mesh.cell_type == "quad9", "cell_type", mesh.cell_type, "'quad9' (fem.mesh.shell)")
-    require(isinstance(n_thickness, (int, np.integer)) and n_thickness >= 2, "n_thickness", n_thickness,
-            "an integer >= 2")
-    require(isinstance(drilling_factor, (int, float)) and drilling_factor > 0.0, "drilling_factor",
-            drilling_factor, "a number > 0")
-    x = mesh.points[mesh.cells]
-    d = nodal_directors(mesh)[mesh.cells]
+def _chunk_matrices(x, d, body: HollowCylinder, n_thickness: int, drilling_factor: float, assumed_strain: bool):
+    """(Ke, Me) of the elements with node coordinates ``x`` and directors ``d`` (ne, 9, 3)."""
     t, rho = body.thickness, body.density
     h = 0.5 * t
     xi, eta, w2 = _gauss_3x3()
     n, dn = shape_functions(xi, eta)
     c = lamina_elasticity(body)
-    ne, nd = mesh.n_elements, NODES_PER_ELEMENT * DOFS_PER_NODE
+    ne, nd = x.shape[0], NODES_PER_ELEMENT * DOFS_PER_NODE
     ke = np.zeros((ne, nd, nd))
     me = np.zeros((ne, nd, nd))
     gz, wz = np.polynomial.legendre.leggauss(n_thickness)
@@ -254,4 +245,28 @@ def element_matrices(mesh: Mesh, body: HollowCylinder, n_thickness: int = N_THIC
     i_d = drilling_factor * rho * t**3 / 12.0
     ke += k_d * np.einsum("eq,eqD,eqF->eDF", da, drill, drill)
     me += i_d * np.einsum("eq,eqD,eqF->eDF", da, spin, spin)
+    return ke, me
+
+
+def element_matrices(mesh: Mesh, body: HollowCylinder, n_thickness: int = N_THICKNESS,
+                     drilling_factor: float = DRILLING_FACTOR, assumed_strain: bool = True):
+    """Batched (Ke, Me), each (n_elements, 54, 54), node-major DOF (tx, ty, tz, rx, ry, rz) per
+    node in global axes; K in N/m…N·m, M in kg…kg·m². ``n_thickness`` Gauss points through the
+    wall (≥ 2); ``drilling_factor`` α of k_d = α κ G t (> 0); ``assumed_strain`` False gives the
+    plain displacement-based element (kept as the locking reference of the tests and bench)."""
+    require(mesh.cell_type == "quad9", "cell_type", mesh.cell_type, "'quad9' (fem.mesh.shell)")
+    require(isinstance(n_thickness, (int, np.integer)) and n_thickness >= 2, "n_thickness", n_thickness,
+            "an integer >= 2")
+    require(isinstance(drilling_factor, (int, float)) and drilling_factor > 0.0, "drilling_factor",
+            drilling_factor, "a number > 0")
+    x = mesh.points[mesh.cells]
+    d = nodal_directors(mesh)[mesh.cells]
+    nd = NODES_PER_ELEMENT * DOFS_PER_NODE
+    ke = np.empty((mesh.n_elements, nd, nd))
+    me = np.empty((mesh.n_elements, nd, nd))
+
+    def kernel(s: slice):
+        ke[s], me[s] = _chunk_matrices(x[s], d[s], body, n_thickness, drilling_factor, assumed_strain)
+
+    for_each_chunk(kernel, mesh.n_elements, _CHUNK)
     return ke, me
