@@ -27,8 +27,9 @@ CASES = {
     "beam": [{"n_elements": n} for n in (40, 160, 640)],
     "shell": [{"n_theta": 16, "n_z": 8}, {"n_theta": 32, "n_z": 16}, {"n_theta": 64, "n_z": 32}],
     "solid": [{"n_theta": 32, "n_r": 2, "n_z": 12}, {"n_theta": 48, "n_r": 3, "n_z": 16},
-              {"n_theta": 64, "n_r": 4, "n_z": 24}],
+              {"n_theta": 64, "n_r": 4, "n_z": 24}, {"n_theta": 64, "n_r": 4, "n_z": 28}],
 }
+TARGET = {"n_theta": 64, "n_r": 4, "n_z": 24}  # 90 240 DOF, the issue's ~90 000 (and PERF-NOTES' mesh)
 METHODS = tuple(m for m in available_methods() if m != "superlu-colamd")
 
 CHILD = r"""
@@ -92,7 +93,7 @@ def main(quick: bool) -> None:
                 print(f"{family:6s} {counts!s:38s} {method:12s} {r['n_dof']:7d} {r['assemble']:10.2f} "
                       f"{r['solve']:8.2f} {total:8.2f} {r['peak_gib']:8.2f}  {r['f1']:.5f}", flush=True)
     if shutil.which("ccx"):
-        counts = CASES["solid"][1 if quick else -1]
+        counts = CASES["solid"][1] if quick else TARGET
         wall, peak = run_calculix(counts)
         print(f"\nCalculiX ccx, same hex20 mesh {counts}: {wall:.1f} s wall, peak {peak:.2f} GiB")
         for method in METHODS:
@@ -104,7 +105,7 @@ def main(quick: bool) -> None:
 
 
 def target(rounds: int) -> None:
-    counts = CASES["solid"][-1]
+    counts = TARGET
     fast = [m for m in METHODS if not m.startswith("superlu")]
     ratios = {m: [] for m in fast}
     print(f"target mesh {counts}: assemble + solve (s), peak (GiB), ratio to CalculiX in the same round")
