@@ -55,14 +55,14 @@ from fem.errors import FEInputError
 # precision. A looser 1e-10 halves the solves on the hex20 tube but let ARPACK skip the partner
 # of a degenerate pair (single-vector Lanczos sees the second copy only through round-off).
 LANCZOS_TOL = 0.0
-# Block Lanczos on C (CHOLMOD path): block size, and the Ritz residual ‖C z − μ z‖ allowed
+# Block Lanczos on C (Cholesky paths): block size, and the Ritz residual ‖C z − μ z‖ allowed
 # relative to μ. Measured on the 90 240-DOF hex20 tube (bench/solver_speed.py), 10 modes:
 # tol 1e-12 → 14 block steps, ‖Kφ − λMφ‖/‖Kφ‖ ≤ 1.1e-11 (the round-off floor); 1e-10 → 12 steps,
-# ≤ 7.5e-10, 13× inside the 1e-8 the self-checks require; frequencies equal to 1e-15 either way
-# (the eigenvalue error is quadratic in the residual).
+# ≤ 7.5e-10 (CHOLMOD) / 3.9e-10 (PARDISO), 13–25× inside the 1e-8 the self-checks require;
+# 1e-8 → 11 steps but 2.0e-8; frequencies equal to 1e-15 (the error is quadratic in the residual).
 BLOCK_SIZE = 6
 BLOCK_TOL = 1e-10
-# Block applications after which block Lanczos gives up (the 90k-DOF tube needs 18) and the
+# Block applications after which block Lanczos gives up (the 90k-DOF tube needs 12) and the
 # solve falls back to ARPACK on C: a stagnating residual must not hang the run.
 BLOCK_MAX_STEPS = 200
 
