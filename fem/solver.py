@@ -321,6 +321,6 @@ def lowest_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor | 
         lam, phi = lam[order], phi[:, order]
         # ARPACK's vectors are orthonormal to its tolerance; renormalize exactly (Eq 12: Φᵀ M Φ = I).
         phi = phi / np.sqrt(np.einsum("ik,ik->k", phi, m @ phi))
-    edge = lam[n_modes - 1] + group_rtol * abs(lam[n_modes - 1])
-    count = n_modes + int(np.argmin(np.r_[lam[n_modes:] <= edge, False])) if group_rtol > 0.0 else n_modes
+    # the block-Lanczos stop rule's window, on μ = 1/λ (K is SPD: λ > 0), so both agree exactly
+    count = _with_partners(1.0 / lam, n_modes, group_rtol)
     return lam[:count], phi[:, :count]
