@@ -7,7 +7,7 @@ cell type meshio ``"line"``. The section (A, I, J) lives in the body, not in the
 import numpy as np
 
 from fem.body import HollowCylinder
-from fem.errors import require
+from fem.errors import require_count
 from fem.mesh.base import Mesh
 
 # Measured on the base-clamped transmitter, first six distinct frequencies (bending 1 12.166 Hz,
@@ -23,9 +23,7 @@ LEVELS = {
 
 def make_mesh(body: HollowCylinder, n_elements: int) -> Mesh:
     """``n_elements`` equal 2-node line elements from z = 0 to z = body.length on the axis (m)."""
-    require(isinstance(n_elements, (int, np.integer)) and not isinstance(n_elements, bool) and n_elements >= 1,
-            "n_elements", n_elements, "an integer >= 1")
-    n = int(n_elements)
+    n = require_count("n_elements", n_elements, 1)
     points = np.zeros((n + 1, 3))
     points[:, 2] = np.linspace(0.0, body.length, n + 1)
     cells = np.column_stack([np.arange(n), np.arange(1, n + 1)])

@@ -15,7 +15,7 @@ Node numbering: ring-major, ``node = j · (2 n_theta) + i`` with i the angular i
 import numpy as np
 
 from fem.body import HollowCylinder
-from fem.errors import require
+from fem.errors import require_count
 from fem.mesh.base import Mesh
 
 # Refinement study (bench/shell_study.py, MITC9 element, base-clamped transmitter, first 10 modes,
@@ -35,15 +35,10 @@ _QUAD9_OFFSETS = np.array([(0, 0), (2, 0), (2, 2), (0, 2), (1, 0), (2, 1), (1, 2
 MIN_N_THETA = 3  # three quadratic arcs (six nodes around) are the fewest that close the tube
 
 
-def _require_count(name: str, value, minimum: int) -> None:
-    ok = isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= minimum
-    require(ok, name, value, f"an integer >= {minimum}")
-
-
 def make_mesh(body: HollowCylinder, n_theta: int, n_z: int) -> Mesh:
     """quad9 mesh of the mid-surface: ``n_theta`` (≥ 3) elements around, ``n_z`` (≥ 1) along."""
-    _require_count("n_theta", n_theta, MIN_N_THETA)
-    _require_count("n_z", n_z, 1)
+    require_count("n_theta", n_theta, MIN_N_THETA)
+    require_count("n_z", n_z, 1)
     n_i, n_j = 2 * n_theta, 2 * n_z + 1
     theta = np.pi * np.arange(n_i) / n_theta
     z = np.linspace(0.0, body.length, n_j)

@@ -17,7 +17,7 @@ points with two or three odd indices), numbered θ-major, then r, then z.
 import numpy as np
 
 from fem.element.hex20 import NATURAL_COORDS
-from fem.errors import require
+from fem.errors import require_count
 from fem.mesh.base import Mesh
 
 # Refinement study (bench/refinement_study.py: base-clamped transmitter, fem.modes.cantilever_modes,
@@ -39,17 +39,11 @@ LEVELS = {
 }
 
 
-def _check_count(name: str, value, minimum: int) -> int:
-    ok = isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= minimum
-    require(ok, name, value, f"an integer >= {minimum}")
-    return int(value)
-
-
 def make_mesh(body, n_theta: int, n_r: int, n_z: int) -> Mesh:
     """Hex20 mesh of ``body`` (a :class:`fem.body.HollowCylinder`) with the given element counts."""
-    n_theta = _check_count("n_theta", n_theta, 3)
-    n_r = _check_count("n_r", n_r, 1)
-    n_z = _check_count("n_z", n_z, 1)
+    n_theta = require_count("n_theta", n_theta, 3)
+    n_r = require_count("n_r", n_r, 1)
+    n_z = require_count("n_z", n_z, 1)
     gt, gr, gz = 2 * n_theta, 2 * n_r + 1, 2 * n_z + 1
     it, ir, iz = np.meshgrid(np.arange(gt), np.arange(gr), np.arange(gz), indexing="ij")
     keep = (it % 2 + ir % 2 + iz % 2) <= 1  # corners and mid-edge points only
