@@ -15,13 +15,13 @@ only, with Φ mass-normalized and r the rigid motions about the global origin (r
 they omit the fixed nodes' mass, unlike the Eq 13 coupling M_AE = Φ_Eᵀ M_II Φ_R + Φ_Eᵀ M_IA.
 """
 
-import os
 import re
-import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
+from modal_data.atomic import staged_files
 from modal_data.errors import ModalDataError, require
 
 CELL_TYPES = {"hexahedron20": "C3D20"}  # meshio name → CalculiX element; node order identical
@@ -48,18 +48,6 @@ def _rows(values, fmt) -> str:
     """Comma-separated data lines of at most 16 entries, each continued line ending in a comma."""
     chunks = [", ".join(fmt(v) for v in values[i:i + _PER_LINE]) for i in range(0, len(values), _PER_LINE)]
     return ",\n".join(chunks) + "\n"
-
-
-def _atomic_write(path, text: str) -> None:
-    path = os.fspath(path)
-    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), prefix=".tmp-", suffix=".inp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
 
 
 def write_calculix_deck(path, points, cells, material: dict, fixed_nodes, n_modes: int,
@@ -99,7 +87,9 @@ def write_calculix_deck(path, points, cells, material: dict, fixed_nodes, n_mode
                f"*DENSITY\n{_REAL(material['density'])}\n"
                "*SOLID SECTION, ELSET=EALL, MATERIAL=MAT\n")
     out.append(f"*STEP\n*FREQUENCY\n{int(n_modes)}\n*END STEP\n")
-    _atomic_write(path, "".join(out))
+    path = Path(path).absolute()
+    with staged_files(path.parent) as stage:
+        stage(path.name, "".join(out).encode())
 
 
 def export_calculix(path, modal_set, n_modes: int | None = None) -> None:

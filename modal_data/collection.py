@@ -7,11 +7,11 @@ member's JSON, so a reader notices a member replaced or edited after the collect
 """
 
 import json
-import os
 from pathlib import Path
 
+from modal_data.atomic import staged_files
 from modal_data.errors import ModalDataError
-from modal_data.io import _json_bytes, _stage, read_modal_set, write_modal_set
+from modal_data.io import _json_bytes, read_modal_set, write_modal_set
 from modal_data.validate import sha256
 
 COLLECTION_SCHEMA = {"name": "brm.modal_collection", "version": 1}
@@ -28,13 +28,8 @@ def write_collection(path, description: str, sets: dict) -> Path:
         member = write_modal_set(path.parent, s)
         members[label] = {"file": member.name, "sha256": sha256(member.read_bytes())}
     doc = {"schema": COLLECTION_SCHEMA, "name": path.stem, "description": description, "sets": members}
-    temps = {}
-    try:
-        _stage(path.parent, path.name, _json_bytes(doc), temps)
-        os.replace(temps.pop(path.name), path)
-    finally:
-        for tmp in temps.values():
-            tmp.unlink(missing_ok=True)
+    with staged_files(path.parent) as stage:
+        stage(path.name, _json_bytes(doc))
     return path
 
 

@@ -22,17 +22,17 @@
 
 import io
 import json
-import os
-import tempfile
 import zipfile
 from pathlib import Path
 
 import numpy as np
 
+from modal_data.atomic import staged_files
 from modal_data.errors import ModalDataError
 from modal_data.export import csv_bytes, write_vtu
 from modal_data.modal_set import SCHEMA_NAME, SCHEMA_VERSION, Coupling, ModalSet, ModeShapes
-from modal_data.validate import CONVENTIONS, DICT_KEYS, EXPORTS, UNITS, check_document, load, sha256
+from modal_data.validate import (CONVENTIONS, DICT_KEYS, EXPORTS, UNITS, array_contents, check_document, load,
+                                 sha256)
 
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # the earliest zip date: no timestamp leaks into the bytes
 
@@ -107,7 +107,7 @@ def to_document(modal_set: ModalSet) -> tuple[dict, dict | None]:
     arrays = _shape_arrays(ms.shapes)
     doc["arrays"] = {
         "file": f"{ms.name}.npz", "sha256": None, "cell_type": ms.shapes.cell_type,
-        "contents": [{"name": k, "shape": list(arrays[k].shape), "dtype": arrays[k].dtype.str} for k in sorted(arrays)],
+        "contents": array_contents(arrays),
     }
     doc["exports"] = {k: {"file": f"{ms.name}.{k}", "sha256": None} for k in EXPORTS}
     return doc, arrays
@@ -133,30 +133,6 @@ def _json_path(path, name: str) -> Path:
     return path
 
 
-def _temp_file(directory: Path, final: str) -> Path:
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{final}.", suffix=".tmp")
-    os.close(fd)
-    return Path(tmp)
-
-
-def _fsync(path: Path) -> None:
-    with open(path, "rb+") as f:
-        os.fsync(f.fileno())
-
-
-def _stage(directory: Path, final: str, data: bytes | None, temps: dict, writer=None) -> bytes:
-    """Write ``data`` (or call ``writer(tmp)``) to a fsynced temp file for ``final``; its bytes."""
-    tmp = _temp_file(directory, final)
-    temps[final] = tmp
-    if writer is None:
-        tmp.write_bytes(data)
-    else:
-        writer(tmp)
-        data = tmp.read_bytes()
-    _fsync(tmp)
-    return data
-
-
 def write_modal_set(path, modal_set: ModalSet) -> Path:
     """Write the set atomically (see module doc); returns the JSON path."""
     doc, arrays = to_document(modal_set)
@@ -170,25 +146,13 @@ def write_modal_set(path, modal_set: ModalSet) -> Path:
     if errors:
         raise ModalDataError(errors[0].key, f"refusing to write: {errors[0].reason}", file=errors[0].file)
     stored = _modal_set(doc, arrays)  # the exports show exactly what the files hold
-    temps: dict[str, Path] = {}
-    try:
+    with staged_files(directory) as stage:  # moved into place in this order: npz, vtu, csv, json last
         if npz is not None:
-            _stage(directory, f"{name}.npz", npz, temps)
-            vtu = _stage(directory, f"{name}.vtu", None, temps, lambda tmp: write_vtu(tmp, stored))
-            csv = _stage(directory, f"{name}.csv", csv_bytes(stored), temps)
+            stage(f"{name}.npz", npz)
+            vtu = stage(f"{name}.vtu", writer=lambda tmp: write_vtu(tmp, stored))
+            csv = stage(f"{name}.csv", csv_bytes(stored))
             doc["exports"]["vtu"]["sha256"], doc["exports"]["csv"]["sha256"] = sha256(vtu), sha256(csv)
-        _stage(directory, json_file.name, _json_bytes(doc), temps)
-        for final in list(temps):  # insertion order: npz, vtu, csv, json last
-            os.replace(temps[final], directory / final)
-            del temps[final]
-    finally:
-        for tmp in temps.values():
-            tmp.unlink(missing_ok=True)
-    dir_fd = os.open(directory, os.O_RDONLY)
-    try:
-        os.fsync(dir_fd)  # make the renames durable
-    finally:
-        os.close(dir_fd)
+        stage(json_file.name, _json_bytes(doc))
     return json_file
 
 

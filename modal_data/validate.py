@@ -35,6 +35,7 @@ NODES_PER_CELL = {"line": 2, "line3": 3, "quad": 4, "quad8": 8, "quad9": 9,
                   "hexahedron": 8, "hexahedron20": 20, "hexahedron27": 27}
 ARRAY_NAMES = ("cells", "phi_E", "phi_R", "points")
 
+
 UNITS = {
     "coordinates": "m",
     "points": "m",
@@ -81,6 +82,11 @@ RTOL_STIFFNESS = 1e-8
 RTOL_SYMMETRY = 1e-10
 RTOL_RESIDUAL_MASS = 1e-9
 ATOL_FRACTION = 1e-9
+
+
+def array_contents(arrays) -> list:
+    """The ``arrays.contents`` entry describing npz ``arrays``: name, shape, dtype, by name."""
+    return [{"name": k, "shape": list(arrays[k].shape), "dtype": arrays[k].dtype.str} for k in sorted(arrays)]
 
 
 @dataclass(frozen=True)
@@ -345,7 +351,7 @@ def _check_arrays(rep, doc, arrays, n):
     fa = rep.array_file
     model = doc.get("model")
     declared = block.get("contents")
-    actual = [{"name": k, "shape": list(arrays[k].shape), "dtype": arrays[k].dtype.str} for k in sorted(arrays)]
+    actual = array_contents(arrays)
     if declared != actual:
         rep.add("arrays.contents", f"declares {declared!r} but the file holds {actual!r}", file=fa)
         return

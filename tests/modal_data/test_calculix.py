@@ -141,7 +141,7 @@ def test_deck_layout_and_bad_input(tmp_path):
     i = lines.index("*ELEMENT, TYPE=C3D20, ELSET=EALL")
     assert [int(v) for v in (lines[i + 1] + lines[i + 2]).replace(",", " ").split()] == [1, *(mesh.cells[0] + 1)]
     assert all(len(field.strip()) <= 20 for ln in lines if ln[:1].isdigit() for field in ln.split(","))
-    assert not [f for f in os.listdir(tmp_path) if f.startswith(".tmp-")]
+    assert not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")]  # no temporary left (modal_data.atomic)
     with pytest.raises(ModalDataError, match="fixed_nodes"):
         write_calculix_deck(path, mesh.points, mesh.cells, mat, [], 4)
     with pytest.raises(ModalDataError, match="n_modes"):

@@ -11,7 +11,7 @@ import pytest
 
 from modal_data import ModalDataError, apply_mode_sign_rule, fix_mode_signs, mac, mode_signs, read_modal_set
 from modal_data.io import npz_bytes
-from modal_data.validate import sha256, validate
+from modal_data.validate import array_contents, sha256, validate
 from tests.modal_data.conftest import rigid_field
 
 
@@ -36,8 +36,7 @@ def edit_npz(path, change, pickled=False):
     def fix(doc):
         doc["arrays"]["sha256"] = sha256(npz.read_bytes())
         if not pickled:
-            doc["arrays"]["contents"] = [{"name": k, "shape": list(arrays[k].shape), "dtype": arrays[k].dtype.str}
-                                         for k in sorted(arrays)]
+            doc["arrays"]["contents"] = array_contents(arrays)
     edit_json(path, fix)
 
 
