@@ -25,7 +25,6 @@ from modal_data.atomic import staged_files
 from modal_data.errors import ModalDataError, require
 
 CELL_TYPES = {"hexahedron20": "C3D20"}  # meshio name → CalculiX element; node order identical
-PARTICIPATION_COLUMNS = ("tx", "ty", "tz", "rx", "ry", "rz")
 _PER_LINE = 16  # Abaqus/CalculiX: at most 16 entries per data line
 _REAL = "{:.14g}".format  # ccx reads numbers from 20-character fields: 14 digits always fit
 

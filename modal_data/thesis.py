@@ -22,8 +22,8 @@ FIGURE17_SINGLE_BODY_RAD_S = {
 FIGURE17_WITH_COUPLING_RAD_S = (6.947, 8.349, 11.374, 13.737, 17.299, 17.426, 26.411)
 FIGURE17_ZERO_ROWS = 3
 
-# Figure 14: M_AEO = diag(coupling factors) · unit coupling vectors, as printed (kg·m²).
-FIGURE14_COUPLING_FACTORS = (7000.0, 5425.0, 3850.0, 2275.0, 700.0)
+# Figure 14: M_AEO = diag(coupling factors 7000, 5425, 3850, 2275, 700) · unit coupling vectors,
+# as printed (kg·m²); the factors are the row norms.
 FIGURE14_M_AEO = np.array([
     [7000.0, 0.0, 0.0],
     [0.0, 5425.0, 0.0],

@@ -15,6 +15,7 @@ and never raises; the reader raises :class:`ModalDataError` on the first error.
 """
 
 import hashlib
+import io
 import json
 import math
 import zipfile
@@ -456,11 +457,12 @@ def _load_arrays(rep: _Report, json_file: Path, block) -> dict | None:
     if not path.is_file():
         rep.add("arrays.file", f"names {block['file']!r}, which does not exist", file=path)
         return None
-    data = path.read_bytes()
-    if sha256(data) != block["sha256"]:
-        rep.add("arrays.sha256", f"checksum mismatch: file has {sha256(data)}, JSON says {block['sha256']!r}", file=path)
+    data = path.read_bytes()  # read once: hashed and parsed from the same bytes
+    digest = sha256(data)
+    if digest != block["sha256"]:
+        rep.add("arrays.sha256", f"checksum mismatch: file has {digest}, JSON says {block['sha256']!r}", file=path)
     try:
-        with np.load(path, allow_pickle=False) as npz:
+        with np.load(io.BytesIO(data), allow_pickle=False) as npz:
             return {k: npz[k] for k in npz.files}
     except ValueError as e:  # object arrays need pickle, which is refused
         rep.add("arrays.contents", f"cannot be read without pickle ({e})", file=path)
