@@ -462,7 +462,11 @@ def _load_arrays(rep: _Report, json_file: Path, block) -> dict | None:
     if digest != block["sha256"]:
         rep.add("arrays.sha256", f"checksum mismatch: file has {digest}, JSON says {block['sha256']!r}", file=path)
     try:
-        with np.load(io.BytesIO(data), allow_pickle=False) as npz:
+        loaded = np.load(io.BytesIO(data), allow_pickle=False)
+        if not isinstance(loaded, np.lib.npyio.NpzFile):  # a bare .npy holds one array, not the set
+            rep.add("arrays.file", "is not a readable npz archive (it is a single .npy array)", file=path)
+            return None
+        with loaded as npz:
             return {k: npz[k] for k in npz.files}
     except ValueError as e:  # object arrays need pickle, which is refused
         rep.add("arrays.contents", f"cannot be read without pickle ({e})", file=path)

@@ -3,6 +3,7 @@ key and reason; validate() lists all findings; the fixture itself obeys Eq 12–
 mode sign rule."""
 
 import dataclasses
+import io
 import json
 import re
 
@@ -68,6 +69,15 @@ def _flip_byte(path):
     npz.write_bytes(bytes(data))
 
 
+def _npy_instead_of_npz(path):
+    """A bare .npy array in place of the npz, with the JSON's checksum made to match it."""
+    npz = path.with_suffix(".npz")
+    buf = io.BytesIO()
+    np.save(buf, np.zeros(3))
+    npz.write_bytes(buf.getvalue())
+    edit_json(path, _set("arrays", "sha256", sha256(buf.getvalue())))
+
+
 # (id, corrupt(json_path), file suffix named in the message, key, reason pattern)
 CORRUPTIONS = [
     ("schema_newer", lambda p: edit_json(p, _set("schema", "version", 2)), "json", "schema.version", "newer than the supported"),
@@ -77,6 +87,7 @@ CORRUPTIONS = [
     ("bad_json", lambda p: p.write_bytes(p.read_bytes()[:-40]), "json", "<file>", "cannot be read as UTF-8 JSON"),
     ("missing_npz", lambda p: p.with_suffix(".npz").unlink(), "npz", "arrays.file", "does not exist"),
     ("checksum", _flip_byte, "npz", "arrays.sha256", "checksum mismatch"),
+    ("npy_not_npz", _npy_instead_of_npz, "npz", "arrays.file", "not a readable npz archive .*single .npy"),
     ("stale_vtu", lambda p: p.with_suffix(".vtu").write_bytes(p.with_suffix(".vtu").read_bytes() + b" "), "vtu",
      "exports.vtu.sha256", "checksum mismatch"),
     ("contents_declared", lambda p: edit_json(p, lambda d: d["arrays"]["contents"][1].update(shape=[9, 9, 9])), "npz",
