@@ -37,11 +37,12 @@ def pair_invariants(groups, factors) -> np.ndarray:
     return np.sqrt(np.array([(factors[g] ** 2).sum(axis=0) for g in groups]))
 
 
-def run_ccx(modal_set, workdir: Path, n_modes: int):
-    """Write the deck, run ccx (one thread, for repeatable timing) and read its .dat."""
+def run_ccx(modal_set, workdir: Path, n_modes: int, timeout: float = 600.0):
+    """Write the deck, run ccx (one thread, for repeatable timing; at most ``timeout`` s) and
+    read its .dat."""
     export_calculix(workdir / "tube.inp", modal_set, n_modes)
     env = {**os.environ, "OMP_NUM_THREADS": "1", "CCX_NPROC_EQUATION_SOLVER": "1"}
-    run = subprocess.run(["ccx", "-i", "tube"], cwd=workdir, env=env, capture_output=True, text=True, timeout=600)
+    run = subprocess.run(["ccx", "-i", "tube"], cwd=workdir, env=env, capture_output=True, text=True, timeout=timeout)
     if run.returncode != 0 or "ERROR" in run.stdout:
         raise RuntimeError(f"ccx failed in {workdir}:\n{run.stdout[-2000:]}")
     return read_calculix_dat(workdir / "tube.dat")

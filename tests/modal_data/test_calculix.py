@@ -3,23 +3,21 @@ the same mesh (deck written by modal_data.calculix), frequencies and participati
 1e-5; and the difference between CalculiX's factors and the Eq 13 coupling M_AE."""
 
 import os
-import shutil
-import subprocess
 
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
 
 from fem.body import transmitter
-from fem.calculix_check import degenerate_groups, pair_invariants
+from fem.calculix_check import ccx_available, pair_invariants, run_ccx
 from fem.model import build_model, rigid_body_field
-from modal_data import ModalSet, ModeShapes
-from modal_data.calculix import export_calculix, read_calculix_dat, write_calculix_deck
+from modal_data import ModalSet, ModeShapes, degenerate_groups
+from modal_data.calculix import read_calculix_dat, write_calculix_deck
 from modal_data.errors import ModalDataError
 
 N_MODES = 10
 COUNTS = {"n_theta": 16, "n_r": 1, "n_z": 4}
-needs_ccx = pytest.mark.skipif(shutil.which("ccx") is None, reason="CalculiX ccx not on PATH")
+needs_ccx = pytest.mark.skipif(not ccx_available(), reason="CalculiX ccx not on PATH")
 
 
 def invariants(freqs, factors):
@@ -58,7 +56,7 @@ def ours():
 
 @pytest.fixture(scope="module")
 def calculix(ours, tmp_path_factory):
-    """Deck from a minimal ModalSet through export_calculix, run by ccx, .dat read back."""
+    """Deck from a minimal ModalSet through export_calculix, run by ccx, .dat read back (run_ccx)."""
     body, model = ours["body"], ours["model"]
     n_nodes = model.mesh.n_nodes
     phi_nodes = np.zeros((N_MODES, model.n_dof))
@@ -72,12 +70,7 @@ def calculix(ours, tmp_path_factory):
         attachment={"region_nodes": ours["fixed_nodes"].tolist()},
         shapes=ModeShapes(model.mesh.points, model.mesh.cells, "hexahedron20",
                           phi_nodes.reshape(N_MODES, n_nodes, 3), np.zeros((6, n_nodes, 3))))
-    work = tmp_path_factory.mktemp("ccx")
-    export_calculix(work / "tube.inp", modal_set)
-    env = {**os.environ, "OMP_NUM_THREADS": "1", "CCX_NPROC_EQUATION_SOLVER": "1"}
-    run = subprocess.run(["ccx", "-i", "tube"], cwd=work, env=env, capture_output=True, text=True, timeout=300)
-    assert run.returncode == 0 and "ERROR" not in run.stdout, run.stdout[-2000:]
-    return read_calculix_dat(work / "tube.dat")
+    return run_ccx(modal_set, tmp_path_factory.mktemp("ccx"), N_MODES, timeout=300)
 
 
 @needs_ccx
