@@ -13,7 +13,6 @@ import argparse
 import sys
 import time
 from contextlib import contextmanager
-from pathlib import Path
 
 from tqdm import tqdm
 

@@ -19,8 +19,7 @@ import scipy.linalg
 from brm_dyn.errors import FreeFreeInputError, check
 from brm_dyn.fe_case import fe_system
 from brm_dyn.layout import BODIES, Layout, load_layout
-from brm_dyn.thesis_case import figure11_rigid_bodies
-from brm_dyn.transforms import transform_to_body
+from brm_dyn.thesis_case import figure11_about_b_star
 from modal_data.thesis import FIGURE14_M_AEO
 
 N_COMPARED = 5
@@ -58,14 +57,9 @@ class CouplingComparison:
 
 def thesis_bounds(layout: Layout | None = None) -> dict:
     """Bound ratios of Figure 14 against the Figure 11 inertia about B* (α = 0)."""
-    layout = load_layout() if layout is None else layout
-    rigid = figure11_rigid_bodies()
-    layout.check_centre_of_mass(rigid)
-    zero = {b: np.zeros((1, 6)) for b in BODIES}
-    system = transform_to_body(layout, {b: rigid[b].rigid_mass_about_reference() for b in BODIES},
-                               zero, [0.0])
-    out = {b: bound_ratio(FIGURE14_M_AEO, getattr(system, b).M_ARO[0, 3:, 3:]) for b in BODIES}
-    out["spacecraft"] = bound_ratio(np.vstack([FIGURE14_M_AEO, FIGURE14_M_AEO]), system.M_ARO[0, 3:, 3:])
+    I_tau, J_rho = figure11_about_b_star(layout)
+    out = {"transmitter": bound_ratio(FIGURE14_M_AEO, I_tau), "receiver": bound_ratio(FIGURE14_M_AEO, J_rho)}
+    out["spacecraft"] = bound_ratio(np.vstack([FIGURE14_M_AEO, FIGURE14_M_AEO]), I_tau + J_rho)
     return out
 
 

@@ -44,13 +44,12 @@ import numpy as np
 import scipy.integrate
 
 from brm_dyn.control import PDLaw, cascade
-from brm_dyn.coupling import bound_ratio
+from brm_dyn.coupling import bound_ratio, thesis_bounds
 from brm_dyn.errors import SimulationInputError, check
 from brm_dyn.fe_case import fe_system
 from brm_dyn.frames import skew
-from brm_dyn.layout import BODIES, Layout, load_layout
-from brm_dyn.thesis_case import figure11_rigid_bodies
-from brm_dyn.transforms import transform_to_body
+from brm_dyn.layout import Layout
+from brm_dyn.thesis_case import figure11_about_b_star
 from modal_data.thesis import thesis_modal_sets
 
 E1 = np.array([1.0, 0.0, 0.0])
@@ -175,13 +174,6 @@ class Plant:
         return bound_ratio(c, self.inertia(alpha)[0])
 
 
-def _about_b_star(layout: Layout, M_AR: dict) -> tuple[np.ndarray, np.ndarray]:
-    """(I_τ*, J′_ρ): rotation blocks of M_ARO (Eq 16–18) at α = 0, about B*."""
-    zero = {b: np.zeros((1, 6)) for b in BODIES}
-    system = transform_to_body(layout, M_AR, zero, [0.0])
-    return system.transmitter.M_ARO[0, 3:, 3:], system.receiver.M_ARO[0, 3:, 3:]
-
-
 def thesis_plant(coupling_scale: float = 1.0, layout: Layout | None = None,
                  with_coupling: bool = True) -> Plant:
     """Figure 17 single-body ω, Figure 14 M_AEO × ``coupling_scale`` for both bodies (constant
@@ -190,10 +182,7 @@ def thesis_plant(coupling_scale: float = 1.0, layout: Layout | None = None,
     largest physical scale."""
     check(np.isfinite(coupling_scale) and coupling_scale >= 0, SimulationInputError,
           "coupling_scale", coupling_scale, "a finite number ≥ 0")
-    layout = load_layout() if layout is None else layout
-    rigid = figure11_rigid_bodies()
-    layout.check_centre_of_mass(rigid)
-    I_tau, J_rho = _about_b_star(layout, {b: rigid[b].rigid_mass_about_reference() for b in BODIES})
+    I_tau, J_rho = figure11_about_b_star(layout)
     sets = thesis_modal_sets()
     s = coupling_scale * float(with_coupling)
     return Plant(I_tau, J_rho, sets["transmitter"].omega_rad_s, sets["receiver"].omega_rad_s,
@@ -202,11 +191,9 @@ def thesis_plant(coupling_scale: float = 1.0, layout: Layout | None = None,
 
 
 def max_thesis_coupling_scale(layout: Layout | None = None) -> float:
-    """The scale s at which I_S − s² Σ CᵀC (Figure 14, α = 0) becomes singular."""
-    rigid = thesis_plant(0.0, layout)
-    sets = thesis_modal_sets()
-    c = np.vstack([sets["transmitter"].M_AE, sets["receiver"].M_AE])
-    return float(1.0 / np.sqrt(bound_ratio(c, rigid.inertia(0.0)[0])))
+    """The scale s at which I_S − s² Σ CᵀC (Figure 14, α = 0) becomes singular: 1/√(the
+    spacecraft bound ratio of :func:`brm_dyn.coupling.thesis_bounds`)."""
+    return float(1.0 / np.sqrt(thesis_bounds(layout)["spacecraft"]))
 
 
 def fe_plant(sets: dict, layout: Layout | None = None, n_modes: int | None = None) -> Plant:

@@ -29,6 +29,7 @@ from brm_dyn.freefree import FreeFreeResult, assemble_free_free, default_alpha_g
 from brm_dyn.frames import rotation_rho_from_B
 from brm_dyn.inertia import RigidBody, hollow_cylinder, spacecraft_inertia
 from brm_dyn.layout import BODIES, Layout, load_layout, side_by_side_layout
+from brm_dyn.transforms import transform_to_body
 from modal_data.thesis import FIGURE11_MASS_KG, thesis_modal_sets
 
 # Figure 11 geometry (m), the same for both telescopes.
@@ -42,6 +43,17 @@ def figure11_rigid_bodies() -> dict:
     """{body: RigidBody about the base centre}: closed-form hollow cylinders, Figure 11."""
     return {b: hollow_cylinder(FIGURE11_MASS_KG[b], FIGURE11_INNER_DIAMETER_M,
                                FIGURE11_OUTER_DIAMETER_M, FIGURE11_LENGTH_M) for b in BODIES}
+
+
+def figure11_about_b_star(layout: Layout | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(I_τ*, J′_ρ), kg·m²: the rotation blocks of M_ARO (Eq 16–18) at α = 0 about B* of the
+    Figure 11 bodies in ``layout`` (default layout), whose centres of mass it checks."""
+    layout = load_layout() if layout is None else layout
+    rigid = figure11_rigid_bodies()
+    layout.check_centre_of_mass(rigid)
+    zero = {b: np.zeros((1, 6)) for b in BODIES}
+    system = transform_to_body(layout, {b: rigid[b].rigid_mass_about_reference() for b in BODIES}, zero, [0.0])
+    return system.transmitter.M_ARO[0, 3:, 3:], system.receiver.M_ARO[0, 3:, 3:]
 
 
 def figure11_layout(spacing_m: float = 3.0) -> Layout:
