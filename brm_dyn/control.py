@@ -142,10 +142,6 @@ class SecondOrderFilter:
         """High-frequency gain 20 log10 |H(j∞)| = 40 log10(ω_p/ω_z) dB."""
         return 40.0 * math.log10(self.omega_p / self.omega_z)
 
-    @property
-    def is_minimum_phase(self) -> bool:
-        return self.zeta_z >= 0
-
     def state_space(self) -> StateSpace:
         """Controllable canonical realization of H(s) = g (s² + b1 s + b0)/(s² + a1 s + a0),
         g = ω_p²/ω_z²: D = g, C = g (b0 − a0, b1 − a1), states (x, ẋ) of 1/(s² + a1 s + a0)."""

@@ -58,6 +58,5 @@ def fe_free_free(sets: dict, layout: Layout | None = None, alpha=None, n_modes: 
                  method: str = "condensed") -> FreeFreeResult:
     """Free-free roots of the FE case (Eq 25) with 6 rigid DOF at B*; arguments as
     ``fe_system``, ``method`` as ``free_free_eigen``."""
-    alpha = default_alpha_grid() if alpha is None else np.atleast_1d(np.asarray(alpha, float))
-    _, M, K, _ = fe_system(sets, layout, alpha, n_modes)
-    return free_free_eigen(M, K, N_RIGID, alpha, method=method)
+    system, M, K, _ = fe_system(sets, layout, alpha, n_modes)
+    return free_free_eigen(M, K, N_RIGID, system.alpha_rad, method=method)

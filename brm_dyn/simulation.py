@@ -378,11 +378,11 @@ def _initial_vector(plant: Plant, L: StateLayout, init: InitialState) -> np.ndar
     return y
 
 
-def _rhs_factory(plant: Plant, controller: Controller | None, profile: CommandProfile, L: StateLayout):
+def _rhs_factory(plant: Plant, controller: Controller | None, filters: tuple, profile: CommandProfile,
+                 L: StateLayout):
     n_t = plant.n_tau
     w2_tau, w2_rho = plant.omega_tau**2, plant.omega_rho**2
     C_tau, Ct_rho = plant.C_tau, plant.C_rho
-    filters = controller.per_axis_filters() if controller is not None else ()
     if controller is not None:
         pd = controller.pd_law()
         ff = controller.feedforward
@@ -453,7 +453,7 @@ def simulate(plant: Plant, controller: Controller | None = None, profile: Comman
     check(0 < rtol < 1 and atol > 0, SimulationInputError, "rtol, atol", (rtol, atol), "0 < rtol < 1, atol > 0")
     filters = controller.per_axis_filters() if controller is not None else ()
     L = StateLayout(plant.n_tau, plant.n_rho, tuple(f.n_states for f in filters) or (0, 0, 0))
-    rhs = _rhs_factory(plant, controller, profile, L)
+    rhs = _rhs_factory(plant, controller, filters, profile, L)
     t_eval = np.linspace(0.0, duration_s, n_output)
     sol = scipy.integrate.solve_ivp(rhs, (0.0, duration_s), _initial_vector(plant, L, initial),
                                     method=method, t_eval=t_eval, rtol=rtol, atol=atol)
