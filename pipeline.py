@@ -19,6 +19,7 @@ from tqdm import tqdm
 from brm_dyn.coupling import compare_coupling
 from brm_dyn.errors import BrmDynError
 from brm_dyn.fe_case import fe_free_free
+from brm_dyn.freefree import default_alpha_grid
 from brm_dyn.layout import load_layout
 from brm_dyn.thesis_case import thesis_free_free, thesis_sensitivity
 from brm_report import report, tables
@@ -29,7 +30,7 @@ from fem.calculix_check import calculix_cross_check, ccx_available
 from fem.body import HollowCylinder, preset
 from fem.errors import FEInputError
 from fem.modal_export import as_modal_set
-from fem.model import assemble_model, build_mesh
+from fem.model import assemble_model, build_mesh, build_model
 from fem.modes import cantilever_modes
 from modal_data import ModalDataError, write_collection, write_modal_set
 from modal_data.thesis import FIGURE12_NASTRAN_HZ, THESIS_DESCRIPTION, thesis_modal_sets
@@ -107,9 +108,7 @@ def run(cfg) -> int:
     with st.stage("comparisons"):
         convergence = tables.convergence(
             {m: results[("transmitter", m)] for m in cfg.models}, cfg.mesh,
-            lambda m, level: cantilever_modes(assemble_model(bodies["transmitter"],
-                                                             build_mesh(bodies["transmitter"], m, level), m, level),
-                                              region, cfg.n_modes))
+            lambda m, level: cantilever_modes(build_model(bodies["transmitter"], m, level), region, cfg.n_modes))
         study = side_patch_search(bodies["transmitter"], FIGURE12_NASTRAN_HZ["transmitter"][:3], progress=st.bar)
 
     calculix = None
@@ -119,7 +118,7 @@ def run(cfg) -> int:
 
     layout = load_layout(cfg.layout)
     scaled = {j: sets[j].with_frequency_scale(cfg.frequency_scale) for j in jobs}
-    alpha = tables.alpha_grid(cfg.alpha_points)
+    alpha = default_alpha_grid(cfg.alpha_points)
     with st.stage("α sweep"):
         freefree = {m: fe_free_free({b: scaled[(b, m)] for b in BODIES}, layout, alpha)
                     for m in st.bar(cfg.models, "α sweep")}
@@ -129,7 +128,7 @@ def run(cfg) -> int:
 
     with st.stage("report"):
         checks = tables.checks(sets, freefree, calculix)
-        report.write(report_dir, cfg=cfg, sets=sets, thesis=thesis, convergence=convergence, study=study,
+        report.write(report_dir, cfg=cfg, sets=sets, convergence=convergence, study=study,
                      freefree=freefree, fig17=fig17, sensitivity=sensitivity, coupling=coupling,
                      calculix=calculix, checks=checks, times=st.times, layout=layout)
     failed = checks[checks["status"] == "FAIL"]

@@ -15,11 +15,10 @@ import time
 
 import numpy as np
 
-from fem.assembly import assemble, element_dofs
 from fem.body import transmitter
 from fem.element import mindlin_shell
 from fem.mesh.shell import make_mesh
-from fem.model import FEModel, rigid_body_field
+from fem.model import FEModel, assemble_model, rigid_body_field
 from fem.modes import cantilever_modes
 from modal_data import distinct_frequencies
 
@@ -28,11 +27,7 @@ LADDER = [(8, 4), (12, 6), (16, 8), (24, 12), (32, 16), (48, 24)]
 
 
 def shell_model(n_theta, n_z, **element_options) -> FEModel:
-    mesh = make_mesh(BODY, n_theta, n_z)
-    ke, me = mindlin_shell.element_matrices(mesh, BODY, **element_options)
-    dofs = element_dofs(mesh.cells, mindlin_shell.DOFS_PER_NODE)
-    n = mesh.n_nodes * mindlin_shell.DOFS_PER_NODE
-    return FEModel("shell", BODY, mesh, mindlin_shell.DOFS_PER_NODE, assemble(ke, dofs, n), assemble(me, dofs, n))
+    return assemble_model(BODY, make_mesh(BODY, n_theta, n_z), "shell", **element_options)
 
 
 def frequencies(n_theta, n_z, **element_options) -> np.ndarray:

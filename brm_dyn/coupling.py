@@ -18,7 +18,7 @@ import scipy.linalg
 
 from brm_dyn.errors import FreeFreeInputError, check
 from brm_dyn.fe_case import fe_system
-from brm_dyn.layout import BODIES, Layout, load_layout
+from brm_dyn.layout import BODIES, Layout
 from brm_dyn.thesis_case import figure11_about_b_star
 from modal_data.thesis import FIGURE14_M_AEO
 
@@ -67,7 +67,6 @@ def compare_coupling(fe_sets: dict, layout: Layout | None = None,
                      thesis_layout: Layout | None = None) -> CouplingComparison:
     """FE M_AEO (first five modes, rotation columns, B*, α = 0; ``layout`` for the FE sets)
     beside Figure 14 (bounds with the Figure 11 bodies in ``thesis_layout``, default TOML)."""
-    layout = load_layout() if layout is None else layout
     for b in BODIES:
         check(b in fe_sets and fe_sets[b].n_modes >= N_COMPARED, FreeFreeInputError,
               f"fe_sets[{b!r}].n_modes", getattr(fe_sets.get(b), "n_modes", None), f"≥ {N_COMPARED}")

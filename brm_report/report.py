@@ -31,7 +31,7 @@ def _csv(df: pd.DataFrame, path: Path) -> None:
     df.to_csv(path, index=False, float_format="%.10g", lineterminator="\n")
 
 
-def write(report_dir: Path, *, cfg, sets, thesis, convergence, study, freefree, fig17, sensitivity,
+def write(report_dir: Path, *, cfg, sets, convergence, study, freefree, fig17, sensitivity,
           coupling, calculix, checks, times, layout) -> Path:
     d = Path(report_dir)
     models = list(cfg.models)
@@ -96,7 +96,7 @@ def write(report_dir: Path, *, cfg, sets, thesis, convergence, study, freefree, 
     best = study[study["closest"]].iloc[0]
     base = study[study["attachment"] == "base"].iloc[0]
     add("### Why NASTRAN's bending pair is split: base clamp vs side patch\n")
-    add(f"A clamped patch on the wall (model: {study.attrs.get('model', 'solid, coarse')}; centred at mid-length, "
+    add(f"A clamped patch on the wall (model: {study.attrs['model']}; centred at mid-length, "
         "azimuth 0) splits the pair. A search over the patch's axial length and angular width "
         "(`attachment_study.csv`) finds the patch closest to Figure 12's first three modes: "
         f"{best['z_length_m']:g} m long, {best['angular_width_deg']:g}° wide → "

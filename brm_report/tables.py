@@ -6,16 +6,11 @@ Frequencies in Hz unless the column says rad/s; differences in percent, (ours / 
 import numpy as np
 import pandas as pd
 
-from brm_dyn.freefree import default_alpha_grid
 from modal_data import degenerate_groups, distinct_frequencies
 from modal_data.thesis import (FIGURE12_NASTRAN_HZ, FIGURE13_SIMULATION_HZ, FIGURE17_SINGLE_BODY_RAD_S,
                                FIGURE17_WITH_COUPLING_RAD_S, FIGURE17_ZERO_ROWS)
 
 THESIS_FLEXIBILITY_FACTOR = 0.1  # Figure 13 = Figure 12 / 10 (section V.C.1.b)
-
-
-def alpha_grid(n: int) -> np.ndarray:
-    return default_alpha_grid(n)
 
 
 def modes_vs_nastran(sets: dict) -> pd.DataFrame:
@@ -43,19 +38,19 @@ def _typed_distinct(modal_set, n: int = 6) -> dict:
     return out
 
 
-def model_form(sets: dict, reference: str = "solid") -> pd.DataFrame:
-    """Each model's distinct modes against the reference model's mode *of the same type and
-    order* (a beam has no ovalling modes, so those rows exist only for shell and solid)."""
+def model_form(sets: dict) -> pd.DataFrame:
+    """Each model's distinct modes against the solid's mode *of the same type and order* (a
+    beam has no ovalling modes, so those rows exist only for shell and solid)."""
     rows = []
     for (body, model), s in sets.items():
-        ref = sets.get((body, reference))
+        ref = sets.get((body, "solid"))
         if ref is None:
             continue
         ours, theirs = _typed_distinct(s), _typed_distinct(ref, n=12)
         for (t, k), f in ours.items():
             if (t, k) in theirs:
                 rows.append({"body": body, "model": model, "mode": f"{t} {k}", "ours_hz": f,
-                             f"{reference}_hz": theirs[(t, k)], "diff_vs_solid_pct": 100 * (f / theirs[(t, k)] - 1)})
+                             "solid_hz": theirs[(t, k)], "diff_vs_solid_pct": 100 * (f / theirs[(t, k)] - 1)})
     return pd.DataFrame(rows)
 
 

@@ -103,16 +103,11 @@ def pattern(dofs: np.ndarray, n_dof: int) -> Pattern:
     return _cache[key]
 
 
-def assemble(matrices: np.ndarray, dofs: np.ndarray, n_dof: int) -> sp.csr_matrix:
-    """Sum the element matrices (n_elements × nd × nd) into one symmetric CSR matrix
-    (n_dof × n_dof) at the global DOF ``dofs`` (n_elements × nd)."""
-    return pattern(dofs, n_dof).assemble(matrices)
-
-
 def assemble_each(matrix_sets, dofs: np.ndarray, n_dof: int) -> list:
-    """:func:`assemble` for several sets of element matrices on the same DOF (K and M), one
-    thread each: numpy and scipy release the GIL in the sums (K and M of the 90 240-DOF hex20:
-    0.50 s against 0.80 s one after the other; results identical)."""
+    """Sum each set of element matrices (n_elements × nd × nd, e.g. K's and M's) into one
+    symmetric CSR matrix (n_dof × n_dof) at the global DOF ``dofs`` (n_elements × nd), one
+    thread per set: numpy and scipy release the GIL in the sums (K and M of the 90 240-DOF
+    hex20: 0.50 s against 0.80 s one after the other; results identical)."""
     pat = pattern(dofs, n_dof)
     _ = pat.entry_index  # computed once, before the threads share it
     with ThreadPoolExecutor(len(matrix_sets)) as pool:

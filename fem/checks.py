@@ -25,9 +25,9 @@ def self_checks(res: CantileverModes) -> dict:
     """Orthonormality, eigen residuals, Φ_R = rigid motion about A, M_AR vs exact geometry."""
     p = res.part
     phi = res.phi_E
-    gram = phi.T @ (p.M_II @ phi)
-    kphi = p.K_II @ phi
-    resid = np.linalg.norm(kphi - (p.M_II @ phi) * res.omega2, axis=0) / np.linalg.norm(kphi, axis=0)
+    mphi, kphi = p.M_II @ phi, p.K_II @ phi
+    gram = phi.T @ mphi
+    resid = np.linalg.norm(kphi - mphi * res.omega2, axis=0) / np.linalg.norm(kphi, axis=0)
     g_int = rigid_body_field(res.model.mesh.points, res.model.dofs_per_node, res.point)[p.interior]
     exact = res.model.body.rigid_mass_about(res.point)
     family = res.model.family

@@ -70,10 +70,12 @@ def build_mesh(body: HollowCylinder, family: str, level: str = "default", **coun
     return mesh_mod.make_mesh(body, **{**base, **counts})
 
 
-def assemble_model(body: HollowCylinder, mesh: Mesh, family: str, level: str | None = None) -> FEModel:
-    """Batched element matrices → global CSR K and M (summed concurrently on one pattern)."""
+def assemble_model(body: HollowCylinder, mesh: Mesh, family: str, level: str | None = None,
+                   **element_options) -> FEModel:
+    """Batched element matrices → global CSR K and M (summed concurrently on one pattern);
+    ``element_options`` go to the element module's ``element_matrices`` (studies only)."""
     _, elem = _modules(family)
-    ke, me = elem.element_matrices(mesh, body)
+    ke, me = elem.element_matrices(mesh, body, **element_options)
     dofs = element_dofs(mesh.cells, elem.DOFS_PER_NODE)
     k, m = assemble_each((ke, me), dofs, mesh.n_nodes * elem.DOFS_PER_NODE)
     return FEModel(family, body, mesh, elem.DOFS_PER_NODE, k, m, level)

@@ -15,6 +15,8 @@ ALPHA = np.array([0.0, 0.8, 2.0, np.pi])
 def test_default_grid():
     a = default_alpha_grid()
     assert a.shape == (181,) and a[0] == 0.0 and a[-1] == np.pi
+    np.testing.assert_allclose(np.diff(a), np.pi / 180)
+    assert default_alpha_grid(7).shape == (7,) and default_alpha_grid(7)[-1] == np.pi
 
 
 def test_cholesky_and_condensed_agree_on_spd(truss_sets, truss_layout):

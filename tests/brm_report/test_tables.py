@@ -1,18 +1,11 @@
 """Report tables (brm_report/tables.py) on small hand-made inputs."""
 
-import math
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from brm_report import tables
-
-
-def test_alpha_grid_spans_zero_to_pi():
-    a = tables.alpha_grid(181)
-    assert a.shape == (181,) and a[0] == 0.0 and a[-1] == pytest.approx(math.pi)
-    np.testing.assert_allclose(np.diff(a), math.pi / 180)
 
 
 def _set(passed: bool):

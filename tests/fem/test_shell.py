@@ -11,13 +11,12 @@ import pytest
 import scipy.linalg as sla
 from threadpoolctl import threadpool_limits
 
-from fem.assembly import assemble, element_dofs
 from fem.body import transmitter
 from fem.element import mindlin_shell
 from fem.errors import FEInputError
 from fem.mesh import Mesh
 from fem.mesh.shell import LEVELS, make_mesh
-from fem.model import FEModel, build_model, rigid_body_field
+from fem.model import FEModel, assemble_model, build_model, rigid_body_field
 from fem.modes import cantilever_modes
 
 BODY = transmitter()
@@ -33,10 +32,7 @@ def shell_model(n_theta, n_z) -> FEModel:
 
 def displacement_based_model(n_theta, n_z) -> FEModel:
     """The same shell without the MITC9 assumed strains (the locking reference)."""
-    mesh = make_mesh(BODY, n_theta, n_z)
-    ke, me = mindlin_shell.element_matrices(mesh, BODY, assumed_strain=False)
-    dofs = element_dofs(mesh.cells, 6)
-    return FEModel("shell", BODY, mesh, 6, assemble(ke, dofs, 6 * mesh.n_nodes), assemble(me, dofs, 6 * mesh.n_nodes))
+    return assemble_model(BODY, make_mesh(BODY, n_theta, n_z), "shell", assumed_strain=False)
 
 
 def zero_and_flexible(k, m):
