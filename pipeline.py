@@ -24,6 +24,7 @@ from brm_dyn.layout import load_layout
 from brm_dyn.thesis_case import thesis_free_free, thesis_sensitivity
 from brm_report import report, tables
 from brm_report.config import ConfigError, load_config
+from brm_report.inputs import ReportInputs
 from fem.attachment import region_from_config
 from fem.attachment_study import side_patch_search
 from fem.calculix_check import calculix_cross_check, ccx_available
@@ -128,9 +129,10 @@ def run(cfg) -> int:
 
     with st.stage("report"):
         checks = tables.checks(sets, freefree, calculix)
-        report.write(report_dir, cfg=cfg, sets=sets, convergence=convergence, study=study,
-                     freefree=freefree, fig17=fig17, sensitivity=sensitivity, coupling=coupling,
-                     calculix=calculix, checks=checks, times=st.times, layout=layout)
+        report.write(report_dir, ReportInputs(cfg=cfg, sets=sets, convergence=convergence, study=study,
+                                              freefree=freefree, fig17=fig17, sensitivity=sensitivity,
+                                              coupling=coupling, calculix=calculix, checks=checks,
+                                              times=st.times, layout=layout))
     failed = checks[checks["status"] == "FAIL"]
     if not cfg.quiet:
         print(tables.timing_summary(st.times), file=sys.stderr)

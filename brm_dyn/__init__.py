@@ -8,7 +8,7 @@ Modules (SI units throughout; frames {B} = t frame at B*, ρ = t rotated by α a
 - ``freefree``: Eq 24 assembly and the batched Eq 25 solver (``free_free_eigen``);
 - ``thesis_case``: Figure 17 from the thesis inputs; ``fe_case``: the same for FE modal sets;
 - ``coupling``: FE M_AEO beside Figure 14 and the bound Σ M_AEOᵀM_AEO ≤ M_ARO;
-- ``output``: CSV and PNG of the roots over α; ``errors``: BrmDynError and subclasses;
+- ``errors``: BrmDynError and subclasses;
 - ``control``: Eq 8 PD law, Eq 19 second-order filters (lead/lag, notch, NMP notch), Eq 20–21;
 - ``simulation``: the nonlinear rigid + flexible simulation (Eq 1–10 with the Eq 22–23
   flexibility torque) under PD control with optional compensators.

@@ -17,9 +17,3 @@ def rotation_rho_from_B(alpha) -> np.ndarray:
     out[..., 1, 1], out[..., 1, 2] = c, s
     out[..., 2, 1], out[..., 2, 2] = -s, c
     return out
-
-
-def skew(r) -> np.ndarray:
-    """S(r) with S(r) v = r × v, for r of shape (..., 3): column j is r × e_j."""
-    r = np.asarray(r, dtype=float)
-    return np.swapaxes(np.cross(r[..., None, :], np.eye(3)), -1, -2)

@@ -1,13 +1,7 @@
 """Rigid-body inertia of the two telescopes and of the spacecraft (thesis section II.B.1).
 
-Conventions: SI units (kg, m, kg·m²); inertia tensors I = ∫ρ(|r|²1 − r rᵀ) dV (positive
-diagonal, products of inertia with the minus sign included, as the thesis writes I_τ).
-A 6 × 6 rigid mass M_AR about a point A has DOF order (tx, ty, tz, rx, ry, rz) and, for rigid
-motion u(x) = u_A + θ × (x − A), the blocks
-
-    M_AR = [[m 1, −m S(c)], [m S(c), I_cm + m(|c|² 1 − c cᵀ)]],   c = CM − A,
-
-which is what Eq 13's Φ_Rᵀ M_II Φ_R + … + M_AA gives for a rigid attachment.
+Conventions (SI units, inertia tensors, the 6 × 6 rigid mass M_AR about a point A, DOF order
+(tx, ty, tz, rx, ry, rz)) are those of ``modal_data.rigid_body``, whose formulas this module uses.
 
 Spacecraft (II.B.1), in the t frame {B} at the system centre of mass B*:
     I_ρ(α) = ᵗC^ρ I′_ρ ^ρC^ᵗ,
@@ -20,14 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from brm_dyn.errors import InertiaError, check
-from brm_dyn.frames import rotation_rho_from_B, skew
-
-
-def parallel_axis(mass: float, r) -> np.ndarray:
-    """m (|r|² 1 − r rᵀ) (kg·m²) for r of shape (..., 3): the II.B.1 offset matrices."""
-    r = np.asarray(r, dtype=float)
-    rr = np.einsum("...i,...i->...", r, r)[..., None, None]
-    return mass * (rr * np.eye(3) - r[..., :, None] * r[..., None, :])
+from brm_dyn.frames import rotation_rho_from_B
+from modal_data.rigid_body import hollow_cylinder_inertia, parallel_axis, rigid_mass_matrix
 
 
 @dataclass(frozen=True)
@@ -40,14 +28,8 @@ class RigidBody:
     inertia_cm: np.ndarray  # (3, 3)
 
     def rigid_mass_about_reference(self) -> np.ndarray:
-        """The 6 × 6 M_AR about the reference point (module docstring)."""
-        m, c = self.mass_kg, self.cm_offset_m
-        out = np.zeros((6, 6))
-        out[:3, :3] = m * np.eye(3)
-        out[:3, 3:] = -m * skew(c)
-        out[3:, :3] = m * skew(c)
-        out[3:, 3:] = self.inertia_cm + parallel_axis(m, c)
-        return out
+        """The 6 × 6 M_AR about the reference point (``modal_data.rigid_body.rigid_mass_matrix``)."""
+        return rigid_mass_matrix(self.mass_kg, self.cm_offset_m, self.inertia_cm)
 
 
 def rigid_body_from_mass_matrix(M_AR, name: str = "M_AR", rtol: float = 1e-8) -> RigidBody:
@@ -78,17 +60,14 @@ def rigid_body_from_mass_matrix(M_AR, name: str = "M_AR", rtol: float = 1e-8) ->
 
 def hollow_cylinder(mass_kg: float, inner_diameter_m: float, outer_diameter_m: float,
                     length_m: float) -> RigidBody:
-    """Closed-form uniform hollow cylinder about its base centre (axis z, base face z = 0):
-    I_xx = I_yy = m(3(ro² + ri²) + L²)/12, I_zz = m(ro² + ri²)/2 about the CM at (0, 0, L/2)."""
+    """Closed-form uniform hollow cylinder about its base centre (axis z, base face z = 0, CM at
+    (0, 0, L/2)); inertia about the CM by ``modal_data.rigid_body.hollow_cylinder_inertia``."""
     check(mass_kg > 0, InertiaError, "mass_kg", mass_kg, "> 0 kg")
     check(0 <= inner_diameter_m < outer_diameter_m, InertiaError, "inner_diameter_m",
           inner_diameter_m, f"[0, outer_diameter_m = {outer_diameter_m}) m")
     check(length_m > 0, InertiaError, "length_m", length_m, "> 0 m")
-    ri, ro = 0.5 * inner_diameter_m, 0.5 * outer_diameter_m
-    a2 = ro**2 + ri**2
-    ixx = mass_kg * (3.0 * a2 + length_m**2) / 12.0
     return RigidBody(mass_kg, np.array([0.0, 0.0, 0.5 * length_m]),
-                     np.diag([ixx, ixx, 0.5 * mass_kg * a2]))
+                     hollow_cylinder_inertia(mass_kg, 0.5 * inner_diameter_m, 0.5 * outer_diameter_m, length_m))
 
 
 @dataclass(frozen=True)

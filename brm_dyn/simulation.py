@@ -47,7 +47,7 @@ from brm_dyn.control import PDLaw, cascade
 from brm_dyn.coupling import bound_ratio, thesis_bounds
 from brm_dyn.errors import SimulationInputError, check
 from brm_dyn.fe_case import fe_system
-from brm_dyn.frames import skew
+from modal_data.rigid_body import skew
 from brm_dyn.layout import Layout
 from brm_dyn.thesis_case import figure11_about_b_star
 from modal_data.thesis import thesis_modal_sets

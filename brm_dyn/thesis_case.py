@@ -26,23 +26,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from brm_dyn.freefree import FreeFreeResult, assemble_free_free, default_alpha_grid, free_free_eigen
-from brm_dyn.frames import rotation_rho_from_B
 from brm_dyn.inertia import RigidBody, hollow_cylinder, spacecraft_inertia
 from brm_dyn.layout import BODIES, Layout, load_layout, side_by_side_layout
 from brm_dyn.transforms import transform_to_body
-from modal_data.thesis import FIGURE11_MASS_KG, thesis_modal_sets
+from modal_data.thesis import FIGURE11, thesis_modal_sets
 
-# Figure 11 geometry (m), the same for both telescopes.
-FIGURE11_INNER_DIAMETER_M = 1.573
-FIGURE11_OUTER_DIAMETER_M = 2.360
-FIGURE11_LENGTH_M = 4.000
 N_RIGID_ROTATION_ONLY = 3
 
 
 def figure11_rigid_bodies() -> dict:
-    """{body: RigidBody about the base centre}: closed-form hollow cylinders, Figure 11."""
-    return {b: hollow_cylinder(FIGURE11_MASS_KG[b], FIGURE11_INNER_DIAMETER_M,
-                               FIGURE11_OUTER_DIAMETER_M, FIGURE11_LENGTH_M) for b in BODIES}
+    """{body: RigidBody about the base centre}: closed-form hollow cylinders of the printed
+    Figure 11 masses and geometry."""
+    return {b: hollow_cylinder(FIGURE11[b].mass_kg, FIGURE11[b].inner_diameter_m, FIGURE11[b].outer_diameter_m,
+                               FIGURE11[b].length_m) for b in BODIES}
 
 
 def figure11_about_b_star(layout: Layout | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -65,12 +61,11 @@ def figure11_layout(spacing_m: float = 3.0) -> Layout:
 
 
 def thesis_matrices(alpha=None, *, layout: Layout | None = None, inertia_scale: float = 1.0,
-                    with_coupling: bool = True, rotate_receiver_coupling: bool = False):
+                    with_coupling: bool = True):
     """Eq 24's (M, K), (n_α, 13, 13), for the thesis case.
 
     ``inertia_scale`` multiplies I_S (sensitivity); ``with_coupling=False`` zeroes M_AEO (the
-    "without coupling" column); ``rotate_receiver_coupling=True`` is a non-thesis variant
-    reading Figure 14 as the receiver's coupling in ρ at α = 0, M_ρEO(α) = M_AEO ^ρC^B(α)."""
+    "without coupling" column)."""
     alpha = default_alpha_grid() if alpha is None else np.atleast_1d(np.asarray(alpha, float))
     layout = load_layout() if layout is None else layout
     rigid: dict[str, RigidBody] = figure11_rigid_bodies()
@@ -79,8 +74,6 @@ def thesis_matrices(alpha=None, *, layout: Layout | None = None, inertia_scale: 
     sets = thesis_modal_sets()
     c_tau = sets["transmitter"].M_AE * float(with_coupling)
     c_rho = sets["receiver"].M_AE * float(with_coupling)
-    if rotate_receiver_coupling:
-        c_rho = c_rho[None] @ rotation_rho_from_B(alpha)
     return assemble_free_free(sets["transmitter"].omega_rad_s, sets["receiver"].omega_rad_s,
                               c_tau, c_rho, I_S)
 

@@ -21,8 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from brm_dyn.errors import FreeFreeInputError, check
-from brm_dyn.frames import rotation_rho_from_B, skew
+from brm_dyn.frames import rotation_rho_from_B
 from brm_dyn.layout import BODIES
+from modal_data.rigid_body import skew
 
 
 def offset_matrix(r) -> np.ndarray:

@@ -1,12 +1,13 @@
-"""PNG figures of the report (matplotlib, Agg backend, deterministic: no timestamps)."""
+"""PNG figures of the report (matplotlib, deterministic: no timestamps).
+
+Figures are built with ``matplotlib.figure.Figure``, which renders PNG through Agg without
+pyplot, so importing or calling this module never switches the caller's backend.
+"""
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
+from matplotlib.figure import Figure
 
 SAVE = {"dpi": 110, "metadata": {"Software": None}}
 
@@ -21,7 +22,7 @@ def mode_shapes(modal_set, path, n: int = 6) -> Path:
     keep = r >= r.max() - 1e-6 * max(r.max(), 1.0) if r.max() > 0 else np.ones(len(pts), bool)
     length = modal_set.geometry["length"]
     n = min(n, modal_set.n_modes)
-    fig = plt.figure(figsize=(3.4 * min(n, 3), 4.2 * ((n + 2) // 3)))
+    fig = Figure(figsize=(3.4 * min(n, 3), 4.2 * ((n + 2) // 3)))
     for k in range(n):
         u = shapes.phi_E[k, :, :3]
         mag = np.linalg.norm(u, axis=1)
@@ -40,14 +41,14 @@ def mode_shapes(modal_set, path, n: int = 6) -> Path:
     fig.suptitle(f"{modal_set.name}: cantilever modes (clamped at A, base face)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, **SAVE)
-    plt.close(fig)
     return Path(path)
 
 
 def coupling_bars(comparisons: dict, path) -> Path:
     """Row norms ‖M_AEO,k,rot‖ (rx ry rz at B*, α = 0) of the first five modes: each FE model
     per body beside Figure 14, log scale (kg^½·m; the thesis prints kg·m²)."""
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig = Figure(figsize=(8, 4.5))
+    ax = fig.subplots()
     modes = np.arange(1, 6)
     labels, series = ["Figure 14 (both bodies)"], []
     first = next(iter(comparisons.values()))
@@ -66,5 +67,4 @@ def coupling_bars(comparisons: dict, path) -> Path:
     ax.grid(True, axis="y", alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, **SAVE)
-    plt.close(fig)
     return Path(path)

@@ -13,18 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from fem.errors import require
+from modal_data.rigid_body import hollow_cylinder_inertia, rigid_mass_matrix
+from modal_data.thesis import FIGURE11
 
 DOF_NAMES = ("tx", "ty", "tz", "rx", "ry", "rz")
-
-
-def skew(r):
-    """S(r) with S(r) v = r × v; r of shape (..., 3)."""
-    r = np.asarray(r, dtype=float)
-    s = np.zeros(r.shape[:-1] + (3, 3))
-    s[..., 0, 1], s[..., 0, 2] = -r[..., 2], r[..., 1]
-    s[..., 1, 0], s[..., 1, 2] = r[..., 2], -r[..., 0]
-    s[..., 2, 0], s[..., 2, 1] = -r[..., 1], r[..., 0]
-    return s
 
 
 @dataclass(frozen=True)
@@ -98,43 +90,35 @@ class HollowCylinder:
     def inertia_about_cm(self) -> np.ndarray:
         """Inertia tensor about the centre of mass in the body frame (kg·m²), positive diagonal,
         products of inertia with the minus sign included (I = ∫ρ(|r|²1 − r rᵀ) dV)."""
-        m, a2 = self.mass, self.ro**2 + self.ri**2
-        ixx = m * (3.0 * a2 + self.length**2) / 12.0
-        izz = 0.5 * m * a2
-        return np.diag([ixx, ixx, izz])
+        return hollow_cylinder_inertia(self.mass, self.ri, self.ro, self.length)
 
     def rigid_mass_about(self, point) -> np.ndarray:
         """The exact 6 × 6 rigid-body mass about ``point`` (body frame, m), DOF order
         (tx, ty, tz, rx, ry, rz): for rigid motion u(x) = u_P + θ × (x − P),
         M = ∫ρ Gᵀ G dV with G = [1, −S(x − P)] — mass, first moments and the inertia tensor
-        by the parallel-axis theorem. Units: kg, kg·m, kg·m²."""
-        c = self.centre_of_mass - np.asarray(point, dtype=float)
-        m = self.mass
-        out = np.zeros((6, 6))
-        out[:3, :3] = m * np.eye(3)
-        out[:3, 3:] = -m * skew(c)
-        out[3:, :3] = m * skew(c)
-        out[3:, 3:] = self.inertia_about_cm() + m * (c @ c * np.eye(3) - np.outer(c, c))
-        return out
+        by the parallel-axis theorem (``modal_data.rigid_body``). Units: kg, kg·m, kg·m²."""
+        return rigid_mass_matrix(self.mass, self.centre_of_mass - np.asarray(point, dtype=float),
+                                 self.inertia_about_cm())
 
     def as_dict(self) -> dict:
         return {k: getattr(self, k) for k in
                 ("name", "inner_diameter", "outer_diameter", "length", "youngs_modulus", "poisson_ratio", "density")}
 
 
+def preset(name: str) -> HollowCylinder:
+    """The telescope ``name`` ("transmitter" or "receiver") with the Figure 11 geometry and
+    material of ``modal_data.thesis.FIGURE11`` (its printed mass is not used)."""
+    require(name in FIGURE11, "body", name, f"one of {sorted(FIGURE11)}")
+    p = FIGURE11[name]
+    return HollowCylinder(name, p.inner_diameter_m, p.outer_diameter_m, p.length_m, p.youngs_modulus_pa,
+                          p.poisson_ratio, p.density_kg_m3)
+
+
 def transmitter() -> HollowCylinder:
-    """The transmit telescope of Figure 11 (mass 2267.6 kg in the thesis)."""
-    return HollowCylinder("transmitter", 1.573, 2.360, 4.000, 1.0e8, 0.3, 233.23)
+    """The transmit telescope of Figure 11."""
+    return preset("transmitter")
 
 
 def receiver() -> HollowCylinder:
-    """The receive telescope of Figure 11 (mass 972.36 kg in the thesis)."""
-    return HollowCylinder("receiver", 1.573, 2.360, 4.000, 1.0e8, 0.3, 100.01)
-
-
-PRESETS = {"transmitter": transmitter, "receiver": receiver}
-
-
-def preset(name: str) -> HollowCylinder:
-    require(name in PRESETS, "body", name, f"one of {sorted(PRESETS)}")
-    return PRESETS[name]()
+    """The receive telescope of Figure 11."""
+    return preset("receiver")

@@ -6,7 +6,7 @@ Write/read: :func:`write_modal_set`, :func:`read_modal_set`; all findings withou
 
 from modal_data.collection import read_collection, write_collection
 from modal_data.errors import ModalDataError
-from modal_data.export import write_csv, write_vtu
+from modal_data.export import write_vtu
 from modal_data.io import read_modal_set, write_modal_set
 from modal_data.mac import (PAIR_RTOL, apply_mode_sign_rule, degenerate_groups, distinct_frequencies,
                             effective_mass_fraction, fix_mode_signs, mac, mode_signs)
@@ -16,6 +16,6 @@ from modal_data.validate import Finding
 __all__ = [
     "DOF_NAMES", "PAIR_RTOL", "SCHEMA_NAME", "SCHEMA_VERSION", "Coupling", "ModalSet", "ModeShapes",
     "Finding", "ModalDataError", "apply_mode_sign_rule", "degenerate_groups", "distinct_frequencies", "effective_mass_fraction", "fix_mode_signs",
-    "mac", "mode_signs", "read_collection", "read_modal_set", "write_collection", "write_csv",
+    "mac", "mode_signs", "read_collection", "read_modal_set", "write_collection",
     "write_modal_set", "write_vtu",
 ]

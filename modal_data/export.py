@@ -71,9 +71,3 @@ def csv_bytes(modal_set: ModalSet) -> bytes:
     buf = io.StringIO()
     mode_table(modal_set).to_csv(buf, index=False, lineterminator="\n")
     return buf.getvalue().encode("utf-8")
-
-
-def write_csv(path, modal_set: ModalSet) -> None:
-    """Write :func:`csv_bytes` to ``path``."""
-    with open(path, "wb") as f:
-        f.write(csv_bytes(modal_set))

@@ -1,4 +1,5 @@
-"""The thesis's own modal data as modal sets (``source: thesis``).
+"""The thesis's own numbers: the Figure 11 body parameters, and its modal data as modal sets
+(``source: thesis``).
 
 These are *inputs quoted from the thesis*, not results: the single-body frequencies of
 Figure 17 (rad/s; the Figure 13 Hz values × 2π, i.e. NASTRAN ÷ 10) and the Figure 14
@@ -8,9 +9,32 @@ rotation columns only (rx, ry, rz), in kg·m² as printed (the thesis's unit; wi
 mass it is kg^½·m). No rigid mass M_AR is given: the thesis built M_ARO from the geometry.
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from modal_data.modal_set import Coupling, ModalSet
+
+
+@dataclass(frozen=True)
+class TelescopeParameters:
+    """One column of Figure 11 ("Flexible Body Parameters from Geometry in PATRAN"), SI units,
+    as printed. The printed mass is not exactly the annulus volume × density; our FE bodies use
+    the geometry and density, the thesis case's rigid inertia (brm_dyn) uses the mass."""
+
+    inner_diameter_m: float
+    outer_diameter_m: float
+    length_m: float
+    mass_kg: float
+    density_kg_m3: float
+    youngs_modulus_pa: float
+    poisson_ratio: float
+
+
+FIGURE11 = {
+    "transmitter": TelescopeParameters(1.573, 2.360, 4.000, 2267.6, 233.23, 1.0e8, 0.3),
+    "receiver": TelescopeParameters(1.573, 2.360, 4.000, 972.36, 100.01, 1.0e8, 0.3),
+}
 
 # Figure 17, "List of Single Body Modes" (rad/s), split by body: the transmitter's are
 # 2π × Figure 13 transmitter column (0.86, 1.03, 1.67, 1.85, 2.76 Hz), the receiver's the rest.
@@ -46,8 +70,6 @@ FIGURE13_SIMULATION_HZ = {
 THESIS_DESCRIPTION = ("The thesis's own modal data: five modes per body with the single-body omega of Figure 17 "
                       "(rad/s) and the Figure 14 coupling M_AEO shared by both bodies, rotations only, about B* "
                       "in {B}. Quoted inputs, not results.")
-# Figure 11 masses (kg) as printed.
-FIGURE11_MASS_KG = {"transmitter": 2267.6, "receiver": 972.36}
 
 
 def thesis_modal_set(body: str) -> ModalSet:

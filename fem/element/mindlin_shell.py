@@ -63,7 +63,8 @@ assembled K and M are what :mod:`fem.attachment` partitions for thesis Eq 11–1
 
 import numpy as np
 
-from fem.body import HollowCylinder, skew
+from fem.body import HollowCylinder
+from modal_data.rigid_body import skew
 from fem.element.chunks import for_each_chunk
 from fem.errors import require
 from fem.mesh import Mesh

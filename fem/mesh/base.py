@@ -2,7 +2,6 @@
 
 from dataclasses import dataclass, field
 
-import meshio
 import numpy as np
 
 
@@ -23,6 +22,3 @@ class Mesh:
     @property
     def n_elements(self) -> int:
         return self.cells.shape[0]
-
-    def to_meshio(self) -> meshio.Mesh:
-        return meshio.Mesh(self.points, [(self.cell_type, self.cells)])

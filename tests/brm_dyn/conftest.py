@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from brm_dyn.frames import skew
+from modal_data.rigid_body import skew
 from brm_dyn.inertia import rigid_body_from_mass_matrix
 from brm_dyn.layout import side_by_side_layout
 from modal_data.modal_set import ModalSet

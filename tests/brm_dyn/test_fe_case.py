@@ -1,6 +1,5 @@
-"""FE case with FE-like truss modal sets (conftest): limits, full-model cross-check, output."""
+"""FE case with FE-like truss modal sets (conftest): limits, full-model cross-check."""
 
-import csv
 import dataclasses
 
 import numpy as np
@@ -9,7 +8,6 @@ import scipy.linalg
 
 from brm_dyn.errors import FreeFreeInputError
 from brm_dyn.fe_case import fe_free_free, fe_system
-from brm_dyn.output import plot_frequencies, write_frequency_csv
 from brm_dyn.transforms import body_transformation
 
 ALPHA = np.array([0.0, 1.1, np.pi])
@@ -53,25 +51,6 @@ def test_all_modes_reproduce_the_full_two_body_model(trusses, truss_sets, truss_
         lam = scipy.linalg.eigh(K, M, eigvals_only=True)
         assert np.abs(lam[:6]).max() < 1e-8 * lam[-1]
         np.testing.assert_allclose(res.eigenvalues[i], lam[6:], rtol=1e-9)
-
-
-def test_csv_and_plot(truss_sets, truss_layout, tmp_path):
-    res = fe_free_free(truss_sets, truss_layout, np.linspace(0, np.pi, 5), n_modes=4)
-    path = write_frequency_csv(res, tmp_path / "ff.csv")
-    rows = list(csv.DictReader(open(path)))
-    assert len(rows) == 5 and "f8_hz" in rows[0] and "f9_hz" not in rows[0]
-    assert float(rows[-1]["alpha_deg"]) == pytest.approx(180.0)
-    assert float(rows[2]["f1_hz"]) == pytest.approx(res.frequencies_hz[2, 0].real, rel=1e-8)
-    assert rows[0]["m_positive_definite"] == "True" and rows[0]["n_unstable"] == "0"
-    png = plot_frequencies(res, tmp_path / "ff.png")
-    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-
-
-def test_imaginary_roots_written_with_j(tmp_path):
-    from brm_dyn.thesis_case import thesis_free_free
-    res = thesis_free_free([0.0])
-    rows = list(csv.DictReader(open(write_frequency_csv(res, tmp_path / "t.csv"))))
-    assert rows[0]["f1_hz"].endswith("j") and rows[0]["n_unstable"] == "3"
 
 
 def test_inputs_checked(truss_sets, truss_layout):

@@ -8,7 +8,7 @@ from brm_dyn.inertia import rigid_body_from_mass_matrix, spacecraft_inertia
 from brm_dyn.layout import load_layout
 from brm_dyn.thesis_case import figure11_rigid_bodies
 from brm_dyn.transforms import transform_to_body
-from modal_data.thesis import FIGURE11_MASS_KG
+from modal_data.thesis import FIGURE11
 
 RI, RO, L = 1.573 / 2, 2.360 / 2, 4.0
 
@@ -18,7 +18,7 @@ def _thesis_formula(alpha):
     layout = load_layout()
     out = np.zeros((3, 3))
     for body in ("transmitter", "receiver"):
-        m = FIGURE11_MASS_KG[body]
+        m = FIGURE11[body].mass_kg
         ixx = m * (3 * (RO**2 + RI**2) + L**2) / 12
         izz = m * (RO**2 + RI**2) / 2
         I = np.diag([ixx, ixx, izz])
@@ -37,7 +37,7 @@ def _thesis_formula(alpha):
 def test_spacecraft_inertia_matches_thesis_formula(alpha):
     si = spacecraft_inertia(load_layout(), figure11_rigid_bodies(), [alpha])
     np.testing.assert_allclose(si.I_S[0], _thesis_formula(alpha), rtol=1e-12, atol=1e-9)
-    assert si.mass_kg == pytest.approx(sum(FIGURE11_MASS_KG.values()))
+    assert si.mass_kg == pytest.approx(sum(p.mass_kg for p in FIGURE11.values()))
 
 
 def test_inertia_from_mass_matrix_round_trip_and_about_b_star():

@@ -9,7 +9,8 @@ import pytest
 import scipy.linalg as sla
 import trimesh
 
-from fem.body import skew, transmitter
+from fem.body import transmitter
+from modal_data.rigid_body import skew
 from fem.element import hex20
 from fem.errors import FEInputError
 from fem.mesh.solid import LEVELS, make_mesh

@@ -5,13 +5,14 @@ result's order, λ ascending; an imaginary root is written as e.g. ``0.0123j`` �
 with a ``j`` — never as 0 or NaN), then the flags m_positive_definite,
 n_negative_m_eigenvalues, min_m_eigenvalue, n_unstable, rigid_ok, method, max_residual.
 Plot: frequency (Hz) against α (deg), one curve per elastic mode, rigid modes left out,
-imaginary roots left out and counted in the title (matplotlib, Agg backend, PNG).
+imaginary roots left out and counted in the title (PNG through matplotlib's Figure, no pyplot).
 """
 
 import csv
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from brm_dyn.freefree import FreeFreeResult
 
@@ -46,15 +47,11 @@ def plot_frequencies(result: FreeFreeResult, path, title: str = "Free-free frequ
     """PNG of f (Hz) vs α (deg) for the real elastic roots (module docstring); ``reference_hz``
     ({label: frequencies}, e.g. each body's cantilever modes) is drawn as dotted lines at the
     right edge, for comparison."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     f = np.where(result.unstable, np.nan, result.frequencies_hz.real)  # imaginary: not drawn
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig = Figure(figsize=(8, 5))
+    ax = fig.subplots()
     ax.plot(np.degrees(result.alpha_rad), f, lw=1.2)
     n_imag = int(result.unstable.any(axis=0).sum())
     suffix = f" ({n_imag} imaginary roots not drawn)" if n_imag else ""
@@ -68,5 +65,4 @@ def plot_frequencies(result: FreeFreeResult, path, title: str = "Free-free frequ
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=120, metadata={"Software": None})
-    plt.close(fig)
     return path

@@ -1,0 +1,48 @@
+"""The one input object of the report: everything the main job computed, as it computed it.
+
+A report section (``brm_report.report.SECTIONS``) reads only this object and the thesis's own
+numbers (``modal_data.thesis``), so every number in its prose comes from the data it describes.
+A new section that needs a new result adds one field here (with a default, so the other
+callers are unchanged).
+"""
+
+from dataclasses import dataclass
+
+import pandas as pd
+
+
+@dataclass(frozen=True)
+class ReportInputs:
+    """The main job's results. Keys ``(body, model)``; frequencies in Hz, SI units.
+
+    cfg : brm_report.config.RunConfig of the run.
+    sets : {(body, model): ModalSet}, the FE cantilever sets as written (unscaled by S).
+    convergence : tables.convergence (empty at ``--mesh coarse``).
+    study : the attachment study (fem.attachment_study.side_patch_search), ``attrs["model"]``.
+    freefree : {model: brm_dyn FreeFreeResult} over the run's α grid, ω scaled by S.
+    fig17 : {"with", "without"}: the thesis case at α = 0 with and without coupling.
+    sensitivity : brm_dyn.thesis_case.ThesisSensitivity.
+    coupling : {model: brm_dyn.coupling.CouplingComparison}.
+    calculix : the CalculiX cross-check table, or None when it did not run.
+    checks : tables.checks, every self-check with its status.
+    times : {stage: wall time (s)}.
+    layout : the brm_dyn Layout of the free-free sweep.
+    """
+
+    cfg: object
+    sets: dict
+    convergence: pd.DataFrame
+    study: pd.DataFrame
+    freefree: dict
+    fig17: dict
+    sensitivity: object
+    coupling: dict
+    calculix: pd.DataFrame | None
+    checks: pd.DataFrame
+    times: dict
+    layout: object
+
+    @property
+    def models(self) -> list:
+        """The run's element families in order (beam, shell, solid)."""
+        return list(self.cfg.models)
