@@ -61,18 +61,27 @@ def apply_mode_sign_rule(modal_set: ModalSet) -> ModalSet:
     return dataclasses.replace(modal_set, shapes=shapes, M_AE=modal_set.M_AE * signs[:, None])
 
 
-def mac(a, b) -> np.ndarray:
-    """Modal assurance criterion MAC[i, j] = |aᵢᴴ bⱼ|² / ((aᵢᴴ aᵢ)(bⱼᴴ bⱼ)), in [0, 1].
+def mac(a, b, weight=None) -> np.ndarray:
+    """Modal assurance criterion MAC[i, j] = |aᵢᴴ W bⱼ|² / ((aᵢᴴ W aᵢ)(bⱼᴴ W bⱼ)), in [0, 1].
 
     ``a`` (m_a, …) and ``b`` (m_b, …): modes along the first axis, the remaining axes (e.g.
-    n_nodes × n_comp) flattened and equal in size. Insensitive to scaling and sign of each mode."""
+    n_nodes × n_comp) flattened and equal in size. ``weight``: W, a symmetric positive definite
+    (sparse or dense) matrix on the flattened values — e.g. the mass matrix, which makes the
+    MAC of M-orthonormal modes the squared cosine of the angle in the kinetic-energy metric —
+    or None for W = 1. Insensitive to scaling and sign of each mode."""
     fa, fb = _modes_first(a, 0), _modes_first(b, 0)
     require(fa.shape[1] == fb.shape[1], "b.shape", np.shape(b), f"modes of {fa.shape[1]} values, as in a")
-    na = np.einsum("ij,ij->i", fa.conj(), fa).real
-    nb = np.einsum("ij,ij->i", fb.conj(), fb).real
+    if weight is not None:
+        require(np.shape(weight) == (fa.shape[1],) * 2, "weight.shape", np.shape(weight),
+                f"({fa.shape[1]}, {fa.shape[1]}) for modes of {fa.shape[1]} values")
+        wa, wb = (weight @ fa.T).T, (weight @ fb.T).T
+    else:
+        wa, wb = fa, fb
+    na = np.einsum("ij,ij->i", fa.conj(), wa).real
+    nb = np.einsum("ij,ij->i", fb.conj(), wb).real
     require(bool(np.all(na > 0.0)), "a", "a zero mode", "modes with a nonzero norm")
     require(bool(np.all(nb > 0.0)), "b", "a zero mode", "modes with a nonzero norm")
-    return np.abs(fa.conj() @ fb.T) ** 2 / np.outer(na, nb)
+    return np.abs(fa.conj() @ wb.T) ** 2 / np.outer(na, nb)
 
 
 def effective_mass_fraction(M_AE, M_AR, columns=DOF_NAMES) -> dict:

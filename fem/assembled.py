@@ -1,0 +1,227 @@
+"""Several bodies joined at one free reference node, solved free-free as one FE model: the
+assembled spacecraft without modal reduction, the check of the component-mode synthesis
+(thesis Eq 12–25) on the same meshes.
+
+Placement: a point ξ of body i (its body frame, m) sits at x = R_i ξ + t_i in the global
+frame; nodal vectors turn with R_i (3 × 3, proper orthogonal), translations and, on 6-DOF
+nodes, rotations alike (blockwise). ``fem`` knows nothing of a layout: R_i and t_i are arrays.
+
+Joint: every body's attachment region (``region.select`` on its own mesh, body frame) is
+slaved to ONE reference node at ``reference_point`` (global, m) by the exact RBE2 elimination
+of :func:`fem.attachment.partition`, done in the body frame about the reference point's
+body-frame position Rᵢᵀ(P − tᵢ) and then turned to global components (rigid motion is
+frame-invariant, so this is the same constraint as slaving the placed mesh).
+
+Assembled DOF, global components: body 0's interior DOF (its ``Partition.interior`` order,
+node-major), body 1's, …, then the 6 reference DOF (tx, ty, tz, rx, ry, rz) about the
+reference point. No boundary condition: K is singular, its null space the six rigid motions.
+
+Free-free solve: with σ = −(2π f_σ)² < 0, K − σM is positive definite (K ⪰ 0, M ≻ 0) and
+(K − σM) φ = (λ − σ) M φ has the eigenvectors of K φ = λ M φ, so the Cholesky-based Lanczos of
+:mod:`fem.solver` applies unchanged and λ = (λ − σ) + σ. The six rigid roots come back at
+λ ≈ 0 (to the solver tolerance times |σ|) and are checked (:data:`RIGID_ROOT_TOL_HZ`).
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from fem.attachment import BaseRegion, Partition, partition
+from fem.errors import require
+from fem.model import FEModel, rigid_body_field
+from fem.solver import factorize, lowest_modes
+from modal_data.mac import PAIR_RTOL
+
+N_RIGID = 6
+# Default shift frequency f_σ (Hz): well below the first elastic root (~12 Hz here) and large
+# enough that K − σM is well conditioned; the rigid roots come back at ~1e-5 Hz with it.
+SHIFT_HZ = 1.0
+# A rigid root must come back below this (Hz) and the first elastic root above it.
+RIGID_ROOT_TOL_HZ = 1e-3
+ROTATION_TOL = 1e-12
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Body ``model`` placed by x = rotation · ξ + translation (global frame, m), joined to
+    the reference node through ``region`` (default: the base face)."""
+
+    model: FEModel
+    rotation: np.ndarray  # (3, 3) proper orthogonal
+    translation: np.ndarray  # (3,) m
+    region: object = BaseRegion()
+
+    def __post_init__(self):
+        r = np.asarray(self.rotation, dtype=float)
+        t = np.asarray(self.translation, dtype=float)
+        ok = r.shape == (3, 3) and np.all(np.isfinite(r))
+        require(ok and np.abs(r.T @ r - np.eye(3)).max() <= ROTATION_TOL and np.linalg.det(r) > 0.0,
+                "rotation", r.tolist() if ok else r.shape, "a proper orthogonal 3 × 3 array (RᵀR = 1, det R = +1)")
+        require(t.shape == (3,) and np.all(np.isfinite(t)), "translation", t.tolist(), "3 finite numbers (m)")
+        object.__setattr__(self, "rotation", r)
+        object.__setattr__(self, "translation", t)
+
+    def to_global(self, points: np.ndarray) -> np.ndarray:
+        """Body-frame points (n, 3) → global (n, 3), m."""
+        return points @ self.rotation.T + self.translation
+
+    def nodal_rotation(self, n_nodes: int) -> sp.csr_matrix:
+        """Block-diagonal turn of ``n_nodes`` node-major nodal vectors, body → global
+        components (R on translations and, for 6-DOF nodes, on rotations)."""
+        block = sp.block_diag([self.rotation] * (self.model.dofs_per_node // 3))
+        return sp.kron(sp.identity(n_nodes, format="csr"), block, format="csr")
+
+
+@dataclass(frozen=True)
+class AssembledModel:
+    """K (N/m, N, N·m) and M (kg, kg·m, kg·m²) of the placed bodies joined at the reference
+    node (module docstring for the DOF order); ``parts``: each body's Partition about the
+    reference point (body components); ``offsets``: start of each body's block, the last
+    entry the first reference DOF."""
+
+    placements: tuple
+    reference_point: np.ndarray
+    parts: tuple
+    offsets: tuple
+    K: sp.csr_matrix
+    M: sp.csr_matrix
+
+    @property
+    def n_dof(self) -> int:
+        return self.K.shape[0]
+
+    @property
+    def reference_dofs(self) -> slice:
+        return slice(self.offsets[-1], self.offsets[-1] + N_RIGID)
+
+    def body_dofs(self, i: int) -> slice:
+        return slice(self.offsets[i], self.offsets[i + 1])
+
+    def interior_points(self, i: int) -> np.ndarray:
+        """Global positions (m) of body ``i``'s interior nodes, in their DOF order."""
+        pl, p = self.placements[i], self.parts[i]
+        nodes = p.interior[::pl.model.dofs_per_node] // pl.model.dofs_per_node
+        return pl.to_global(pl.model.mesh.points[nodes])
+
+    def rigid_modes(self) -> np.ndarray:
+        """(n_dof, 6): the six unit rigid motions about the reference point (global)."""
+        g = np.zeros((self.n_dof, N_RIGID))
+        for i, pl in enumerate(self.placements):
+            g[self.body_dofs(i)] = rigid_body_field(self.interior_points(i), pl.model.dofs_per_node,
+                                                    self.reference_point)
+        g[self.reference_dofs] = np.eye(N_RIGID)
+        return g
+
+    def rigid_mass(self) -> np.ndarray:
+        """The 6 × 6 rigid mass of the whole assembly about the reference point (global):
+        Gᵀ M G with G = :meth:`rigid_modes`; kg, kg·m, kg·m²."""
+        g = self.rigid_modes()
+        m = g.T @ (self.M @ g)
+        return 0.5 * (m + m.T)
+
+    def embed(self, i: int, vectors: np.ndarray) -> np.ndarray:
+        """Body ``i``'s interior vectors (n_I × k, body components, e.g. its cantilever Φ_E)
+        as assembled vectors (n_dof × k, global components, zero elsewhere)."""
+        p, pl = self.parts[i], self.placements[i]
+        require(vectors.shape[0] == p.interior.size, f"vectors of body {i} (rows)", vectors.shape[0],
+                f"{p.interior.size} (the body's interior DOF)")
+        out = np.zeros((self.n_dof, vectors.shape[1]))
+        out[self.body_dofs(i)] = pl.nodal_rotation(p.interior.size // pl.model.dofs_per_node) @ vectors
+        return out
+
+
+def assemble_bodies(placements, reference_point=(0.0, 0.0, 0.0)) -> AssembledModel:
+    """Join the placed bodies' attachment regions to one free 6-DOF node at
+    ``reference_point`` (global, m) by exact RBE2 elimination; see the module docstring."""
+    placements = tuple(placements)
+    require(len(placements) >= 1 and all(isinstance(p, Placement) for p in placements), "placements",
+            len(placements), "one or more fem.assembled.Placement")
+    point = np.asarray(reference_point, dtype=float)
+    require(point.shape == (3,) and np.all(np.isfinite(point)), "reference_point", point.tolist(),
+            "3 finite numbers (m)")
+    parts, blocks = [], []
+    for pl in placements:
+        part: Partition = partition(pl.model, pl.region, pl.rotation.T @ (point - pl.translation))
+        turn = pl.nodal_rotation(part.interior.size // pl.model.dofs_per_node)
+        turn6 = sp.block_diag([pl.rotation] * 2).toarray()
+        blocks.append({name: (turn @ getattr(part, f"{name}_II") @ turn.T,
+                              sp.csr_matrix(turn @ getattr(part, f"{name}_IA") @ turn6.T),
+                              turn6 @ getattr(part, f"{name}_AA") @ turn6.T) for name in ("K", "M")})
+        parts.append(part)
+    offsets = tuple(int(x) for x in np.cumsum([0] + [p.interior.size for p in parts]))
+
+    def joined(name):
+        n = len(placements)
+        grid = [[None] * (n + 1) for _ in range(n + 1)]
+        for i, b in enumerate(blocks):
+            ii, ia, _ = b[name]
+            grid[i][i], grid[i][n], grid[n][i] = ii, ia, ia.T
+        aa = sum(b[name][2] for b in blocks)
+        grid[n][n] = sp.csr_matrix(0.5 * (aa + aa.T))
+        a = sp.bmat(grid, format="csr")
+        return 0.5 * (a + a.T)  # exactly symmetric after the turns' round-off
+
+    return AssembledModel(placements, point, tuple(parts), offsets, joined("K"), joined("M"))
+
+
+@dataclass(frozen=True)
+class FreeFreeModes:
+    """The lowest roots of the assembled model, rigid ones included: ``eigenvalues`` λ = ω²
+    (1/s², ascending; the rigid ones ≈ 0 and of either sign by round-off), ``modes``
+    (n_dof × k) M-orthonormal, global components."""
+
+    assembled: AssembledModel
+    eigenvalues: np.ndarray
+    modes: np.ndarray
+    shift: float  # σ (1/s²)
+    factor_method: str
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        """sign(λ)·√|λ| / 2π (Hz): a rigid root's round-off shows as a tiny ± value."""
+        return np.sign(self.eigenvalues) * np.sqrt(np.abs(self.eigenvalues)) / (2.0 * np.pi)
+
+    @property
+    def rigid_frequencies_hz(self) -> np.ndarray:
+        return self.frequencies_hz[:N_RIGID]
+
+    @property
+    def elastic_frequencies_hz(self) -> np.ndarray:
+        return self.frequencies_hz[N_RIGID:]
+
+    @property
+    def elastic_modes(self) -> np.ndarray:
+        return self.modes[:, N_RIGID:]
+
+    def checks(self) -> dict:
+        """{name: {value, limit, passed}}: the six rigid roots below RIGID_ROOT_TOL_HZ and the
+        first elastic root above it."""
+        rigid = float(np.abs(self.rigid_frequencies_hz).max())
+        first = float(self.elastic_frequencies_hz[0]) if self.elastic_frequencies_hz.size else math.inf
+        return {"rigid_roots_max_abs_hz": {"value": rigid, "limit": RIGID_ROOT_TOL_HZ,
+                                           "passed": rigid < RIGID_ROOT_TOL_HZ},
+                "first_elastic_root_hz": {"value": first, "limit": RIGID_ROOT_TOL_HZ,
+                                          "passed": first > RIGID_ROOT_TOL_HZ}}
+
+
+def free_free_modes(assembled: AssembledModel, n_elastic: int, shift_hz: float = SHIFT_HZ,
+                    dense: bool = False, factor_method: str = "auto") -> FreeFreeModes:
+    """The 6 rigid and the lowest ``n_elastic`` elastic roots of ``assembled`` (a degenerate
+    group cut by n_elastic is returned whole), by the shifted factorization of the module
+    docstring (``shift_hz`` = f_σ > 0). ``dense=True`` uses LAPACK (small models; allows every
+    root)."""
+    n_dof = assembled.n_dof
+    require(isinstance(n_elastic, (int, np.integer)) and not isinstance(n_elastic, bool)
+            and 1 <= n_elastic <= n_dof - N_RIGID - (0 if dense else 1), "n_elastic", n_elastic,
+            f"an integer 1 <= n_elastic <= {n_dof - N_RIGID - (0 if dense else 1)}")
+    require(isinstance(shift_hz, (int, float)) and math.isfinite(shift_hz) and shift_hz > 0.0,
+            "shift_hz", shift_hz, "a finite number > 0 (Hz)")
+    sigma = -(2.0 * np.pi * shift_hz) ** 2
+    shifted = (assembled.K - sigma * assembled.M).tocsr()
+    dpn = math.gcd(*(pl.model.dofs_per_node for pl in assembled.placements), N_RIGID)
+    factor = None if dense else factorize(shifted, factor_method, dpn)
+    lam, phi = lowest_modes(shifted, assembled.M, N_RIGID + n_elastic, factor=factor, dense=dense,
+                            group_rtol=(1.0 + PAIR_RTOL) ** 2 - 1.0)
+    return FreeFreeModes(assembled, lam + sigma, phi, sigma, "lapack" if dense else factor.method)

@@ -1,0 +1,95 @@
+"""fem.assembled: placed bodies joined at one free reference node, solved free-free.
+
+Identities that could fail: the six rigid motions of the placed assembly (global components)
+carry no strain energy (wrong turns of K or of the rotation DOF break it), exactly six roots
+at ≈ 0 Hz, invariance of the roots under a rotation of the whole spacecraft, the rigid mass
+by the parallel-axis theorem, and the embedded cantilever modes' mass normalization.
+"""
+
+import numpy as np
+import pytest
+
+from fem.assembled import (N_RIGID, RIGID_ROOT_TOL_HZ, Placement, assemble_bodies,
+                           free_free_modes)
+from fem.body import receiver, skew, transmitter
+from fem.errors import FEInputError
+from fem.model import build_model
+from fem.modes import cantilever_modes
+
+
+def _rot(axis, angle):
+    """Rodrigues: rotation by ``angle`` (rad) about unit ``axis``."""
+    k = np.asarray(axis, float) / np.linalg.norm(axis)
+    s = skew(k)
+    return np.eye(3) + np.sin(angle) * s + (1.0 - np.cos(angle)) * s @ s
+
+
+TILT = _rot([0.3, -0.5, 0.8], 0.7)
+
+
+@pytest.fixture(scope="module", params=["solid", "beam"])
+def pair(request):
+    """Transmitter and receiver, tiny meshes of the family, the receiver tilted and shifted."""
+    counts = {"solid": {"n_theta": 6, "n_r": 1, "n_z": 2}, "beam": {"n_elements": 4}}[request.param]
+    models = [build_model(transmitter(), request.param, **counts), build_model(receiver(), request.param, **counts)]
+    return [Placement(models[0], np.eye(3), [-0.9, 0.0, -2.0]),
+            Placement(models[1], TILT, TILT @ [2.1, 0.0, -2.0])]
+
+
+def test_rigid_motions_carry_no_strain_energy(pair):
+    am = assemble_bodies(pair)
+    g = am.rigid_modes()
+    kg = am.K @ g
+    assert np.abs(kg).max() < 1e-9 * abs(am.K).max() * np.abs(g).max()
+    # the check could fail: the unturned receiver (its K in body components) is strained
+    wrong = assemble_bodies([pair[0], Placement(pair[1].model, np.eye(3), pair[1].translation)])
+    assert np.abs(am.K @ wrong.rigid_modes()).max() > 1e-3 * abs(am.K).max()
+
+
+def test_exactly_six_rigid_roots(pair):
+    ff = free_free_modes(assemble_bodies(pair), 8)
+    f = ff.frequencies_hz
+    assert np.sum(np.abs(f) < RIGID_ROOT_TOL_HZ) == N_RIGID
+    assert f[N_RIGID] > 1.0 and all(c["passed"] for c in ff.checks().values())
+    gram = ff.modes.T @ (ff.assembled.M @ ff.modes)
+    assert np.abs(gram - np.eye(gram.shape[0])).max() < 1e-10
+
+
+def test_roots_invariant_under_a_rotation_of_the_whole_spacecraft(pair):
+    q, p = _rot([1.0, 2.0, -0.5], 1.1), np.array([0.3, -0.2, 0.1])
+    turned = [Placement(pl.model, q @ pl.rotation, q @ pl.translation + p) for pl in pair]
+    a = free_free_modes(assemble_bodies(pair), 10, dense=True).elastic_frequencies_hz
+    b = free_free_modes(assemble_bodies(turned, reference_point=p), 10, dense=True).elastic_frequencies_hz
+    np.testing.assert_allclose(a, b, rtol=1e-9)
+
+
+def test_rigid_mass_is_the_sum_about_the_reference_point(pair):
+    """Each body's FE rigid mass about its own base centre (Eq 13 M_AR), turned and moved to
+    the reference point by the parallel-axis theorem, sums to the assembly's Gᵀ M G."""
+    am = assemble_bodies(pair)
+    total = np.zeros((6, 6))
+    for pl in pair:
+        m_ar = cantilever_modes(pl.model, n_modes=2, dense=True).M_AR  # about the base centre
+        r6 = np.kron(np.eye(2), pl.rotation)
+        t = np.eye(6)  # u_A = u_P + θ × (A − P): from the reference point P = 0 to A = translation
+        t[:3, 3:] = -skew(pl.translation)
+        total += t.T @ r6 @ m_ar @ r6.T @ t
+    np.testing.assert_allclose(am.rigid_mass(), total, rtol=0, atol=1e-9 * np.abs(total).max())
+
+
+def test_embedded_cantilever_modes_keep_unit_modal_mass(pair):
+    am = assemble_bodies(pair)
+    res = cantilever_modes(pair[1].model, n_modes=4, dense=True)
+    e = am.embed(1, res.phi_E)
+    np.testing.assert_allclose(e.T @ (am.M @ e), np.eye(4), atol=1e-10)
+    np.testing.assert_allclose(np.diag(e.T @ (am.K @ e)), res.omega2, rtol=1e-9)
+
+
+@pytest.mark.parametrize("rotation, translation, name", [
+    (np.diag([1.0, 1.0, -1.0]), [0, 0, 0], "rotation"),  # a reflection
+    (2 * np.eye(3), [0, 0, 0], "rotation"),
+    (np.eye(3), [0, np.nan, 0], "translation"),
+])
+def test_bad_placement_names_the_field(pair, rotation, translation, name):
+    with pytest.raises(FEInputError, match=name):
+        Placement(pair[0].model, rotation, translation)
