@@ -11,10 +11,11 @@ import pytest
 
 from fem.assembled import (N_RIGID, RIGID_ROOT_TOL_HZ, Placement, assemble_bodies,
                            free_free_modes)
-from fem.body import receiver, skew, transmitter
+from fem.body import receiver, transmitter
 from fem.errors import FEInputError
 from fem.model import build_model
 from fem.modes import cantilever_modes
+from modal_data.rigid_body import skew
 
 
 def _rot(axis, angle):
