@@ -27,8 +27,10 @@ import numpy as np
 from brm_dyn.control import lead_lag, nmp_notch
 from brm_dyn.freefree import assemble_free_free, free_free_eigen
 from brm_dyn.layout import BODIES
-from brm_dyn.simulation import (THESIS_PROFILE, Controller, InitialState, fe_plant,
-                                max_thesis_coupling_scale, simulate, thesis_plant)
+from brm_dyn.control import Controller
+from brm_dyn.plant import fe_plant, max_thesis_coupling_scale, thesis_plant
+from brm_dyn.scenario import THESIS_PROFILE, InitialState
+from brm_dyn.simulation import simulate
 
 FIGURE18_GAINS = (5e3, 2e4, 8e4, 3.2e5, 1.28e6, 5.12e6, 2.048e7, 5.03e7, 5.04e7, 9.36e7)
 TIME_CONSTANT_S = 0.01

@@ -9,8 +9,13 @@ Modules (SI units throughout; frames {B} = t frame at B*, ρ = t rotated by α a
 - ``thesis_case``: Figure 17 from the thesis inputs; ``fe_case``: the same for FE modal sets;
 - ``coupling``: FE M_AEO beside Figure 14 and the bound Σ M_AEOᵀM_AEO ≤ M_ARO;
 - ``errors``: BrmDynError and subclasses;
-- ``control``: Eq 8 PD law, Eq 19 second-order filters (lead/lag, notch, NMP notch), Eq 20–21;
-- ``simulation``: the nonlinear rigid + flexible simulation (Eq 1–10 with the Eq 22–23
-  flexibility torque) under PD control with optional compensators.
+- ``control``: Eq 8 PD law, Eq 19 second-order filters (lead/lag, notch, NMP notch), Eq 20–21,
+  Eq 5 feedforward and the ``Controller`` (continuous or sampled, with a loop delay);
+- ``quaternion``: scalar-last quaternions and attitude-error angles robust at nanoradians;
+- ``plant``: the two flexible bodies about B* (``thesis_plant``, ``thesis_preset_plant``, ``fe_plant``);
+- ``scenario``: the Eq 10 command and Eq 9 initial state (``THESIS_INITIAL``: 10 nrad);
+- ``state``: the named slots of the simulation state; ``dynamics``: its right-hand side
+  (Eq 1–10 with the Eq 22–23 flexibility torque, numba-compiled);
+- ``simulation``: ``simulate`` → ``SimulationResult`` (time histories, figures of merit).
 This package reads modal sets (``modal_data``) only; it never imports ``fem``.
 """

@@ -26,10 +26,12 @@ log ω that the printed form lacks). ``notch_phase_extrema`` uses the corrected 
 tests/brm_dyn/test_control.py checks both against the numeric extrema.
 """
 
+import enum
 import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 import scipy.optimize
 
 from brm_dyn.errors import ControlInputError, check
@@ -90,6 +92,15 @@ class StateSpace:
         B = np.concatenate([self.B, other.B * self.D])
         C = np.concatenate([other.D * self.C, other.C])
         return StateSpace(A, B, C, other.D * self.D)
+
+    def zero_order_hold(self, sample_period_s: float) -> "StateSpace":
+        """The ZOH-equivalent discrete system x_{k+1} = A x_k + B u_k, y_k = C x_k + D u_k of
+        sample period T_s (s), by the block exponential expm([[A, B], [0, 0]] T_s)."""
+        n = self.n_states
+        block = np.zeros((n + 1, n + 1))
+        block[:n, :n], block[:n, n] = self.A, self.B
+        e = scipy.linalg.expm(block * sample_period_s)
+        return StateSpace(e[:n, :n], e[:n, n], self.C, self.D)
 
     def transfer(self, s) -> np.ndarray:
         """C (s1 − A)⁻¹ B + D at the complex points ``s``."""
@@ -259,3 +270,60 @@ def critical_gain(loop, k_low, k_high, rtol=1e-6) -> float:
     check(s_lo < 0 < s_hi, ControlInputError, "k_low, k_high", (lo, hi),
           f"a bracket with max Re λ < 0 at k_low (got {s_lo:.3e}) and > 0 at k_high (got {s_hi:.3e})")
     return float(scipy.optimize.brentq(lambda k: max_real_pole(loop(k)), lo, hi, rtol=rtol))
+
+
+class Feedforward(enum.Enum):
+    """Eq 5 open-loop torque at the commanded motion, applied through the wheels.
+    NONE: PD only (the thesis's runs, CSI-NOTES). TRANSMITTER: I_S ω̇_c + ω_c × (I_S ω_c + h_W)
+    (the commanded transmitter slew, the gimbal reaction left to the PD). FULL: all of Eq 5."""
+
+    NONE = "none"
+    TRANSMITTER = "transmitter"
+    FULL = "full"
+
+
+# The thesis's Figure 18–32 runs: τ = 0.01 s for every axis, Eq 8 without the Eq 5 feedforward.
+THESIS_TIME_CONSTANT_S = 0.01
+
+
+@dataclass(frozen=True)
+class Controller:
+    """The attitude controller: Eq 8 gains k (N·m) and time constants τ (s), scalar or per axis;
+    ``compensators``: one tuple of SecondOrderFilter per axis (t1, t2, t3) or a single tuple used
+    for every axis, in series after the PD; ``feedforward`` (Eq 5). Sampled-data options:
+    ``sample_period_s`` T_s (None: continuous) samples the state and holds ḣ_W over each period
+    (zero-order hold; the compensators are then their ZOH equivalents), ``loop_delay_s`` applies
+    each sample's output that much later (needs a sample period)."""
+
+    gain: object = 5000.0
+    time_constant: object = 0.3
+    compensators: tuple = ()
+    feedforward: Feedforward = Feedforward.TRANSMITTER
+    sample_period_s: float | None = None
+    loop_delay_s: float = 0.0
+
+    def __post_init__(self):
+        check(isinstance(self.feedforward, Feedforward), ControlInputError, "feedforward",
+              self.feedforward, f"one of {[f.value for f in Feedforward]}")
+        if self.sample_period_s is not None:
+            _positive(self.sample_period_s, "sample_period_s", "s")
+        d = self.loop_delay_s
+        check(isinstance(d, (int, float)) and math.isfinite(d) and d >= 0
+              and (d == 0 or self.sample_period_s is not None), ControlInputError, "loop_delay_s", d,
+              "a finite number ≥ 0 (s), > 0 only with a sample_period_s")
+        self.pd_law()
+
+    @classmethod
+    def thesis(cls, gain, compensators=(), **options) -> "Controller":
+        """The thesis's configuration: τ = 0.01 s, no feedforward (Figures 18–20)."""
+        return cls(gain, THESIS_TIME_CONSTANT_S, compensators, Feedforward.NONE, **options)
+
+    def pd_law(self) -> PDLaw:
+        return PDLaw(self.gain, self.time_constant)
+
+    def per_axis_filters(self) -> tuple:
+        """(H_1, H_2, H_3): each axis's compensators in series (IDENTITY where there are none)."""
+        comp = tuple(self.compensators)
+        if len(comp) == 3 and all(isinstance(c, (tuple, list)) for c in comp):
+            return tuple(cascade(c) for c in comp)
+        return (cascade(comp),) * 3

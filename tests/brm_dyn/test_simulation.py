@@ -6,11 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from brm_dyn.control import critical_gain, nmp_notch, single_axis_loop
-from brm_dyn.simulation import (HOLD, THESIS_PROFILE, CommandProfile, Controller, Feedforward, InitialState,
-                                Plant, SimulationInputError, error_quaternion, fe_plant,
-                                max_thesis_coupling_scale, quaternion_dcm, rotation_quaternion, simulate,
-                                thesis_plant)
+from brm_dyn.control import Controller, Feedforward, critical_gain, nmp_notch, single_axis_loop
+from brm_dyn.errors import SimulationInputError
+from brm_dyn.plant import Plant, fe_plant, max_thesis_coupling_scale, thesis_plant
+from brm_dyn.quaternion import error_quaternion, quaternion_dcm, rotation_quaternion
+from brm_dyn.scenario import HOLD, THESIS_PROFILE, CommandProfile, InitialState
+from brm_dyn.simulation import simulate
 
 TUMBLE = InitialState(omega_rad_s=(0.02, -0.01, 0.03), alpha_rate_rad_s=0.1)
 SLEW = CommandProfile((1e-3, 2e-3, -1e-3), (0.5, 0.7, 0.3), 0.05, 1.0)
@@ -129,3 +130,34 @@ def test_bad_plant_and_initial_state():
         Plant(-np.eye(3), np.eye(3), np.array([1.0]), np.zeros(0), np.zeros((1, 3)), np.zeros((0, 3)), True)
     with pytest.raises(SimulationInputError, match="initial.eta"):
         simulate(thesis_plant(0.0), duration_s=1.0, initial=InitialState(eta=np.zeros(3)))
+
+
+def test_compiled_right_hand_side_is_the_reference_one(truss_plant):
+    """numba's derivative equals the plain-numpy one on random states (FE coupling, filters,
+    full feedforward), and the StateLayout's named slots tile y."""
+    from brm_dyn.control import lead_lag
+    from brm_dyn.simulation import _Equations
+    ctrl = Controller(3e4, 0.2, ((lead_lag(2.0, 5.0, 0.5),), (), (lead_lag(3.0, 1.0, 0.7),)), Feedforward.FULL)
+    rng = np.random.default_rng(3)
+    ref, fast = (_Equations(truss_plant, ctrl, SLEW, c) for c in (False, True))
+    n_y = 19 + 2 * (truss_plant.n_tau + truss_plant.n_rho) + 4
+    for _ in range(20):
+        y = rng.normal(size=n_y)
+        y[0:4] /= np.linalg.norm(y[0:4])
+        for mode in (0, 1, 2):
+            np.testing.assert_allclose(fast(0.7, y, mode, rng.normal(size=3)) if mode != 2 else fast(0.7, y, 2, y[:3]),
+                                       ref(0.7, y, mode, rng.normal(size=3)) if mode != 2 else ref(0.7, y, 2, y[:3]),
+                                       rtol=1e-12, atol=1e-12)
+
+
+def test_a_fast_sampled_controller_approaches_the_continuous_one():
+    """ZOH at T_s → 0 (with RK4 at h = T_s) converges to the continuous loop at first order."""
+    plant, k = thesis_plant(0.1 * max_thesis_coupling_scale()), 2e4
+    init = InitialState(attitude_error_rad=(1e-6, -2e-6, 5e-7))
+    ref = simulate(plant, Controller(k, 0.3, (), Feedforward.NONE), THESIS_PROFILE, 4.0, init, n_output=5)
+    errs = []
+    for T in (4e-3, 2e-3):
+        r = simulate(plant, Controller(k, 0.3, (), Feedforward.NONE, sample_period_s=T), THESIS_PROFILE, 4.0, init,
+                     n_output=5, fixed_step_s=T)
+        errs.append(np.abs(r.rate_error_rad_s - ref.rate_error_rad_s).max() / np.abs(ref.rate_error_rad_s).max())
+    assert errs[1] < 1e-2 and 1.7 < errs[0] / errs[1] < 2.3
