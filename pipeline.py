@@ -5,14 +5,20 @@ the thesis (Figures 12–14, 17) → free-free eigenvalues over the gimbal angle
                        [--mesh coarse|default|fine] [--n-modes N] [--attachment base|side]
                        [--alpha-points N] [--frequency-scale S] [--quiet]
 
-Exit codes: 0 success; 1 a self-check failed (the report is written and shows which);
-2 bad input (one line naming the option or config key).
+Exit codes (modal_data.cli): 0 success; 1 a self-check failed (the report is written and shows
+which); 2 bad input (one line naming the option or config key; also a second run on a locked
+--out); 74 an I/O or environment failure (one line naming the path and the reason); 70 an
+internal error (one line and the log file holding the traceback).
+
+The modal directory and the report directory are each replaced in one atomic step
+(modal_data.atomic.replaced_directory) under an exclusive lock on --out.
 """
 
 import argparse
 import sys
 import time
 from contextlib import contextmanager
+from pathlib import Path
 
 from tqdm import tqdm
 
@@ -20,7 +26,8 @@ from brm_dyn.coupling import compare_coupling
 from brm_dyn.errors import BrmDynError
 from brm_dyn.fe_case import fe_free_free
 from brm_dyn.freefree import default_alpha_grid
-from brm_dyn.layout import load_layout
+from brm_dyn.inertia import rigid_body_from_mass_matrix
+from brm_dyn.layout import layout_for_bodies
 from brm_dyn.thesis_case import thesis_free_free, thesis_sensitivity
 from brm_report import report, tables
 from brm_report.config import ConfigError, load_config
@@ -33,7 +40,9 @@ from fem.errors import FEInputError
 from fem.modal_export import as_modal_set
 from fem.model import assemble_model, build_mesh, build_model
 from fem.modes import cantilever_modes
-from modal_data import ModalDataError, write_collection, write_modal_set
+from modal_data import write_collection, write_modal_set
+from modal_data.atomic import exclusive_lock, replaced_directory
+from modal_data.cli import run_cli
 from modal_data.thesis import FIGURE12_NASTRAN_HZ, THESIS_DESCRIPTION, thesis_modal_sets
 
 BODIES = ("transmitter", "receiver")
@@ -80,16 +89,23 @@ def make_body(name: str, overrides: dict) -> HollowCylinder:
 
 
 def run(cfg) -> int:
-    st = Stages(cfg.quiet)
-    modal_dir, report_dir = cfg.out / "modal", cfg.out / "report"
+    """The main job on the validated ``cfg``, holding the lock on ``cfg.out``; the exit code."""
     try:
-        for d in (modal_dir, report_dir):
-            d.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise ConfigError(f"--out = {str(cfg.out)!r} is not allowed: {e.strerror}; allowed: a writable directory") from None
+        cfg.out.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError) as e:
+        raise ConfigError(f"--out = {str(cfg.out)!r} is not allowed: {e.strerror}; allowed: a directory") from None
+    with exclusive_lock(cfg.out):
+        return _run_locked(cfg)
+
+
+def _run_locked(cfg) -> int:
+    st = Stages(cfg.quiet)
     bodies = {b: make_body(b, cfg.bodies) for b in BODIES}
     region = region_from_config(**cfg.attachment)
     jobs = [(b, m) for b in BODIES for m in cfg.models]
+    overrides = ", ".join(f"bodies.{b}.{k} = {v!r}" for b, p in cfg.bodies.items() for k, v in p.items())
+    layout = layout_for_bodies({b: rigid_body_from_mass_matrix(bodies[b].rigid_mass_about((0.0, 0.0, 0.0)))
+                                for b in BODIES}, cfg.layout, overrides)
 
     with st.stage("meshing"):
         meshes = {j: build_mesh(bodies[j[0]], j[1], cfg.mesh, **cfg.meshes.get(j[1], {}))
@@ -101,10 +117,10 @@ def run(cfg) -> int:
         results = {j: cantilever_modes(models[j], region, cfg.n_modes) for j in st.bar(jobs, "eigen solves")}
     with st.stage("modal files"):
         sets = {j: as_modal_set(results[j]) for j in jobs}
-        for j in st.bar(jobs, "modal files"):
-            write_modal_set(modal_dir, sets[j])
-        thesis = thesis_modal_sets()
-        write_collection(modal_dir / "thesis.json", THESIS_DESCRIPTION, thesis)
+        with replaced_directory(cfg.out / "modal") as modal_dir:
+            for j in st.bar(jobs, "modal files"):
+                write_modal_set(modal_dir, sets[j])
+            write_collection(modal_dir / "thesis.json", THESIS_DESCRIPTION, thesis_modal_sets())
 
     with st.stage("comparisons"):
         convergence = tables.convergence(
@@ -117,7 +133,6 @@ def run(cfg) -> int:
         with st.stage("CalculiX check"):
             calculix = calculix_cross_check(results[("transmitter", "solid")], sets[("transmitter", "solid")])
 
-    layout = load_layout(cfg.layout)
     scaled = {j: sets[j].with_frequency_scale(cfg.frequency_scale) for j in jobs}
     alpha = default_alpha_grid(cfg.alpha_points)
     with st.stage("α sweep"):
@@ -129,14 +144,15 @@ def run(cfg) -> int:
 
     with st.stage("report"):
         checks = tables.checks(sets, freefree, calculix)
-        report.write(report_dir, ReportInputs(cfg=cfg, sets=sets, convergence=convergence, study=study,
-                                              freefree=freefree, fig17=fig17, sensitivity=sensitivity,
-                                              coupling=coupling, calculix=calculix, checks=checks,
-                                              times=st.times, layout=layout))
+        with replaced_directory(cfg.out / "report") as report_dir:
+            report.write(report_dir, ReportInputs(cfg=cfg, sets=sets, convergence=convergence, study=study,
+                                                  freefree=freefree, fig17=fig17, sensitivity=sensitivity,
+                                                  coupling=coupling, calculix=calculix, checks=checks,
+                                                  times=st.times, layout=layout))
     failed = checks[checks["status"] == "FAIL"]
     if not cfg.quiet:
         print(tables.timing_summary(st.times), file=sys.stderr)
-    print(f"report: {report_dir / 'report.md'}  ({len(checks)} checks, {len(failed)} failed)")
+    print(f"report: {cfg.out / 'report' / 'report.md'}  ({len(checks)} checks, {len(failed)} failed)")
     if len(failed):
         print("self-check failed: " + ", ".join(failed["scope"] + ":" + failed["check"]), file=sys.stderr)
         return 1
@@ -145,13 +161,9 @@ def run(cfg) -> int:
 
 def main(argv=None) -> int:
     args = parse_args(argv)
-    try:
-        cfg = load_config(args)
-        return run(cfg)
-    except (ConfigError, FEInputError, ModalDataError, BrmDynError) as e:  # bad input, not a bug
-        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
-        print(f"pipeline.py: error: {msg}", file=sys.stderr)
-        return 2
+    log_dir = args.out if args.out and Path(args.out).is_dir() else None
+    return run_cli("pipeline.py", lambda: run(load_config(args)),
+                   input_errors=(ConfigError, FEInputError, BrmDynError), log_dir=log_dir)
 
 
 if __name__ == "__main__":

@@ -14,8 +14,11 @@ Consequences used by brm_dyn.transforms and brm_dyn.inertia:
   within ``com_tolerance_m`` and the receiver CM must lie on the t1 axis (y = z = 0), so B*
   does not move with α. Otherwise LayoutError names the key.
 
-The default layout is ``brm_dyn/data/default_layout.toml`` (each number with its reason); a
-user passes their own TOML path to ``load_layout``.
+The default layout is ``brm_dyn/data/default_layout.toml`` (each number with its reason): the
+two CMs ``DEFAULT_CM_SPACING_M`` apart on t1 for the Figure 11 masses. A user passes their own
+TOML path to ``load_layout``. :func:`layout_for_bodies` gives a run its layout before any FE
+solve: the default rule applied to the run's own masses (so a changed density moves the bodies
+and B* stays at the origin by construction), or the user's file checked against those masses.
 """
 
 import math
@@ -32,6 +35,7 @@ BODIES = ("transmitter", "receiver")
 GIMBAL_AXES = ("t1",)
 _TOP_KEYS = {"com_tolerance_m", "gimbal", *BODIES}
 _BODY_KEYS = {"origin_m", "attachment_m"}
+DEFAULT_CM_SPACING_M = 3.0  # default_layout.toml: clears the receiver's sweep (2 × OD/2 = 2.36 m)
 
 
 @dataclass(frozen=True)
@@ -158,3 +162,26 @@ def side_by_side_layout(masses: dict, cm_offsets: dict, spacing_m: float = 3.0,
                                    np.asarray(attachments[b], float)) for b in BODIES}
     return Layout(placements["transmitter"], placements["receiver"], "t1", com_tolerance_m,
                   f"side_by_side(spacing_m={spacing_m})")
+
+
+def layout_for_bodies(rigid: dict, path=None, changed_by: str = "") -> Layout:
+    """The layout of a run whose bodies have the rigid masses ``rigid`` ({body: RigidBody about
+    its attachment point A = the body-frame origin}), checked before any FE solve.
+
+    ``path`` None: the default rule (both CMs on t1, ``DEFAULT_CM_SPACING_M`` apart) placed from
+    these masses, so B* is at the origin by construction. ``path`` given: that file, refused with
+    a LayoutError unless B* from these masses is at its origin; ``changed_by`` (e.g. the body
+    overrides of the run) is named in the message with what to change."""
+    if path is None:
+        lay = side_by_side_layout({b: rigid[b].mass_kg for b in BODIES},
+                                  {b: rigid[b].cm_offset_m for b in BODIES}, DEFAULT_CM_SPACING_M)
+        return Layout(lay.transmitter, lay.receiver, lay.gimbal_axis, lay.com_tolerance_m,
+                      f"default layout from the bodies' masses (CMs {DEFAULT_CM_SPACING_M} m apart on t1)")
+    layout = load_layout(path)
+    try:
+        layout.check_centre_of_mass(rigid)
+    except LayoutError as e:
+        hint = (f" — the masses follow from {changed_by}: move origin_m for them, or leave the layout out "
+                "to place the bodies from their masses") if changed_by else ""
+        raise LayoutError(f"{layout.source}: {e}{hint}") from None
+    return layout

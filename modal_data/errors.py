@@ -21,3 +21,12 @@ def require(ok: bool, name: str, value, allowed: str) -> None:
     """Raise :class:`ModalDataError` unless ``ok``; ``allowed`` describes the valid range in words."""
     if not ok:
         raise ModalDataError(name, f"value {value!r} is not allowed; allowed range: {allowed}")
+
+
+class OutputInUseError(ValueError):
+    """An output directory is locked by another run: ``directory`` and the ``holder`` line."""
+
+    def __init__(self, directory: str, holder: str):
+        self.directory, self.holder = directory, holder
+        super().__init__(f"{directory} is in use by {holder}; wait for that run to end or choose another "
+                         "output directory")
