@@ -1,0 +1,27 @@
+"""``python -m brm_dyn <subcommand>``: a small dispatcher; each subcommand lives in its own
+module (``cli_<name>.py``) with ``add_arguments(parser)`` and ``main(args) -> exit code``.
+
+- ``freefree``: free-free roots over α from two modal files (``brm_dyn.cli_freefree``).
+"""
+
+import argparse
+import sys
+
+from brm_dyn import cli_freefree
+
+SUBCOMMANDS = {"freefree": cli_freefree}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m brm_dyn", description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="command", required=True, metavar="{" + ",".join(SUBCOMMANDS) + "}")
+    for name, module in SUBCOMMANDS.items():
+        module.add_arguments(sub.add_parser(name, help=module.__doc__.split("\n\n")[0],
+                                            description=module.__doc__,
+                                            formatter_class=argparse.RawDescriptionHelpFormatter))
+    args = p.parse_args(argv)
+    return SUBCOMMANDS[args.command].main(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
