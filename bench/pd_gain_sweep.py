@@ -25,14 +25,13 @@ import time
 import numpy as np
 
 from brm_dyn.control import lead_lag, nmp_notch
-from brm_dyn.freefree import assemble_free_free, free_free_eigen
 from brm_dyn.layout import BODIES
 from brm_dyn.control import Controller
 from brm_dyn.plant import fe_plant, max_thesis_coupling_scale, thesis_plant
 from brm_dyn.scenario import THESIS_PROFILE, InitialState
 from brm_dyn.simulation import simulate
+from brm_dyn.sweep_cases import FIGURE18_GAINS_N_M, free_free_rad_s
 
-FIGURE18_GAINS = (5e3, 2e4, 8e4, 3.2e5, 1.28e6, 5.12e6, 2.048e7, 5.03e7, 5.04e7, 9.36e7)
 TIME_CONSTANT_S = 0.01
 INITIAL = InitialState(attitude_error_rad=tuple(np.full(3, 1e-8 / np.sqrt(3))))
 
@@ -48,14 +47,6 @@ def beam_plant():
     return fe_plant(sets)
 
 
-def free_free_rad_s(plant) -> np.ndarray:
-    """Eq 25 roots at α = 0 of the plant's rotation-only Eq 24 (rad/s)."""
-    rot = plant.receiver_rotation(0.0)[0]
-    M, K = assemble_free_free(plant.omega_tau, plant.omega_rho, plant.C_tau, plant.C_rho @ rot,
-                              plant.inertia(0.0)[0])
-    return free_free_eigen(M, K, 3, np.zeros(1)).omega_rad_s[0].real
-
-
 def run(plant, controller):
     t0 = time.perf_counter()
     r = simulate(plant, controller, THESIS_PROFILE, 20.0, INITIAL, n_output=2001)
@@ -67,7 +58,7 @@ def sweep(label, plant):
     print(f"\n== {label}: {plant.name}; bound ratio {plant.bound_ratio():.3f}; "
           f"free-free ω (rad/s) {np.array2string(ff[:6], precision=3)}")
     print(f"{'gain':>12} {'compensator':<26} {'max |ω_c−ω| 19–20 s':>21} {'angle err 20 s':>15} {'cpu s':>6}")
-    rows = [(k, "none", ()) for k in FIGURE18_GAINS]
+    rows = [(k, "none", ()) for k in FIGURE18_GAINS_N_M]
     rows += [(k, "lag 14/6, ζ 1/1.5", (lead_lag(14.0, 6.0, 1.0, 1.5),)) for k in (5.1e7, 2.58e8)]
     notches = tuple(nmp_notch(float(w), -1e-5, 1.0) for w in ff[:3])
     rows += [(5.1e7, "NMP notch ×3, ζ −1e-5/1", notches)]

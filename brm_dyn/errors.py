@@ -30,3 +30,7 @@ def check(ok: bool, error: type, name: str, value, allowed: str) -> None:
     """Raise ``error`` naming ``name``, ``value`` and the ``allowed`` range unless ``ok``."""
     if not ok:
         raise error(f"{name} = {value!r} is invalid; allowed: {allowed}")
+
+
+class SimulationTimeout(TimeoutError):
+    """A simulation reached its wall-clock limit (brm_dyn.simulation.StopRule); not bad input."""

@@ -17,6 +17,7 @@ state space) and held for one period, optionally after a loop delay.
 Units SI; vectors in t components; quaternions scalar last.
 """
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -26,7 +27,7 @@ import scipy.linalg
 from brm_dyn.control import Controller
 from brm_dyn.dynamics import (CONTROL_CONTINUOUS, CONTROL_HELD, CONTROL_OFF, FEEDFORWARD_CODES, N_RIGID,
                               compiled_derivative, derivative)
-from brm_dyn.errors import SimulationInputError, check
+from brm_dyn.errors import SimulationInputError, SimulationTimeout, check
 from brm_dyn.plant import Plant
 from brm_dyn.quaternion import axis_pointing_angle, error_angle, error_quaternion, quaternion_dcm, rotation_vector
 from brm_dyn.scenario import THESIS_PROFILE, CommandProfile, InitialState
@@ -73,6 +74,7 @@ class SimulationResult:
     layout: StateLayout
     plant: Plant = field(repr=False)
     n_rhs: int = 0
+    stop_reason: str = ""  # why the run ended before duration_s (StopRule); "" if it did not
 
     @property
     def q_error(self) -> np.ndarray:
@@ -205,8 +207,54 @@ class _SampledController:
         return np.unique(np.round(cuts[cuts <= duration_s], 12))
 
 
-def _rk4(eq, y, t0, t1, h, control, held):
-    """Classical Runge–Kutta from t0 to t1 in steps h (t1 − t0 a whole number of steps)."""
+@dataclass(frozen=True)
+class StopRule:
+    """Ends a run early. ``rate_error_rad_s``: stop at the first integration step where
+    max_i |ω_c,i − ω_i| exceeds it (the result ends there; ``stop_reason`` says so);
+    ``wall_clock_s``: raise SimulationTimeout once the integration has run that long (s).
+    Both checked after every step; None: no such limit."""
+
+    rate_error_rad_s: float | None = None
+    wall_clock_s: float | None = None
+
+    def __post_init__(self):
+        for key in ("rate_error_rad_s", "wall_clock_s"):
+            v = getattr(self, key)
+            check(v is None or (isinstance(v, (int, float)) and v > 0 and np.isfinite(v)), SimulationInputError,
+                  f"stop.{key}", v, "None or a finite number > 0")
+
+
+class _Stopped(Exception):
+    """A StopRule's rate limit was passed at (t, y)."""
+
+    def __init__(self, t: float, y: np.ndarray):
+        super().__init__(t)
+        self.t, self.y = t, y
+
+
+class _Watch:
+    """The checks of one run's StopRule (a callable after every step)."""
+
+    def __init__(self, stop: StopRule, layout: StateLayout):
+        self.stop, self.omega, self.omega_c = stop, layout.omega, layout.omega_c
+        limit = stop.wall_clock_s
+        self.deadline = np.inf if limit is None else time.perf_counter() + limit
+        self.limit = np.inf if stop.rate_error_rad_s is None else stop.rate_error_rad_s
+
+    def __call__(self, t: float, y: np.ndarray) -> None:
+        if time.perf_counter() > self.deadline:
+            raise SimulationTimeout(f"wall-clock limit {self.stop.wall_clock_s:g} s reached at t = {t:.4g} s")
+        if np.abs(y[self.omega_c] - y[self.omega]).max() > self.limit:
+            raise _Stopped(t, y.copy())
+
+
+def _no_watch(t, y) -> None:
+    return None
+
+
+def _rk4(eq, y, t0, t1, h, control, held, watch=_no_watch):
+    """Classical Runge–Kutta from t0 to t1 in steps h (t1 − t0 a whole number of steps);
+    ``watch(t, y)`` after every step."""
     n = int(round((t1 - t0) / h))
     check(n >= 1 and abs(n * h - (t1 - t0)) <= 1e-9 * max(h, t1 - t0), SimulationInputError, "fixed_step_s", h,
           f"a step that divides every interval between sample and delay instants (here {t1 - t0:.6g} s)")
@@ -218,12 +266,14 @@ def _rk4(eq, y, t0, t1, h, control, held):
         k4 = eq(t + h, y + h * k3, control, held)
         y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         t += h
+        watch(t, y)
     return y
 
 
-def _adaptive(eq, y, t0, t1, t_inside, out, method, rtol, atol, control, held, first_step):
+def _adaptive(eq, y, t0, t1, t_inside, out, method, rtol, atol, control, held, first_step, watch=_no_watch):
     """Step scipy's ``method`` from t0 to t1, writing the dense output at ``t_inside`` into
-    ``out``; returns (y(t1), the last step size, to start the next interval with)."""
+    ``out`` and calling ``watch(t, y)`` after every step; returns (y(t1), the last step size,
+    to start the next interval with)."""
     solver = getattr(scipy.integrate, method)(lambda t, z: eq(t, z, control, held), t0, y, t1, rtol=rtol,
                                               atol=atol, first_step=None if first_step is None else min(first_step, t1 - t0))
     k = 0
@@ -236,13 +286,14 @@ def _adaptive(eq, y, t0, t1, t_inside, out, method, rtol, atol, control, held, f
             while k < t_inside.size and t_inside[k] <= solver.t:
                 out[k] = dense(t_inside[k])
                 k += 1
+        watch(solver.t, solver.y)
     return solver.y.copy(), (solver.step_size or None)
 
 
 def simulate(plant: Plant, controller: Controller | None = None, profile: CommandProfile = THESIS_PROFILE,
              duration_s: float = 20.0, initial: InitialState = InitialState(), *, method: str = "DOP853",
              rtol: float = 1e-10, atol: float = 1e-14, n_output: int = 401, fixed_step_s: float | None = None,
-             compiled: bool = True) -> SimulationResult:
+             compiled: bool = True, stop: StopRule | None = None) -> SimulationResult:
     """Integrate the BRM equations of motion (brm_dyn.dynamics) over [0, ``duration_s``] (s).
 
     Parameters
@@ -258,6 +309,8 @@ def simulate(plant: Plant, controller: Controller | None = None, profile: Comman
         the delay and the output interval duration_s / (n_output − 1)).
     n_output : number of equally spaced output times (≥ 2).
     compiled : use the numba-compiled right-hand side (False: the plain-numpy reference).
+    stop : a StopRule (a rate-error limit ends the run early, the result then ends at that step
+        and says so in ``stop_reason``; a wall-clock limit raises SimulationTimeout), or None.
 
     Returns
     -------
@@ -283,10 +336,29 @@ def simulate(plant: Plant, controller: Controller | None = None, profile: Comman
         cuts, control = sampled.breakpoints(duration_s), CONTROL_HELD
     if fixed_step_s is not None:
         cuts = np.unique(np.round(np.concatenate([cuts, t_out]), 12))
+    out = np.full((n_output, L.size), np.nan)  # rows fill in time order; NaN: not reached
+    watch = _no_watch if stop is None else _Watch(stop, L)
+    try:
+        y, k_out = _integrate(eq, y, cuts, t_out, out, sampled, fixed_step_s, method, rtol, atol, control, watch)
+    except _Stopped as end:
+        n = int(np.argmax(np.isnan(out[:, 0])))  # rows before the stop
+        reason = f"|ω_c − ω| exceeded {stop.rate_error_rad_s:g} rad/s at t = {end.t:.4g} s"
+        return SimulationResult(np.append(t_out[:n], end.t), np.vstack([out[:n], end.y]), L, plant, eq.n_calls,
+                                reason)
+    if k_out < n_output:
+        out[k_out] = y
+        k_out += 1
+    assert k_out == n_output
+    return SimulationResult(t_out, out, L, plant, eq.n_calls)
+
+
+def _integrate(eq, y, cuts, t_out, out, sampled, fixed_step_s, method, rtol, atol, control, watch):
+    """simulate's loop over the intervals between sample/delay/output cuts: (y at the end,
+    output rows written)."""
+    duration_s, n_output = t_out[-1], t_out.size
     first_step = None
     pending = []  # (time applied from, ḣ_W) of sampled outputs not yet in force
     held = np.zeros(3)
-    out = np.empty((n_output, L.size))
     k_out = 0
     for t0, t1 in zip(cuts[:-1], cuts[1:]):
         if sampled is not None:
@@ -299,14 +371,10 @@ def simulate(plant: Plant, controller: Controller | None = None, profile: Comman
             out[k_out] = y
             k_out += 1
         if fixed_step_s is not None:
-            y = _rk4(eq, y, t0, t1, fixed_step_s, control, held)
+            y = _rk4(eq, y, t0, t1, fixed_step_s, control, held, watch)
             continue
         inside = t_out[(t_out > t0 + 1e-12 * duration_s) & (t_out < t1 - 1e-12 * duration_s)]
         y, first_step = _adaptive(eq, y, t0, t1, inside, out[k_out:k_out + inside.size], method, rtol, atol,
-                                  control, held, first_step)
+                                  control, held, first_step, watch)
         k_out += inside.size
-    if k_out < n_output:
-        out[k_out] = y
-        k_out += 1
-    assert k_out == n_output
-    return SimulationResult(t_out, out, L, plant, eq.n_calls)
+    return y, k_out

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from brm_dyn.control import Controller, Feedforward, critical_gain, nmp_notch, single_axis_loop
-from brm_dyn.errors import SimulationInputError
+from brm_dyn.errors import SimulationInputError, SimulationTimeout
 from brm_dyn.plant import Plant, fe_plant, max_thesis_coupling_scale, thesis_plant
 from brm_dyn.quaternion import error_quaternion, quaternion_dcm, rotation_quaternion
 from brm_dyn.scenario import HOLD, THESIS_PROFILE, CommandProfile, InitialState
-from brm_dyn.simulation import simulate
+from brm_dyn.simulation import StopRule, simulate
 
 TUMBLE = InitialState(omega_rad_s=(0.02, -0.01, 0.03), alpha_rate_rad_s=0.1)
 SLEW = CommandProfile((1e-3, 2e-3, -1e-3), (0.5, 0.7, 0.3), 0.05, 1.0)
@@ -161,3 +161,22 @@ def test_a_fast_sampled_controller_approaches_the_continuous_one():
                      n_output=5, fixed_step_s=T)
         errs.append(np.abs(r.rate_error_rad_s - ref.rate_error_rad_s).max() / np.abs(ref.rate_error_rad_s).max())
     assert errs[1] < 1e-2 and 1.7 < errs[0] / errs[1] < 2.3
+
+
+@pytest.mark.parametrize("fixed_step_s", [None, 1e-3])
+def test_stop_rule_ends_a_diverging_run_past_its_rate_limit_and_times_out(fixed_step_s):
+    plant = thesis_plant(0.5 * max_thesis_coupling_scale())
+    notches = tuple(nmp_notch(w, -1e-5, 1.0) for w in (5.70592, 6.58839, 8.8875))  # diverges here
+    ctrl = Controller.thesis(5.1e7, notches)
+    init = InitialState(attitude_error_rad=(1e-8, 0.0, 0.0))
+    r = simulate(plant, ctrl, THESIS_PROFILE, 20.0, init, rtol=1e-8, n_output=2001, fixed_step_s=fixed_step_s,
+                 stop=StopRule(1e-6))
+    assert r.stop_reason.startswith("|ω_c − ω| exceeded 1e-06 rad/s at t = ")
+    t_stop = float(r.stop_reason.split("t = ")[1].split(" s")[0])
+    assert r.t[-1] == pytest.approx(t_stop, abs=1e-3) and r.t[-2] < r.t[-1] < 20.0
+    assert np.all(np.diff(r.t) > 0) and np.isfinite(r.y).all()
+    e = np.abs(r.rate_error_rad_s).max(axis=1)
+    assert e[:-1].max() < 1e-6 < e[-1]  # every row before the stop is under the limit
+    assert simulate(plant, ctrl, THESIS_PROFILE, 1.0, init, stop=StopRule(1e3)).stop_reason == ""
+    with pytest.raises(SimulationTimeout, match="wall-clock limit 1e-06 s"):
+        simulate(plant, ctrl, THESIS_PROFILE, 20.0, init, fixed_step_s=fixed_step_s, stop=StopRule(wall_clock_s=1e-6))
