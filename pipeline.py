@@ -3,7 +3,7 @@ the thesis (Figures 12–14, 17) → free-free eigenvalues over the gimbal angle
 
     python pipeline.py [--out DIR] [--config FILE] [--models beam,shell,solid]
                        [--mesh coarse|default|fine] [--n-modes N] [--attachment base|side]
-                       [--alpha-points N] [--frequency-scale S] [--quiet]
+                       [--alpha-points N] [--frequency-scale S] [--export op4,dmig,mat|all] [--quiet]
 
 Exit codes (modal_data.cli): 0 success; 1 a self-check failed (the report is written and shows
 which); 2 bad input (one line naming the option or config key; also a second run on a locked
@@ -40,9 +40,10 @@ from fem.errors import FEInputError
 from fem.modal_export import as_modal_set
 from fem.model import assemble_model, build_mesh, build_model
 from fem.modes import cantilever_modes
-from modal_data import write_collection, write_modal_set
+from modal_data import read_collection, read_modal_set, write_collection, write_modal_set
 from modal_data.atomic import exclusive_lock, replaced_directory
 from modal_data.cli import run_cli
+from modal_data.formats import EXPORT_FORMATS, export, parse_formats
 from modal_data.thesis import FIGURE12_NASTRAN_HZ, THESIS_DESCRIPTION, thesis_modal_sets
 
 BODIES = ("transmitter", "receiver")
@@ -63,6 +64,8 @@ def parse_args(argv):
     p.add_argument("--frequency-scale", type=float, dest="frequency_scale",
                    help="multiply every modal ω fed to the dynamics by S (the thesis used 0.1); "
                         "the modal files keep the FE values (default 1)")
+    p.add_argument("--export", default="", help=f"also write each FE set as {','.join(EXPORT_FORMATS)} "
+                                                "(comma-separated, or all) into OUT/export/ (default: none)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     return p.parse_args(argv)
 
@@ -88,17 +91,18 @@ def make_body(name: str, overrides: dict) -> HollowCylinder:
     return HollowCylinder(**{**base, **overrides.get(name, {})})
 
 
-def run(cfg) -> int:
-    """The main job on the validated ``cfg``, holding the lock on ``cfg.out``; the exit code."""
+def run(cfg, exports=()) -> int:
+    """The main job on the validated ``cfg``, holding the lock on ``cfg.out``; ``exports``: the
+    exchange formats (modal_data.formats) each FE set is also written in. Returns the exit code."""
     try:
         cfg.out.mkdir(parents=True, exist_ok=True)
     except (FileExistsError, NotADirectoryError) as e:
         raise ConfigError(f"--out = {str(cfg.out)!r} is not allowed: {e.strerror}; allowed: a directory") from None
     with exclusive_lock(cfg.out):
-        return _run_locked(cfg)
+        return _run_locked(cfg, exports)
 
 
-def _run_locked(cfg) -> int:
+def _run_locked(cfg, exports) -> int:
     st = Stages(cfg.quiet)
     bodies = {b: make_body(b, cfg.bodies) for b in BODIES}
     region = region_from_config(**cfg.attachment)
@@ -116,11 +120,16 @@ def _run_locked(cfg) -> int:
     with st.stage("eigen solves"):
         results = {j: cantilever_modes(models[j], region, cfg.n_modes) for j in st.bar(jobs, "eigen solves")}
     with st.stage("modal files"):
-        sets = {j: as_modal_set(results[j]) for j in jobs}
         with replaced_directory(cfg.out / "modal") as modal_dir:
-            for j in st.bar(jobs, "modal files"):
-                write_modal_set(modal_dir, sets[j])
+            names = {j: write_modal_set(modal_dir, as_modal_set(results[j])).name for j in st.bar(jobs, "modal files")}
             write_collection(modal_dir / "thesis.json", THESIS_DESCRIPTION, thesis_modal_sets())
+        # everything downstream sees the sets as read back from disk: the file contract is what the dynamics gets
+        sets = {j: read_modal_set(cfg.out / "modal" / names[j]) for j in jobs}
+        thesis = read_collection(cfg.out / "modal" / "thesis.json")
+        if exports:
+            with replaced_directory(cfg.out / "export") as export_dir:
+                for j, fmt in ((j, fmt) for j in jobs for fmt in exports):
+                    export(sets[j], fmt, export_dir)
 
     with st.stage("comparisons"):
         convergence = tables.convergence(
@@ -138,7 +147,8 @@ def _run_locked(cfg) -> int:
     with st.stage("α sweep"):
         freefree = {m: fe_free_free({b: scaled[(b, m)] for b in BODIES}, layout, alpha)
                     for m in st.bar(cfg.models, "α sweep")}
-        fig17 = {"with": thesis_free_free([0.0]), "without": thesis_free_free([0.0], with_coupling=False)}
+        fig17 = {"with": thesis_free_free([0.0], sets=thesis),
+                 "without": thesis_free_free([0.0], with_coupling=False, sets=thesis)}
         sensitivity = thesis_sensitivity()
         coupling = {m: compare_coupling({b: sets[(b, m)] for b in BODIES}, layout) for m in cfg.models}
 
@@ -162,7 +172,7 @@ def _run_locked(cfg) -> int:
 def main(argv=None) -> int:
     args = parse_args(argv)
     log_dir = args.out if args.out and Path(args.out).is_dir() else None
-    return run_cli("pipeline.py", lambda: run(load_config(args)),
+    return run_cli("pipeline.py", lambda: run(load_config(args), parse_formats(args.export, "--export")),
                    input_errors=(ConfigError, FEInputError, BrmDynError), log_dir=log_dir)
 
 

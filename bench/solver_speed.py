@@ -58,7 +58,7 @@ def run_calculix(counts):
     from fem.attachment import BaseRegion
     from fem.body import transmitter
     from fem.model import build_mesh
-    from modal_data.calculix import write_calculix_deck
+    from modal_data.formats.calculix import write_calculix_deck
 
     body = transmitter()
     mesh = build_mesh(body, "solid", **counts)

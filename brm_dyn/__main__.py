@@ -1,22 +1,27 @@
-"""``python -m brm_dyn COMMAND …``: the dynamics package's command line. Each command lives in
-its own module (``cli_<command>.py``) with ``add_parser(subparsers)`` that registers it and sets
-``run(args) -> exit code``; this dispatcher only lists them."""
+"""``python -m brm_dyn <subcommand>``: a small dispatcher; each subcommand lives in its own
+module (``cli_<name>.py``) with ``add_arguments(parser)`` and ``main(args) -> exit code``.
+
+- ``freefree``: free-free roots over α from two modal files (``brm_dyn.cli_freefree``);
+- ``sweep``: thesis Figures 18–20 rerun on a process pool or a Dask cluster (``brm_dyn.cli_sweep``).
+"""
 
 import argparse
 import sys
 
-from brm_dyn import cli_sweep
+from brm_dyn import cli_freefree, cli_sweep
 
-COMMANDS = (cli_sweep,)
+SUBCOMMANDS = {"freefree": cli_freefree, "sweep": cli_sweep}
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m brm_dyn", description="The BRM dynamics commands.")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for module in COMMANDS:
-        module.add_parser(sub)
-    args = parser.parse_args(argv)
-    return args.run(args)
+    p = argparse.ArgumentParser(prog="python -m brm_dyn", description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="command", required=True, metavar="{" + ",".join(SUBCOMMANDS) + "}")
+    for name, module in SUBCOMMANDS.items():
+        module.add_arguments(sub.add_parser(name, help=module.__doc__.split("\n\n")[0],
+                                            description=module.__doc__,
+                                            formatter_class=argparse.RawDescriptionHelpFormatter))
+    args = p.parse_args(argv)
+    return SUBCOMMANDS[args.command].main(args)
 
 
 if __name__ == "__main__":

@@ -25,11 +25,8 @@ from pathlib import Path
 PROG = "python -m brm_dyn sweep"
 
 
-def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Register ``sweep`` on the dispatcher's subparsers (brm_dyn.__main__)."""
-    p = subparsers.add_parser("sweep", help="rerun thesis Figures 18–20 (gain / compensator sweeps)",
-                              description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter,
-                              epilog=__doc__.split("\n\n", 2)[2])
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``sweep`` options on the dispatcher's subparser (brm_dyn.__main__)."""
     p.add_argument("--table", required=True, choices=("18", "19", "20", "all"), help="thesis figure to rerun")
     p.add_argument("--modal-set", action="append", default=[], dest="modal_sets", metavar="T.json,R.json|DIR:MODEL",
                    help="an FE pair (transmitter and receiver modal-set JSON); repeatable")
@@ -53,8 +50,6 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     g.add_argument("--dask", metavar="ADDRESS", help="a Dask scheduler address, or 'local' for a LocalCluster")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--out", required=True, help="output directory")
-    p.set_defaults(run=run)
-    return p
 
 
 class BadInput(ValueError):
@@ -156,7 +151,7 @@ def _run(args, out: Path) -> int:
     return 0
 
 
-def run(args) -> int:
+def main(args) -> int:
     """Run the sweep command (module docstring); returns the exit code (modal_data.cli)."""
     from brm_dyn.errors import BrmDynError
     from modal_data.atomic import exclusive_lock

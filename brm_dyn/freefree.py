@@ -231,3 +231,16 @@ def free_free_eigen(M, K, n_rigid: int, alpha, *, method: str = "condensed", mod
     return FreeFreeResult(alpha, n_rigid, lam, omega, X, lam_r, Xr, lam < 0, spd,
                           (m_eig < 0).sum(axis=1), m_eig[:, 0],
                           np.full(M.shape[0], method), ok, residual)
+
+
+EIGEN_RESIDUAL_LIMIT = 1e-8  # relative residual of every root (module doc) for a solve to count
+
+
+def self_checks(result: FreeFreeResult) -> list[dict]:
+    """The free-free solve's self-checks: {check, value, limit, passed} for the rigid modes
+    found at every angle (value = angles where not) and the largest relative eigen residual."""
+    n_bad = int((~result.rigid_ok).sum())
+    res = float(np.max(result.max_residual))
+    return [{"check": "rigid_modes_found_at_every_alpha", "value": n_bad, "limit": 1, "passed": n_bad == 0},
+            {"check": "eigen_residual_max_rel", "value": res, "limit": EIGEN_RESIDUAL_LIMIT,
+             "passed": res < EIGEN_RESIDUAL_LIMIT}]

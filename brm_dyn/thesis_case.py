@@ -61,9 +61,11 @@ def figure11_layout(spacing_m: float = 3.0) -> Layout:
 
 
 def thesis_matrices(alpha=None, *, layout: Layout | None = None, inertia_scale: float = 1.0,
-                    with_coupling: bool = True):
+                    with_coupling: bool = True, sets: dict | None = None):
     """Eq 24's (M, K), (n_α, 13, 13), for the thesis case.
 
+    ``sets``: {body: thesis ModalSet} (e.g. read back from ``thesis.json``; default
+    ``modal_data.thesis.thesis_modal_sets()``).
     ``inertia_scale`` multiplies I_S (sensitivity); ``with_coupling=False`` zeroes M_AEO (the
     "without coupling" column)."""
     alpha = default_alpha_grid() if alpha is None else np.atleast_1d(np.asarray(alpha, float))
@@ -71,7 +73,7 @@ def thesis_matrices(alpha=None, *, layout: Layout | None = None, inertia_scale: 
     rigid: dict[str, RigidBody] = figure11_rigid_bodies()
     layout.check_centre_of_mass(rigid)
     I_S = inertia_scale * spacecraft_inertia(layout, rigid, alpha).I_S
-    sets = thesis_modal_sets()
+    sets = thesis_modal_sets() if sets is None else sets
     c_tau = sets["transmitter"].M_AE * float(with_coupling)
     c_rho = sets["receiver"].M_AE * float(with_coupling)
     return assemble_free_free(sets["transmitter"].omega_rad_s, sets["receiver"].omega_rad_s,

@@ -6,6 +6,7 @@ Frequencies in Hz unless the column says rad/s; differences in percent, (ours / 
 import numpy as np
 import pandas as pd
 
+from brm_dyn.freefree import self_checks as freefree_self_checks
 from modal_data import degenerate_groups, distinct_frequencies
 from modal_data.thesis import (FIGURE12_NASTRAN_HZ, FIGURE13_SIMULATION_HZ, FIGURE17_SINGLE_BODY_RAD_S,
                                FIGURE17_WITH_COUPLING_RAD_S, FIGURE17_ZERO_ROWS)
@@ -132,12 +133,8 @@ def checks(sets: dict, freefree: dict, calculix: pd.DataFrame | None = None) -> 
             rows.append({"scope": f"{body}.{model}", "check": name, "value": c["value"], "limit": c["limit"],
                          "status": "PASS" if c["passed"] else "FAIL"})
     for model, r in freefree.items():
-        n_bad = int((~r.rigid_ok).sum())
-        rows.append({"scope": f"freefree.{model}", "check": "rigid_modes_found_at_every_alpha",
-                     "value": n_bad, "limit": 1, "status": "PASS" if n_bad == 0 else "FAIL"})
-        res = float(np.max(r.max_residual))
-        rows.append({"scope": f"freefree.{model}", "check": "eigen_residual_max_rel", "value": res,
-                     "limit": 1e-8, "status": "PASS" if res < 1e-8 else "FAIL"})
+        rows += [{"scope": f"freefree.{model}", "check": c["check"], "value": c["value"], "limit": c["limit"],
+                  "status": "PASS" if c["passed"] else "FAIL"} for c in freefree_self_checks(r)]
     return pd.DataFrame(rows)
 
 

@@ -1,6 +1,6 @@
 """Cross-check of a cantilever solution against CalculiX (``ccx``) on the same mesh.
 
-The deck (modal_data.calculix) has the same hex20 mesh (C3D20, full integration), material and
+The deck (modal_data.formats.calculix) has the same hex20 mesh (C3D20, full integration), material and
 attachment (DOF 1–3 of every region node fixed: an RBE2 interface with A clamped), n_modes + 2
 modes in one ``*FREQUENCY`` step. Compared, per degenerate group (pair sums of squares per direction,
 independent of how a pair is oriented and of mode signs):
@@ -25,7 +25,7 @@ import pandas as pd
 from fem.modes import CantileverModes
 from fem.model import rigid_body_field
 from modal_data import DOF_NAMES, degenerate_groups
-from modal_data.calculix import export_calculix, read_calculix_dat
+from modal_data.formats.calculix import export_calculix, read_calculix_dat
 
 
 def ccx_available() -> bool:

@@ -28,8 +28,9 @@ from modal_data.errors import ModalDataError
 from modal_data.mac import SIGN_TIE_RTOL, effective_mass_fraction, mode_signs
 from modal_data.modal_set import DOF_NAMES, SCHEMA_NAME, SCHEMA_VERSION
 
-SOURCES = ("fem", "thesis")
-MODELS = {"fem": ("beam", "shell", "solid"), "thesis": ("thesis",)}
+SOURCES = ("fem", "thesis", "op4", "dmig", "mat")  # the last three: imported Craig–Bampton models
+MODELS = {"fem": ("beam", "shell", "solid"), "thesis": ("thesis",),
+          **{s: ("craig_bampton",) for s in ("op4", "dmig", "mat")}}
 FRAMES = ("body", "B")  # the body frame of the set; the system body frame {B} of the thesis
 N_COMP = {"beam": 6, "shell": 6, "solid": 3}  # components per node of the shapes
 NODES_PER_CELL = {"line": 2, "line3": 3, "quad": 4, "quad8": 8, "quad9": 9,

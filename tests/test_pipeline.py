@@ -18,16 +18,18 @@ import pytest
 
 import fem.checks
 import pipeline
+from brm_dyn.__main__ import main as brm_dyn_main
 from fem.body import preset
 from fem.calculix_check import ccx_available
 from modal_data import read_collection, read_modal_set
+from modal_data.formats import read_set
 
 REPO = Path(pipeline.__file__).resolve().parent
 MODELS = ("beam", "shell", "solid")
 BODIES = ("transmitter", "receiver")
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 OPTIONS = ("--out", "--config", "--models", "--mesh", "--n-modes", "--attachment", "--alpha-points",
-           "--frequency-scale", "--quiet")
+           "--frequency-scale", "--export", "--quiet")
 SMALL = ["--models", "beam,shell", "--mesh", "coarse", "--alpha-points", "11", "--quiet"]
 # Figure 17 with coupling, the seven real roots (rad/s, α = 0) the thesis prints.
 FIGURE17_REAL_RAD_S = (6.947, 8.349, 11.374, 13.737, 17.299, 17.426, 26.411)
@@ -47,9 +49,10 @@ def coarse(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def small_runs(tmp_path_factory) -> dict:
-    """Two identical beam+shell runs and one with S = 0.1: {"a", "b", "s01"} → output dir."""
+    """Two identical beam+shell runs (the first also exports every format) and one with S = 0.1:
+    {"a", "b", "s01"} → output dir."""
     runs = {}
-    for key, extra in (("a", []), ("b", []), ("s01", ["--frequency-scale", "0.1"])):
+    for key, extra in (("a", ["--export", "all"]), ("b", []), ("s01", ["--frequency-scale", "0.1"])):
         runs[key] = tmp_path_factory.mktemp(f"small_{key}")
         assert _run(runs[key], *SMALL, *extra) == 0
     return runs
@@ -366,3 +369,31 @@ def test_unwritable_out_exits_2(tmp_path, capsys):
     assert pipeline.main(["--quiet", "--out", str(blocker / "sub")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--out" in err[0] and "Traceback" not in err[0]
+
+
+# ------------------------------------------------------------ the files feed the dynamics
+
+
+@pytest.mark.parametrize("run, scale", [("a", "1"), ("s01", "0.1")])
+@pytest.mark.parametrize("model", ["beam", "shell"])
+def test_brm_dyn_freefree_on_pipeline_files_reproduces_its_csv(small_runs, tmp_path, run, scale, model):
+    out = small_runs[run]
+    rc = brm_dyn_main(["freefree", "--transmitter", str(out / "modal" / f"transmitter.{model}.json"),
+                       "--receiver", str(out / "modal" / f"receiver.{model}.json"), "--alpha-points", "11",
+                       "--frequency-scale", scale, "--out", str(tmp_path)])
+    assert rc == 0
+    name = f"freefree_{model}.csv"
+    assert (tmp_path / name).read_bytes() == (out / "report" / name).read_bytes()
+
+
+def test_export_all_writes_every_format_and_reads_back(small_runs):
+    pytest.importorskip("pyyeti")  # the OP4 and DMIG readers (extra interop)
+    out = small_runs["a"]
+    names = sorted(p.name for p in (out / "export").iterdir())
+    assert names == sorted(f"{b}.{m}.{x}" for b in BODIES for m in ("beam", "shell")
+                           for x in ("op4", "binary.op4", "dmig", "mat"))
+    s = read_modal_set(out / "modal" / "transmitter.shell.json")
+    for x in ("op4", "binary.op4", "dmig", "mat"):
+        back = read_set(out / "export" / f"transmitter.shell.{x}", body="transmitter", units="SI")
+        np.testing.assert_allclose(back.frequencies_hz, s.frequencies_hz, rtol=1e-10)
+    assert not (small_runs["b"] / "export").exists()  # default: no export

@@ -126,7 +126,7 @@ CORRUPTIONS = [
      "this reader knows only 'Hz'"),
     ("conventions", lambda p: edit_json(p, _set("conventions", "normalization", "max component = 1")), "json",
      "conventions.normalization", "knows only"),
-    ("source", lambda p: edit_json(p, _set("source", "nastran")), "json", "source", r"allowed: \['fem', 'thesis'\]"),
+    ("source", lambda p: edit_json(p, _set("source", "nastran")), "json", "source", r"allowed: \['fem', 'thesis', 'op4', 'dmig', 'mat'\]"),
     ("model", lambda p: edit_json(p, _set("model", "membrane")), "json", "model", "allowed for source 'fem'"),
     ("columns", lambda p: edit_json(p, _set("coupling", "columns", ["tx", "ty", "tz", "rx", "ry", "qz"])), "json",
      "coupling.columns", "subset of"),

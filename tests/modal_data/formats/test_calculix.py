@@ -1,5 +1,5 @@
 """CalculiX cross-check of the hex20 solid: our base-clamped modes and CalculiX's C3D20 modes on
-the same mesh (deck written by modal_data.calculix), frequencies and participation factors to
+the same mesh (deck written by modal_data.formats.calculix), frequencies and participation factors to
 1e-5; and the difference between CalculiX's factors and the Eq 13 coupling M_AE."""
 
 import os
@@ -12,7 +12,7 @@ from fem.body import transmitter
 from fem.calculix_check import ccx_available, pair_invariants, run_ccx
 from fem.model import build_model, rigid_body_field
 from modal_data import ModalSet, ModeShapes, degenerate_groups
-from modal_data.calculix import read_calculix_dat, write_calculix_deck
+from modal_data.formats.calculix import read_calculix_dat, write_calculix_deck
 from modal_data.errors import ModalDataError
 
 N_MODES = 10

@@ -1,0 +1,97 @@
+"""Exchange formats of a modal set: one module per format, each stating its source document,
+units, DOF conventions and what it cannot carry.
+
+- ``craig_bampton``: the Craig–Bampton model at A (mass, stiffness, damping, DOF table) and
+  the import of such a pair into a :class:`~modal_data.ModalSet`;
+- ``op4`` (NASTRAN OUTPUT4, ASCII and binary), ``dmig`` (NASTRAN DMIG bulk data), ``matlab``
+  (``.mat``): that model written, and read back (OP4/DMIG through pyyeti, extra ``interop``);
+- ``calculix``: the C3D20 cross-check deck and the ``.dat`` reader.
+
+:func:`export` writes one format of a set into a directory; :func:`read_set` reads a set from
+any file ``brm`` understands (our JSON, a collection member, or an imported Craig–Bampton file).
+"""
+
+import json
+from pathlib import Path
+
+from modal_data.collection import COLLECTION_SCHEMA, read_collection
+from modal_data.errors import ModalDataError
+from modal_data.formats.craig_bampton import craig_bampton
+from modal_data.formats.dmig import read_dmig, write_dmig
+from modal_data.formats.matlab import read_mat, write_mat
+from modal_data.formats.op4 import read_op4, write_op4
+from modal_data.io import read_modal_set
+
+CRAIG_BAMPTON_FORMATS = ("op4", "dmig", "mat")
+EXPORT_FORMATS = CRAIG_BAMPTON_FORMATS
+IMPORT_SUFFIXES = {".op4": "op4", ".dmig": "dmig", ".bdf": "dmig", ".pch": "dmig", ".mat": "mat"}
+
+
+def parse_formats(text: str | None, option: str = "--format") -> tuple:
+    """The formats named in ``text`` (comma-separated, ``all``, or empty = none), in
+    :data:`EXPORT_FORMATS` order; an unknown name raises :class:`ModalDataError` naming ``option``."""
+    names = [t.strip() for t in (text or "").split(",") if t.strip()]
+    if names == ["all"]:
+        return EXPORT_FORMATS
+    bad = [t for t in names if t not in EXPORT_FORMATS]
+    if bad:
+        raise ModalDataError(option, f"{bad[0]!r} is not allowed; allowed: a comma-separated subset of "
+                                     f"{', '.join(EXPORT_FORMATS)}, or all")
+    return tuple(f for f in EXPORT_FORMATS if f in names)
+
+
+def export(modal_set, fmt: str, out_dir, *, damping_ratio=None) -> list[Path]:
+    """Write ``modal_set`` in format ``fmt`` (one of :data:`EXPORT_FORMATS`) into the existing
+    directory ``out_dir`` as ``<name>.<suffix>``; ``damping_ratio`` ζ per mode for the
+    Craig–Bampton formats (default 0). Returns the paths written."""
+    if fmt not in EXPORT_FORMATS:
+        raise ModalDataError("format", f"{fmt!r} is not allowed; allowed: {', '.join(EXPORT_FORMATS)}")
+    out_dir = Path(out_dir)
+    if not out_dir.is_dir():
+        raise ModalDataError("out", f"{str(out_dir)!r} is not an existing directory")
+    stem = out_dir / modal_set.name
+    cb = craig_bampton(modal_set, damping_ratio)
+    if fmt == "op4":
+        return [write_op4(stem.with_name(f"{stem.name}.op4"), cb),
+                write_op4(stem.with_name(f"{stem.name}.binary.op4"), cb, binary=True)]
+    if fmt == "dmig":
+        return [write_dmig(stem.with_name(f"{stem.name}.dmig"), cb)]
+    return [write_mat(stem.with_name(f"{stem.name}.mat"), cb)]
+
+
+def read_set(path, *, body: str, units=None, point_a=None):
+    """The modal set of ``body`` in ``path``: a modal-set JSON, a collection JSON (its member
+    labelled ``body``), or an OP4 / DMIG / ``.mat`` Craig–Bampton file (suffixes
+    :data:`IMPORT_SUFFIXES`; ``units`` and ``point_a`` for what the file does not state)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ModalDataError("path", "does not exist", file=path)
+    fmt = IMPORT_SUFFIXES.get(path.suffix.lower())
+    if fmt == "op4":
+        return read_op4(path, body=body, units=units, point_a=point_a)
+    if fmt == "dmig":
+        return read_dmig(path, body=body, units=units, point_a=point_a)
+    if fmt == "mat":
+        return read_mat(path, body=body, units=units, point_a=point_a)
+    if path.suffix.lower() != ".json":
+        raise ModalDataError("path", f"suffix {path.suffix!r} is not allowed; allowed: .json, "
+                                     f"{', '.join(sorted(IMPORT_SUFFIXES))}", file=path)
+    members = read_json_sets(path)
+    if len(members) == 1:
+        return next(iter(members.values()))
+    if body not in members:
+        raise ModalDataError("sets", f"has no member {body!r}; members: {sorted(members)}", file=path)
+    return members[body]
+
+
+def read_json_sets(path) -> dict:
+    """{label: ModalSet} of a collection JSON, or {name: set} of a modal-set JSON."""
+    path = Path(path)
+    try:
+        schema = json.loads(path.read_text()).get("schema")
+    except (json.JSONDecodeError, UnicodeDecodeError, AttributeError):
+        schema = None  # the set reader names what is wrong
+    if schema == COLLECTION_SCHEMA:
+        return read_collection(path)
+    s = read_modal_set(path)
+    return {s.name: s}

@@ -1,0 +1,188 @@
+"""The Craig–Bampton model at A: the canonical hand-off of one body to a system integrator.
+
+Source: R. R. Craig, M. C. C. Bampton, "Coupling of substructures for dynamic analyses", AIAA J.
+6 (1968); in the thesis's symbols (Eq 11–13) with the interface = the 6 DOF of point A and
+unit modal mass:
+
+    Mcb = [[M_AR, M_AEᵀ], [M_AE, I]],   Kcb = diag(0₆, ω²),   Bcb = diag(0₆, 2 ζ ω)
+
+DOF table (NASTRAN's convention for an external superelement: b-set first, then q-set): the
+boundary grid ``A`` (:data:`A_GRID_ID`) components 1–6 = tx ty tz rx ry rz (m, rad) in the body
+frame, then one scalar point per mode, :data:`FIRST_SPOINT_ID` + k (component 0), modal
+coordinates of unit modal mass. Units SI (:data:`SI_UNITS`): Mcb in kg, kg·m, kg·m² and
+kg^½, kg^½·m; Kcb in N/m, N/rad, N·m/rad and 1/s²; Bcb in 1/s on the modes.
+
+``K_bb = 0`` because A is a single, statically determinate interface (the body is free when
+A is free); ``K_bq = 0`` by the Craig–Bampton construction. Modal damping ζ per mode is an
+option of the export (default 0, no damping stated in the data); the set itself carries none.
+
+What it cannot carry: the mode shapes at the nodes (recover them from the modal set's npz),
+the mode types, the mesh and the attachment region; the frame is implicit (the body frame).
+
+:func:`from_craig_bampton` is the import: a pair in this layout (any DOF order: it is
+re-sorted by the table) → a :class:`ModalSet` whose ``source`` names the format, refusing with
+a :class:`ModalDataError` naming the reason: a missing interface DOF, a non-symmetric mass, a
+stiffness that is not diag(0₆, ω²), a modal mass that is not identity (``normalize=True``
+rescales a diagonal modal mass to 1 instead and says so in the provenance), missing units.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from modal_data.errors import ModalDataError, require
+from modal_data.mac import effective_mass_fraction
+from modal_data.modal_set import DOF_NAMES, Coupling, ModalSet
+
+A_GRID_ID = 1
+FIRST_SPOINT_ID = 1001
+SI_UNITS = "SI: kg, m, s, rad (forces N, moments N*m); frequencies rad/s"
+N_BOUNDARY = 6
+IMPORT_MODEL = "craig_bampton"
+IMPORTED_MODE_TYPE = "imported"  # the matrices do not say what a mode is
+RTOL_SYMMETRY = 1e-10
+RTOL_DIAGONAL = 1e-9
+RTOL_UNIT_MASS = 1e-8
+
+
+@dataclass(frozen=True)
+class CraigBampton:
+    """A Craig–Bampton pair with its DOF table (see module doc); arrays (6 + n, 6 + n).
+
+    ``dof_table``: (6 + n, 2) int, rows (grid or scalar point id, component); ``point_a``: A in
+    the body frame (m); ``units``: the unit system text (:data:`SI_UNITS`)."""
+
+    name: str
+    body: str
+    mass: np.ndarray
+    stiffness: np.ndarray
+    damping: np.ndarray
+    dof_table: np.ndarray
+    point_a: tuple
+    units: str = SI_UNITS
+    damping_ratio: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def n_modes(self) -> int:
+        return self.mass.shape[0] - N_BOUNDARY
+
+
+def dof_table(n_modes: int) -> np.ndarray:
+    """(6 + n, 2) int: (A_GRID_ID, 1..6), then (FIRST_SPOINT_ID + k, 0)."""
+    grid = np.column_stack([np.full(N_BOUNDARY, A_GRID_ID), np.arange(1, N_BOUNDARY + 1)])
+    spoints = np.column_stack([FIRST_SPOINT_ID + np.arange(n_modes), np.zeros(n_modes, dtype=int)])
+    return np.vstack([grid, spoints]).astype(np.int64)
+
+
+def craig_bampton(modal_set: ModalSet, damping_ratio=None) -> CraigBampton:
+    """The Craig–Bampton pair of an FE ``modal_set`` about A (coupling point A, body frame,
+    all six columns, M_AR present, unit modal mass); ``damping_ratio`` ζ per mode (scalar or
+    (n,), dimensionless, ≥ 0; default 0)."""
+    ms = modal_set
+    c = ms.coupling
+    require(c.point == "A" and c.frame == "body" and tuple(c.columns) == DOF_NAMES and ms.M_AR is not None,
+            f"{ms.name}.coupling", (c.point, c.frame, tuple(c.columns)),
+            f"('A', 'body', {DOF_NAMES}) with a 6 × 6 M_AR — a Craig–Bampton model needs all 6 DOF at A")
+    require(np.allclose(ms.generalized_mass, 1.0, rtol=0.0, atol=RTOL_UNIT_MASS), f"{ms.name}.generalized_mass",
+            ms.generalized_mass.tolist(), "1 per mode (unit modal mass)")
+    n = ms.n_modes
+    zeta = np.zeros(n) if damping_ratio is None else np.broadcast_to(np.asarray(damping_ratio, float), (n,)).copy()
+    require(np.all(np.isfinite(zeta)) and np.all(zeta >= 0.0), "damping_ratio", zeta.tolist(),
+            "finite ζ ≥ 0 per mode (dimensionless)")
+    omega = ms.omega_rad_s
+    mass = np.zeros((N_BOUNDARY + n, N_BOUNDARY + n))
+    mass[:N_BOUNDARY, :N_BOUNDARY] = ms.M_AR
+    mass[N_BOUNDARY:, :N_BOUNDARY] = ms.M_AE
+    mass[:N_BOUNDARY, N_BOUNDARY:] = ms.M_AE.T
+    mass[N_BOUNDARY:, N_BOUNDARY:] = np.eye(n)
+    stiffness = np.diag(np.r_[np.zeros(N_BOUNDARY), omega**2])
+    damping = np.diag(np.r_[np.zeros(N_BOUNDARY), 2.0 * zeta * omega])
+    return CraigBampton(name=ms.name, body=ms.body, mass=mass, stiffness=stiffness, damping=damping,
+                        dof_table=dof_table(n), point_a=tuple(float(x) for x in c.coordinates),
+                        damping_ratio=zeta)
+
+
+def refuse(source: str, key: str, reason: str, file=None):
+    raise ModalDataError(f"{source}.{key}", reason, file=file)
+
+
+def from_craig_bampton(mass, stiffness, table, *, source: str, body: str, units, point_a,
+                       damping=None, normalize: bool = False, file=None, provenance: dict | None = None) -> ModalSet:
+    """A :class:`ModalSet` (``source`` = the format, model ``craig_bampton``, name
+    ``<body>.<source>``) from a Craig–Bampton pair: ``mass``/``stiffness``/``damping`` (N, N)
+    in SI, ``table`` (N, 2) rows (id, component) with exactly one grid (components 1–6, the
+    interface A) and N − 6 scalar points (component 0, modes in ascending id order),
+    ``units`` the unit text (must start with ``SI``), ``point_a`` A's coordinates (m, body frame).
+    Refusals (module doc) raise :class:`ModalDataError` naming the file, the key and the reason."""
+    if units is None or not str(units).strip():
+        refuse(source, "units", "missing; the file states no unit system (pass units='SI' if it is SI: kg, m, s)", file)
+    if not str(units).strip().upper().startswith("SI"):
+        refuse(source, "units", f"is {units!r}; only SI (kg, m, s) is read — convert first", file)
+    mass, stiffness = np.asarray(mass, float), np.asarray(stiffness, float)
+    table = np.asarray(table).astype(np.int64).reshape(-1, 2)
+    n_dof = table.shape[0]
+    for key, a in (("mass", mass), ("stiffness", stiffness)):
+        if a.shape != (n_dof, n_dof) or not np.all(np.isfinite(a)):
+            refuse(source, key, f"has shape {a.shape}; expected finite ({n_dof}, {n_dof}) matching the DOF table", file)
+    spoint = table[:, 1] == 0
+    grids = np.unique(table[~spoint, 0])
+    if grids.size != 1:
+        refuse(source, "dof_table", f"has interface grids {grids.tolist()}; expected exactly one (A, components 1–6)", file)
+    comps = table[~spoint, 1]
+    missing = sorted(set(range(1, 7)) - set(comps.tolist()))
+    if missing or comps.size != N_BOUNDARY:
+        refuse(source, "dof_table", f"interface DOF missing: grid {int(grids[0])} components {missing or comps.tolist()} "
+                                     f"(expected 1–6 once each = {', '.join(DOF_NAMES)})", file)
+    order = np.r_[np.flatnonzero(~spoint)[np.argsort(comps)], np.flatnonzero(spoint)[np.argsort(table[spoint, 0])]]
+    M, K = mass[np.ix_(order, order)], stiffness[np.ix_(order, order)]
+    n = n_dof - N_BOUNDARY
+    if n < 1:
+        refuse(source, "dof_table", "has no scalar point (modal coordinate); expected at least one mode", file)
+    scale = float(np.max(np.abs(M)))
+    asym = float(np.max(np.abs(M - M.T)))
+    if asym > RTOL_SYMMETRY * scale:
+        refuse(source, "mass", f"is not symmetric: max |M − Mᵀ| = {asym:.3g} > {RTOL_SYMMETRY:g}·max|M|", file)
+    b, q = slice(0, N_BOUNDARY), slice(N_BOUNDARY, None)
+    k_qq = K[q, q]
+    k_scale = float(np.max(np.abs(np.diag(k_qq)))) or 1.0
+    off = k_qq - np.diag(np.diag(k_qq))
+    if np.max(np.abs(off)) > RTOL_DIAGONAL * k_scale:
+        refuse(source, "stiffness", f"modal stiffness is not diagonal: max off-diagonal {np.max(np.abs(off)):.3g} "
+                                     f"> {RTOL_DIAGONAL:g}·max diagonal", file)
+    if max(np.max(np.abs(K[b, :])), np.max(np.abs(K[:, b]))) > RTOL_DIAGONAL * k_scale:
+        refuse(source, "stiffness", "has interface stiffness (K_bb or K_bq ≠ 0); expected diag(0₆, ω²) for one "
+                                     "statically determinate interface A", file)
+    m_qq = M[q, q]
+    m_diag = np.diag(m_qq)
+    if np.any(m_diag <= 0.0) or np.max(np.abs(m_qq - np.diag(m_diag))) > RTOL_DIAGONAL * np.max(m_diag):
+        refuse(source, "mass", "modal mass M_qq is not diagonal with positive entries; expected I (unit modal mass)", file)
+    notes = dict(provenance or {})
+    if np.max(np.abs(m_diag - 1.0)) > RTOL_UNIT_MASS:
+        if not normalize:
+            refuse(source, "mass", f"modal mass is not identity (diagonal {m_diag.min():.6g}…{m_diag.max():.6g}); "
+                                    "pass normalize=True to rescale each mode to unit modal mass", file)
+        notes["normalized"] = "each modal coordinate rescaled by 1/sqrt(m_qq) to unit modal mass"
+        notes["original_modal_mass"] = m_diag.tolist()
+    s = 1.0 / np.sqrt(m_diag)
+    lam = np.diag(k_qq) * s**2
+    if np.any(lam <= 0.0):
+        refuse(source, "stiffness", f"modal stiffness has ω² = {float(lam.min())!r} ≤ 0; cantilever modes are elastic", file)
+    M_AE = M[q, b] * s[:, None]
+    M_AR = 0.5 * (M[b, b] + M[b, b].T)
+    if damping is not None:
+        c = np.asarray(damping, float)[np.ix_(order, order)][q, q]
+        notes["damping_ratio"] = (np.diag(c) * s**2 / (2.0 * np.sqrt(lam))).tolist()
+    by_frequency = np.argsort(lam, kind="stable")
+    ids = table[order[N_BOUNDARY:], 0][by_frequency]
+    notes.update({"format": source, "modal_dof_ids": ids.tolist(), "interface_grid": int(grids[0]), "units": str(units)})
+    omega = np.sqrt(lam[by_frequency])
+    M_AE = M_AE[by_frequency]
+    return ModalSet(
+        name=f"{body}.{source}", body=body, model=IMPORT_MODEL, source=source,
+        frequencies_hz=omega / (2.0 * np.pi), generalized_mass=np.ones(n), generalized_stiffness=omega**2,
+        M_AE=M_AE, M_AR=M_AR, mode_types=(IMPORTED_MODE_TYPE,) * n,
+        coupling=Coupling(point="A", coordinates=tuple(float(x) for x in point_a), frame="body", columns=DOF_NAMES),
+        effective_mass_fraction=effective_mass_fraction(M_AE, M_AR),
+        attachment={"interface_dofs": [{"index": i, "dof": d, "node": "A"} for i, d in enumerate(DOF_NAMES)]},
+        provenance=notes,
+    )

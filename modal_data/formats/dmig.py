@@ -1,0 +1,150 @@
+"""NASTRAN DMIG bulk data of the Craig–Bampton model at A (an includable component); its reader.
+
+Source document: MSC Nastran Quick Reference Guide, bulk data entries ``DMIG``, ``GRID``,
+``SPOINT`` (large-field format: 8-character name field, four 16-character data fields, a
+``*`` continuation line per further four fields). Each matrix is a header entry ``DMIG NAME 0
+IFO=6 (symmetric) TIN=2 TOUT=0`` and one entry per column ``DMIG NAME GJ CJ`` followed by
+(G_i, C_i, A_i) per row; for IFO=6 only the upper triangle (row ≤ column) is written, with
+every diagonal term (zero ones too, so each DOF is present in every matrix).
+
+Written: a comment block (what, units, how to include), ``GRID`` A (:data:`A_GRID_ID`,
+coordinates in the basic system = the body frame, m), ``SPOINT`` per mode, and the DMIG
+matrices ``MAAX`` (mass), ``KAAX`` (stiffness) and ``BAAX`` (viscous modal damping
+diag(0₆, 2ζω)). Include it in a NASTRAN deck with, in the bulk data, ``INCLUDE '<file>'``
+and, in the case control, ``K2GG = KAAX``, ``M2GG = MAAX``, ``B2GG = BAAX``; connect the
+body to the rest of the model at GRID A (renumber A if the id is taken).
+
+Precision: a 16-character field holds 11–13 significant digits (``-1.23456789012D4``; at least
+10 for a negative number with a two-digit exponent), so entries carry a relative rounding of
+≤ 5e-11, mostly ≤ 5e-13; OP4 and ``.mat`` are bit-exact. Units: SI (kg, m, s), stated in a ``$ UNITS:``
+comment (NASTRAN itself has no unit field; :func:`read_dmig` reads that comment or takes
+``units``). What it cannot carry: mode shapes, mode types, the body name (``$ BODY:``
+comment only).
+
+The reader is pyyeti's (``pyyeti.nastran.bulk.rddmig`` and ``rdgrids``, extra ``interop``).
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+from modal_data.atomic import staged_files
+from modal_data.formats._pyyeti import pyyeti_module
+from modal_data.formats.craig_bampton import A_GRID_ID, CraigBampton, from_craig_bampton, refuse
+
+MATRIX_NAMES = {"mass": "MAAX", "stiffness": "KAAX", "damping": "BAAX"}
+IFO_SYMMETRIC, TIN_REAL_DOUBLE, TOUT_DEFAULT = 6, 2, 0
+_FIELD = 16
+UNITS_COMMENT = "$ UNITS:"
+BODY_COMMENT = "$ BODY:"
+
+
+def _real(v: float) -> str:
+    """``v`` in a 16-character double-precision field (``-1.23456789012D4``: D exponent with
+    no sign or leading zeros to spare, as NASTRAN reads it) with as many digits as fit."""
+    for digits in range(15, -1, -1):
+        mantissa, exponent = f"{v:.{digits}e}".split("e")
+        text = f"{mantissa}D{int(exponent)}"
+        if len(text) <= _FIELD:
+            return f"{text:>{_FIELD}}"
+    raise ValueError(f"{v!r} does not fit a 16-character field")
+
+
+def _card(name: str, fields: list) -> str:
+    """A large-field entry: ``name*`` then the fields four per line (16 characters each)."""
+    cells = [f"{str(f):>{_FIELD}}" if not isinstance(f, float) else _real(f) for f in fields]
+    lines = []
+    for i in range(0, max(len(cells), 1), 4):
+        head = f"{name + '*':<8s}" if i == 0 else f"{'*':<8s}"
+        lines.append((head + "".join(cells[i:i + 4])).rstrip())
+    return "\n".join(lines) + "\n"
+
+
+def _dmig(name: str, a: np.ndarray, table: np.ndarray) -> str:
+    out = [_card("DMIG", [name, 0, IFO_SYMMETRIC, TIN_REAL_DOUBLE, TOUT_DEFAULT, "", "", ""])]
+    for j in range(a.shape[1]):
+        fields = [name, int(table[j, 0]), int(table[j, 1]), ""]
+        for i in range(j + 1):
+            if a[i, j] != 0.0 or i == j:
+                fields += [int(table[i, 0]), int(table[i, 1]), float(a[i, j]), ""]
+        out.append(_card("DMIG", fields))
+    return "".join(out)
+
+
+def dmig_text(cb: CraigBampton) -> str:
+    """The bulk-data text described in the module docstring."""
+    n = cb.n_modes
+    spoints = cb.dof_table[6:, 0]
+    head = [
+        f"$ brm Craig-Bampton model of {cb.name} at its attachment point A (modal_data.formats.dmig)",
+        f"{UNITS_COMMENT} {cb.units}",
+        f"{BODY_COMMENT} {cb.body}",
+        f"$ DOF: GRID {A_GRID_ID} components 1-6 (tx ty tz rx ry rz, body frame), then SPOINT "
+        f"{int(spoints[0])}-{int(spoints[-1])} = modes 1-{n} (unit modal mass)",
+        f"$ modal damping ratio per mode: {' '.join(f'{z:g}' for z in cb.damping_ratio)}",
+        "$ case control: K2GG = KAAX, M2GG = MAAX, B2GG = BAAX",
+    ]
+    x, y, z = cb.point_a
+    body = [_card("GRID", [A_GRID_ID, "", float(x), float(y), float(z), "", "", ""])]
+    body += ["SPOINT  " + "".join(f"{int(s):8d}" for s in spoints[i:i + 8]) + "\n" for i in range(0, n, 8)]  # small field
+    for key, name in MATRIX_NAMES.items():
+        body.append(_dmig(name, getattr(cb, key), cb.dof_table))
+    return "\n".join(head) + "\n" + "".join(body)
+
+
+def write_dmig(path, cb: CraigBampton) -> Path:
+    """Write :func:`dmig_text` of ``cb`` to ``path`` (replaced whole); returns the path."""
+    path = Path(path).absolute()
+    with staged_files(path.parent) as stage:
+        stage(path.name, dmig_text(cb).encode("ascii"))
+    return path
+
+
+def _comment(lines, prefix: str):
+    return next((ln[len(prefix):].strip() for ln in lines if ln.upper().startswith(prefix)), None)
+
+
+def read_dmig(path, *, body: str | None = None, units=None, point_a=None, normalize: bool = False,
+              names: dict = MATRIX_NAMES):
+    """A :class:`ModalSet` (source ``dmig``) from DMIG bulk data holding ``names['mass']`` and
+    ``names['stiffness']`` (optionally ``names['damping']``): the DOF table is the DMIG's own
+    (grid, component) index; A's coordinates from its ``GRID`` entry or ``point_a``; units from
+    the ``$ UNITS:`` comment or ``units``; the body from ``$ BODY:`` or ``body``."""
+    bulk = pyyeti_module("nastran.bulk")
+    try:
+        lines = Path(path).read_text(errors="replace").splitlines()
+        found = bulk.rddmig(str(path), list(names.values()), square=True)
+    except (OSError, ValueError, IndexError, KeyError) as e:
+        refuse("dmig", "file", f"not readable as NASTRAN bulk data with DMIG entries ({e})", path)
+    found = {k.upper(): v for k, v in found.items()}
+    for role in ("mass", "stiffness"):
+        if names[role] not in found:
+            refuse("dmig", names[role], f"no DMIG {names[role]} in the file (found: {sorted(found)})", path)
+    mass = found[names["mass"]]
+    index = mass.index
+    table = np.array([(int(g), int(c)) for g, c in index])
+    if not index.equals(mass.columns):
+        refuse("dmig", names["mass"], "row and column DOF differ; expected a square matrix over one DOF set", path)
+    mats = {}
+    for role, name in names.items():
+        if name in found:
+            mats[role] = found[name].reindex(index=index, columns=index, fill_value=0.0).to_numpy(float)
+    units = _comment(lines, UNITS_COMMENT) or units
+    body = body or _comment(lines, BODY_COMMENT)
+    if not body:
+        refuse("dmig", "body", "missing: no '$ BODY:' comment and no body given", path)
+    grids = table[table[:, 1] != 0, 0]
+    point = point_a
+    if point is None and grids.size:
+        try:
+            xyz = np.asarray(bulk.rdgrids(str(path)))
+        except (OSError, ValueError, IndexError, KeyError):
+            xyz = np.zeros((0, 6))
+        rows = xyz[xyz[:, 0] == grids[0]] if xyz.size else xyz
+        if rows.shape[0]:
+            point = rows[0, 2:5]
+    if point is None:
+        refuse("dmig", "point_a", "missing: no GRID entry for the interface grid and no point_a given (m)", path)
+    return from_craig_bampton(mats["mass"], mats["stiffness"], table, source="dmig", body=body, units=units,
+                              point_a=point, damping=mats.get("damping"), normalize=normalize, file=path,
+                              provenance={"file": Path(path).name})

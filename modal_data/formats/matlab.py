@@ -1,0 +1,71 @@
+"""MATLAB / Simulink ``.mat`` (level 5, scipy.io) of the Craig–Bampton model at A; its reader.
+
+Source document: MathWorks "MAT-File Format" (level 5), written and read with
+``scipy.io.savemat`` / ``loadmat``. Variables: the OP4 names (:mod:`modal_data.formats.op4`)
+``MAA``, ``KAA``, ``BAA`` ((6 + n) square, DOF order A tx..rz then modes), ``DOFTAB``
+((6 + n) × 2 id, component), ``POINTA`` (1 × 3, m, body frame), ``damping_ratio`` (1 × n),
+and the strings ``units``, ``body``, ``name``, ``dof_names`` and ``description``.
+In MATLAB: ``load('transmitter.solid.mat'); sys = mechss(MAA, BAA, KAA, ...)`` (or a
+Simscape "Reduced Order Flexible Solid" with the interface frame at A).
+
+What it cannot carry: mode shapes and mode types (as in OP4 and DMIG).
+"""
+
+from pathlib import Path
+
+import numpy as np
+import scipy.io
+
+from modal_data.atomic import staged_files
+from modal_data.formats.craig_bampton import CraigBampton, from_craig_bampton, refuse
+from modal_data.modal_set import DOF_NAMES
+
+DESCRIPTION = ("Craig-Bampton model at A: MAA = [[M_AR, M_AE'], [M_AE, I]], KAA = diag(0_6, omega^2), "
+               "BAA = diag(0_6, 2 zeta omega); DOF: A tx ty tz rx ry rz (body frame), then one modal "
+               "coordinate per mode (unit modal mass)")
+
+
+def mat_variables(cb: CraigBampton) -> dict:
+    """The variables written (module doc)."""
+    return {"MAA": cb.mass, "KAA": cb.stiffness, "BAA": cb.damping, "DOFTAB": cb.dof_table.astype(np.float64),
+            "POINTA": np.asarray(cb.point_a, float).reshape(1, 3), "damping_ratio": cb.damping_ratio.reshape(1, -1),
+            "units": cb.units, "body": cb.body, "name": cb.name, "dof_names": " ".join(DOF_NAMES),
+            "description": DESCRIPTION}
+
+
+def write_mat(path, cb: CraigBampton) -> Path:
+    """Write :func:`mat_variables` of ``cb`` to ``path`` (replaced whole); returns the path."""
+    path = Path(path).absolute()
+    with staged_files(path.parent) as stage:
+        stage(path.name, writer=lambda tmp: scipy.io.savemat(tmp, mat_variables(cb), do_compression=False,
+                                                             oned_as="row"))
+    return path
+
+
+def _text(found: dict, key: str):
+    v = found.get(key)
+    return None if v is None or np.size(v) == 0 else str(np.asarray(v).ravel()[0]).strip()
+
+
+def read_mat(path, *, body: str | None = None, units=None, point_a=None, normalize: bool = False):
+    """A :class:`ModalSet` (source ``mat``) from a ``.mat`` with MAA, KAA, DOFTAB (optional
+    BAA, POINTA, units, body; else the arguments of the same names)."""
+    try:
+        found = scipy.io.loadmat(str(path))
+    except (OSError, ValueError, TypeError) as e:
+        refuse("mat", "file", f"not a readable MAT file ({e})", path)
+    for key in ("MAA", "KAA"):
+        if key not in found:
+            refuse("mat", key, f"not in the file (variables: {sorted(k for k in found if not k.startswith('__'))})", path)
+    if "DOFTAB" not in found:
+        refuse("mat", "DOFTAB", "missing: without the DOF table the interface DOF of A cannot be identified", path)
+    units = _text(found, "units") or units
+    body = _text(found, "body") or body
+    if not body:
+        refuse("mat", "body", "missing: no 'body' variable and no body given", path)
+    point = np.ravel(found["POINTA"]) if "POINTA" in found else point_a
+    if point is None:
+        refuse("mat", "POINTA", "missing: no POINTA variable and no point_a given (A's coordinates, m)", path)
+    return from_craig_bampton(found["MAA"], found["KAA"], np.rint(found["DOFTAB"]), source="mat", body=body,
+                              units=units, point_a=point, damping=found.get("BAA"), normalize=normalize, file=path,
+                              provenance={"file": Path(path).name})
