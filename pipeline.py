@@ -23,7 +23,6 @@ from pathlib import Path
 from tqdm import tqdm
 
 from brm_dyn.coupling import compare_coupling
-from brm_dyn.errors import BrmDynError
 from brm_dyn.fe_case import fe_free_free
 from brm_dyn.freefree import default_alpha_grid
 from brm_dyn.inertia import rigid_body_from_mass_matrix
@@ -36,7 +35,6 @@ from fem.attachment import region_from_config
 from fem.attachment_study import side_patch_search
 from fem.calculix_check import calculix_cross_check, ccx_available
 from fem.body import HollowCylinder, preset
-from fem.errors import FEInputError
 from fem.modal_export import as_modal_set
 from fem.model import assemble_model, build_mesh, build_model
 from fem.modes import cantilever_modes
@@ -173,7 +171,7 @@ def main(argv=None) -> int:
     args = parse_args(argv)
     log_dir = args.out if args.out and Path(args.out).is_dir() else None
     return run_cli("pipeline.py", lambda: run(load_config(args), parse_formats(args.export, "--export")),
-                   input_errors=(ConfigError, FEInputError, BrmDynError), log_dir=log_dir)
+                   log_dir=log_dir)
 
 
 if __name__ == "__main__":

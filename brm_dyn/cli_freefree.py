@@ -29,7 +29,6 @@ from pathlib import Path
 
 import numpy as np
 
-from brm_dyn.errors import BrmDynError
 from brm_dyn.fe_case import fe_free_free
 from brm_dyn.freefree import default_alpha_grid, self_checks
 from brm_dyn.layout import BODIES, load_layout
@@ -125,4 +124,4 @@ def run(args) -> int:
 def main(args) -> int:
     """Run with parsed ``args``; the exit code of the module doc (``modal_data.cli.run_cli``)."""
     log_dir = args.out if Path(args.out).is_dir() else None
-    return run_cli("brm_dyn freefree", lambda: run(args), input_errors=(BrmDynError,), log_dir=log_dir)
+    return run_cli("brm_dyn freefree", lambda: run(args), log_dir=log_dir)

@@ -1,8 +1,13 @@
-"""Exceptions of the dynamics package: every bad input names its key or parameter, the value
-and the allowed range (STYLE: project exceptions subclass ``ValueError``)."""
+"""The dynamics package's errors, in the project's vocabulary (``modal_data.errors``): every bad
+input raises a :class:`BrmDynError` (an ``InputError``, a ``ValueError``) naming its key or
+parameter, the value and the allowed range; a failed integration of accepted input raises
+:class:`IntegrationError`, a wall-clock limit :class:`SimulationTimeout` (both
+``ComputationError``, a ``RuntimeError``)."""
+
+from modal_data.errors import ComputationError, InputError, not_allowed
 
 
-class BrmDynError(ValueError):
+class BrmDynError(InputError):
     """Base class of the brm_dyn input errors."""
 
 
@@ -26,11 +31,16 @@ class SimulationInputError(BrmDynError):
     """A plant, command, initial state or solver setting is outside its allowed range."""
 
 
-def check(ok: bool, error: type, name: str, value, allowed: str) -> None:
-    """Raise ``error`` naming ``name``, ``value`` and the ``allowed`` range unless ``ok``."""
-    if not ok:
-        raise error(f"{name} = {value!r} is invalid; allowed: {allowed}")
+class IntegrationError(ComputationError):
+    """The ODE integration (scipy's solve_ivp) failed on an accepted plant and command."""
 
 
-class SimulationTimeout(TimeoutError):
+class SimulationTimeout(ComputationError, TimeoutError):
     """A simulation reached its wall-clock limit (brm_dyn.simulation.StopRule); not bad input."""
+
+
+def check(ok: bool, error: type, name: str, value, allowed: str) -> None:
+    """Raise ``error`` (a :class:`BrmDynError`) naming ``name``, ``value`` and the ``allowed``
+    range unless ``ok``."""
+    if not ok:
+        raise error(not_allowed(name, value, allowed))

@@ -27,7 +27,7 @@ import scipy.linalg
 from brm_dyn.control import Controller
 from brm_dyn.dynamics import (CONTROL_CONTINUOUS, CONTROL_HELD, CONTROL_OFF, FEEDFORWARD_CODES, N_RIGID,
                               compiled_derivative, derivative)
-from brm_dyn.errors import SimulationInputError, SimulationTimeout, check
+from brm_dyn.errors import IntegrationError, SimulationInputError, SimulationTimeout, check
 from brm_dyn.plant import Plant
 from brm_dyn.quaternion import axis_pointing_angle, error_angle, error_quaternion, quaternion_dcm, rotation_vector
 from brm_dyn.scenario import THESIS_PROFILE, CommandProfile, InitialState
@@ -279,8 +279,9 @@ def _adaptive(eq, y, t0, t1, t_inside, out, method, rtol, atol, control, held, f
     k = 0
     while solver.status == "running":
         message = solver.step()
-        check(solver.status != "failed", SimulationInputError, f"{method} at t = {solver.t:.6g} s", message,
-              "a successful integration (try method='Radau' or a looser rtol)")
+        if solver.status == "failed":
+            raise IntegrationError(f"{method} failed at t = {solver.t:.6g} s: {message} "
+                                   "(try method='Radau' or a looser rtol)")
         if k < t_inside.size and t_inside[k] <= solver.t:
             dense = solver.dense_output()
             while k < t_inside.size and t_inside[k] <= solver.t:

@@ -28,6 +28,8 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from modal_data.errors import InputError, not_allowed
+
 MODELS = ("beam", "shell", "solid")
 MESH_LEVELS = ("coarse", "default", "fine")
 BODY_KEYS = ("inner_diameter", "outer_diameter", "length", "youngs_modulus", "poisson_ratio", "density")
@@ -40,13 +42,13 @@ TOP_KEYS = ("models", "mesh", "n_modes", "alpha_points", "frequency_scale", "lay
             "bodies", "meshes")
 
 
-class ConfigError(ValueError):
+class ConfigError(InputError):
     """Bad option or config key: the message names it, the value and the allowed range."""
 
 
 def _require(ok: bool, key: str, value, allowed: str) -> None:
     if not ok:
-        raise ConfigError(f"{key} = {value!r} is not allowed; allowed: {allowed}")
+        raise ConfigError(not_allowed(key, value, allowed))
 
 
 @dataclass(frozen=True)

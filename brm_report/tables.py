@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 
 from brm_dyn.freefree import self_checks as freefree_self_checks
-from modal_data import degenerate_groups, distinct_frequencies
+from modal_data import DOF_NAMES, degenerate_groups, distinct_frequencies
 from modal_data.thesis import (FIGURE12_NASTRAN_HZ, FIGURE13_SIMULATION_HZ, FIGURE17_SINGLE_BODY_RAD_S,
                                FIGURE17_WITH_COUPLING_RAD_S, FIGURE17_ZERO_ROWS)
 
@@ -144,7 +144,7 @@ def effective_mass_captured(sets: dict) -> pd.DataFrame:
     for (body, model), s in sets.items():
         cum = s.effective_mass_fraction["cumulative"][-1]
         rows.append({"body": body, "model": model, "n_modes": s.n_modes,
-                     **{f"captured_{d}": float(v) for d, v in zip(("tx", "ty", "tz", "rx", "ry", "rz"), cum)}})
+                     **{f"captured_{d}": float(v) for d, v in zip(DOF_NAMES, cum)}})
     return pd.DataFrame(rows)
 
 

@@ -4,8 +4,8 @@ Body frame (the thesis's t frame for the transmitter, ρ frame for the receiver,
 t3 (z) along the cylinder axis, the base face at z = 0, the axis through x = y = 0.
 SI units throughout: m, Pa, kg/m³, kg.
 
-DOF order of every 6-vector and 6 × 6 matrix: (tx, ty, tz, rx, ry, rz), translations in m,
-rotations in rad, about the axes of the body frame.
+DOF order of every 6-vector and 6 × 6 matrix: (tx, ty, tz, rx, ry, rz) (``modal_data.DOF_NAMES``),
+translations in m, rotations in rad, about the axes of the body frame.
 """
 
 from dataclasses import dataclass
@@ -15,8 +15,6 @@ import numpy as np
 from fem.errors import require
 from modal_data.rigid_body import hollow_cylinder_inertia, rigid_mass_matrix
 from modal_data.thesis import FIGURE11
-
-DOF_NAMES = ("tx", "ty", "tz", "rx", "ry", "rz")
 
 
 @dataclass(frozen=True)

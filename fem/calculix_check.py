@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from fem.errors import CalculiXError
 from fem.modes import CantileverModes
 from fem.model import rigid_body_field
 from modal_data import DOF_NAMES, degenerate_groups
@@ -39,12 +40,16 @@ def pair_invariants(groups, factors) -> np.ndarray:
 
 def run_ccx(modal_set, workdir: Path, n_modes: int, timeout: float = 600.0):
     """Write the deck, run ccx (one thread, for repeatable timing; at most ``timeout`` s) and
-    read its .dat."""
+    read its .dat. Raises :class:`fem.errors.CalculiXError` when ccx fails or times out."""
     export_calculix(workdir / "tube.inp", modal_set, n_modes)
     env = {**os.environ, "OMP_NUM_THREADS": "1", "CCX_NPROC_EQUATION_SOLVER": "1"}
-    run = subprocess.run(["ccx", "-i", "tube"], cwd=workdir, env=env, capture_output=True, text=True, timeout=timeout)
+    try:
+        run = subprocess.run(["ccx", "-i", "tube"], cwd=workdir, env=env, capture_output=True, text=True,
+                             timeout=timeout)
+    except subprocess.TimeoutExpired:
+        raise CalculiXError(f"ccx ran longer than {timeout:g} s in {workdir}") from None
     if run.returncode != 0 or "ERROR" in run.stdout:
-        raise RuntimeError(f"ccx failed in {workdir}:\n{run.stdout[-2000:]}")
+        raise CalculiXError(f"ccx failed in {workdir}:\n{run.stdout[-2000:]}")
     return read_calculix_dat(workdir / "tube.dat")
 
 

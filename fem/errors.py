@@ -1,20 +1,33 @@
-"""Project exceptions for the FE stage.
+"""The FE stage's errors, in the project's vocabulary (``modal_data.errors``).
 
-Every bad input raises :class:`FEInputError` (a ``ValueError``) whose message names the
-parameter, the value received and the allowed range, so a user can fix it without reading code.
+Every bad input raises :class:`FEInputError` (an ``InputError``, a ``ValueError``) whose message
+names the parameter, the value received and the allowed range, so a user can fix it without
+reading code. A failing computation on accepted input raises :class:`SolverError` (a
+factorization or eigen-solve) or :class:`CalculiXError` (the external ``ccx``), both
+``ComputationError`` (a ``RuntimeError``).
 """
 
 import numpy as np
 
+from modal_data.errors import ComputationError, InputError, not_allowed
 
-class FEInputError(ValueError):
+
+class FEInputError(InputError):
     """Invalid input to the FE stage: the message names parameter, value and allowed range."""
+
+
+class SolverError(ComputationError):
+    """A factorization or eigen-solve failed on an accepted model (e.g. PARDISO's error code)."""
+
+
+class CalculiXError(ComputationError):
+    """CalculiX's ``ccx`` failed or ran out of time on a deck we wrote."""
 
 
 def require(ok: bool, name: str, value, allowed: str) -> None:
     """Raise :class:`FEInputError` unless ``ok``; ``allowed`` describes the valid range in words."""
     if not ok:
-        raise FEInputError(f"{name} = {value!r} is not allowed; allowed range: {allowed}")
+        raise FEInputError(not_allowed(name, value, allowed))
 
 
 def require_count(name: str, value, minimum: int) -> int:

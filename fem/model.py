@@ -1,6 +1,7 @@
 """An assembled FE model of one body: mesh + element family → global K and M.
 
-Element families and their modules (each documents DOF order, signs and integration rule):
+Element families (:class:`ElementFamily` records in :data:`FAMILIES`) and their modules (each
+documents DOF order, signs and integration rule); a new family is one more record:
 
 =======  ============================  ==========================  =============
 family   mesh module                   element module              DOF per node
@@ -11,22 +12,44 @@ solid    fem.mesh.solid (hex20)        fem.element.hex20            3
 =======  ============================  ==========================  =============
 """
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from importlib import import_module
 
 import numpy as np
 import scipy.sparse as sp
 
 from fem.assembly import assemble_each, element_dofs
 from fem.body import HollowCylinder
+from fem.element import hex20, mindlin_shell, timoshenko_beam
 from fem.errors import require
 from fem.mesh import Mesh
+from fem.mesh import beam as beam_mesh
+from fem.mesh import shell as shell_mesh
+from fem.mesh import solid as solid_mesh
 
-FAMILIES = {
-    "beam": ("fem.mesh.beam", "fem.element.timoshenko_beam"),
-    "shell": ("fem.mesh.shell", "fem.element.mindlin_shell"),
-    "solid": ("fem.mesh.solid", "fem.element.hex20"),
-}
+
+@dataclass(frozen=True)
+class ElementFamily:
+    """One element family: how a body is meshed for it and how its elements are integrated.
+
+    ``make_mesh(body, **counts)`` → :class:`fem.mesh.Mesh`; ``levels``: named mesh levels →
+    division counts; ``element_matrices(mesh, body, **options)`` → batched (Ke, Me), node-major
+    element DOF; ``dofs_per_node``: 6 (tx, ty, tz, rx, ry, rz) or 3 (tx, ty, tz)."""
+
+    name: str
+    make_mesh: Callable[..., Mesh]
+    levels: Mapping[str, dict]
+    element_matrices: Callable
+    dofs_per_node: int
+
+
+FAMILIES = {f.name: f for f in (
+    ElementFamily("beam", beam_mesh.make_mesh, beam_mesh.LEVELS, timoshenko_beam.element_matrices,
+                  timoshenko_beam.DOFS_PER_NODE),
+    ElementFamily("shell", shell_mesh.make_mesh, shell_mesh.LEVELS, mindlin_shell.element_matrices,
+                  mindlin_shell.DOFS_PER_NODE),
+    ElementFamily("solid", solid_mesh.make_mesh, solid_mesh.LEVELS, hex20.element_matrices, hex20.DOFS_PER_NODE),
+)}
 LEVEL_NAMES = ("coarse", "default", "fine")
 
 
@@ -48,37 +71,36 @@ class FEModel:
         return self.mesh.n_nodes * self.dofs_per_node
 
 
-def _modules(family: str):
+def element_family(family: str) -> ElementFamily:
+    """The :class:`ElementFamily` named ``family`` (beam, shell or solid)."""
     require(family in FAMILIES, "model", family, f"one of {sorted(FAMILIES)}")
-    mesh_mod, elem_mod = FAMILIES[family]
-    return import_module(mesh_mod), import_module(elem_mod)
+    return FAMILIES[family]
 
 
 def mesh_counts(family: str, level: str) -> dict:
     """The division counts of a named mesh level (chosen from the refinement study in bench/)."""
     require(level in LEVEL_NAMES, "mesh", level, f"one of {list(LEVEL_NAMES)}")
-    return dict(_modules(family)[0].LEVELS[level])
+    return dict(element_family(family).levels[level])
 
 
 def build_mesh(body: HollowCylinder, family: str, level: str = "default", **counts) -> Mesh:
     """Mesh ``body`` for ``family`` at a named ``level``; explicit division ``counts`` override
     the level's counts one by one."""
-    mesh_mod, _ = _modules(family)
     base = mesh_counts(family, level)
     unknown = sorted(set(counts) - set(base))
     require(not unknown, f"{family} mesh count", unknown[0] if unknown else None, f"one of {sorted(base)}")
-    return mesh_mod.make_mesh(body, **{**base, **counts})
+    return element_family(family).make_mesh(body, **{**base, **counts})
 
 
 def assemble_model(body: HollowCylinder, mesh: Mesh, family: str, level: str | None = None,
                    **element_options) -> FEModel:
     """Batched element matrices → global CSR K and M (summed concurrently on one pattern);
-    ``element_options`` go to the element module's ``element_matrices`` (studies only)."""
-    _, elem = _modules(family)
-    ke, me = elem.element_matrices(mesh, body, **element_options)
-    dofs = element_dofs(mesh.cells, elem.DOFS_PER_NODE)
-    k, m = assemble_each((ke, me), dofs, mesh.n_nodes * elem.DOFS_PER_NODE)
-    return FEModel(family, body, mesh, elem.DOFS_PER_NODE, k, m, level)
+    ``element_options`` go to the family's ``element_matrices`` (studies only)."""
+    fam = element_family(family)
+    ke, me = fam.element_matrices(mesh, body, **element_options)
+    dofs = element_dofs(mesh.cells, fam.dofs_per_node)
+    k, m = assemble_each((ke, me), dofs, mesh.n_nodes * fam.dofs_per_node)
+    return FEModel(family, body, mesh, fam.dofs_per_node, k, m, level)
 
 
 def build_model(body: HollowCylinder, family: str, level: str = "default", **counts) -> FEModel:

@@ -17,6 +17,7 @@ iparm indices below are zero-based, as in MKL's C interface.
 """
 
 import ctypes
+import functools
 import glob
 import os
 import sys
@@ -24,6 +25,8 @@ import weakref
 
 import numpy as np
 import scipy.sparse as sp
+
+from fem.errors import SolverError
 
 MTYPE_REAL_SPD = 2
 # PARDISO error codes (MKL developer reference, pardiso "error" parameter)
@@ -34,9 +37,10 @@ ERRORS = {-1: "input inconsistent", -2: "not enough memory", -3: "reordering pro
           -11: "read/write error with out-of-core files", -12: "wrong pardiso_64 call"}
 
 
-def _load_mkl():
+@functools.cache
+def _mkl():
     """MKL's single dynamic library (from the ``mkl`` wheel in this environment, or the
-    system), or None."""
+    system), or None; looked for on first use, not at import."""
     names = sorted(glob.glob(os.path.join(sys.prefix, "lib", "libmkl_rt.so*")), key=len) + ["libmkl_rt.so.2"]
     for name in names:
         try:
@@ -53,8 +57,9 @@ def _load_mkl():
     return None
 
 
-_mkl = _load_mkl()
-available = _mkl is not None
+def available() -> bool:
+    """True when MKL's PARDISO can be loaded here."""
+    return _mkl() is not None
 
 
 def _upper_csr(a: sp.csr_matrix):
@@ -73,14 +78,14 @@ class _Handle:
     position of each row) to use, or None for PARDISO's own METIS."""
 
     def __init__(self, a: sp.spmatrix, perm: np.ndarray | None = None):
-        if _mkl is None:
-            raise RuntimeError("MKL (libmkl_rt) is not loadable here")
+        if not available():
+            raise SolverError("MKL (libmkl_rt) is not loadable here")
         self.n = a.shape[0]
         self._indptr, self._indices, self._data = _upper_csr(a)
         self.pt = np.zeros(64, dtype=np.int64)
         self.iparm = np.zeros(64, dtype=np.int32)
         self.iparm[[0, 1, 9, 17, 18, 34]] = [1, 3, 8, -1, -1, 1]
-        self.iparm[33] = _mkl.MKL_Get_Max_Threads()
+        self.iparm[33] = _mkl().MKL_Get_Max_Threads()
         self.perm = np.zeros(self.n, dtype=np.int32)
         if perm is not None:
             self.iparm[4] = 1
@@ -109,7 +114,7 @@ class PardisoCholesky:
     in PARDISO's own ordering or in ``perm`` (the new position of each row).
 
     ``solve(b)`` = A⁻¹ b, ``forward(b)`` = L⁻¹ P b, ``backward(y)`` = Pᵀ L⁻ᵀ y, for b of shape
-    (n,) or (n, k). Raises RuntimeError with PARDISO's reason if the factorization fails."""
+    (n,) or (n, k). Raises fem.errors.SolverError with PARDISO's reason if the factorization fails."""
 
     def __init__(self, a: sp.spmatrix, perm: np.ndarray | None = None):
         self._h = _Handle(a, perm)
@@ -133,12 +138,12 @@ class PardisoCholesky:
 def _pardiso(pt, phase, n, data, indptr, indices, perm, nrhs, iparm, b, x):
     i32, err = ctypes.c_int32, ctypes.c_int32(0)
     one = ctypes.byref(i32(1))
-    _mkl.pardiso(pt.ctypes.data_as(ctypes.POINTER(ctypes.c_int64)), one, one, ctypes.byref(i32(MTYPE_REAL_SPD)),
+    _mkl().pardiso(pt.ctypes.data_as(ctypes.POINTER(ctypes.c_int64)), one, one, ctypes.byref(i32(MTYPE_REAL_SPD)),
                  ctypes.byref(i32(phase)), ctypes.byref(i32(n)), data.ctypes.data, indptr.ctypes.data,
                  indices.ctypes.data, perm.ctypes.data, ctypes.byref(i32(nrhs)), iparm.ctypes.data,
                  ctypes.byref(i32(0)), b.ctypes.data, x.ctypes.data, ctypes.byref(err))
     if err.value != 0:
-        raise RuntimeError(f"PARDISO phase {phase} failed: error {err.value} "
+        raise SolverError(f"PARDISO phase {phase} failed: error {err.value} "
                            f"({ERRORS.get(err.value, 'unknown')})")
 
 

@@ -38,6 +38,7 @@ two cores oversubscribe, and the triangular solves themselves were no faster on 
 CHOLMOD's pool at two, 4.8–5.4 s uncapped; PARDISO's 6-vector solves 115–118 ms on one or two).
 """
 
+import functools
 import os
 from dataclasses import dataclass
 from typing import Callable
@@ -49,7 +50,8 @@ import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
 from fem import pardiso
-from fem.errors import FEInputError
+from fem.errors import FEInputError, SolverError
+from modal_data.errors import not_allowed
 
 # ARPACK tolerance (SuperLU path) on the Ritz residual relative to the Ritz value: machine
 # precision. A looser 1e-10 halves the solves on the hex20 tube but let ARPACK skip the partner
@@ -67,7 +69,7 @@ BLOCK_TOL = 1e-10
 BLOCK_MAX_STEPS = 200
 
 
-class _NotConverged(RuntimeError):
+class _NotConverged(SolverError):
     """Block Lanczos reached BLOCK_MAX_STEPS without meeting BLOCK_TOL."""
 
 
@@ -89,9 +91,11 @@ def _openblas_coretype() -> str | None:
     return None
 
 
-def _import_cholmod():
-    """scikit-sparse's ``cholmod`` module, or None. OpenBLAS reads OPENBLAS_CORETYPE only while
-    it loads, so the variable is set (unless the user set it) just around the import."""
+@functools.cache
+def _cholmod():
+    """scikit-sparse's ``cholmod`` module, or None, imported on first use (not when this module
+    is). OpenBLAS reads OPENBLAS_CORETYPE only while it loads, so the variable is set (unless the
+    user set it) just around the import."""
     coretype = None if "OPENBLAS_CORETYPE" in os.environ else _openblas_coretype()
     if coretype:
         os.environ["OPENBLAS_CORETYPE"] = coretype
@@ -105,7 +109,6 @@ def _import_cholmod():
     return cholmod
 
 
-_cholmod = _import_cholmod()
 METHODS = ("pardiso", "cholmod", "superlu-mmd", "superlu-colamd")
 # the optional fast paths and what installs them
 OPTIONAL = {"pardiso": 'MKL (pip install -e ".[pardiso]", x86-64 only)',
@@ -163,8 +166,9 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1) -> F
     if method == "cholmod":
         a = sp.csr_matrix(a)
         graph, d = _node_graph(a, dofs_per_node)
-        p = _expand(_cholmod.analyze(graph.tocsc(), mode="simplicial").P(), d)  # CHOLMOD's default ordering
-        f = _cholmod.cholesky(_symmetric_permutation(a, p), mode="supernodal", ordering_method="natural")
+        cholmod = _cholmod()
+        p = _expand(cholmod.analyze(graph.tocsc(), mode="simplicial").P(), d)  # CHOLMOD's default ordering
+        f = cholmod.cholesky(_symmetric_permutation(a, p), mode="supernodal", ordering_method="natural")
         perm = p[f.P()]  # A[perm][:, perm] = L Lᵀ (f.P() is the identity for the natural order)
 
         def solve(b):
@@ -184,14 +188,13 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1) -> F
     elif method == "superlu-colamd":
         lu = spla.splu(a)
     else:
-        raise FEInputError(f"factorization method = {method!r} is not allowed; allowed: auto, "
-                           f"{', '.join(METHODS)}")
+        raise FEInputError(not_allowed("factorization method", method, f"auto, {', '.join(METHODS)}"))
     return Factor(method, lu.solve)
 
 
 def available_methods() -> list:
     """The factorization methods usable on this machine, fastest first (``auto`` picks it)."""
-    usable = {"pardiso": pardiso.available, "cholmod": _cholmod is not None}
+    usable = {"pardiso": pardiso.available(), "cholmod": _cholmod() is not None}
     return [m for m in METHODS if usable.get(m, True)]
 
 

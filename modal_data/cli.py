@@ -8,7 +8,7 @@ code   meaning
 0      success
 1      a self-check failed (the CLI returns it; the output shows which)
 2      bad input: one line naming the option, key or file, the value and the allowed range
-       (the CLI's own input-error classes, :class:`ModalDataError`, :class:`OutputInUseError`)
+       (every :class:`modal_data.errors.InputError`, and the CLI's own input-error classes)
 70     internal error (a bug): one line plus the path of a log file holding the traceback
 74     I/O or environment failure (disk full, read-only file system, file-size limit,
        permission, out of memory): one line naming the path and the reason
@@ -26,7 +26,7 @@ import time
 import traceback
 from pathlib import Path
 
-from modal_data.errors import ModalDataError, OutputInUseError
+from modal_data.errors import InputError
 
 EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_INTERNAL, EXIT_IO = 70, 74  # sysexits.h EX_SOFTWARE, EX_IOERR
@@ -65,8 +65,8 @@ def _write_log(prog: str, log_dir) -> Path | None:
 
 def run_cli(prog: str, body, *, input_errors: tuple = (), log_dir=None) -> int:
     """Call ``body()`` (returning an exit code) and turn every exception into the code of the
-    table above and one line ``<prog>: error: …`` on stderr. ``input_errors``: the caller's
-    bad-input exception classes (added to ModalDataError and OutputInUseError); ``log_dir``:
+    table above and one line ``<prog>: error: …`` on stderr. ``input_errors``: further bad-input
+    exception classes of the caller, beyond the project's InputError family; ``log_dir``:
     where an internal error's traceback goes (default: the temp directory).
 
     SIGXFSZ is ignored so that exceeding the file-size limit (RLIMIT_FSIZE) is an EFBIG write
@@ -75,7 +75,7 @@ def run_cli(prog: str, body, *, input_errors: tuple = (), log_dir=None) -> int:
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     except ValueError:  # not the main thread: the embedding program owns the signals
         pass
-    bad_input = (ModalDataError, OutputInUseError, *input_errors)
+    bad_input = (InputError, *input_errors)
     try:
         return body()
     except bad_input as e:

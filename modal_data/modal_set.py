@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from modal_data.errors import require
+
 SCHEMA_NAME = "brm.modal_set"
 SCHEMA_VERSION = 1
 DOF_NAMES = ("tx", "ty", "tz", "rx", "ry", "rz")
@@ -86,8 +88,8 @@ class ModalSet:
         """The set with every ω multiplied by ``scale`` (the thesis's "flexibility factor": it
         divided the NASTRAN frequencies by ten, scale = 0.1, to get Figure 13) and nothing
         else changed: shapes, couplings and masses stay as computed. Provenance records it."""
-        if not (isinstance(scale, (int, float)) and np.isfinite(scale) and scale > 0.0):
-            raise ValueError(f"frequency scale = {scale!r} is not allowed; allowed: a finite number > 0")
+        require(isinstance(scale, (int, float)) and np.isfinite(scale) and scale > 0.0, "frequency scale", scale,
+                "a finite number > 0")
         return dataclasses.replace(
             self, frequencies_hz=self.frequencies_hz * scale,
             generalized_stiffness=self.generalized_stiffness * scale**2,

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from modal_data.errors import require
 from modal_data.modal_set import Coupling, ModalSet
 
 
@@ -74,8 +75,7 @@ THESIS_DESCRIPTION = ("The thesis's own modal data: five modes per body with the
 
 def thesis_modal_set(body: str) -> ModalSet:
     """The thesis modal set of one body: five modes, Figure 17 ω, Figure 14 coupling at B*."""
-    if body not in FIGURE17_SINGLE_BODY_RAD_S:
-        raise ValueError(f"body = {body!r} is not in the thesis set; allowed: {sorted(FIGURE17_SINGLE_BODY_RAD_S)}")
+    require(body in FIGURE17_SINGLE_BODY_RAD_S, "body", body, f"one of {sorted(FIGURE17_SINGLE_BODY_RAD_S)}")
     omega = np.array(FIGURE17_SINGLE_BODY_RAD_S[body])
     return ModalSet(
         name=f"{body}.thesis",

@@ -14,7 +14,7 @@ one (60 × 27)·(27 × 60) product per element (a, b nodes; i, j, k, l axes). Th
 20 × 20 scalar matrix ρ Σ_gp w det J N_a N_b expanded by ⊗ I3.
 
 Node order: meshio "hexahedron20" = VTK quadratic hexahedron = Abaqus/CalculiX C3D20:
-corners 0–7 at the natural coordinates (ξ, η, ζ) of ``NATURAL_COORDS``, then the mid-edge
+corners 0–7 at the natural coordinates (ξ, η, ζ) of ``fem.mesh.node_order.HEX20_NATURAL_COORDS``, then the mid-edge
 nodes of edges 0-1, 1-2, 2-3, 3-0, 4-5, 5-6, 6-7, 7-4, 0-4, 1-5, 2-6, 3-7.
 
 DOF order: 3 per node (tx, ty, tz), translations in m along the body-frame axes; element DOF
@@ -32,16 +32,9 @@ import numpy as np
 
 from fem.element.chunks import for_each_chunk
 from fem.errors import require
+from fem.mesh.node_order import HEX20_NATURAL_COORDS
 
 DOFS_PER_NODE = 3
-
-NATURAL_COORDS = np.array([
-    [-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1],
-    [-1, -1, 1], [1, -1, 1], [1, 1, 1], [-1, 1, 1],
-    [0, -1, -1], [1, 0, -1], [0, 1, -1], [-1, 0, -1],
-    [0, -1, 1], [1, 0, 1], [0, 1, 1], [-1, 0, 1],
-    [-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0],
-], dtype=float)
 
 _CHUNK = 512  # elements per batch: ~0.1 MB of gradient and H work arrays per element
 
@@ -59,7 +52,7 @@ def shape_functions(xi):
     """Serendipity shape functions N (n_pts, 20) and natural derivatives dN (n_pts, 20, 3) at
     natural points ``xi`` (n_pts, 3)."""
     xi = np.atleast_2d(np.asarray(xi, dtype=float))
-    c = NATURAL_COORDS
+    c = HEX20_NATURAL_COORDS
     s = xi[:, None, :] * c[None, :, :]  # ξ·ξᵢ per direction, (n_pts, 20, 3)
     one = 1.0 + s
     n = np.empty(s.shape[:2])

@@ -53,7 +53,7 @@ modes against a 6-point rule, 3 points 4.6e-5, 4 points 5e-7 (bench/shell_study.
 The drilling term uses the 3 × 3 rule at ζ = 0.
 
 Node order: meshio ``quad9`` (corners 0–3, mid-sides 4 (0–1), 5 (1–2), 6 (2–3), 7 (3–0),
-centre 8), natural coordinates below in :data:`NODE_XI`. DOF order per node, GLOBAL body axes:
+centre 8), natural coordinates :data:`fem.mesh.node_order.QUAD9_NATURAL_COORDS`. DOF order per node, GLOBAL body axes:
 (tx, ty, tz, rx, ry, rz), translations m, rotations rad (right-hand rule about t1, t2, t3);
 element matrices are node-major (node a's six DOF at rows 6a..6a+5). Directors n_a: the unit
 average of the element normals x,ξ × x,η at node a over the elements sharing it (outward for
@@ -64,10 +64,11 @@ assembled K and M are what :mod:`fem.attachment` partitions for thesis Eq 11–1
 import numpy as np
 
 from fem.body import HollowCylinder
-from modal_data.rigid_body import skew
 from fem.element.chunks import for_each_chunk
 from fem.errors import require
 from fem.mesh import Mesh
+from fem.mesh.node_order import QUAD9_NATURAL_COORDS
+from modal_data.rigid_body import skew
 
 DOFS_PER_NODE = 6
 NODES_PER_ELEMENT = 9
@@ -75,7 +76,6 @@ SHEAR_CORRECTION = 5.0 / 6.0
 DRILLING_FACTOR = 1.0e-3
 N_THICKNESS = 3
 _CHUNK = 128  # elements per batch of the kernel (its einsum work arrays: ~0.5 MB per element)
-NODE_XI = np.array([(-1, -1), (1, -1), (1, 1), (-1, 1), (0, -1), (1, 0), (0, 1), (-1, 0), (0, 0)], float)
 
 
 def _lagrange2(s):
@@ -88,8 +88,8 @@ def _lagrange2(s):
 
 def shape_functions(xi, eta):
     """N (q, 9) and dN/d(ξ, η) (q, 2, 9) of the quad9 element at points (ξ, η) of shape (q,)."""
-    ix = (NODE_XI[:, 0] + 1).astype(int)
-    iy = (NODE_XI[:, 1] + 1).astype(int)
+    ix = (QUAD9_NATURAL_COORDS[:, 0] + 1).astype(int)
+    iy = (QUAD9_NATURAL_COORDS[:, 1] + 1).astype(int)
     lx, dlx = _lagrange2(xi)
     ly, dly = _lagrange2(eta)
     n = lx[:, ix] * ly[:, iy]
@@ -105,7 +105,7 @@ def _gauss_3x3():
 
 def nodal_directors(mesh: Mesh) -> np.ndarray:
     """Unit directors n_a (n_nodes, 3): element normals x,ξ × x,η at the nodes, averaged."""
-    _, dn = shape_functions(NODE_XI[:, 0], NODE_XI[:, 1])  # (9 nodes, 2, 9)
+    _, dn = shape_functions(QUAD9_NATURAL_COORDS[:, 0], QUAD9_NATURAL_COORDS[:, 1])  # (9 nodes, 2, 9)
     x = mesh.points[mesh.cells]  # (ne, 9, 3)
     t = np.einsum("akb,ebi->eaki", dn, x)
     normal = np.cross(t[:, :, 0], t[:, :, 1])

@@ -17,6 +17,7 @@ import numpy as np
 from fem.body import HollowCylinder
 from fem.errors import require_count
 from fem.mesh.base import Mesh
+from fem.mesh.node_order import QUAD9_NATURAL_COORDS
 
 # Refinement study (bench/shell_study.py, MITC9 element, base-clamped transmitter, first 10 modes,
 # measured 2026-12-13). Largest change of the first 6 distinct frequencies (bending pair, torsion,
@@ -31,7 +32,7 @@ LEVELS = {
 }
 
 # The 3 × 3 node pattern of element (p, q) as (di, dj) offsets, in meshio quad9 order.
-_QUAD9_OFFSETS = np.array([(0, 0), (2, 0), (2, 2), (0, 2), (1, 0), (2, 1), (1, 2), (0, 1), (1, 1)])
+_QUAD9_OFFSETS = (QUAD9_NATURAL_COORDS + 1).astype(np.int64)
 MIN_N_THETA = 3  # three quadratic arcs (six nodes around) are the fewest that close the tube
 
 

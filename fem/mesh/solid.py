@@ -5,7 +5,7 @@ body frame of :mod:`fem.body`, metres. Every node lies on its true radius: mid-e
 circumferential edges sit on the arc at the mid angle, so the isoparametric map bends the
 elements onto the cylinder. The mesh is closed in θ (no duplicated seam nodes).
 
-Node order per cell is meshio "hexahedron20" (see :data:`fem.element.hex20.NATURAL_COORDS`),
+Node order per cell is meshio "hexahedron20" (:data:`fem.mesh.node_order.HEX20_NATURAL_COORDS`),
 with the natural axes ξ → r, η → θ, ζ → z, which makes the Jacobian positive
 (e_r × e_θ = e_z).
 
@@ -16,9 +16,9 @@ points with two or three odd indices), numbered θ-major, then r, then z.
 
 import numpy as np
 
-from fem.element.hex20 import NATURAL_COORDS
 from fem.errors import require_count
 from fem.mesh.base import Mesh
+from fem.mesh.node_order import HEX20_NATURAL_COORDS
 
 # Refinement study (bench/refinement_study.py: base-clamped transmitter, fem.modes.cantilever_modes,
 # SuperLU-MMD on the shared 2-core machine): frequencies in Hz of the first six distinct modes —
@@ -56,7 +56,7 @@ def make_mesh(body, n_theta: int, n_r: int, n_z: int) -> Mesh:
     points = np.column_stack([radius * np.cos(theta), radius * np.sin(theta), z])
 
     et, er, ez = np.meshgrid(np.arange(n_theta), np.arange(n_r), np.arange(n_z), indexing="ij")
-    off = (NATURAL_COORDS + 1).astype(np.int64)  # grid offsets of the 20 nodes: (ξ→r, η→θ, ζ→z)
+    off = (HEX20_NATURAL_COORDS + 1).astype(np.int64)  # grid offsets of the 20 nodes: (ξ→r, η→θ, ζ→z)
     cells = number[(2 * et.reshape(-1, 1) + off[:, 1]) % gt,
                    2 * er.reshape(-1, 1) + off[:, 0],
                    2 * ez.reshape(-1, 1) + off[:, 2]]

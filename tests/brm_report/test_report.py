@@ -1,6 +1,9 @@
 """The report (brm_report/report.py): sections numbered in order, and prose numbers that follow
 the run's data (a density override changes them) rather than the thesis's defaults."""
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -51,3 +54,14 @@ def test_density_override_changes_the_prose(heavier):
     assert "√(466.46/200.02)" in text and "233.23" not in text
     assert f"{100 * (t.M_AR[0, 0] / 2267.6 - 1):+.3f} %" in text  # against the printed Figure 11 mass
     assert "Bodies from Figure 11 with the run's overrides" in text and "are Figure 11's" not in text
+
+
+def test_importing_and_plotting_leave_the_matplotlib_backend(tmp_path):
+    """The report draws through matplotlib's Figure: no backend switch on import or on use."""
+    code = (f"import matplotlib; matplotlib.use('svg'); import brm_report.report, brm_report.plots; "
+            f"from brm_dyn.thesis_case import thesis_free_free; "
+            f"brm_report.freefree_output.plot_frequencies(thesis_free_free([0.0, 1.0]), {str(tmp_path / 'f.png')!r}); "
+            f"print(matplotlib.get_backend())")
+    env = {**os.environ, "PYTHONPATH": str(Path(report.__file__).resolve().parents[1])}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
+    assert out.stdout.strip() == "svg" and (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"

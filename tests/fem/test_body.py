@@ -21,7 +21,7 @@ GOOD = dict(name="t", inner_diameter=1.573, outer_diameter=2.36, length=4.0, you
 def test_bad_parameters_name_the_field_and_range(field, value, match):
     with pytest.raises(FEInputError, match=match) as e:
         HollowCylinder(**{**GOOD, field: value})
-    assert "allowed range" in str(e.value)
+    assert "is not allowed; allowed:" in str(e.value)
 
 
 def test_unknown_preset():

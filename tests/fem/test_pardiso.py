@@ -5,8 +5,9 @@ import pytest
 import scipy.sparse as sp
 
 from fem import pardiso
+from fem.errors import SolverError
 
-pytestmark = pytest.mark.skipif(not pardiso.available, reason="MKL (libmkl_rt) not installed")
+pytestmark = pytest.mark.skipif(not pardiso.available(), reason="MKL (libmkl_rt) not installed")
 
 
 def laplacian(n: int) -> sp.csr_matrix:
@@ -35,7 +36,7 @@ def test_factor_solves_and_reads_only_the_upper_triangle():
 
 def test_not_positive_definite_is_refused_with_the_reason():
     a = laplacian(10) - 10.0 * sp.eye(100)
-    with pytest.raises(RuntimeError, match="PARDISO phase 12 failed: error -4 .*not positive definite"):
+    with pytest.raises(SolverError, match="PARDISO phase 12 failed: error -4 .*not positive definite"):
         pardiso.PardisoCholesky(a)
 
 
@@ -43,3 +44,4 @@ def test_repeatable_bit_for_bit():
     a = laplacian(50)
     b = np.random.default_rng(1).standard_normal((a.shape[0], 6))
     assert np.array_equal(pardiso.PardisoCholesky(a).solve(b), pardiso.PardisoCholesky(a).solve(b))
+

@@ -15,6 +15,7 @@ from fem.body import transmitter
 from fem.element import mindlin_shell
 from fem.errors import FEInputError
 from fem.mesh import Mesh
+from fem.mesh.node_order import QUAD9_NATURAL_COORDS
 from fem.mesh.shell import LEVELS, make_mesh
 from fem.model import FEModel, assemble_model, build_model, rigid_body_field
 from fem.modes import cantilever_modes
@@ -79,7 +80,7 @@ def test_single_element_has_exactly_six_zero_energy_modes(assumed_strain):
     tube = make_mesh(BODY, 3, 1)
     nodes, local = np.unique(tube.cells[:1], return_inverse=True)
     curved = Mesh(tube.points[nodes], local.reshape(1, 9), "quad9")
-    flat = Mesh(np.column_stack([0.3 * mindlin_shell.NODE_XI, np.zeros(9)]), np.arange(9)[None], "quad9")
+    flat = Mesh(np.column_stack([0.3 * QUAD9_NATURAL_COORDS, np.zeros(9)]), np.arange(9)[None], "quad9")
     for mesh in (curved, flat):
         ke, me = mindlin_shell.element_matrices(mesh, BODY, assumed_strain=assumed_strain)
         n_zero, flexible = zero_and_flexible(ke[0], me[0])

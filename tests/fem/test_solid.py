@@ -10,11 +10,12 @@ import scipy.linalg as sla
 import trimesh
 
 from fem.body import transmitter
-from modal_data.rigid_body import skew
 from fem.element import hex20
 from fem.errors import FEInputError
+from fem.mesh.node_order import HEX20_NATURAL_COORDS
 from fem.mesh.solid import LEVELS, make_mesh
 from fem.model import build_model, rigid_body_field
+from modal_data.rigid_body import skew
 
 BODY = transmitter()
 
@@ -64,7 +65,7 @@ def test_levels_are_valid_meshes():
 
 
 def test_shape_functions():
-    n, dn = hex20.shape_functions(hex20.NATURAL_COORDS)
+    n, dn = hex20.shape_functions(HEX20_NATURAL_COORDS)
     np.testing.assert_allclose(n, np.eye(20), atol=1e-15)  # Kronecker property
     xi = np.random.default_rng(0).uniform(-1, 1, (7, 3))
     n, dn = hex20.shape_functions(xi)

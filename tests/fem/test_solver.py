@@ -1,6 +1,11 @@
 """The factorization paths of the cantilever solve agree (PARDISO and CHOLMOD where installed,
 SuperLU with the symmetric minimum-degree ordering, SuperLU's default ordering, dense LAPACK)."""
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -121,8 +126,23 @@ def test_block_lanczos_gives_up_instead_of_hanging(blocks, dense, monkeypatch):
     d = 1.0 / (1.0 + np.arange(400.0))
     with pytest.raises(solver._NotConverged):
         solver._block_lanczos(lambda x: d[:, None] * x, 400, 3, block=2, tol=0.0, max_dim=20, max_steps=5)
-    if solver._cholmod is None:
+    if solver._cholmod() is None:
         pytest.skip("the block path needs CHOLMOD")
     monkeypatch.setattr(solver, "BLOCK_MAX_STEPS", 1)
     lam, _ = solver.lowest_modes(*blocks, 8)
     assert np.allclose(lam, dense[0], rtol=1e-10)
+
+
+def _fresh_python(code: str) -> str:
+    """stdout of ``code`` in a new interpreter that imports this worktree's packages."""
+    env = {**os.environ, "PYTHONPATH": str(Path(solver.__file__).resolve().parents[1])}
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                          env=env).stdout
+
+
+def test_no_library_probe_at_import():
+    """Importing the FE stage loads neither MKL nor CHOLMOD: both are looked for on first use."""
+    out = _fresh_python("import sys, fem.model, fem.modes, fem.solver, fem.pardiso; "
+                        "print(fem.pardiso._mkl.cache_info().currsize, fem.solver._cholmod.cache_info().currsize, "
+                        "'sksparse' in sys.modules)")
+    assert out.split() == ["0", "0", "False"]
