@@ -1,6 +1,7 @@
 """VTU (meshio, one vector field per mode) and CSV (pandas, one row per mode) exports."""
 
 import dataclasses
+import xml.etree.ElementTree as ET
 
 import meshio
 import numpy as np
@@ -12,8 +13,23 @@ from modal_data.export import mode_field_name, vtu_mesh
 
 
 def test_field_name_format():
-    assert mode_field_name(0, 12.279) == "mode_01_12.2790Hz"
-    assert mode_field_name(9, 103.04) == "mode_10_103.0400Hz"
+    assert mode_field_name(0) == "mode_01" and mode_field_name(9) == "mode_10"
+
+
+def test_vtu_field_data_and_node_ids_read_by_an_xml_parser(written_fe_set, fe_set):
+    """The FieldData block as VTK lays it out, read with the standard library's XML parser."""
+    root = ET.parse(written_fe_set.with_suffix(".vtu")).getroot()
+    grid = root.find("UnstructuredGrid")
+    assert [c.tag for c in grid][:2] == ["FieldData", "Piece"]
+    arrays = {a.get("Name"): a for a in grid.find("FieldData")}
+    assert [float(v) for v in arrays["frequencies_hz"].text.split()] == fe_set.frequencies_hz.tolist()
+    np.testing.assert_array_equal([float(v) for v in arrays["omega_rad_s"].text.split()], fe_set.omega_rad_s)
+    codes = bytes(int(v) for v in arrays["mode_types"].text.split())
+    assert codes.split(b"\0")[:-1] == [t.encode() for t in fe_set.mode_types]
+    m = meshio.read(written_fe_set.with_suffix(".vtu"))
+    assert bytes(m.field_data["mode_types"]).split(b"\0")[:-1] == [t.encode() for t in fe_set.mode_types]
+    np.testing.assert_array_equal(m.field_data["frequencies_hz"], fe_set.frequencies_hz)
+    np.testing.assert_array_equal(m.point_data["node_id"], np.arange(1, len(fe_set.shapes.points) + 1))
 
 
 def test_vtu_of_written_set_has_every_mode(written_fe_set, fe_set):
@@ -21,13 +37,13 @@ def test_vtu_of_written_set_has_every_mode(written_fe_set, fe_set):
     s = fe_set.shapes
     assert np.array_equal(m.points, s.points)
     assert [c.type for c in m.cells] == ["line"] and np.array_equal(m.cells[0].data, s.cells)
-    for k, f in enumerate(fe_set.frequencies_hz):
-        name = mode_field_name(k, f)
+    for k in range(fe_set.n_modes):
+        name = mode_field_name(k)
         assert np.array_equal(m.point_data[name], s.phi_E[k, :, :3])  # Warp By Vector input
         assert np.array_equal(m.point_data[f"{name}_rot"], s.phi_E[k, :, 3:])
     for j, dof in enumerate(("tx", "ty", "tz", "rx", "ry", "rz")):
         assert np.array_equal(m.point_data[f"constraint_{dof}"], s.phi_R[j, :, :3])
-    assert len(m.point_data) == 2 * fe_set.n_modes + 6
+    assert len(m.point_data) == 2 * fe_set.n_modes + 6 + 1  # + node_id
 
 
 def test_vtu_hexahedron20_three_components(tmp_path, fe_set):
@@ -44,8 +60,8 @@ def test_vtu_hexahedron20_three_components(tmp_path, fe_set):
     m = meshio.read(path.with_suffix(".vtu"))
     assert m.cells[0].type == "hexahedron20" and m.cells[0].data.shape == (1, 20)
     names = sorted(m.point_data)
-    assert not any(n.endswith("_rot") for n in names) and len(names) == fe_set.n_modes + 6
-    assert np.array_equal(m.point_data[mode_field_name(1, fe_set.frequencies_hz[1])], ms.shapes.phi_E[1])
+    assert not any(n.endswith("_rot") for n in names) and len(names) == fe_set.n_modes + 6 + 1
+    assert np.array_equal(m.point_data[mode_field_name(1)], ms.shapes.phi_E[1])
 
 
 def test_vtu_needs_shapes(thesis_sets):
