@@ -9,6 +9,8 @@ Eq 12–13: Φ_R = −K_II⁻¹ K_IA, Φ_E from the cantilever eigenproblem (uni
 M_AE = Φ_Eᵀ M_II Φ_R + Φ_Eᵀ M_IA, M_AR = Φ_Rᵀ M_II Φ_R + M_AI Φ_R + Φ_Rᵀ M_IA + M_AA.
 """
 
+import dataclasses
+
 import numpy as np
 import pytest
 import scipy.linalg
@@ -94,6 +96,18 @@ def build_fe_set(seed: int = 0, n_modes: int = 4, body: str = "transmitter") -> 
                           phi_R=phi_R_nodes.reshape(6, N_NODES, 6)),
     )
     return apply_mode_sign_rule(ms)
+
+
+def hex20_set(fe_set: ModalSet, seed: int) -> ModalSet:
+    """``fe_set``'s numbers on one hex20 brick (unit cube, meshio node order) with random
+    3-component shapes: a solid-like set for the writers of node-level files."""
+    corners = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float)
+    edges = [(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7)]
+    points = np.vstack([corners, [(corners[a] + corners[b]) / 2 for a, b in edges]])
+    rng = np.random.default_rng(seed)
+    shapes = ModeShapes(points=points, cells=np.arange(20)[None, :], cell_type="hexahedron20",
+                        phi_E=rng.normal(size=(fe_set.n_modes, 20, 3)), phi_R=rng.normal(size=(6, 20, 3)))
+    return apply_mode_sign_rule(dataclasses.replace(fe_set, name="transmitter.solid", model="solid", shapes=shapes))
 
 
 @pytest.fixture(scope="session")

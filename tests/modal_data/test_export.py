@@ -1,6 +1,5 @@
 """VTU (meshio, one vector field per mode) and CSV (pandas, one row per mode) exports."""
 
-import dataclasses
 import xml.etree.ElementTree as ET
 
 import meshio
@@ -8,8 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from modal_data import ModalDataError, ModeShapes, apply_mode_sign_rule, read_modal_set, write_modal_set
+from modal_data import ModalDataError, read_modal_set, write_modal_set
 from modal_data.export import mode_field_name, vtu_mesh
+from tests.modal_data.conftest import hex20_set
 
 
 def test_field_name_format():
@@ -48,13 +48,7 @@ def test_vtu_of_written_set_has_every_mode(written_fe_set, fe_set):
 
 def test_vtu_hexahedron20_three_components(tmp_path, fe_set):
     """A solid-like set: one hex20 brick, 3 components, no rotation fields."""
-    corners = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float)
-    edges = [(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7)]
-    points = np.vstack([corners, [(corners[a] + corners[b]) / 2 for a, b in edges]])
-    rng = np.random.default_rng(7)
-    shapes = ModeShapes(points=points, cells=np.arange(20)[None, :], cell_type="hexahedron20",
-                        phi_E=rng.normal(size=(fe_set.n_modes, 20, 3)), phi_R=rng.normal(size=(6, 20, 3)))
-    ms = apply_mode_sign_rule(dataclasses.replace(fe_set, name="transmitter.solid", model="solid", shapes=shapes))
+    ms = hex20_set(fe_set, seed=7)
     path = write_modal_set(tmp_path, ms)
     assert np.array_equal(read_modal_set(path).shapes.phi_E, ms.shapes.phi_E)
     m = meshio.read(path.with_suffix(".vtu"))

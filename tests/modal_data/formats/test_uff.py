@@ -1,31 +1,20 @@
 """UFF 164/2411/2412/55 read back by pyuff: units, 1-based nodes, elements, and the mode shapes
 (MAC ≥ 0.9999 on the diagonal; values to UFF's 6 printed digits)."""
 
-import dataclasses
-
 import numpy as np
 import pytest
 
-from modal_data import ModeShapes, apply_mode_sign_rule, mac
+from modal_data import mac
 from modal_data.formats import export
+from tests.modal_data.conftest import hex20_set
 
 pyuff = pytest.importorskip("pyuff")
 UFF_RTOL = 5e-6  # E13.5: 6 significant digits
 
 
-def _hex20_set(fe_set):
-    corners = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float)
-    edges = [(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7)]
-    points = np.vstack([corners, [(corners[a] + corners[b]) / 2 for a, b in edges]])
-    rng = np.random.default_rng(11)
-    shapes = ModeShapes(points=points, cells=np.arange(20)[None, :], cell_type="hexahedron20",
-                        phi_E=rng.normal(size=(fe_set.n_modes, 20, 3)), phi_R=rng.normal(size=(6, 20, 3)))
-    return apply_mode_sign_rule(dataclasses.replace(fe_set, name="transmitter.solid", model="solid", shapes=shapes))
-
-
 @pytest.mark.parametrize("kind", ["beam", "solid"])
 def test_uff_read_back_by_pyuff(tmp_path, fe_set, kind):
-    ms = fe_set if kind == "beam" else _hex20_set(fe_set)
+    ms = fe_set if kind == "beam" else hex20_set(fe_set, seed=11)
     s = ms.shapes
     (path,) = export(ms, "uff", tmp_path, damping_ratio=0.01)
     sets = pyuff.UFF(str(path)).read_sets()
