@@ -29,10 +29,10 @@ from brm_dyn.inertia import rigid_body_from_mass_matrix
 from brm_dyn.layout import layout_for_bodies
 from brm_dyn.thesis_case import thesis_free_free, thesis_sensitivity
 from brm_report import report, tables
+from brm_report.attachment_fit import fit as fit_attachment
 from brm_report.config import ConfigError, load_config
 from brm_report.inputs import ReportInputs
-from fem.attachment import region_from_config
-from fem.attachment_study import side_patch_search
+from fem.attachment import SidePatch, patch_breaks, region_from_config
 from fem.calculix_check import calculix_cross_check, ccx_available
 from fem.body import HollowCylinder, preset
 from fem.modal_export import as_modal_set
@@ -104,13 +104,15 @@ def _run_locked(cfg, exports) -> int:
     st = Stages(cfg.quiet)
     bodies = {b: make_body(b, cfg.bodies) for b in BODIES}
     region = region_from_config(**cfg.attachment)
+    # a side patch's edges become mesh rings and meridians: the patch named is the patch computed
+    breaks = patch_breaks(region) if isinstance(region, SidePatch) else {}
     jobs = [(b, m) for b in BODIES for m in cfg.models]
     overrides = ", ".join(f"bodies.{b}.{k} = {v!r}" for b, p in cfg.bodies.items() for k, v in p.items())
     layout = layout_for_bodies({b: rigid_body_from_mass_matrix(bodies[b].rigid_mass_about((0.0, 0.0, 0.0)))
                                 for b in BODIES}, cfg.layout, overrides)
 
     with st.stage("meshing"):
-        meshes = {j: build_mesh(bodies[j[0]], j[1], cfg.mesh, **cfg.meshes.get(j[1], {}))
+        meshes = {j: build_mesh(bodies[j[0]], j[1], cfg.mesh, **cfg.meshes.get(j[1], {}), **breaks)
                   for j in st.bar(jobs, "meshing")}
     with st.stage("assembly"):
         models = {j: assemble_model(bodies[j[0]], meshes[j], j[1], None if j[1] in cfg.meshes else cfg.mesh)
@@ -132,8 +134,13 @@ def _run_locked(cfg, exports) -> int:
     with st.stage("comparisons"):
         convergence = tables.convergence(
             {m: results[("transmitter", m)] for m in cfg.models}, cfg.mesh,
-            lambda m, level: cantilever_modes(build_model(bodies["transmitter"], m, level), region, cfg.n_modes))
-        study = side_patch_search(bodies["transmitter"], FIGURE12_NASTRAN_HZ["transmitter"][:3], progress=st.bar)
+            lambda m, level: cantilever_modes(build_model(bodies["transmitter"], m, level, **breaks), region,
+                                                 cfg.n_modes))
+    attachment = None
+    if "solid" in cfg.models:
+        with st.stage("attachment fit"):
+            attachment = fit_attachment(bodies["transmitter"], FIGURE12_NASTRAN_HZ["transmitter"], cfg.mesh,
+                                        progress=st.bar)
 
     calculix = None
     if "solid" in cfg.models and ccx_available():
@@ -153,7 +160,7 @@ def _run_locked(cfg, exports) -> int:
     with st.stage("report"):
         checks = tables.checks(sets, freefree, calculix)
         with replaced_directory(cfg.out / "report") as report_dir:
-            report.write(report_dir, ReportInputs(cfg=cfg, sets=sets, convergence=convergence, study=study,
+            report.write(report_dir, ReportInputs(cfg=cfg, sets=sets, convergence=convergence, attachment=attachment,
                                                   freefree=freefree, fig17=fig17, sensitivity=sensitivity,
                                                   coupling=coupling, calculix=calculix, checks=checks,
                                                   times=st.times, layout=layout))

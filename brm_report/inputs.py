@@ -18,7 +18,8 @@ class ReportInputs:
     cfg : brm_report.config.RunConfig of the run.
     sets : {(body, model): ModalSet}, the FE cantilever sets as written (unscaled by S).
     convergence : tables.convergence (empty at ``--mesh coarse``).
-    study : the attachment study (fem.attachment_study.side_patch_search), ``attrs["model"]``.
+    attachment : the attachment fit (brm_report.attachment_fit.fit), or None when the solid is not
+        among the run's models.
     freefree : {model: brm_dyn FreeFreeResult} over the run's α grid, ω scaled by S.
     fig17 : {"with", "without"}: the thesis case at α = 0 with and without coupling.
     sensitivity : brm_dyn.thesis_case.ThesisSensitivity.
@@ -32,7 +33,7 @@ class ReportInputs:
     cfg: object
     sets: dict
     convergence: pd.DataFrame
-    study: pd.DataFrame
+    attachment: dict | None
     freefree: dict
     fig17: dict
     sensitivity: object

@@ -18,6 +18,7 @@ import pandas as pd
 
 from brm_dyn.thesis_case import figure11_about_b_star
 from brm_report import plots, tables
+from brm_report.attachment_section import attachment_fit_section
 from brm_report.freefree_output import plot_frequencies, write_frequency_csv
 from brm_report.inputs import ReportInputs
 from brm_report.markdown import count_words, md_table, write_table_csv
@@ -83,6 +84,8 @@ def cantilever_vs_nastran(inp: ReportInputs, d: Path) -> str:
     first = nastran[nastran["mode"] <= 5].pivot_table(index=["body", "mode"], columns="model", values="ours_hz")
     first = first.reset_index().sort_values(["body", "mode"], ascending=[False, True])
     first["figure12_hz"] = [FIGURE12_NASTRAN_HZ[b][k - 1] for b, k in zip(first["body"], first["mode"])]
+    counts = f" (explicit counts {cfg.meshes})" if cfg.meshes else ""
+    out.append(f"First five modes (Hz), each model on its `{cfg.mesh}` mesh{counts}:\n")
     out.append(md_table(first, ".4f") + "\n")
     f12 = FIGURE12_NASTRAN_HZ
     if cfg.attachment["kind"] == "base":
@@ -108,30 +111,11 @@ def cantilever_vs_nastran(inp: ReportInputs, d: Path) -> str:
             f"(Figure 12's first-mode ratio {f12['receiver'][0] / f12['transmitter'][0]:.4f}): {bc}. Full table: "
             f"`modes_vs_nastran.csv` (with Figure 13 = ours × {tables.THESIS_FLEXIBILITY_FACTOR:g}).\n")
     else:
-        out.append(f"Attachment: the side patch {cfg.attachment}. A side clamp splits the bending pair, as in "
+        out.append(f"Attachment: the side patch {cfg.attachment}, every mesh built with rings and meridians on its "
+                   "edges, so that each model clamps exactly that rectangle. A side clamp splits the bending pair, as in "
                    "Figure 12. The beam has no wall: its 'patch' clamps the beam nodes inside the patch's axial "
                    "extent, which makes two short cantilevers — its numbers are not comparable here. Full table: "
                    "`modes_vs_nastran.csv`.\n")
-    return "\n".join(out)
-
-
-def attachment_study(inp: ReportInputs, d: Path) -> str:
-    study = inp.study
-    write_table_csv(study, d / "attachment_study.csv")
-    best = study[study["closest"]].iloc[0]
-    base = study[study["attachment"] == "base"].iloc[0]
-    target = [best[f"target{k}_hz"] for k in (1, 2, 3)]
-    out = ["### Why NASTRAN's bending pair is split: base clamp vs side patch\n",
-           f"A clamped patch on the wall (model: {study.attrs['model']}; centred at z = {best['z_centre_m']:g} m, "
-           f"azimuth {best['azimuth_deg']:g}°) splits the pair. A search over the patch's axial length and angular "
-           "width (`attachment_study.csv`) finds the patch closest to Figure 12's first three modes: "
-           f"{best['z_length_m']:g} m long, {best['angular_width_deg']:g}° wide → "
-           f"{_hz_list([best['f1_hz'], best['f2_hz'], best['f3_hz']])} Hz against {_hz_list(target)} Hz "
-           f"(RMS difference {100 * best['rms_rel_diff']:.1f} %; the base clamp: "
-           f"{_hz_list([base['f1_hz'], base['f2_hz'], base['f3_hz']])} Hz, {100 * base['rms_rel_diff']:.1f} %). "
-           "This is a plausible explanation, not a reconstruction of the thesis's model, which is not documented.\n",
-           md_table(study[["attachment", "z_length_m", "angular_width_deg", "n_region_nodes", "f1_hz", "f2_hz",
-                           "f3_hz", "type1", "type2", "type3", "rms_rel_diff", "closest"]], ".4g") + "\n"]
     return "\n".join(out)
 
 
@@ -293,7 +277,7 @@ def wall_time(inp: ReportInputs, d: Path) -> str:
 
 
 # The report, top to bottom. A new section: one function as above, one entry here.
-SECTIONS = (run_summary, cantilever_vs_nastran, attachment_study, model_form_and_convergence,
+SECTIONS = (run_summary, cantilever_vs_nastran, attachment_fit_section, model_form_and_convergence,
             coupling_vs_figure14, figure17_reproduced, free_free_over_alpha, calculix_crosscheck,
             self_checks, wall_time)
 

@@ -12,7 +12,16 @@ Regions:
 - :class:`SidePatch` — a clamped patch on the outer wall: axial centre and length (m), angular
   width and azimuth (deg, azimuth measured from t1 towards t2). On the shell the "outer wall" is
   the outermost node layer (the mid-surface); on the beam, which has no wall, the patch is
-  the beam nodes inside its axial extent (a rigid link from the wall to the axis).
+  the beam nodes inside its axial extent (a rigid link from the wall to the axis). It selects
+  nodes, so on a mesh whose rings and meridians miss its edges it shrinks to the node grid:
+  :func:`patch_breaks` gives the edge positions to build the mesh with, :func:`region_extent`
+  the extent actually selected.
+- :class:`ElasticPatch` — the same rectangle of outer wall on translational springs to A
+  (stiffness per unit area, each of tx, ty, tz), integrated exactly over the part of each wall
+  face inside the rectangle: no DOF is eliminated, the stiffness is continuous in the patch's
+  edges on any mesh, and only the springs change with the patch (K and M stay as assembled).
+  Springs to A's rigid motion u_A + θ_A × (x − A) give K_II = K + K_s, K_IA = −K_s G,
+  K_AA = Gᵀ K_s G with G the rigid-body field of all nodes (:func:`fem.model.rigid_body_field`).
 """
 
 from dataclasses import asdict, dataclass
@@ -20,8 +29,11 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from fem.element.hex20 import shape_functions as hex20_shapes
+from fem.element.mindlin_shell import shape_functions as quad9_shapes
 from fem.errors import FEInputError, require
 from fem.mesh import Mesh
+from fem.mesh.node_order import HEX20_NATURAL_COORDS
 from fem.model import FEModel, rigid_body_field
 
 
@@ -64,13 +76,141 @@ class SidePatch:
         if r.max() <= self.tol:  # beam: nodes on the axis
             return np.flatnonzero(in_z)
         on_wall = r >= r.max() - 1e-6 * r.max()
-        theta = np.degrees(np.arctan2(p[:, 1], p[:, 0]))
-        dist = np.abs((theta - self.azimuth_deg + 180.0) % 360.0 - 180.0)
+        dist = np.abs(angle_from(p, self.azimuth_deg))
         in_arc = dist <= 0.5 * self.angular_width_deg + np.degrees(self.tol / max(r.max(), self.tol))
         return np.flatnonzero(in_z & on_wall & in_arc)
 
     def describe(self) -> dict:
         return {"kind": "side", **asdict(self)}
+
+
+
+def angle_from(points: np.ndarray, azimuth_deg: float) -> np.ndarray:
+    """Angle of each point about the axis, from ``azimuth_deg`` (towards t2), in [−180, 180) deg."""
+    return (np.degrees(np.arctan2(points[:, 1], points[:, 0])) - azimuth_deg + 180.0) % 360.0 - 180.0
+
+
+def patch_breaks(patch) -> dict:
+    """The element-edge positions that resolve ``patch`` (a :class:`SidePatch` or
+    :class:`ElasticPatch`): its axial edges inside the tube (m) and, below 360°, its angular
+    edges (deg) — the ``z_breaks`` / ``theta_breaks_deg`` of :func:`fem.model.build_mesh`."""
+    z = [patch.z_centre - 0.5 * patch.z_length, patch.z_centre + 0.5 * patch.z_length]
+    half = 0.5 * patch.angular_width_deg
+    theta = [patch.azimuth_deg - half, patch.azimuth_deg + half] if patch.angular_width_deg < 360.0 else []
+    return {"z_breaks": z, "theta_breaks_deg": theta}
+
+
+def region_extent(mesh: Mesh, nodes: np.ndarray, azimuth_deg: float = 0.0) -> dict:
+    """The extent of the selected ``nodes`` as computed: count, axial span z_min..z_max (m) and
+    angular span about ``azimuth_deg`` (deg, from the most negative to the most positive node
+    angle; 0 for nodes on the axis)."""
+    p = mesh.points[nodes]
+    r = np.hypot(p[:, 0], p[:, 1])
+    d = angle_from(p, azimuth_deg)
+    on_axis = r.size == 0 or r.max() <= 1e-9
+    return {"n_nodes": int(nodes.size),
+            "z_min_m": float(p[:, 2].min()) if nodes.size else np.nan,
+            "z_max_m": float(p[:, 2].max()) if nodes.size else np.nan,
+            "angle_min_deg": 0.0 if on_axis else float(d.min()),
+            "angle_max_deg": 0.0 if on_axis else float(d.max())}
+
+
+@dataclass(frozen=True)
+class ElasticPatch:
+    """The outer wall inside ``patch`` (its rectangle in z and θ; nodes are not selected) on
+    translational springs of ``stiffness`` N/m³ (force per unit wall area per metre of relative
+    displacement, the same in tx, ty, tz) to the rigid motion of A. ``stiffness`` → ∞ clamps the
+    wall nodes the rectangle touches."""
+
+    patch: SidePatch
+    stiffness: float
+
+    def __post_init__(self):
+        require(isinstance(self.patch, SidePatch), "patch", self.patch, "a SidePatch")
+        require(isinstance(self.stiffness, (int, float)) and np.isfinite(self.stiffness) and self.stiffness > 0.0,
+                "stiffness", self.stiffness, "a finite number > 0 N/m³")
+
+    def describe(self) -> dict:
+        return {"kind": "elastic", **asdict(self.patch), "stiffness": float(self.stiffness)}
+
+
+# The hex20's outer face: its local nodes at ξ = +1, which is r = ro (ξ → r, η → θ, ζ → z).
+_HEX20_FACE = np.flatnonzero(HEX20_NATURAL_COORDS[:, 0] == 1)
+
+
+def _hex20_face_shapes(u, v):
+    """Shape functions (q, 8) of the outer face at face coordinates u = η (θ), v = ζ (z)."""
+    return hex20_shapes(np.column_stack([np.ones_like(u), u, v]))[0][:, _HEX20_FACE]
+
+
+def _quad9_shapes(u, v):
+    """Shape functions (q, 9) of the shell's quad9 at u = ξ (θ), v = η (z)."""
+    return quad9_shapes(u, v)[0]
+
+
+def _wall_faces(model: FEModel):
+    """(face nodes (n_e × n_f, global), their shape functions of (u → θ, v → z) ∈ [−1, 1]², the
+    columns of the face nodes at (u, v) = (−1, −1), (+1, −1), (−1, +1), and the wall radius m) of
+    the elements forming the outer wall: the hex20 faces at r = ro, every quad9 of the shell."""
+    mesh = model.mesh
+    if model.family == "solid":
+        faces = mesh.cells[:, _HEX20_FACE]
+        r = np.hypot(*mesh.points[faces[:, 0], :2].T)
+        faces = faces[r >= r.max() - 1e-6 * r.max()]
+        corners = [int(np.flatnonzero(_HEX20_FACE == k)[0]) for k in (1, 2, 5)]
+        return faces, _hex20_face_shapes, corners, model.body.ro
+    if model.family == "shell":
+        return mesh.cells, _quad9_shapes, [0, 1, 3], model.body.mid_radius
+    raise FEInputError(f"attachment = elastic is not allowed on the {model.family} model; allowed: "
+                       "a model with a wall (solid, shell)")
+
+
+def wall_springs(model: FEModel, region: ElasticPatch) -> sp.csr_matrix:
+    """K_s (n_dof × n_dof, N/m): ∫ k Nᵀ N dA over the outer wall inside the patch rectangle, on
+    each translation DOF, with dA = R dθ dz on the cylinder of the wall's radius R. Each wall
+    face is integrated over its part inside the rectangle (3 × 3 Gauss points on each of at most
+    two angular pieces, exact for the quadratic faces), so K_s is continuous in the patch's
+    edges. Raises FEInputError on the beam (no wall) or for a patch off the wall."""
+    faces, shapes, (c00, c10, c01), radius = _wall_faces(model)
+    pts = model.mesh.points
+    patch = region.patch
+    th = np.degrees(np.arctan2(pts[:, 1], pts[:, 0]))
+    start = patch.azimuth_deg - 0.5 * patch.angular_width_deg
+    s0 = (th[faces[:, c00]] - start) % 360.0  # element start, from the patch's start edge
+    dth = (th[faces[:, c10]] - th[faces[:, c00]]) % 360.0
+    z0 = pts[faces[:, c00], 2]
+    dz = pts[faces[:, c01], 2] - z0
+    lo_z = np.clip((patch.z_centre - 0.5 * patch.z_length - z0) / dz, 0.0, 1.0)
+    hi_z = np.clip((patch.z_centre + 0.5 * patch.z_length - z0) / dz, 0.0, 1.0)
+    # the arc [0, w] and its copy [360, 360 + w] against the face's [s0, s0 + dθ], as fractions
+    pieces = [(np.clip((k * 360.0 - s0) / dth, 0.0, 1.0),
+               np.clip((k * 360.0 + patch.angular_width_deg - s0) / dth, 0.0, 1.0)) for k in (0, 1)]
+    g, w = np.polynomial.legendre.leggauss(3)
+    gu, gv = (np.meshgrid(g, g, indexing="ij")[i].ravel() for i in (0, 1))
+    gw = np.outer(w, w).ravel() / 4.0  # on [0, 1]²
+    rows, cols, vals = [], [], []
+    for lo_t, hi_t in pieces:
+        area = (hi_t - lo_t) * (hi_z - lo_z)
+        hit = np.flatnonzero(area > 0.0)
+        if hit.size == 0:
+            continue
+        # Gauss points of the covered sub-rectangle, in the face's natural coordinates [−1, 1]²
+        fu = lo_t[hit, None] + (hi_t - lo_t)[hit, None] * (0.5 * (gu + 1.0))
+        fv = lo_z[hit, None] + (hi_z - lo_z)[hit, None] * (0.5 * (gv + 1.0))
+        n = shapes(2.0 * fu.ravel() - 1.0, 2.0 * fv.ravel() - 1.0).reshape(hit.size, gu.size, -1)
+        jac = area[hit] * radius * np.radians(dth[hit]) * dz[hit]  # physical area of the piece, m²
+        s = np.einsum("eq,eqa,eqb->eab", gw[None, :] * jac[:, None], n, n)
+        f = faces[hit]
+        for d in range(3):
+            rows.append(np.broadcast_to((f * model.dofs_per_node + d)[:, :, None], s.shape).ravel())
+            cols.append(np.broadcast_to((f * model.dofs_per_node + d)[:, None, :], s.shape).ravel())
+            vals.append(s.ravel())
+    if not rows:
+        raise FEInputError(f"attachment region {region.describe()} covers no wall of the {model.family} mesh; "
+                           "allowed: a patch overlapping the tube's wall")
+    k_s = sp.coo_matrix((region.stiffness * np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                        shape=(model.n_dof, model.n_dof)).tocsr()
+    return 0.5 * (k_s + k_s.T)
 
 
 @dataclass(frozen=True)
@@ -100,7 +240,15 @@ def region_from_config(kind: str, **params):
 
 def partition(model: FEModel, region, point=(0.0, 0.0, 0.0)) -> Partition:
     """Eliminate the region DOF exactly (RBE2 slaving to A at ``point``, body frame, m) and
-    return the Eq 11 blocks. Raises FEInputError if the region catches no node."""
+    return the Eq 11 blocks; an :class:`ElasticPatch` eliminates nothing and adds its springs
+    to A. Raises FEInputError if the region catches no node or no wall."""
+    if isinstance(region, ElasticPatch):
+        k_s = wall_springs(model, region)
+        g = rigid_body_field(model.mesh.points, model.dofs_per_node, point)
+        k_s_g = k_s @ g
+        none = np.zeros(0, dtype=np.int64)
+        return Partition(np.arange(model.n_dof), none, none, np.zeros((0, 6)), (model.K + k_s).tocsr(), -k_s_g,
+                         g.T @ k_s_g, model.M, np.zeros((model.n_dof, 6)), np.zeros((6, 6)))
     nodes = region.select(model.mesh)
     if nodes.size == 0:
         raise FEInputError(f"attachment region {region.describe()} catches no node of the "

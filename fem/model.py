@@ -83,12 +83,17 @@ def mesh_counts(family: str, level: str) -> dict:
     return dict(element_family(family).levels[level])
 
 
+BREAK_KEYS = ("z_breaks", "theta_breaks_deg")  # extra element-edge positions (m, deg), fem.mesh.base
+
+
 def build_mesh(body: HollowCylinder, family: str, level: str = "default", **counts) -> Mesh:
     """Mesh ``body`` for ``family`` at a named ``level``; explicit division ``counts`` override
-    the level's counts one by one."""
+    the level's counts one by one, and ``z_breaks`` (m) / ``theta_breaks_deg`` (deg) add element
+    edges at those positions (e.g. an attachment patch's edges, :func:`fem.attachment.patch_breaks`)."""
     base = mesh_counts(family, level)
-    unknown = sorted(set(counts) - set(base))
-    require(not unknown, f"{family} mesh count", unknown[0] if unknown else None, f"one of {sorted(base)}")
+    unknown = sorted(set(counts) - set(base) - set(BREAK_KEYS))
+    require(not unknown, f"{family} mesh count", unknown[0] if unknown else None,
+            f"one of {sorted(base) + list(BREAK_KEYS)}")
     return element_family(family).make_mesh(body, **{**base, **counts})
 
 

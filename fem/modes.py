@@ -134,29 +134,34 @@ def classify_modes(m_ae: np.ndarray, m_ar: np.ndarray) -> tuple:
     direction group (bending about t1 = ty + rx, about t2 = tx + ry, axial = tz, torsion = rz)
     with the largest effective-mass fraction; ``shell`` (ovalling/breathing) when it couples to
     none. With c the CM relative to A (from M_AR's first moments), u_A = u_C + S(c) θ."""
+    frac, scores = type_fractions(m_ae, m_ar)
+    names = list(MODE_TYPE_GROUPS)
+    return tuple("shell" if f.max() < UNCOUPLED_FRACTION else names[int(np.argmax(sc))]
+                 for f, sc in zip(frac, scores))
+
+
+def type_fractions(m_ae: np.ndarray, m_ar: np.ndarray):
+    """(fractions (n, 6), group scores (n, len(MODE_TYPE_GROUPS))): each mode's effective-mass
+    fraction per direction about the body's centre of mass (see :func:`classify_modes`) and
+    their sums per direction group, in MODE_TYPE_GROUPS order."""
     m = m_ar[0, 0]
     s = m_ar[3:, :3] / m  # = S(c)
     t = np.eye(6)
     t[:3, 3:] = s
     m_ae_c, m_ar_c = m_ae @ t, t.T @ m_ar @ t
     frac = effective_mass_fraction(m_ae_c, m_ar_c)["per_mode"]
-    types = []
-    for f in frac:
-        if f.max() < UNCOUPLED_FRACTION:
-            types.append("shell")
-            continue
-        scores = {name: f[list(cols)].sum() for name, cols in MODE_TYPE_GROUPS.items()}
-        types.append(max(scores, key=scores.get))
-    return tuple(types)
+    return frac, np.stack([frac[:, list(cols)].sum(axis=1) for cols in MODE_TYPE_GROUPS.values()], axis=1)
 
 
 def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0, 0.0, 0.0),
-                     dense: bool = False, factor_method: str = "auto") -> CantileverModes:
+                     dense: bool = False, factor_method: str = "auto", ordering=None) -> CantileverModes:
     """Fixed-interface normal modes of ``model`` clamped at A (Eq 11–13).
 
     ``region``: the attachment region (default :class:`~fem.attachment.BaseRegion`);
     ``point``: A in the body frame (m); ``n_modes``: 1..50 and below the free DOF count
-    (``dense=True`` solves with LAPACK and allows every mode, for small models)."""
+    (``dense=True`` solves with LAPACK and allows every mode, for small models); ``ordering``: a
+    :func:`fem.solver.fill_ordering` of K_II's pattern to reuse (the same region kind on the
+    same mesh)."""
     region = region if region is not None else BaseRegion()
     part = partition(model, region, point)
     n_free = part.interior.size
@@ -166,7 +171,7 @@ def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0,
     else:
         require(1 <= n_modes <= min(MAX_MODES, n_free - 1), "n_modes", n_modes,
                 f"1 <= n_modes <= {min(MAX_MODES, n_free - 1)} (at most {MAX_MODES}, fewer than the {n_free} free DOFs)")
-    factor = factorize(part.K_II, factor_method, model.dofs_per_node)
+    factor = factorize(part.K_II, factor_method, model.dofs_per_node, ordering)
     # A degenerate pair cut by n_modes is solved with its partner, so that it is oriented as a pair.
     omega2, phi = lowest_modes(part.K_II, part.M_II, n_modes, factor=factor, dense=dense,
                                group_rtol=(1.0 + PAIR_RTOL) ** 2 - 1.0)

@@ -148,27 +148,43 @@ def _symmetric_permutation(a: sp.csr_matrix, p: np.ndarray) -> sp.csc_matrix:
     return a[p].T.tocsr()[p].T
 
 
-def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1) -> Factor:
-    """Factorize SPD ``a``: ``auto`` picks PARDISO, else CHOLMOD, where installed, else SuperLU
-    with the symmetric minimum-degree ordering; ``superlu-colamd`` is scipy's default (the
-    baseline). ``dofs_per_node``: a's DOF are node-major runs of this many (as
-    :mod:`fem.assembly` numbers them); CHOLMOD then orders the node graph."""
+def _resolve(method: str) -> str:
     if method == "auto":
         method = available_methods()[0]
     if method in OPTIONAL and method not in available_methods():
         raise FEInputError(f"factorization method = {method!r} needs {OPTIONAL[method]}, which is not importable "
                            f"here; allowed here: auto, {', '.join(available_methods())}")
+    return method
+
+
+def fill_ordering(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1) -> tuple | None:
+    """(method, DOF ordering) of the Cholesky paths for ``a``'s sparsity pattern, to hand to
+    :func:`factorize` for further matrices of the same pattern (a model whose stiffness changes
+    only in value, e.g. attachment springs); None for SuperLU, which orders inside its factorization."""
+    method = _resolve(method)
+    if method not in OPTIONAL:
+        return None
+    graph, d = _node_graph(sp.csr_matrix(a), dofs_per_node)
     if method == "pardiso":
+        return method, _expand(pardiso.nested_dissection(graph), d)
+    return method, _expand(_cholmod().analyze(graph.tocsc(), mode="simplicial").P(), d)  # CHOLMOD's default ordering
+
+
+def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, ordering: tuple | None = None) -> Factor:
+    """Factorize SPD ``a``: ``auto`` picks PARDISO, else CHOLMOD, where installed, else SuperLU
+    with the symmetric minimum-degree ordering; ``superlu-colamd`` is scipy's default (the
+    baseline). ``dofs_per_node``: a's DOF are node-major runs of this many (as
+    :mod:`fem.assembly` numbers them); CHOLMOD then orders the node graph. ``ordering``: a
+    :func:`fill_ordering` of a matrix with a's pattern, reused (its method then applies)."""
+    method = ordering[0] if ordering is not None else _resolve(method)
+    if method in OPTIONAL:
         a = sp.csr_matrix(a)
-        graph, d = _node_graph(a, dofs_per_node)
-        f = pardiso.PardisoCholesky(a, _expand(pardiso.nested_dissection(graph), d))
+        method, p = ordering if ordering is not None else fill_ordering(a, method, dofs_per_node)
+    if method == "pardiso":
+        f = pardiso.PardisoCholesky(a, p)
         return Factor(method, f.solve, f.forward, f.backward)
     if method == "cholmod":
-        a = sp.csr_matrix(a)
-        graph, d = _node_graph(a, dofs_per_node)
-        cholmod = _cholmod()
-        p = _expand(cholmod.analyze(graph.tocsc(), mode="simplicial").P(), d)  # CHOLMOD's default ordering
-        f = cholmod.cholesky(_symmetric_permutation(a, p), mode="supernodal", ordering_method="natural")
+        f = _cholmod().cholesky(_symmetric_permutation(a, p), mode="supernodal", ordering_method="natural")
         perm = p[f.P()]  # A[perm][:, perm] = L Lᵀ (f.P() is the identity for the natural order)
 
         def solve(b):

@@ -84,7 +84,8 @@ def test_every_modal_file_is_written(coarse):
 
 def test_every_report_file_is_written(coarse):
     rep = coarse / "report"
-    csvs = ["modes_vs_nastran", "attachment_study", "coupling_vs_thesis", "figure17", "checks",
+    csvs = ["modes_vs_nastran", "attachment_fit_modes", "attachment_fit_sensitivity", "attachment_fit_starts",
+            "attachment_fit_prediction", "attachment_rigid_patch", "coupling_vs_thesis", "figure17", "checks",
             *(f"freefree_{m}" for m in MODELS)]
     for name in csvs:
         assert (rep / f"{name}.csv").stat().st_size > 0, name
@@ -162,21 +163,34 @@ def test_modes_vs_nastran(coarse):
     np.testing.assert_allclose(df["ours_x0.1_hz"], 0.1 * df["ours_hz"], rtol=1e-9)
 
 
-def test_attachment_study(coarse):
-    df = _csv(coarse, "attachment_study")
-    assert {"attachment", "z_length_m", "angular_width_deg", "f1_hz", "f2_hz", "f3_hz", "rms_rel_diff",
-            "closest"} <= set(df.columns)
-    assert df["closest"].sum() == 1
-    assert df.loc[df["closest"], "rms_rel_diff"].iloc[0] == df["rms_rel_diff"].min()
-    base, side = df[df["attachment"] == "base"], df[df["attachment"] == "side"]
-    assert len(base) == 1 and len(side) >= 4
-    assert base["f1_hz"].iloc[0] == pytest.approx(base["f2_hz"].iloc[0], rel=1e-9)  # pair stays degenerate
-    assert np.all(side["f2_hz"] >= side["f1_hz"])
-    best = df[df["closest"]].iloc[0]
-    assert best["attachment"] == "side" and best["f2_hz"] > 1.1 * best["f1_hz"]  # the patch splits the pair
-    # The study's base row is the coarse hex20 transmitter: the same solve as the modal set.
+def test_attachment_fit_numbers_come_from_the_mesh_they_name(coarse):
+    """Section 1's fit: the fitted patch re-solved here on a freshly built mesh of each named level
+    gives the report's frequencies; one level finer changes them by no more than the mesh error the
+    report prints; the clamped rectangle selects the same region on both meshes; the base row is
+    the modal set's own solve."""
+    from brm_report import attachment_fit as af
+    modes, sens = _csv(coarse, "attachment_fit_modes"), _csv(coarse, "attachment_fit_sensitivity")
+    assert list(sens["parameter"]) == list(af.PARAMS) and set(sens["mesh"]) == {"coarse"}
+    assert set(modes["mesh"]) == {"coarse", "default"}
+    x = sens["value"].to_numpy(dtype=float)
+    target = np.asarray(modes.loc[modes["mesh"] == "coarse", "figure12_hz"], dtype=float)
+    for level in ("coarse", "default"):
+        ev = af.Evaluator(af.build_model(preset("transmitter"), "solid", level), target, level)
+        ours = modes.loc[modes["mesh"] == level, "our_hz"].to_numpy(dtype=float)
+        np.testing.assert_allclose(ev.modes(x)[0], ours, rtol=1e-6)
+    f = {m: modes.loc[modes["mesh"] == m, "our_hz"].to_numpy(dtype=float) for m in ("coarse", "default")}
+    text = (coarse / "report" / "report.md").read_text()
+    printed = float(text.split("`coarse` → `default`) is ")[1].split(" %")[0])
+    assert 100 * np.max(np.abs(f["default"] / f["coarse"] - 1)) <= printed + 5e-4
+    assert "**Fitted (mesh `coarse`):**" in text
+    rigid = _csv(coarse, "attachment_rigid_patch")
+    ext = rigid.drop_duplicates("mesh").set_index("mesh")
+    for col in ("z_min_m", "z_max_m", "angle_min_deg", "angle_max_deg"):
+        assert ext.loc["coarse", col] == pytest.approx(ext.loc["default", col], abs=1e-9)
+    assert ext.loc["default", "n_nodes"] > ext.loc["coarse", "n_nodes"]
     solid = read_modal_set(coarse / "modal" / "transmitter.solid.json")
-    assert base["f1_hz"].iloc[0] == pytest.approx(solid.frequencies_hz[0], rel=1e-8)
+    base = re_first = solid.frequencies_hz[:af.N_TARGET]
+    assert f"The base clamp on `coarse`: {' / '.join(f'{v:.2f}' for v in base)} Hz" in text, re_first
 
 
 def test_figure17_roots(coarse):
@@ -222,6 +236,22 @@ def test_coupling_vs_thesis(coarse):
     assert np.all((df["fe_bound_ratio"] > 0) & (df["fe_bound_ratio"] <= 1.0))  # every FE set satisfies it
     modes = df[df["body"] != "spacecraft"]
     assert set(modes["mode"]) == {1, 2, 3, 4, 5}
+
+
+def test_side_attachment_clamps_the_rectangle_it_names(tmp_path):
+    """--attachment side (1 m × 90° at mid-length): the coarse shell's nodes 1/2 m apart would
+    not resolve ±45°; the mesh is built on the patch's edges, so the clamped nodes span exactly
+    z 1.5–2.5 m and −45°..45° (read back from the modal set and its VTU)."""
+    from fem.attachment import region_extent
+    from fem.mesh import Mesh
+    assert _run(tmp_path, "--attachment", "side", "--models", "shell", "--mesh", "coarse", "--alpha-points", "3",
+                "--quiet") == 0
+    s = read_modal_set(tmp_path / "modal" / "transmitter.shell.json")
+    points = meshio.read(tmp_path / "modal" / "transmitter.shell.vtu").points
+    ext = region_extent(Mesh(points, np.zeros((0, 9), int), "quad9"), np.array(s.attachment["region_nodes"]))
+    assert (ext["z_min_m"], ext["z_max_m"]) == pytest.approx((1.5, 2.5), abs=1e-9)
+    assert (ext["angle_min_deg"], ext["angle_max_deg"]) == pytest.approx((-45.0, 45.0), abs=1e-6)
+    assert "Not run: the fit uses the hex20 solid" in (tmp_path / "report" / "report.md").read_text()
 
 
 def test_report_states_disagreements_with_numbers(coarse):

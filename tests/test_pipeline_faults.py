@@ -5,12 +5,11 @@ report directories are each a whole old or a whole new version.
 
 Old = ``--n-modes 5 --alpha-points 3``, new = ``--n-modes 6 --alpha-points 5`` (both beam,
 coarse): every modal and report file differs between them. Runs with a fault are subprocesses
-(a kill must not take the test process); the attachment study, identical in every run, is
-computed once and handed to them (it is not what these tests are about).
+(a kill must not take the test process); the runs are beam-only, so the attachment fit (solid
+only) does not run in them.
 """
 
 import os
-import pickle
 import shutil
 import signal
 import subprocess
@@ -31,12 +30,8 @@ NEW = [*BASE, "--n-modes", "6", "--alpha-points", "5"]
 WALL_TIME = b"## 8. Wall time"  # report.md's only run-dependent part starts here
 
 DRIVER = """
-import os, pickle, signal, sys
+import os, signal, sys
 import pipeline
-with open(os.environ["BRM_TEST_STUDY"], "rb") as f:
-    study = pickle.load(f)
-if hasattr(pipeline, "side_patch_search"):
-    pipeline.side_patch_search = lambda *a, **k: study
 fault = os.environ.get("BRM_TEST_KILL")  # "<dotted callable>@<k>": SIGKILL at its k-th call
 if fault:
     import importlib
@@ -70,18 +65,8 @@ def _snapshot(d: Path) -> dict:
     return snap
 
 
-@pytest.fixture(scope="module")
-def study_file(tmp_path_factory):
-    from fem.attachment_study import side_patch_search
-    from fem.body import preset
-    from modal_data.thesis import FIGURE12_NASTRAN_HZ
-    path = tmp_path_factory.mktemp("study") / "study.pkl"
-    path.write_bytes(pickle.dumps(side_patch_search(preset("transmitter"), FIGURE12_NASTRAN_HZ["transmitter"][:3])))
-    return path
-
-
-def _drive(out: Path, args, study_file, kill=None, rlimit_fsize=None, timeout=120):
-    env = {**os.environ, "PYTHONPATH": str(REPO), "BRM_TEST_STUDY": str(study_file)}
+def _drive(out: Path, args, kill=None, rlimit_fsize=None, timeout=120):
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
     if kill:
         env["BRM_TEST_KILL"] = kill
 
@@ -94,12 +79,12 @@ def _drive(out: Path, args, study_file, kill=None, rlimit_fsize=None, timeout=12
 
 
 @pytest.fixture(scope="module")
-def versions(tmp_path_factory, study_file):
+def versions(tmp_path_factory):
     """The old and the new output ({"old"|"new": {"modal"|"report": snapshot}}) and the old tree."""
     refs = {}
     for label, args in (("old", OLD), ("new", NEW)):
         out = tmp_path_factory.mktemp(label)
-        r = _drive(out, args, study_file)
+        r = _drive(out, args)
         assert r.returncode == 0, r.stderr
         refs[label] = {part: _snapshot(out / part) for part in ("modal", "report")}
         refs[f"{label}_tree"] = out
@@ -149,20 +134,20 @@ KILL_POINTS = ["os.fsync@1", "os.replace@3", "os.replace@9", "os.fsync@20", "os.
 
 
 @pytest.mark.parametrize("kill", KILL_POINTS)
-def test_kill_leaves_whole_old_or_whole_new(tmp_path, versions, study_file, kill):
+def test_kill_leaves_whole_old_or_whole_new(tmp_path, versions, kill):
     out = _fresh_old(versions, tmp_path)
-    r = _drive(out, NEW, study_file, kill=kill)
+    r = _drive(out, NEW, kill=kill)
     assert r.returncode == -signal.SIGKILL, r.stderr
     which = _assert_whole(out, versions)
     modal_swapped = KILL_POINTS.index(kill) > KILL_POINTS.index("os.replace@12")
     assert which == {"modal": "new" if modal_swapped else "old", "report": "old"}
 
 
-def test_a_run_after_a_kill_cleans_up_and_succeeds(tmp_path, versions, study_file):
+def test_a_run_after_a_kill_cleans_up_and_succeeds(tmp_path, versions):
     out = _fresh_old(versions, tmp_path)
-    assert _drive(out, NEW, study_file, kill="os.fsync@35").returncode == -signal.SIGKILL
+    assert _drive(out, NEW, kill="os.fsync@35").returncode == -signal.SIGKILL
     assert any(p.name.endswith(".tmp") for p in out.iterdir())  # the killed run's half generation
-    assert _drive(out, NEW, study_file).returncode == 0
+    assert _drive(out, NEW).returncode == 0
     assert _assert_whole(out, versions) == {"modal": "new", "report": "new"}
     assert not [p.name for p in out.iterdir() if p.name.endswith(".tmp")]
     assert len([p for p in out.iterdir() if p.name.startswith(".modal.")]) <= 2
@@ -181,13 +166,13 @@ def tmpfs(tmp_path):
 
 
 @pytest.mark.parametrize("free_kib", [40, 250])  # full in the modal stage / in the report stage
-def test_disk_full(tmpfs, versions, study_file, free_kib):
+def test_disk_full(tmpfs, versions, free_kib):
     out = tmpfs / "out"
     shutil.copytree(versions["old_tree"], out, symlinks=True)
     st = os.statvfs(tmpfs)
     filler = st.f_bavail * st.f_frsize - free_kib * 1024
     (tmpfs / "filler").write_bytes(b"\0" * max(filler, 0))
-    r = _drive(out, NEW, study_file)
+    r = _drive(out, NEW)
     assert r.returncode == 74
     line = _one_line(r.stderr)
     assert "No space left on device (ENOSPC)" in line and str(out) in line
@@ -195,20 +180,20 @@ def test_disk_full(tmpfs, versions, study_file, free_kib):
     assert not [p.name for p in out.iterdir() if p.name.endswith(".tmp")]
 
 
-def test_read_only_file_system(tmpfs, versions, study_file):
+def test_read_only_file_system(tmpfs, versions):
     out = tmpfs / "out"
     shutil.copytree(versions["old_tree"], out, symlinks=True)
     subprocess.run(["mount", "-o", "remount,ro", str(tmpfs)], check=True)
-    r = _drive(out, NEW, study_file)
+    r = _drive(out, NEW)
     assert r.returncode == 74
     line = _one_line(r.stderr)
     assert "Read-only file system (EROFS)" in line and str(out) in line
     assert _assert_whole(out, versions) == {"modal": "old", "report": "old"}
 
 
-def test_file_size_limit(tmp_path, versions, study_file):
+def test_file_size_limit(tmp_path, versions):
     out = _fresh_old(versions, tmp_path)
-    r = _drive(out, NEW, study_file, rlimit_fsize=64 * 1024)  # the PNGs are larger
+    r = _drive(out, NEW, rlimit_fsize=64 * 1024)  # the PNGs are larger
     assert r.returncode == 74
     line = _one_line(r.stderr)
     assert "File too large (EFBIG)" in line and str(out) in line
@@ -223,11 +208,11 @@ def test_second_run_on_a_locked_out_is_refused_at_once(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == [".lock"]
 
 
-def test_two_concurrent_runs(tmp_path, versions, study_file):
+def test_two_concurrent_runs(tmp_path, versions):
     """Two processes on one --out: one runs, the other is refused (exit 2) or runs after it;
     the output is one whole version."""
     out = tmp_path / "out"
-    env = {**os.environ, "PYTHONPATH": str(REPO), "BRM_TEST_STUDY": str(study_file)}
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
     procs = [subprocess.Popen([sys.executable, "-c", DRIVER, "--out", str(out), *NEW], env=env, cwd=REPO,
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
     results = [(p.wait(120), p.stderr.read()) for p in procs]

@@ -10,13 +10,17 @@ nodes are shared, none duplicated).
 
 Node numbering: ring-major, ``node = j · (2 n_theta) + i`` with i the angular index
 (θ_i = π i / n_theta) and j the axial index (z_j = L j / (2 n_z)).
+
+Optional ``z_breaks`` (m) and ``theta_breaks_deg`` (deg) put element edges at given positions,
+each replacing the nearest uniform edge (:func:`fem.mesh.base.edge_positions`; the spacing is
+then no longer uniform), so that an attachment patch's edges lie on the mesh.
 """
 
 import numpy as np
 
 from fem.body import HollowCylinder
 from fem.errors import require_count
-from fem.mesh.base import Mesh
+from fem.mesh.base import Mesh, break_counts, edge_positions, quadratic_positions
 from fem.mesh.node_order import QUAD9_NATURAL_COORDS
 
 # Refinement study (bench/shell_study.py, MITC9 element, base-clamped transmitter, first 10 modes,
@@ -36,13 +40,18 @@ _QUAD9_OFFSETS = (QUAD9_NATURAL_COORDS + 1).astype(np.int64)
 MIN_N_THETA = 3  # three quadratic arcs (six nodes around) are the fewest that close the tube
 
 
-def make_mesh(body: HollowCylinder, n_theta: int, n_z: int) -> Mesh:
-    """quad9 mesh of the mid-surface: ``n_theta`` (≥ 3) elements around, ``n_z`` (≥ 1) along."""
+def make_mesh(body: HollowCylinder, n_theta: int, n_z: int, z_breaks=(), theta_breaks_deg=()) -> Mesh:
+    """quad9 mesh of the mid-surface: ``n_theta`` (≥ 3) elements around, ``n_z`` (≥ 1) along
+    (before breaks), element edges also at ``z_breaks`` (m) and ``theta_breaks_deg`` (deg)."""
     require_count("n_theta", n_theta, MIN_N_THETA)
     require_count("n_z", n_z, 1)
+    counts = {"n_theta": int(n_theta), "n_z": int(n_z), **break_counts(z_breaks, theta_breaks_deg)}
+    theta = (quadratic_positions(edge_positions(2.0 * np.pi, n_theta, np.radians(theta_breaks_deg), periodic=True))[:-1]
+             if len(theta_breaks_deg) else np.pi * np.arange(2 * n_theta) / n_theta)
+    z = (quadratic_positions(edge_positions(body.length, n_z, z_breaks)) if len(z_breaks)
+         else np.linspace(0.0, body.length, 2 * n_z + 1))
+    n_theta, n_z = theta.size // 2, (z.size - 1) // 2
     n_i, n_j = 2 * n_theta, 2 * n_z + 1
-    theta = np.pi * np.arange(n_i) / n_theta
-    z = np.linspace(0.0, body.length, n_j)
     r = body.mid_radius
     tt, zz = np.meshgrid(theta, z)  # (n_j, n_i): ring-major
     points = np.column_stack([r * np.cos(tt).ravel(), r * np.sin(tt).ravel(), zz.ravel()])
@@ -50,4 +59,4 @@ def make_mesh(body: HollowCylinder, n_theta: int, n_z: int) -> Mesh:
     i = (2 * p.ravel()[:, None] + _QUAD9_OFFSETS[:, 0]) % n_i  # periodic in θ
     j = 2 * q.ravel()[:, None] + _QUAD9_OFFSETS[:, 1]
     cells = j * n_i + i
-    return Mesh(points, cells, "quad9", {"n_theta": int(n_theta), "n_z": int(n_z)})
+    return Mesh(points, cells, "quad9", counts)

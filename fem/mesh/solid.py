@@ -12,12 +12,16 @@ with the natural axes ξ → r, η → θ, ζ → z, which makes the Jacobian po
 Nodes are the points of a structured quadratic (θ, r, z) grid with 2·n_theta × (2·n_r + 1) ×
 (2·n_z + 1) points, minus the face and body centres a serendipity element does not use (grid
 points with two or three odd indices), numbered θ-major, then r, then z.
+
+Optional ``z_breaks`` (m) and ``theta_breaks_deg`` (deg from t1 towards t2) put element edges
+(rings, meridians) at given positions, each replacing the nearest uniform edge
+(:func:`fem.mesh.base.edge_positions`); an attachment patch's edges then lie on the mesh.
 """
 
 import numpy as np
 
 from fem.errors import require_count
-from fem.mesh.base import Mesh
+from fem.mesh.base import Mesh, break_counts, edge_positions, quadratic_positions
 from fem.mesh.node_order import HEX20_NATURAL_COORDS
 
 # Refinement study (bench/refinement_study.py: base-clamped transmitter, fem.modes.cantilever_modes,
@@ -39,20 +43,28 @@ LEVELS = {
 }
 
 
-def make_mesh(body, n_theta: int, n_r: int, n_z: int) -> Mesh:
-    """Hex20 mesh of ``body`` (a :class:`fem.body.HollowCylinder`) with the given element counts."""
+def make_mesh(body, n_theta: int, n_r: int, n_z: int, z_breaks=(), theta_breaks_deg=()) -> Mesh:
+    """Hex20 mesh of ``body`` (a :class:`fem.body.HollowCylinder`) with the given element counts
+    (before breaks), element edges also at ``z_breaks`` (m) and ``theta_breaks_deg`` (deg)."""
     n_theta = require_count("n_theta", n_theta, 3)
     n_r = require_count("n_r", n_r, 1)
     n_z = require_count("n_z", n_z, 1)
+    counts = {"n_theta": n_theta, "n_r": n_r, "n_z": n_z, **break_counts(z_breaks, theta_breaks_deg)}
+    # grid positions of the quadratic nodes (index 2k an edge); the uniform case as always computed
+    theta_q = (quadratic_positions(edge_positions(2.0 * np.pi, n_theta, np.radians(theta_breaks_deg), periodic=True))
+               if len(theta_breaks_deg) else np.pi * np.arange(2 * n_theta + 1) / n_theta)
+    z_q = (quadratic_positions(edge_positions(body.length, n_z, z_breaks)) if len(z_breaks)
+           else body.length * np.arange(2 * n_z + 1) / (2 * n_z))
+    n_theta, n_z = (theta_q.size - 1) // 2, (z_q.size - 1) // 2
     gt, gr, gz = 2 * n_theta, 2 * n_r + 1, 2 * n_z + 1
     it, ir, iz = np.meshgrid(np.arange(gt), np.arange(gr), np.arange(gz), indexing="ij")
     keep = (it % 2 + ir % 2 + iz % 2) <= 1  # corners and mid-edge points only
     number = np.full(keep.shape, -1, dtype=np.int64)
     number[keep] = np.arange(np.count_nonzero(keep))
 
-    theta = np.pi * it[keep] / n_theta
+    theta = theta_q[it[keep]]
     radius = body.ri + (body.ro - body.ri) * ir[keep] / (2 * n_r)
-    z = body.length * iz[keep] / (2 * n_z)
+    z = z_q[iz[keep]]
     points = np.column_stack([radius * np.cos(theta), radius * np.sin(theta), z])
 
     et, er, ez = np.meshgrid(np.arange(n_theta), np.arange(n_r), np.arange(n_z), indexing="ij")
@@ -60,4 +72,4 @@ def make_mesh(body, n_theta: int, n_r: int, n_z: int) -> Mesh:
     cells = number[(2 * et.reshape(-1, 1) + off[:, 1]) % gt,
                    2 * er.reshape(-1, 1) + off[:, 0],
                    2 * ez.reshape(-1, 1) + off[:, 2]]
-    return Mesh(points, cells, "hexahedron20", {"n_theta": n_theta, "n_r": n_r, "n_z": n_z})
+    return Mesh(points, cells, "hexahedron20", counts)

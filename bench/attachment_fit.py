@@ -1,0 +1,64 @@
+"""Speed of the attachment fit (brm_report.attachment_fit) on the hex20 transmitter.
+
+1. Per evaluation, against a baseline in the same script: the fit's evaluation (K and M
+   assembled once, the fill ordering of K + K_s reused, only the springs re-integrated) vs a
+   naive one (mesh, assembly and ordering redone for every patch), on the ``level`` mesh.
+2. The whole fit at ``level`` (starts on coarse, polish on ``level``, the finer re-solve, the
+   sensitivity, the clamped rectangle): evaluations and time per mesh, and the result.
+
+Prints; asserts nothing. Usage: python bench/attachment_fit.py [default|coarse|fine] [method] [log10 k]
+(method: a fem.solver factorization method, default ``auto``; log10 k: hold the springs at that
+stiffness instead of fitting it, e.g. 12 for the clamp limit).
+"""
+
+import sys
+import time
+
+import numpy as np
+
+from brm_report import attachment_fit as af
+from fem.body import transmitter
+from fem.model import build_model
+from fem.modes import cantilever_modes
+from fem.solver import available_methods, fill_ordering
+from modal_data.thesis import FIGURE12_NASTRAN_HZ
+
+N_EVAL = 4
+
+
+def per_evaluation(level: str, method: str) -> None:
+    body = transmitter()
+    xs = [np.array([1.05 + 0.01 * i, 2.3, 206.0, 6.62]) for i in range(N_EVAL)]
+    t0 = time.perf_counter()
+    for x in xs:
+        cantilever_modes(build_model(body, af.MODEL, level), af.patch_of(x), af.N_SOLVED, factor_method=method)
+    naive = (time.perf_counter() - t0) / N_EVAL
+    model = build_model(body, af.MODEL, level)
+    ordering = fill_ordering(model.K, method, model.dofs_per_node)
+    t0 = time.perf_counter()
+    for x in xs:
+        cantilever_modes(model, af.patch_of(x), af.N_SOLVED, factor_method=method, ordering=ordering)
+    reuse = (time.perf_counter() - t0) / N_EVAL
+    print(f"{level} ({model.n_dof} DOF, {method}): per evaluation {reuse:.3f} s reusing K, M and the ordering; "
+          f"{naive:.3f} s rebuilding them (ratio {naive / reuse:.2f})")
+
+
+def whole_fit(level: str, log10_stiffness: float | None = None) -> None:
+    t0 = time.perf_counter()
+    out = af.fit(transmitter(), FIGURE12_NASTRAN_HZ["transmitter"], level, log10_stiffness=log10_stiffness)
+    total = time.perf_counter() - t0
+    for label, ev in out["evaluators"].items():
+        print(f"  {label:8s} {ev.n_evaluations:4d} evaluations {ev.seconds:7.1f} s")
+    print(f"  fit at {level}: {total:.1f} s in all; x = {np.round(out['x'], 4)}")
+    print(out["starts"].to_string(index=False))
+    print(out["modes"].to_string(index=False))
+    print(out["sensitivity"].to_string(index=False))
+
+
+if __name__ == "__main__":
+    lvl = sys.argv[1] if len(sys.argv) > 1 else "default"
+    meth = sys.argv[2] if len(sys.argv) > 2 else "auto"
+    print(f"factorizations here: {available_methods()}")
+    fixed = float(sys.argv[3]) if len(sys.argv) > 3 else None
+    per_evaluation(lvl, meth)
+    whole_fit(lvl, fixed)

@@ -1,0 +1,265 @@
+"""Which attachment reproduces NASTRAN's Figure 12? Model updating of a spring-supported side
+patch on the hex20 solid, with the mesh error at the optimum and the sensitivity of the fit.
+
+Figure 12 lists ten cantilever frequencies of the transmitter; the thesis does not say how the
+tube was held. Its text (II.C.1.c) names the mode types: "the first two modes are bending modes
+about the x and y-axis respectively. The third mode is a twisting mode about the z-axis. The
+fourth and fifth modes are combinations of these effects." A base clamp gives a degenerate
+bending pair (12.3 Hz) and torsion at 25.4 Hz, so the thesis's model was held otherwise.
+
+The model fitted here is an :class:`fem.attachment.ElasticPatch`: a rectangle of outer wall
+(axial centre z_c and length ℓ in m, angular width w in deg, azimuth 0) on translational springs
+of stiffness k (N/m³, fitted as log10 k) to A. Its stiffness is integrated exactly over the part
+of each wall face inside the rectangle, so the frequencies are continuous in all four parameters
+on a fixed mesh: K and M are assembled once per mesh and only the springs change per evaluation.
+A clamped (rigid) patch is the limit k → ∞.
+
+Objective (least squares): the five frequency residuals f_k/f_Figure12,k − 1 (k = 1..5, in
+order) and, for the three modes whose type the text names, TYPE_WEIGHT × (1 − share), where the
+share is the fraction of the mode's effective mass (about the centre of mass, as
+:func:`fem.modes.classify_modes` computes it) in the named group: bending (t1 or t2) for modes 1
+and 2, torsion (rz) for mode 3. A share is continuous where a hard type label would flip between
+meshes on a mixed torsion–bending mode; the labels are reported alongside. Bounded trust-region
+least squares (scipy.optimize.least_squares, ``trf``) from several starts on the coarse mesh,
+the best polished on the fit mesh, then the optimum re-solved one level finer (the mesh error).
+Sensitivity: how far each parameter alone can move (both ways) before the frequency RMS rises by
+one percentage point, from the Gauss–Newton model of the residuals at the optimum, each end then
+evaluated.
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+from scipy.optimize import least_squares
+
+from fem.attachment import BaseRegion, ElasticPatch, SidePatch, patch_breaks, region_extent
+from fem.body import HollowCylinder
+from fem.model import assemble_model, build_mesh, build_model
+from fem.modes import MODE_TYPE_GROUPS, cantilever_modes, type_fractions
+from fem.solver import fill_ordering
+
+# Figure 12's mode types by the thesis's text (II.C.1.c) as MODE_TYPE_GROUPS names; None:
+# "combinations of these effects", any type.
+FIGURE12_TYPES = (("bending_t1", "bending_t2"), ("bending_t1", "bending_t2"), ("torsion",), None, None)
+N_TARGET = len(FIGURE12_TYPES)
+TYPE_WEIGHT = 0.1  # a mode wholly of another type costs as much as a 10 % frequency miss
+N_SOLVED = N_TARGET + 1  # the sixth keeps a bending pair cut at mode 5 whole
+PARAMS = ("z_centre_m", "z_length_m", "angular_width_deg", "log10_stiffness")
+MODEL = "solid"
+# the next finer mesh of each level, for the mesh error at the optimum (64×4×24: bench/refinement_study.py)
+FINER = {"coarse": ("default", {}), "default": ("fine", {}), "fine": ("fine", {"n_theta": 64, "n_r": 4, "n_z": 24})}
+RMS_STEP = 0.01  # sensitivity: +1 percentage point of RMS
+
+
+def bounds(body: HollowCylinder) -> tuple:
+    """(lower, upper) of (z_c m, ℓ m, w deg, log10 k): the patch centre on the tube, 0.1 m to the
+    tube's length, 10°–360°, k from 1e6 N/m³ (the wall, E/t ≈ 2.5e8 N/m³, is then 250× stiffer)
+    to 1e12 N/m³ (within 0.05 % of a clamp on the 1 m × 90° patch)."""
+    return (np.array([0.0, 0.1, 10.0, 6.0]), np.array([body.length, body.length, 360.0, 12.0]))
+
+
+def patch_of(x) -> ElasticPatch:
+    """The elastic patch of parameter vector x = (z_c m, ℓ m, w deg, log10 k)."""
+    return ElasticPatch(SidePatch(float(x[0]), float(x[1]), float(x[2])), float(10.0 ** x[3]))
+
+
+def type_share(scores: np.ndarray) -> np.ndarray:
+    """Per target mode k ≤ 3 with a named type: the fraction of mode k's group scores
+    (:func:`fem.modes.type_fractions`) in the named groups (0 for a mode coupled to nothing)."""
+    names = list(MODE_TYPE_GROUPS)
+    out = []
+    for k, groups in enumerate(FIGURE12_TYPES):
+        if groups is not None:
+            total = scores[k].sum()
+            out.append(sum(scores[k, names.index(g)] for g in groups) / total if total > 0 else 0.0)
+    return np.array(out)
+
+
+@dataclass
+class Evaluator:
+    """Modes of the patch on one assembled model (K, M assembled once; the fill ordering of
+    K + K_s computed once, as every patch has K's pattern), counting evaluations and time."""
+
+    model: object
+    target: np.ndarray
+    label: str
+    n_evaluations: int = 0
+    seconds: float = 0.0
+    type_weight: float = TYPE_WEIGHT
+    ordering: object = None
+    cache: dict = field(default_factory=dict)
+
+    def modes(self, x):
+        """(frequencies Hz, mode types, type shares) of the first N_SOLVED modes for patch x."""
+        key = tuple(np.round(x, 12))
+        if key not in self.cache:
+            t0 = time.perf_counter()
+            patch = patch_of(x)
+            if self.ordering is None:  # K's pattern holds every spring's (node pairs of one wall face)
+                self.ordering = fill_ordering(self.model.K, "auto", self.model.dofs_per_node)
+            res = cantilever_modes(self.model, patch, N_SOLVED, ordering=self.ordering)
+            shares = type_share(type_fractions(res.M_AE, res.M_AR)[1])
+            self.cache[key] = (res.frequencies_hz[:N_TARGET], res.mode_types[:N_TARGET], shares)
+            self.n_evaluations += 1
+            self.seconds += time.perf_counter() - t0
+        return self.cache[key]
+
+    def frequency_residuals(self, x) -> np.ndarray:
+        """f_ours,k/f_target,k − 1, k = 1..5 in order."""
+        return self.modes(x)[0] / self.target - 1.0
+
+    def residuals(self, x) -> np.ndarray:
+        """The objective's residual vector: frequency residuals, then the type terms."""
+        return np.r_[self.frequency_residuals(x), self.type_weight * (1.0 - self.modes(x)[2])]
+
+
+def rms(r) -> float:
+    return float(np.sqrt(np.mean(np.square(r))))
+
+
+def _solve(ev: Evaluator, x0, lo, hi, free, max_nfev: int):
+    """Bounded least squares over the ``free`` parameters (the others held at x0)."""
+    x0 = np.asarray(x0, dtype=float)
+
+    def full(y):
+        x = x0.copy()
+        x[free] = y
+        return x
+
+    r = least_squares(lambda y: ev.residuals(full(y)), x0[free], bounds=(lo[free], hi[free]), method="trf",
+                      x_scale=hi[free] - lo[free], diff_step=1e-3, max_nfev=max_nfev, xtol=1e-3, ftol=1e-4)
+    return full(r.x), r
+
+
+def fit_starts(ev: Evaluator, starts, lo, hi, free, max_nfev: int) -> pd.DataFrame:
+    """One bounded least-squares solve per start on ``ev``'s mesh: a row per start with the start,
+    the end point, the objective (½‖r‖²), the frequency RMS (%) and the evaluations it took."""
+    rows = []
+    for s in starts:
+        x, r = _solve(ev, s, lo, hi, free, max_nfev)
+        rows.append({**{f"start_{p}": v for p, v in zip(PARAMS, s)}, **dict(zip(PARAMS, x)),
+                     "objective": float(r.cost), "rms_pct": 100.0 * rms(ev.frequency_residuals(x)),
+                     "evaluations": int(r.nfev + free.sum() * r.njev)})
+    return pd.DataFrame(rows)
+
+
+DEFAULT_STARTS = ((2.0, 1.0, 90.0, 9.0), (0.5, 1.0, 180.0, 8.0), (1.0, 2.0, 90.0, 10.0))
+
+
+def fit(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_STARTS,
+        log10_stiffness: float | None = None, max_nfev: int = 25, polish_nfev: int = 3,
+        progress=lambda items, desc: items) -> dict:
+    """Fit the elastic patch to the first five ``target_hz`` (Hz) on the ``level`` solid.
+
+    Each of ``starts`` ((z_c m, ℓ m, w deg, log10 k) vectors) is solved on the coarse mesh (at
+    most ``max_nfev`` residual evaluations besides the Jacobians), the best (least objective)
+    polished on ``level`` (``polish_nfev``) and re-solved on the next finer mesh (FINER).
+    ``log10_stiffness``: hold k at 10**value N/m³ instead of fitting it (e.g. 12, a clamp).
+    Returns a dict: ``x`` (the optimum), ``evaluators`` {mesh label: Evaluator}, ``starts``
+    (DataFrame), ``modes`` (per-mode table on both meshes), ``sensitivity``, ``rigid`` and
+    ``extent`` (the clamped patch of the same rectangle, its selected nodes), ``base`` (the base
+    clamp on ``level``), ``prediction`` (all of ``target_hz``'s modes at the optimum on ``level``,
+    the ones beyond the fifth not fitted), ``levels`` (fit mesh, finer mesh), ``body`` and ``seconds``."""
+    target = np.asarray(target_hz, dtype=float)[:N_TARGET]
+    lo, hi = bounds(body)
+    free = np.ones(len(PARAMS), bool)
+    starts = [np.array(s, dtype=float) for s in starts]
+    if log10_stiffness is not None:
+        free[3] = False
+        for s in starts:
+            s[3] = log10_stiffness
+    t0 = time.perf_counter()
+    coarse = Evaluator(build_model(body, MODEL, "coarse"), target, "coarse")
+    start_df = fit_starts(coarse, progress(starts, "attachment fit"), lo, hi, free, max_nfev)
+    x = start_df.loc[start_df["objective"].idxmin(), list(PARAMS)].to_numpy(dtype=float)
+    evs = {"coarse": coarse}
+    if level != "coarse":
+        evs[level] = Evaluator(build_model(body, MODEL, level), target, level)
+        x = _solve(evs[level], x, lo, hi, free, polish_nfev)[0]
+    fit_ev = evs[level]
+    finer_level, finer_counts = FINER[level]
+    finer_label = finer_level if not finer_counts else "x".join(str(v) for v in finer_counts.values())
+    finer = Evaluator(build_model(body, MODEL, finer_level, **finer_counts), target, finer_label)
+    sens = sensitivity(fit_ev, x, lo, hi, free)
+    modes = pd.concat([mode_table(ev.label, target, *ev.modes(x)) for ev in (fit_ev, finer)], ignore_index=True)
+    rigid, extent = rigid_patch(body, x, ((level, level, {}), (finer_label, finer_level, finer_counts)), target)
+    base = cantilever_modes(fit_ev.model, BaseRegion(), N_SOLVED)
+    all_ten = cantilever_modes(fit_ev.model, patch_of(x), len(target_hz), ordering=fit_ev.ordering)
+    return {"prediction": pd.DataFrame({"mesh": level, "mode": np.arange(1, len(target_hz) + 1),
+                                        "figure12_hz": np.asarray(target_hz, float), "our_hz": all_ten.frequencies_hz,
+                                        "our_type": all_ten.mode_types,
+                                        "residual_pct": 100.0 * (all_ten.frequencies_hz / np.asarray(target_hz) - 1)}),
+            "x": x, "evaluators": {**evs, finer_label: finer}, "starts": start_df, "modes": modes,
+            "sensitivity": sens, "levels": (level, finer_label), "rigid": rigid, "extent": extent,
+            "base": mode_table(level, target, base.frequencies_hz[:N_TARGET], base.mode_types[:N_TARGET],
+                               type_share(type_fractions(base.M_AE, base.M_AR)[1])),
+            "body": body, "seconds": time.perf_counter() - t0}
+
+
+def _type_label(groups) -> str:
+    return "combination" if groups is None else " or ".join(groups)
+
+
+def mode_table(label: str, target, freqs, types, shares) -> pd.DataFrame:
+    """One row per target mode on mesh ``label``: Figure 12's value and implied type, ours
+    (Hz, type label, share of the implied type) and the residual (%)."""
+    r = np.asarray(freqs) / target - 1.0
+    share = np.full(N_TARGET, np.nan)
+    share[[k for k, g in enumerate(FIGURE12_TYPES) if g is not None]] = shares
+    return pd.DataFrame({"mesh": label, "mode": np.arange(1, N_TARGET + 1), "figure12_hz": target,
+                         "figure12_type": [_type_label(g) for g in FIGURE12_TYPES], "our_hz": freqs,
+                         "our_type": types, "type_share": share, "residual_pct": 100.0 * r,
+                         "rms_pct": 100.0 * rms(r)})
+
+
+def sensitivity(ev: Evaluator, x, lo, hi, free) -> pd.DataFrame:
+    """Per parameter: the step down and up (others fixed) that raises the frequency RMS by
+    RMS_STEP in the Gauss–Newton model r(x + δ eᵢ) ≈ r + Jᵢ δ (J by central differences),
+    clipped to the bounds, and the RMS actually computed there (on ``ev``'s mesh)."""
+    r0 = ev.frequency_residuals(x)
+    rms0 = rms(r0)
+    rows = []
+    for i in np.flatnonzero(free):
+        name = PARAMS[i]
+        h = 1e-3 * (hi[i] - lo[i])
+        xp, xm = x.copy(), x.copy()
+        xp[i], xm[i] = min(x[i] + h, hi[i]), max(x[i] - h, lo[i])
+        j = (ev.frequency_residuals(xp) - ev.frequency_residuals(xm)) / (xp[i] - xm[i])
+        a, b, c = np.mean(j * j), 2.0 * np.mean(r0 * j), rms0**2 - (rms0 + RMS_STEP) ** 2
+        disc = np.sqrt(b * b - 4.0 * a * c)  # c < 0: two real roots, one each way
+        row = {"parameter": name, "value": x[i], "mesh": ev.label}
+        for side, d in zip(("down", "up"), ((-b - disc) / (2 * a), (-b + disc) / (2 * a))):
+            xe = x.copy()
+            xe[i] = np.clip(x[i] + d, lo[i], hi[i])
+            row[f"{side}_to"] = xe[i]
+            row[f"{side}_at_bound"] = bool(xe[i] != x[i] + d)
+            row[f"rms_at_{side}_pct"] = 100.0 * rms(ev.frequency_residuals(xe))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def element_edges(mesh) -> dict:
+    """Largest axial (m) and angular (deg) element edge of a hex20 tube mesh."""
+    p, c = mesh.points, mesh.cells
+    dz = np.abs(p[c[:, 4], 2] - p[c[:, 0], 2])  # local nodes 0 → 4: ζ (z)
+    th = np.degrees(np.arctan2(p[:, 1], p[:, 0]))
+    dth = (th[c[:, 3]] - th[c[:, 0]]) % 360.0  # local nodes 0 → 3: η (θ)
+    return {"max_axial_edge_m": float(dz.max()), "max_angular_edge_deg": float(dth.max())}
+
+
+def rigid_patch(body, x, meshes, target) -> tuple:
+    """The clamped (RBE2) patch of the fitted rectangle on each of ``meshes`` ((label, level,
+    counts)), each built with rings and meridians on the patch's edges: (per-mode table, the
+    extent of the selected nodes and the element size per mesh)."""
+    patch = patch_of(x).patch
+    tables, extents = [], []
+    for label, level, counts in meshes:
+        mesh = build_mesh(body, MODEL, level, **counts, **patch_breaks(patch))
+        res = cantilever_modes(assemble_model(body, mesh, MODEL, level), patch, N_SOLVED)
+        shares = type_share(type_fractions(res.M_AE, res.M_AR)[1])
+        tables.append(mode_table(label, target, res.frequencies_hz[:N_TARGET], res.mode_types[:N_TARGET], shares))
+        extents.append({"mesh": label, **region_extent(mesh, res.part.region_nodes, patch.azimuth_deg),
+                        **element_edges(mesh)})
+    return pd.concat(tables, ignore_index=True), pd.DataFrame(extents)
