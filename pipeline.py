@@ -3,7 +3,7 @@ the thesis (Figures 12–14, 17) → free-free eigenvalues over the gimbal angle
 
     python pipeline.py [--out DIR] [--config FILE] [--models beam,shell,solid]
                        [--mesh coarse|default|fine] [--n-modes N] [--attachment base|side]
-                       [--alpha-points N] [--frequency-scale S] [--export op4,dmig,mat,uff,vtu|all] [--quiet]
+                       [--alpha-points N] [--frequency-scale S] [--export op4,dmig,mat,mbdyn,uff,vtu|all] [--quiet]
 
 Exit codes (modal_data.cli): 0 success; 1 a self-check failed (the report is written and shows
 which); 2 bad input (one line naming the option or config key; also a second run on a locked

@@ -15,7 +15,7 @@ import numpy as np
 
 from brm_dyn.errors import InertiaError, check
 from brm_dyn.frames import rotation_rho_from_B
-from modal_data.rigid_body import hollow_cylinder_inertia, parallel_axis, rigid_mass_matrix
+from modal_data.rigid_body import hollow_cylinder_inertia, mass_properties, parallel_axis, rigid_mass_matrix
 
 
 @dataclass(frozen=True)
@@ -50,9 +50,7 @@ def rigid_body_from_mass_matrix(M_AR, name: str = "M_AR", rtol: float = 1e-8) ->
     s = M[3:, :3] / m
     check(np.allclose(s, -s.T, rtol=0.0, atol=rtol * max(1.0, np.max(np.abs(s)))), InertiaError,
           f"{name}[3:, :3]", M[3:, :3].tolist(), "m · S(c), a skew matrix (kg·m)")
-    c = np.array([s[2, 1], s[0, 2], s[1, 0]])
-    i_cm = M[3:, 3:] - parallel_axis(m, c)
-    i_cm = 0.5 * (i_cm + i_cm.T)
+    m, c, i_cm = mass_properties(M)
     check(np.linalg.eigvalsh(i_cm)[0] > 0, InertiaError, f"{name}[3:, 3:] − m P(c)",
           np.linalg.eigvalsh(i_cm).tolist(), "positive definite inertia about the CM (kg·m²)")
     return RigidBody(float(m), c, i_cm)

@@ -61,6 +61,23 @@ def rigid_mass_matrix(mass: float, cm_offset, inertia_cm) -> np.ndarray:
     return out
 
 
+def mass_properties(M_AR) -> tuple[float, np.ndarray, np.ndarray]:
+    """The inverse of :func:`rigid_mass_matrix`: (m, c, I_cm) of a 6 × 6 rigid mass about A —
+    m = tr(M_tt)/3 (kg), c = CM − A from S(c) = M_rt / m (m), I_cm = M_rr − m P(c) symmetrized
+    (kg·m²). No checks (``brm_dyn.inertia.rigid_body_from_mass_matrix`` checks and names faults).
+
+    >>> m, c, i = mass_properties(rigid_mass_matrix(2.0, [0.0, 0.0, 1.0], np.eye(3)))
+    >>> m, c.tolist(), bool(np.allclose(i, np.eye(3)))
+    (2.0, [0.0, 0.0, 1.0], True)
+    """
+    M = np.asarray(M_AR, dtype=float)
+    m = float(np.trace(M[:3, :3]) / 3.0)
+    s = M[3:, :3] / m
+    c = np.array([s[2, 1], s[0, 2], s[1, 0]])
+    i_cm = M[3:, 3:] - parallel_axis(m, c)
+    return m, c, 0.5 * (i_cm + i_cm.T)
+
+
 def hollow_cylinder_inertia(mass: float, inner_radius: float, outer_radius: float, length: float) -> np.ndarray:
     """Inertia (kg·m²) of a uniform hollow circular cylinder of ``mass`` (kg), radii and length
     (m) about its centre of mass, axis along z: diag(I_xx, I_xx, I_zz) with

@@ -421,7 +421,7 @@ def test_export_all_writes_every_format_and_reads_back(small_runs):
     out = small_runs["a"]
     names = sorted(p.name for p in (out / "export").iterdir())
     assert names == sorted(f"{b}.{m}.{x}" for b in BODIES for m in ("beam", "shell")
-                           for x in ("op4", "binary.op4", "dmig", "mat", "uff", "pvd", "modes"))
+                           for x in ("op4", "binary.op4", "dmig", "mat", "fem", "uff", "pvd", "modes"))
     s = read_modal_set(out / "modal" / "transmitter.shell.json")
     for x in ("op4", "binary.op4", "dmig", "mat"):
         back = read_set(out / "export" / f"transmitter.shell.{x}", body="transmitter", units="SI")

@@ -5,6 +5,7 @@ units, DOF conventions and what it cannot carry.
   the import of such a pair into a :class:`~modal_data.ModalSet`;
 - ``op4`` (NASTRAN OUTPUT4, ASCII and binary), ``dmig`` (NASTRAN DMIG bulk data), ``matlab``
   (``.mat``): that model written, and read back (OP4/DMIG through pyyeti, extra ``interop``);
+- ``mbdyn``: the MBDyn modal element ``.fem`` (record groups 1–10 and 12, synthetic node A);
 - ``uff``: Universal File datasets 164, 2411, 2412, 55 (mode shapes for test correlation);
 - ``vtu``: a ParaView series (``.pvd`` + one VTU per mode, stable field names);
 - ``calculix``: the C3D20 cross-check deck and the ``.dat`` reader.
@@ -21,13 +22,14 @@ from modal_data.errors import ModalDataError
 from modal_data.formats.craig_bampton import craig_bampton
 from modal_data.formats.dmig import read_dmig, write_dmig
 from modal_data.formats.matlab import read_mat, write_mat
+from modal_data.formats.mbdyn import write_mbdyn
 from modal_data.formats.op4 import read_op4, write_op4
 from modal_data.formats.uff import write_uff
 from modal_data.formats.vtu import write_mode_series
 from modal_data.io import read_modal_set
 
 CRAIG_BAMPTON_FORMATS = ("op4", "dmig", "mat")
-EXPORT_FORMATS = (*CRAIG_BAMPTON_FORMATS, "uff", "vtu")
+EXPORT_FORMATS = (*CRAIG_BAMPTON_FORMATS, "mbdyn", "uff", "vtu")
 IMPORT_SUFFIXES = {".op4": "op4", ".dmig": "dmig", ".bdf": "dmig", ".pch": "dmig", ".mat": "mat"}
 
 
@@ -55,6 +57,8 @@ def export(modal_set, fmt: str, out_dir, *, damping_ratio=None) -> list[Path]:
         raise ModalDataError("out", f"{str(out_dir)!r} is not an existing directory")
     if fmt == "vtu":
         return write_mode_series(out_dir, modal_set)
+    if fmt == "mbdyn":
+        return [write_mbdyn(out_dir / f"{modal_set.name}.fem", modal_set)]
     if fmt == "uff":
         return [write_uff(out_dir / f"{modal_set.name}.uff", modal_set, damping_ratio)]
     stem = out_dir / modal_set.name
