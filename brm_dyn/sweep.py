@@ -22,6 +22,7 @@ periods are ≥ 300 s). Slower growth is not detected by the nonlinear run alone
 
 import dataclasses
 import functools
+import logging
 import math
 import os
 import sys
@@ -283,7 +284,7 @@ def dask_executor(address: str, **local_cluster):
                                   "the package distributed is not installed") from None
     if address == "local":
         options = {"n_workers": os.cpu_count(), "threads_per_worker": 1, "processes": True,
-                   "dashboard_address": None, **local_cluster}
+                   "dashboard_address": None, "silence_logs": logging.ERROR, **local_cluster}
         client = Client(**options)
     else:
         client = Client(address)

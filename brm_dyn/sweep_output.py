@@ -4,7 +4,8 @@ CSV ``sweep_fig<table>.csv``: one row per case, the columns of ``brm_dyn.sweep.s
 (SI units in the names: gain_N_m, time_constant_s, rate_error_rad_s, angle_error_rad, …;
 compensator ω (rad/s) and ζ '/'-joined in series order; thesis_* the printed row, empty where
 it prints nothing; status stable | unstable | failed with the reason).
-PNG ``sweep_fig<table>.png``: rate error and angle error at the end against the gain, log–log,
+PNG ``sweep_fig<table>.png``: rate error and the t2-axis pointing error at the end (the measure
+the thesis's angle column matches, brm_dyn.simulation.FiguresOfMerit) against the gain, log–log,
 one colour per modal set (filled: stable, ×: unstable, at the value where the run ended),
 the thesis's printed points as black stars (open: the rows it calls unstable), and the linear
 closed-loop model's critical gain of each modal set as a dashed vertical line where given.
@@ -19,7 +20,7 @@ import pandas as pd
 from modal_data.atomic import staged_files
 
 PANELS = (("rate_error_rad_s", "thesis_rate_error_rad_s", "max |ω_c − ω|, last 1 s (rad/s)"),
-          ("angle_error_rad", "thesis_angle_error_rad", "pointing angle error at the end (rad)"))
+          ("t2_pointing_error_rad", "thesis_angle_error_rad", "t2-axis pointing error at the end (rad)"))
 
 
 def file_names(table: str) -> tuple[str, str]:
