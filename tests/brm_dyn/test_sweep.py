@@ -143,7 +143,7 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys, extra, needle):
 
 
 def test_write_sweep_draws_thresholds_and_replaces_whole(tmp_path, reduced_cases):
-    rows = [{"status": "stable", "reason": "", "rate_error_rad_s": 1e-9 * (i + 1), "angle_error_rad": 1e-8,
+    rows = [{"status": "stable", "reason": "", **dict.fromkeys(FIGURES_OF_MERIT, 1e-9 * (i + 1)),
              "growth": 1.0, "t_end_s": 2.0, "n_rhs": 10, "wall_s": 0.1} for i in range(len(reduced_cases))]
     from brm_dyn.sweep import sweep_table
     df = sweep_table(reduced_cases, rows)
