@@ -28,7 +28,7 @@ import os
 import sys
 import time
 from contextlib import contextmanager
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import BrokenExecutor, Executor, ProcessPoolExecutor, ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 
 import numpy as np
@@ -245,15 +245,26 @@ def default_executor() -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=os.cpu_count())
 
 
+def _isolated(case: Case) -> dict:
+    """run_case in a process of its own: the one case that kills its worker is named."""
+    with ProcessPoolExecutor(max_workers=1) as pool:
+        try:
+            return pool.submit(run_case, case).result()
+        except BrokenExecutor as e:
+            return {"status": "failed", "reason": f"worker process died ({type(e).__name__}: {e})"}
+
+
 def run_sweep(cases, executor: Executor | None = None, *, progress: bool = True) -> pd.DataFrame:
     """Run ``cases`` on ``executor`` (default: :func:`default_executor`, shut down afterwards)
     and return :func:`sweep_table` in case order. A progress bar on stderr counts finished
-    cases; a case whose future fails (a worker that died, a case that cannot be pickled) is
-    recorded as failed with the reason and the others still return."""
+    cases. A case whose future fails is recorded as failed with the reason and the others
+    still return; when a worker process dies (a process pool breaks: every pending future
+    fails with it), the cases it took down are rerun each in a process of its own, so only
+    the one that kills its worker stays failed."""
     cases = list(cases)
     own = executor is None
     executor = default_executor() if own else executor
-    results = [None] * len(cases)
+    results, broken = [None] * len(cases), []
     try:
         futures = {executor.submit(run_case, c): i for i, c in enumerate(cases)}
         bar = tqdm(as_completed(futures), total=len(futures), desc="sweep cases", unit="case",
@@ -262,11 +273,16 @@ def run_sweep(cases, executor: Executor | None = None, *, progress: bool = True)
             i = futures[f]
             try:
                 results[i] = f.result()
+            except BrokenExecutor:
+                broken.append(i)
             except Exception as e:  # noqa: BLE001 — recorded, the sweep goes on
                 results[i] = {"status": "failed", "reason": f"executor: {type(e).__name__}: {e}"}
     finally:
         if own:
             executor.shutdown()
+    with ThreadPoolExecutor(max_workers=os.cpu_count()) as threads:
+        for i, r in zip(sorted(broken), threads.map(_isolated, [cases[i] for i in sorted(broken)])):
+            results[i] = r
     return sweep_table(cases, results)
 
 

@@ -4,6 +4,8 @@ built-in lists against the printed figures, the files read back by independent r
 
 import csv
 import dataclasses
+import multiprocessing
+import os
 from concurrent.futures import ProcessPoolExecutor
 
 import matplotlib.image
@@ -18,10 +20,12 @@ from brm_dyn.sweep import (FIGURES_OF_MERIT, GROWTH_LIMIT, TIMING_COLUMNS, Case,
 from brm_dyn.sweep_cases import (FIGURE18, FIGURE19, FIGURE20, figure19_cases, free_free_rad_s, modal_set_refs,
                                  table_cases)
 from brm_dyn.sweep_output import write_sweep
+from brm_dyn import sweep
 from modal_data import effective_mass_fraction, write_modal_set
 from modal_data.thesis import thesis_modal_sets
 
 THESIS = ModalSetRef()
+_real_run_case = sweep._run_case
 SHORT = {"duration_s": 2.0}
 
 
@@ -150,3 +154,19 @@ def test_write_sweep_draws_thresholds_and_replaces_whole(tmp_path, reduced_cases
     csv_path, png_path = write_sweep(df, "18", tmp_path, thresholds={THESIS.label: 5e7})
     assert pd.read_csv(csv_path).shape == df.shape and png_path.stat().st_size > 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sweep_fig18.csv", "sweep_fig18.png"]
+
+
+def _exit_at_gain(case):
+    """A worker killer for the test below (os._exit: no exception, the process is gone)."""
+    if case.gain_N_m == 2e4:
+        os._exit(3)
+    return _real_run_case(case)
+
+
+def test_a_case_that_kills_its_worker_is_the_only_one_failed(monkeypatch):
+    cases = table_cases("18", [THESIS], duration_s=0.5)[:4]
+    monkeypatch.setattr(sweep, "_run_case", _exit_at_gain)  # inherited by the forked workers
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("fork")) as pool:
+        table = run_sweep(cases, pool, progress=False)
+    assert list(table["status"]) == ["stable", "failed", "stable", "stable"]
+    assert table["reason"][1].startswith("worker process died (BrokenProcessPool")
