@@ -22,6 +22,8 @@ import os
 import sys
 from pathlib import Path
 
+from modal_data.errors import InputError, not_allowed
+
 PROG = "python -m brm_dyn sweep"
 
 
@@ -52,12 +54,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, help="output directory")
 
 
-class BadInput(ValueError):
-    """A command-line value outside its allowed range."""
+class BadInput(InputError):
+    """A command-line value outside its allowed range (the project's InputError: exit 2)."""
 
 
 def _bad(name: str, value, allowed: str) -> BadInput:
-    return BadInput(f"{name} = {value!r} is invalid; allowed: {allowed}")
+    return BadInput(not_allowed(name, value, allowed))
 
 
 def fe_pair(spec: str) -> tuple[str, str]:
@@ -153,7 +155,6 @@ def _run(args, out: Path) -> int:
 
 def main(args) -> int:
     """Run the sweep command (module docstring); returns the exit code (modal_data.cli)."""
-    from brm_dyn.errors import BrmDynError
     from modal_data.atomic import exclusive_lock
     from modal_data.cli import EXIT_IO, run_cli
 
@@ -168,4 +169,4 @@ def main(args) -> int:
                 print(f"{PROG}: environment error: {e}", file=sys.stderr)
                 return EXIT_IO
 
-    return run_cli(PROG, body, input_errors=(BadInput, BrmDynError), log_dir=out if out.is_dir() else None)
+    return run_cli(PROG, body, log_dir=out if out.is_dir() else None)
