@@ -8,7 +8,7 @@ Modules (SI units throughout; frames {B} = t frame at B*, ρ = t rotated by α a
 - ``freefree``: Eq 24 assembly and the batched Eq 25 solver (``free_free_eigen``);
 - ``thesis_case``: Figure 17 from the thesis inputs; ``fe_case``: the same for FE modal sets;
 - ``coupling``: FE M_AEO beside Figure 14 and the bound Σ M_AEOᵀM_AEO ≤ M_ARO;
-- ``errors``: BrmDynError and subclasses;
+- ``errors``: BrmDynError and subclasses (input), IntegrationError and SimulationTimeout (run time);
 - ``control``: Eq 8 PD law, Eq 19 second-order filters (lead/lag, notch, NMP notch), Eq 20–21,
   Eq 5 feedforward and the ``Controller`` (continuous or sampled, with a loop delay);
 - ``quaternion``: scalar-last quaternions and attitude-error angles robust at nanoradians;
@@ -17,5 +17,26 @@ Modules (SI units throughout; frames {B} = t frame at B*, ρ = t rotated by α a
 - ``state``: the named slots of the simulation state; ``dynamics``: its right-hand side
   (Eq 1–10 with the Eq 22–23 flexibility torque, numba-compiled);
 - ``simulation``: ``simulate`` → ``SimulationResult`` (time histories, figures of merit).
-This package reads modal sets (``modal_data``) only; it never imports ``fem``.
+This package reads modal sets (``modal_data``) only; it never imports ``fem``. The public API
+is :data:`__all__` (re-exported here).
 """
+
+from brm_dyn.control import Controller
+from brm_dyn.coupling import CouplingComparison, compare_coupling
+from brm_dyn.errors import BrmDynError, IntegrationError, SimulationTimeout
+from brm_dyn.fe_case import fe_free_free
+from brm_dyn.freefree import FreeFreeResult, default_alpha_grid, free_free_eigen
+from brm_dyn.inertia import RigidBody, SpacecraftInertia, rigid_body_from_mass_matrix, spacecraft_inertia
+from brm_dyn.layout import Layout, load_layout
+from brm_dyn.plant import Plant, fe_plant, thesis_plant
+from brm_dyn.simulation import SimulationResult, simulate
+from brm_dyn.thesis_case import thesis_free_free, thesis_sensitivity
+from brm_dyn.transforms import transform_to_body
+
+__all__ = [
+    "BrmDynError", "Controller", "CouplingComparison", "FreeFreeResult", "IntegrationError", "Layout", "Plant",
+    "RigidBody", "SimulationResult", "SimulationTimeout", "SpacecraftInertia", "compare_coupling",
+    "default_alpha_grid", "fe_free_free", "fe_plant", "free_free_eigen", "load_layout",
+    "rigid_body_from_mass_matrix", "simulate", "spacecraft_inertia", "thesis_free_free", "thesis_plant",
+    "thesis_sensitivity", "transform_to_body",
+]

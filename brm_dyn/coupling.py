@@ -65,8 +65,19 @@ def thesis_bounds(layout: Layout | None = None) -> dict:
 
 def compare_coupling(fe_sets: dict, layout: Layout | None = None,
                      thesis_layout: Layout | None = None) -> CouplingComparison:
-    """FE M_AEO (first five modes, rotation columns, B*, α = 0; ``layout`` for the FE sets)
-    beside Figure 14 (bounds with the Figure 11 bodies in ``thesis_layout``, default TOML)."""
+    """The FE rigid-elastic coupling beside Figure 14, with the physical bound (module doc).
+
+    Parameters
+    ----------
+    fe_sets : {"transmitter": ModalSet, "receiver": ModalSet}, FE sets about A (≥ 5 modes).
+    layout : the layout of the FE sets (default: the packaged one).
+    thesis_layout : the layout of the Figure 11 bodies for the thesis bounds (default TOML).
+
+    Returns
+    -------
+    CouplingComparison: FE and Figure 14 M_AEO (first five modes, rotation columns rx, ry, rz,
+    about B* in {B}, α = 0; kg^½·m, Figure 14 printed as kg·m²), row-norm ratios and bound ratios
+    (≤ 1 physical) per body and for the spacecraft."""
     for b in BODIES:
         check(b in fe_sets and fe_sets[b].n_modes >= N_COMPARED, FreeFreeInputError,
               f"fe_sets[{b!r}].n_modes", getattr(fe_sets.get(b), "n_modes", None), f"≥ {N_COMPARED}")

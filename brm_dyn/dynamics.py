@@ -36,10 +36,10 @@ FEEDFORWARD_CODES = {"none": 0, "transmitter": 1, "full": 2}
 N_RIGID = 19  # q 4, ω 3, α, α̇, h_W 3, q_c 4, ω_c 3
 
 
-def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, C_tau, Ct_rho, rotates, profile, gain, tc,
+def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, C_tau, C_tilde_rho, rotates, profile, gain, tc,
                Af, Bf, Cf, Df, feedforward, control, held):
     """y' at time t (s). Plant: I_tau (3, 3) I_τ* and J_rho (3, 3) J′_ρ (kg·m²), w2_* the
-    squared cantilever ω (rad²/s²), C_tau (n_τ, 3), Ct_rho (n_ρ, 3) C̃_ρ, rotates (bool, R =
+    squared cantilever ω (rad²/s²), C_tau (n_τ, 3), C_tilde_rho (n_ρ, 3) C̃_ρ, rotates (bool, R =
     ^ρC^t(α) or 1). profile (8,) CommandProfile.as_array(). Control: gain, tc (3,) Eq 8 k
     (N·m), τ (s); Af (n_f, n_f), Bf (n_f, 3), Cf (3, n_f), Df (3,) the three axes' compensators
     as one block-diagonal system; feedforward 0/1/2 (FEEDFORWARD_CODES); control CONTROL_*;
@@ -71,7 +71,7 @@ def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, C_tau, Ct_rho, rotates, profi
         R, dR = Cr, dCr * a_d
     else:
         R, dR = np.eye(3), np.zeros((3, 3))
-    C_rho = Ct_rho @ R
+    C_rho = C_tilde_rho @ R
     w_rho = w.copy()
     w_rho[0] += a_d
     J1 = J[:, 0].copy()  # J_ρ t1
@@ -105,9 +105,9 @@ def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, C_tau, Ct_rho, rotates, profi
     H = I_S @ w + J1 * a_d + C_tau.T @ eta_d[:n_t] + C_rho.T @ eta_d[n_t:] + h
     wxH = np.array([w[1] * H[2] - w[2] * H[1], w[2] * H[0] - w[0] * H[2], w[0] * H[1] - w[1] * H[0]])
     # Eq 6 right-hand side: −ḣ_W − ω × H − İ_ρ ω_ρ − J_ρ α̈ t1 − Ċ_ρᵀ η̇_ρ
-    torque = -h_dot - wxH - (dJ * a_d) @ w_rho - J1 * a_dd - dR.T @ (Ct_rho.T @ eta_d[n_t:])
+    torque = -h_dot - wxH - (dJ * a_d) @ w_rho - J1 * a_dd - dR.T @ (C_tilde_rho.T @ eta_d[n_t:])
     # receiver modal forcing without ω̇: C̃_ρ (R α̈ t1 + Ṙ ω_ρ) (Eq 7 in the coupling frame)
-    g_rho = Ct_rho @ (R[:, 0] * a_dd + dR @ w_rho)
+    g_rho = C_tilde_rho @ (R[:, 0] * a_dd + dR @ w_rho)
     f_tau = w2_tau * eta[:n_t]
     f_rho = g_rho + w2_rho * eta[n_t:]
     rhs_w = torque + C_tau.T @ f_tau + C_rho.T @ f_rho

@@ -56,7 +56,19 @@ def fe_system(sets: dict, layout: Layout | None = None, alpha=None,
 
 def fe_free_free(sets: dict, layout: Layout | None = None, alpha=None, n_modes: int | None = None,
                  method: str = "condensed") -> FreeFreeResult:
-    """Free-free roots of the FE case (Eq 25) with 6 rigid DOF at B*; arguments as
-    ``fe_system``, ``method`` as ``free_free_eigen``."""
+    """Free-free roots of the spacecraft from the FE modal sets (Eq 24–25), 6 rigid DOF at B*.
+
+    Parameters
+    ----------
+    sets : {"transmitter": ModalSet, "receiver": ModalSet}, FE sets about their A in the body
+        frame (``source: fem``), ω already scaled if a frequency scale S applies.
+    layout : :class:`brm_dyn.layout.Layout` (default: the packaged one).
+    alpha : gimbal angles (rad) (default 181 on [0, π]).
+    n_modes : keep the first n modes of each set (default all).
+    method : as :func:`brm_dyn.freefree.free_free_eigen`.
+
+    Returns
+    -------
+    FreeFreeResult over ``alpha`` ("free-free with a rigid interface" at each A)."""
     system, M, K, _ = fe_system(sets, layout, alpha, n_modes)
     return free_free_eigen(M, K, N_RIGID, system.alpha_rad, method=method)

@@ -51,10 +51,18 @@ def default_alpha_grid(n: int = DEFAULT_N_ALPHA) -> np.ndarray:
 
 
 def assemble_free_free(omega_tau, omega_rho, M_AEO_tau, M_AEO_rho, M_ARO):
-    """Eq 24's M and K, shape (n_α, N, N), N = n_τ + n_ρ + n_r.
+    """Eq 24's M and K.
 
-    omega_*: cantilever ω (rad/s), (n_b,); M_AEO_*: (n_b, n_r) or (n_α, n_b, n_r) about B* in
-    {B}; M_ARO: (n_r, n_r) or (n_α, n_r, n_r) (kg, kg·m, kg·m²)."""
+    Parameters
+    ----------
+    omega_tau, omega_rho : cantilever ω of each body (rad/s), shape (n_b,).
+    M_AEO_tau, M_AEO_rho : couplings about B* in {B}, (n_b, n_r) or (n_α, n_b, n_r).
+    M_ARO : rigid block about B* in {B}, (n_r, n_r) or (n_α, n_r, n_r) (kg, kg·m, kg·m²).
+
+    Returns
+    -------
+    (M, K), each (n_α, N, N) with N = n_τ + n_ρ + n_r: modal coordinates first, the n_r rigid
+    DOF at B* last."""
     w = {}
     for name, om in (("omega_tau", omega_tau), ("omega_rho", omega_rho)):
         om = np.asarray(om, dtype=float)
@@ -194,11 +202,23 @@ def _condensed(M, w, n_r, modes=True):
 
 def free_free_eigen(M, K, n_rigid: int, alpha, *, method: str = "condensed", modes: bool = True,
                     rigid_tol: float = RIGID_TOL) -> FreeFreeResult:
-    """Eq 25 for the stacks M, K (n_α, N, N) of Eq 24 (``assemble_free_free``), whose last
-    ``n_rigid`` DOF are the rigid DOF at B*. ``alpha`` (n_α,) labels the angles (rad).
-    ``method``: "condensed" (any M) or "cholesky" (positive definite M only); module docstring.
-    ``modes=False`` (condensed only) skips the mode vectors and hence the residual check
-    (``modes``, ``rigid_modes`` and ``max_residual`` are None): about 2× faster for sweeps."""
+    """Eq 25, K x = λ M x, at every angle.
+
+    Parameters
+    ----------
+    M, K : stacks (n_α, N, N) of Eq 24 (:func:`assemble_free_free`), whose last ``n_rigid``
+        DOF are the rigid DOF at B*.
+    n_rigid : 6 (translations and rotations at B*) or 3 (rotations only).
+    alpha : the angles (rad), (n_α,), labels only.
+    method : "condensed" (any M) or "cholesky" (positive definite M only); module docstring.
+    modes : False (condensed only) skips the mode vectors and hence the residual check
+        (``modes``, ``rigid_modes`` and ``max_residual`` are then None), for sweeps.
+    rigid_tol : relative size below which an eigenvalue counts as a rigid-body zero.
+
+    Returns
+    -------
+    FreeFreeResult: elastic λ = ω² (1/s²) ascending and ω (rad/s, complex: imaginary for λ < 0),
+    the rigid roots apart, and the per-angle flags (M definite, rigid modes found, residual)."""
     M = np.asarray(M, dtype=float)
     K = np.asarray(K, dtype=float)
     check(M.ndim == 3 and M.shape[1] == M.shape[2] and K.shape == M.shape, FreeFreeInputError,

@@ -81,19 +81,26 @@ class SpacecraftInertia:
 
 
 def spacecraft_inertia(layout, bodies: dict, alpha) -> SpacecraftInertia:
-    """I_τ, I_ρ(α) = ᵗC^ρ I′_ρ ^ρC^ᵗ and I_S(α) about B* in {B} (thesis II.B.1).
+    """The spacecraft's rotational inertia over the gimbal angle (thesis II.B.1).
 
-    ``layout``: a brm_dyn.layout.Layout; ``bodies``: {"transmitter": RigidBody,
-    "receiver": RigidBody} about each body's attachment point A (e.g. from
-    ``rigid_body_from_mass_matrix(M_AR)``); ``alpha``: gimbal angles (rad)."""
+    Parameters
+    ----------
+    layout : :class:`brm_dyn.layout.Layout`.
+    bodies : {"transmitter": RigidBody, "receiver": RigidBody} about each body's attachment
+        point A (e.g. from ``rigid_body_from_mass_matrix(M_AR)``).
+    alpha : gimbal angles (rad).
+
+    Returns
+    -------
+    SpacecraftInertia: I_τ, I_ρ(α) = ᵗC^ρ I′_ρ ^ρC^ᵗ and I_S(α) (kg·m²), in {B}, I_S about B*."""
     alpha = np.atleast_1d(np.asarray(alpha, dtype=float))
     tau, rho = bodies["transmitter"], bodies["receiver"]
     r_tau = layout.cm_position("transmitter", tau)  # {B}, fixed
     r_rho_rho = layout.cm_position("receiver", rho)  # ρ components, fixed (Eq 14)
-    C = rotation_rho_from_B(alpha)  # ^ρC^B
-    Ct = np.swapaxes(C, -1, -2)  # ᵗC^ρ
-    I_rho = Ct @ rho.inertia_cm @ C
-    r_rho = np.einsum("aij,j->ai", Ct, r_rho_rho)
+    C_rho_from_B = rotation_rho_from_B(alpha)  # ^ρC^B
+    C_B_from_rho = np.swapaxes(C_rho_from_B, -1, -2)  # ᵗC^ρ
+    I_rho = C_B_from_rho @ rho.inertia_cm @ C_rho_from_B
+    r_rho = np.einsum("aij,j->ai", C_B_from_rho, r_rho_rho)
     I_S = (tau.inertia_cm + parallel_axis(tau.mass_kg, r_tau))[None] + I_rho \
         + parallel_axis(rho.mass_kg, r_rho)
     return SpacecraftInertia(alpha, tau.inertia_cm.copy(), I_rho, I_S, tau.mass_kg + rho.mass_kg)

@@ -136,7 +136,17 @@ def layout_from_dict(data: dict, source: str = "<dict>") -> Layout:
 
 
 def load_layout(path=None) -> Layout:
-    """Read a layout TOML (default: brm_dyn/data/default_layout.toml) with tomllib."""
+    """Read a layout TOML with tomllib.
+
+    Parameters
+    ----------
+    path : the TOML file (default: ``brm_dyn/data/default_layout.toml``).
+
+    Returns
+    -------
+    Layout: each body's attachment point A, frame and centre of mass relative to B* (m), {B}
+    components for the transmitter, ρ components for the receiver (Eq 14). Raises LayoutError
+    naming the key for a malformed file."""
     path = default_layout_path() if path is None else Path(path)
     check(path.is_file(), LayoutError, "layout path", str(path), "an existing TOML file")
     try:

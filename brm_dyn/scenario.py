@@ -42,10 +42,11 @@ HOLD = CommandProfile((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0, 0.0)
 @dataclass(frozen=True)
 class InitialState:
     """Eq 9 by default (q_τ = q_c = (0, 0, 0, 1), ω = 0, α = α̇ = 0); ``attitude_error_rad``
-    is the rotation vector of the attitude relative to the command (thesis: 10 nrad)."""
+    is the rotation vector of the attitude relative to the command (thesis: 10 nrad);
+    ``body_rate_rad_s`` the body angular velocity ω (rad/s, t components) — not a modal ω."""
 
     attitude_error_rad: tuple = (0.0, 0.0, 0.0)
-    omega_rad_s: tuple = (0.0, 0.0, 0.0)
+    body_rate_rad_s: tuple = (0.0, 0.0, 0.0)
     alpha_rad: float = 0.0
     alpha_rate_rad_s: float = 0.0
     wheel_momentum: tuple = (0.0, 0.0, 0.0)  # N·m·s, t frame

@@ -66,7 +66,7 @@ def initial_vector(layout: StateLayout, initial: InitialState) -> np.ndarray:
     y = np.zeros(L.size)
     y[L.q] = rotation_quaternion(initial.attitude_error_rad)
     y[L.q_c] = (0.0, 0.0, 0.0, 1.0)
-    y[L.omega] = initial.omega_rad_s
+    y[L.omega] = initial.body_rate_rad_s
     y[L.alpha], y[L.alpha_rate] = initial.alpha_rad, initial.alpha_rate_rad_s
     y[L.wheel] = initial.wheel_momentum
     n_e = L.eta.stop - L.eta.start

@@ -81,8 +81,22 @@ def thesis_matrices(alpha=None, *, layout: Layout | None = None, inertia_scale: 
 
 
 def thesis_free_free(alpha=None, **kwargs) -> FreeFreeResult:
-    """Eq 25 for the thesis case over ``alpha`` (default 181 angles on [0, π]); keyword
-    arguments as ``thesis_matrices``. Rigid modes: the 3 rotations at B*."""
+    """Eq 25 for the thesis case (Figure 17).
+
+    Parameters
+    ----------
+    alpha : gimbal angles (rad) (default 181 on [0, π]).
+    **kwargs : as :func:`thesis_matrices` (layout, inertia_scale, with_coupling).
+
+    Returns
+    -------
+    FreeFreeResult; rigid modes: the 3 rotations at B*. Without coupling the ten single-body
+    ω of Figure 17 come back:
+
+    >>> r = thesis_free_free([0.0], with_coupling=False)
+    >>> [round(float(w), 4) for w in r.real_omega_rad_s()[0][:3]]
+    [5.3949, 6.4756, 8.2272]
+    """
     alpha = default_alpha_grid() if alpha is None else np.atleast_1d(np.asarray(alpha, float))
     M, K = thesis_matrices(alpha, **kwargs)
     return free_free_eigen(M, K, N_RIGID_ROTATION_ONLY, alpha)

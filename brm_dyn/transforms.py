@@ -83,10 +83,19 @@ def _matrix(value, name: str, shape: tuple) -> np.ndarray:
 
 
 def transform_to_body(layout, M_AR: dict, M_AE: dict, alpha) -> SystemMatrices:
-    """Eq 15–18 for both bodies over the angles ``alpha`` (rad).
+    """Eq 15–18 for both bodies over the gimbal angles.
 
-    ``M_AR``: {body: 6 × 6 rigid mass about A in the body frame}; ``M_AE``: {body: n_b × 6
-    coupling about A in the body frame, columns (tx, ty, tz, rx, ry, rz)}."""
+    Parameters
+    ----------
+    layout : :class:`brm_dyn.layout.Layout` (where each A sits relative to B*).
+    M_AR : {body: 6 × 6 rigid mass about A in the body frame (kg, kg·m, kg·m²)}.
+    M_AE : {body: n_b × 6 coupling about A in the body frame, columns (tx, ty, tz, rx, ry, rz)}.
+    alpha : gimbal angles α (rad), shape (n_α,).
+
+    Returns
+    -------
+    SystemMatrices: per body M_AEO = M_AE T (n_α, n_b, 6) and M_ARO = Tᵀ M_AR T (n_α, 6, 6)
+    about B* in {B}, and the system rigid mass M_ARO(α) = M_τRO + M_ρRO(α)."""
     alpha = np.atleast_1d(np.asarray(alpha, dtype=float))
     check(alpha.ndim == 1 and np.all(np.isfinite(alpha)), FreeFreeInputError, "alpha",
           alpha.shape, "a finite 1-D array of angles (rad)")

@@ -148,9 +148,17 @@ def _from_toml(path: Path) -> dict:
 
 
 def load_config(args) -> RunConfig:
-    """Merge defaults, the ``--config`` TOML and the command-line options of ``args``
-    (an argparse namespace from pipeline.py) into a validated :class:`RunConfig`; a range
-    error names where the value came from (the option, or the file and key)."""
+    """The run's configuration: defaults < the ``--config`` TOML < the command line.
+
+    Parameters
+    ----------
+    args : the argparse namespace of pipeline.py (``out``, ``config``, ``models``, ``mesh``,
+        ``n_modes``, ``attachment``, ``alpha_points``, ``frequency_scale``, ``quiet``).
+
+    Returns
+    -------
+    RunConfig, validated (SI units). A bad value raises ConfigError naming where it came from
+    (the option, or the file and key), the value and the allowed range."""
     values = _from_toml(Path(args.config)) if args.config else {}
     origin = {k: f"{Path(args.config).name}: {k}" for k in values}
     if args.models is not None:

@@ -283,8 +283,17 @@ SECTIONS = (run_summary, cantilever_vs_nastran, attachment_fit_section, model_fo
 
 
 def write(report_dir: Path, inputs: ReportInputs) -> Path:
-    """Run every section of :data:`SECTIONS` into ``report_dir`` and write ``report.md`` (the
-    sections' Markdown, ``## `` headings numbered in order); returns its path."""
+    """Write the report.
+
+    Parameters
+    ----------
+    report_dir : an existing directory; each section writes its CSV and PNG files there.
+    inputs : the run's results (:class:`~brm_report.inputs.ReportInputs`).
+
+    Returns
+    -------
+    Path of ``report.md``: the Markdown of every section of :data:`SECTIONS` in order, ``## ``
+    headings numbered."""
     d = Path(report_dir)
     parts, number = [], 0
     for section in SECTIONS:

@@ -17,8 +17,18 @@ def _package_version() -> str:
 
 
 def as_modal_set(res: CantileverModes, checks: dict | None = None) -> ModalSet:
-    """A :class:`modal_data.ModalSet` of ``res``: frequencies, Eq 13 coupling about A in the body
-    frame, effective masses, mode shapes at the nodes, self-checks and provenance."""
+    """The modal set of a cantilever solve, as written to disk.
+
+    Parameters
+    ----------
+    res : :func:`fem.modes.cantilever_modes` result.
+    checks : self-check records ``{name: {"value", "limit", "passed"}}`` (default: :func:`fem.checks.self_checks`).
+
+    Returns
+    -------
+    ModalSet: frequencies (Hz), unit generalized masses, the Eq 13 coupling M_AE (kg^½, kg^½·m)
+    and rigid mass M_AR (kg, kg·m, kg·m²) about A in the body frame, DOF order (tx, ty, tz, rx,
+    ry, rz), effective masses, Φ_E and Φ_R at the nodes, self-checks and provenance."""
     model, body = res.model, res.model.body
     phi_e, phi_r = res.node_shapes()
     region = res.region.describe()

@@ -109,7 +109,25 @@ def assemble_model(body: HollowCylinder, mesh: Mesh, family: str, level: str | N
 
 
 def build_model(body: HollowCylinder, family: str, level: str = "default", **counts) -> FEModel:
-    """Mesh and assemble in one call; ``counts`` override the named level."""
+    """Mesh and assemble one body.
+
+    Parameters
+    ----------
+    body : the hollow cylinder (SI units, body frame of :mod:`fem.body`).
+    family : "beam", "shell" or "solid" (:data:`FAMILIES`).
+    level : named mesh level, "coarse", "default" or "fine".
+    **counts : division counts overriding the level's one by one (e.g. ``n_theta=24``).
+
+    Returns
+    -------
+    FEModel: global K (N/m, N, N·m) and consistent M (kg, kg·m, kg·m²), CSR, node-major DOF
+    (tx, ty, tz[, rx, ry, rz]).
+
+    >>> from fem.body import transmitter
+    >>> model = build_model(transmitter(), "beam", "coarse")
+    >>> model.n_dof, model.K.shape == (model.n_dof, model.n_dof)
+    (66, True)
+    """
     mesh = build_mesh(body, family, level, **counts)
     return assemble_model(body, mesh, family, None if counts else level)
 

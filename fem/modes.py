@@ -157,11 +157,24 @@ def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0,
                      dense: bool = False, factor_method: str = "auto", ordering=None) -> CantileverModes:
     """Fixed-interface normal modes of ``model`` clamped at A (Eq 11–13).
 
-    ``region``: the attachment region (default :class:`~fem.attachment.BaseRegion`);
-    ``point``: A in the body frame (m); ``n_modes``: 1..50 and below the free DOF count
-    (``dense=True`` solves with LAPACK and allows every mode, for small models); ``ordering``: a
-    :func:`fem.solver.fill_ordering` of K_II's pattern to reuse (the same region kind on the
-    same mesh)."""
+    Parameters
+    ----------
+    model : the assembled body (:func:`fem.model.build_model`), body frame, SI units.
+    region : the attachment region joined rigidly to A (default :class:`~fem.attachment.BaseRegion`,
+        the base face z = 0).
+    n_modes : modes wanted, 1..50 and below the free DOF count (a degenerate pair cut by it is
+        returned whole).
+    point : A in the body frame (m).
+    dense : solve with LAPACK (small models; allows every mode).
+    factor_method : :func:`fem.solver.factorize` method (``auto``: the fastest installed).
+    ordering : a :func:`fem.solver.fill_ordering` of K_II's pattern to reuse (the same region
+        kind on the same mesh).
+
+    Returns
+    -------
+    CantileverModes: frequencies (Hz), Φ_E (M_II-orthonormal, m·kg^-½ / rad·kg^-½), Φ_R, the
+    Eq 13 coupling M_AE (n_modes × 6) and rigid mass M_AR (6 × 6) about A in the body frame,
+    DOF order (tx, ty, tz, rx, ry, rz), and the mode types."""
     region = region if region is not None else BaseRegion()
     part = partition(model, region, point)
     n_free = part.interior.size

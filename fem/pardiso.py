@@ -1,19 +1,18 @@
 """Intel MKL PARDISO for a real symmetric positive-definite matrix, through ctypes.
 
 PARDISO (Schenk & Gärtner, Future Gener. Comput. Syst. 20 (2004) 475; the MKL build) is the
-sparse direct solver of several commercial FE codes and one of CalculiX's. It is used here when
-the ``mkl`` wheel is installed (``pip install -e ".[pardiso]"``, x86-64 only): on the 90 240-DOF
-hex20 tube, ordering the node graph and factoring took 3.2–3.4 s against 4.6–5.1 s for CHOLMOD,
-with the same triangular-solve speed (fem/solver.py, bench/solver_speed.py).
+sparse direct solver of several commercial FE codes and one of CalculiX's. It is used when the
+``mkl`` wheel is installed (``pip install -e ".[pardiso]"``, x86-64 only); the library is
+looked for on first use (:func:`available`), not at import. Timings: ``docs/MEASUREMENTS.md``.
 
 Matrix type 2 (real SPD): Cholesky P A Pᵀ = L Lᵀ in a given fill-reducing ordering (iparm[4] = 1)
 or PARDISO's own METIS nested dissection, in its OpenMP version (iparm[1] = 3: the same
-permutation as the serial METIS here, 0.35 s against 0.53 s on the tube's node graph), the upper
-triangle passed in zero-based CSR (iparm[34] = 1). Phases:
-12 analysis + factorization, 33 solve, 331 forward substitution (L⁻¹ P b), 333 backward
+permutation as the serial METIS), the upper triangle passed in zero-based CSR (iparm[34] = 1).
+Phases: 12 analysis + factorization, 33 solve, 331 forward substitution (L⁻¹ P b), 333 backward
 substitution (Pᵀ L⁻ᵀ y), −1 release. Conditional numerical reproducibility is on
 (iparm[33] = the thread count of the factorization), so a run repeats bit for bit on a machine.
-iparm indices below are zero-based, as in MKL's C interface.
+iparm indices below are zero-based, as in MKL's C interface. Failures raise
+:class:`fem.errors.SolverError` with PARDISO's reason.
 """
 
 import ctypes

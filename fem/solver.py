@@ -1,41 +1,34 @@
 """Sparse generalized eigen-solver for the fixed-interface (cantilever) modes.
 
-K_II φ = λ M_II φ, lowest ``n`` modes by shift-invert Lanczos (σ = 0: K_II is
-positive definite once A is clamped). The factorization of K_II decides the cost
-(shared/PERF-NOTES.md, re-measured in bench/solver_speed.py):
+K_II φ = λ M_II φ, the lowest ``n`` modes by Lanczos (K_II is positive definite once A is
+clamped). The factorization of K_II sets the cost; the measurements behind each choice below
+are in ``docs/MEASUREMENTS.md`` (re-measured by ``bench/solver_speed.py``).
 
-- a Cholesky factorization P K Pᵀ = L Lᵀ where one is installed (:func:`available_methods`,
-  fastest first): MKL's PARDISO (:mod:`fem.pardiso`), else CHOLMOD (scikit-sparse, supernodal).
-  The fill-reducing ordering is METIS nested dissection of the *node* graph when the DOF come in
-  node-major runs (``dofs_per_node``), expanded to the DOF: the same fill as ordering the DOF
-  graph, from a graph dofs_per_node² times smaller. On the 90 240-DOF hex20 (one sitting,
-  bench/solver_speed.py): PARDISO 0.2 s node graph + 0.35 s ordering + 2.7–2.9 s analysis and
-  factorization, against 4.0–4.3 s with PARDISO ordering the DOF graph itself; CHOLMOD (its
-  default ordering, best of AMD and METIS, on the node graph; the matrix permuted and factored in
-  natural order) 4.6–5.1 s, against 2.3–2.6 s for ordering alone on the DOF graph. Lanczos then
-  runs in standard mode on the symmetric C = L⁻¹ P M Pᵀ L⁻ᵀ (eigenvalues 1/λ, φ = Pᵀ L⁻ᵀ z),
-  blocked (below): one M product per vector instead of the three of generalized shift-invert;
-- otherwise SuperLU with the symmetric ``MMD_AT_PLUS_A`` ordering, no partial pivoting
-  (``diag_pivot_thresh=0``, valid for SPD matrices) in symmetric mode: ~5× faster and ~half the
-  memory of scipy's default COLAMD ordering on the hex20 tube; Lanczos in shift-invert mode.
+:func:`factorize` (``auto``: the first of :func:`available_methods`, fastest first):
 
-On C the Lanczos recurrence is blocked (block size ``BLOCK_SIZE``, full reorthogonalization,
-thick restart: block Lanczos as in Golub & Van Loan, Matrix Computations, 4th ed., ch. 10, with
-Stewart's Krylov–Schur restart, SIAM J. Matrix Anal. Appl. 23 (2002) 601): the triangular
-solves of both libraries cost ~3× less per vector with 6 right-hand sides than with one, and a block
-of b ≥ 2 random vectors holds both copies of each exactly degenerate pair of the axisymmetric
-tube directly, where single-vector ARPACK sees the second copy only through round-off. It stops
-when the wanted modes have converged and every further Ritz value is either converged or
-provably outside the group window of the last wanted one (``group_rtol``): a pair cut by
-``n_modes`` is returned whole, and no extra mode is converged for nothing (the two extra modes
-ARPACK is asked for — 75.40 Hz on the tube, next to a 76.14 Hz mode — took 18 block steps
-instead of 12).
+- a Cholesky factorization P K Pᵀ = L Lᵀ where one is installed: MKL's PARDISO
+  (:mod:`fem.pardiso`), else CHOLMOD (scikit-sparse, supernodal). The fill-reducing ordering is
+  nested dissection of the *node* graph when the DOF come in node-major runs
+  (``dofs_per_node``), expanded to the DOF: the same fill as ordering the DOF graph, from a
+  graph dofs_per_node² times smaller. Lanczos then runs in standard mode on the symmetric
+  C = L⁻¹ P M Pᵀ L⁻ᵀ (eigenvalues 1/λ, φ = Pᵀ L⁻ᵀ z): one M product per vector;
+- otherwise SuperLU with the symmetric ``MMD_AT_PLUS_A`` ordering and no partial pivoting
+  (``diag_pivot_thresh=0``, valid for SPD matrices) in symmetric mode; Lanczos in ARPACK's
+  shift-invert mode. ``superlu-colamd`` (scipy's default) is kept as the baseline.
+
+On C the recurrence is block Lanczos (block size ``BLOCK_SIZE``, full reorthogonalization,
+thick restart: Golub & Van Loan, Matrix Computations, 4th ed., ch. 10, with Stewart's
+Krylov–Schur restart, SIAM J. Matrix Anal. Appl. 23 (2002) 601). A block of b ≥ 2 random
+vectors holds both copies of each exactly degenerate pair of the axisymmetric tube directly
+(single-vector ARPACK sees the second copy only through round-off), and the triangular solves
+cost less per vector on a block. It stops when the wanted modes have converged and every
+further Ritz value is either converged or provably outside the group window of the last wanted
+one (``group_rtol``): a pair cut by ``n_modes`` is returned whole, and no extra mode is
+converged for nothing.
 
 The same factor is reused for Φ_R = −K_II⁻¹ K_IA (Eq 12). The factorization uses every core;
-the Lanczos phase runs with every BLAS pool at one thread: two pools (numpy's, the solver's) on
-two cores oversubscribe, and the triangular solves themselves were no faster on two threads
-(90 240-DOF hex20, CHOLMOD, three alternating pairs: 3.14–3.40 s one thread, 3.22–3.56 s with
-CHOLMOD's pool at two, 4.8–5.4 s uncapped; PARDISO's 6-vector solves 115–118 ms on one or two).
+the Lanczos phase runs with every BLAS pool at one thread (two pools on two cores oversubscribe).
+MKL and CHOLMOD are looked for on first use, not at import.
 """
 
 import functools
@@ -54,14 +47,11 @@ from fem.errors import FEInputError, SolverError
 from modal_data.errors import not_allowed
 
 # ARPACK tolerance (SuperLU path) on the Ritz residual relative to the Ritz value: machine
-# precision. A looser 1e-10 halves the solves on the hex20 tube but let ARPACK skip the partner
-# of a degenerate pair (single-vector Lanczos sees the second copy only through round-off).
+# precision, since a looser one let ARPACK skip the partner of a degenerate pair.
 LANCZOS_TOL = 0.0
 # Block Lanczos on C (Cholesky paths): block size, and the Ritz residual ‖C z − μ z‖ allowed
-# relative to μ. Measured on the 90 240-DOF hex20 tube (bench/solver_speed.py), 10 modes:
-# tol 1e-12 → 14 block steps, ‖Kφ − λMφ‖/‖Kφ‖ ≤ 1.1e-11 (the round-off floor); 1e-10 → 12 steps,
-# ≤ 7.5e-10 (CHOLMOD) / 3.9e-10 (PARDISO), 13–25× inside the 1e-8 the self-checks require;
-# 1e-8 → 11 steps but 2.0e-8; frequencies equal to 1e-15 (the error is quadratic in the residual).
+# relative to μ: 1e-10 leaves the eigen residual well inside the 1e-8 the self-checks require
+# (docs/MEASUREMENTS.md).
 BLOCK_SIZE = 6
 BLOCK_TOL = 1e-10
 # Block applications after which block Lanczos gives up (the 90k-DOF tube needs 12) and the
@@ -171,11 +161,23 @@ def fill_ordering(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1) 
 
 
 def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, ordering: tuple | None = None) -> Factor:
-    """Factorize SPD ``a``: ``auto`` picks PARDISO, else CHOLMOD, where installed, else SuperLU
-    with the symmetric minimum-degree ordering; ``superlu-colamd`` is scipy's default (the
-    baseline). ``dofs_per_node``: a's DOF are node-major runs of this many (as
-    :mod:`fem.assembly` numbers them); CHOLMOD then orders the node graph. ``ordering``: a
-    :func:`fill_ordering` of a matrix with a's pattern, reused (its method then applies)."""
+    """Factorize the SPD matrix ``a``.
+
+    Parameters
+    ----------
+    a : sparse symmetric positive-definite matrix (n × n).
+    method : ``auto`` (PARDISO, else CHOLMOD, where installed, else ``superlu-mmd``), or one of
+        :data:`METHODS`; ``superlu-colamd`` is scipy's default (the baseline).
+    dofs_per_node : a's DOF are node-major runs of this many (as :mod:`fem.assembly` numbers
+        them); the Cholesky paths then order the node graph.
+    ordering : a :func:`fill_ordering` of a matrix with a's pattern, reused (its method then
+        applies).
+
+    Returns
+    -------
+    Factor: ``solve(b)`` = a⁻¹ b, and the half solves for a Cholesky factor.
+
+    Raises FEInputError for an unknown or uninstalled method, SolverError if PARDISO fails."""
     method = ordering[0] if ordering is not None else _resolve(method)
     if method in OPTIONAL:
         a = sp.csr_matrix(a)
@@ -324,11 +326,26 @@ def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor, group
 
 def lowest_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor | None = None,
                  dense: bool = False, group_rtol: float = 0.0):
-    """Lowest ``n_modes`` eigenpairs of K φ = λ M φ (λ ascending, φ M-orthonormal), followed by
-    the modes whose λ lies within ``group_rtol`` (relative) of the n_modes-th — the rest of a
-    degenerate group that n_modes would cut (none for group_rtol = 0).
+    """Lowest ``n_modes`` eigenpairs of K φ = λ M φ.
 
-    ``dense=True`` uses LAPACK on the full matrices (small models; allows every mode)."""
+    Parameters
+    ----------
+    k, m : sparse symmetric n × n stiffness (positive definite) and mass.
+    n_modes : how many modes; followed by the modes whose λ lies within ``group_rtol``
+        (relative) of the n_modes-th — the rest of a degenerate group that n_modes would cut
+        (none for group_rtol = 0).
+    factor : a :class:`Factor` of ``k`` to reuse (default: :func:`factorize` of k).
+    dense : LAPACK on the full matrices (small models; allows every mode).
+
+    Returns
+    -------
+    (λ, φ): λ = ω² (1/s²) ascending, shape (n,); φ (n_dof, n) with φᵀ M φ = I.
+
+    >>> import scipy.sparse as sp
+    >>> lam, phi = lowest_modes(sp.diags([4.0, 1.0, 9.0, 16.0]), sp.identity(4), 2, dense=True)
+    >>> lam.round(12).tolist()
+    [1.0, 4.0]
+    """
     if dense:
         n_dense = min(n_modes + BLOCK_SIZE, k.shape[0])
         lam, phi = sla.eigh(k.toarray(), m.toarray(), subset_by_index=[0, n_dense - 1])

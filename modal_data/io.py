@@ -134,7 +134,16 @@ def _json_path(path, name: str) -> Path:
 
 
 def write_modal_set(path, modal_set: ModalSet) -> Path:
-    """Write the set atomically (see module doc); returns the JSON path."""
+    """Write ``modal_set`` as ``<dir>/<name>.json`` + npz + vtu + csv, atomically (module doc).
+
+    Parameters
+    ----------
+    path : an existing directory, or ``<existing dir>/<name>.json``.
+    modal_set : the set; it is validated first (ModalDataError naming the first error).
+
+    Returns
+    -------
+    Path of the JSON, which names every other file with its SHA-256."""
     doc, arrays = to_document(modal_set)
     json_file = _json_path(path, modal_set.name)
     directory, name = json_file.parent, modal_set.name
@@ -157,7 +166,16 @@ def write_modal_set(path, modal_set: ModalSet) -> Path:
 
 
 def read_modal_set(path) -> ModalSet:
-    """The set whose JSON is ``path``; raises :class:`ModalDataError` on the first error finding."""
+    """Read the set whose JSON is ``path``.
+
+    Parameters
+    ----------
+    path : ``<dir>/<name>.json`` written by :func:`write_modal_set` (or a thesis member).
+
+    Returns
+    -------
+    ModalSet, exactly as written (checksums verified). Raises :class:`ModalDataError` on the
+    first error finding of ``modal_data.validate.validate``."""
     doc, arrays, findings = load(path)
     for f in findings:
         if f.severity == "error":

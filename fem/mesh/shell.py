@@ -23,12 +23,9 @@ from fem.errors import require_count
 from fem.mesh.base import Mesh, break_counts, edge_positions, quadratic_positions
 from fem.mesh.node_order import QUAD9_NATURAL_COORDS
 
-# Refinement study (bench/shell_study.py, MITC9 element, base-clamped transmitter, first 10 modes,
-# measured 2026-12-13). Largest change of the first 6 distinct frequencies (bending pair, torsion,
-# ovalling pair, 2nd bending pair, axial, 2nd ovalling pair) from the previous rung, always on an
-# ovalling pair: 12x6 0.93 %, 16x8 0.20 %, 24x12 0.10 %, 32x16 0.023 %, 48x24 0.011 %.
-# default 16x8 → fine 32x16: 0.121 % (ovalling 32.914 → 32.874 Hz; bending 12.2427 → 12.2426,
-# torsion 25.3811 → 25.3806, axial 41.0544 → 41.0539 Hz). coarse 8x4 is 1.3 % stiff on ovalling.
+# Named levels from the refinement study (docs/MEASUREMENTS.md, bench/shell_study.py):
+# default 16x8 → fine 32x16 moves the first six distinct frequencies < 0.13 %; coarse 8x4 is
+# 1.3 % stiff on ovalling.
 LEVELS = {
     "coarse": {"n_theta": 8, "n_z": 4},
     "default": {"n_theta": 16, "n_z": 8},

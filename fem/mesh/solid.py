@@ -24,18 +24,8 @@ from fem.errors import require_count
 from fem.mesh.base import Mesh, break_counts, edge_positions, quadratic_positions
 from fem.mesh.node_order import HEX20_NATURAL_COORDS
 
-# Refinement study (bench/refinement_study.py: base-clamped transmitter, fem.modes.cantilever_modes,
-# SuperLU-MMD on the shared 2-core machine): frequencies in Hz of the first six distinct modes —
-# bending pair, torsion, ovalling pair, 2nd bending pair, axial, 2nd ovalling pair — and the
-# assembly / solve times.
-#   n_theta×n_r×n_z  n_dof   bend1     torsion   oval1     bend2     axial     oval2     asm/solve
-#   16×1×6 (coarse)   2256   12.34609  25.38067  33.82074  40.50280  41.24227  47.83347  0.1/0.1 s
-#   24×2×8            6912   12.31213  25.38059  33.19089  40.37970  41.19621  47.08871  0.2/0.6 s
-#   32×2×12 (default) 13440  12.29657  25.38056  33.13441  40.34507  41.16690  46.99488  0.4/2.2 s
-#   48×3×16 (fine)    36144  12.28612  25.38056  33.07994  40.32261  41.14982  46.91027  1.3/12 s
-#   64×4×24           90240  12.27941  25.38056  33.06721  40.31114  41.13790  46.88069  3.7/137 s
-# default → fine moves every one of them < 0.19 % (ovalling pairs most), fine → 64×4×24 < 0.07 %;
-# coarse is for quick runs only (ovalling pairs 2 % high).
+# Named levels from the refinement study (docs/MEASUREMENTS.md, bench/refinement_study.py):
+# default → fine moves the first six distinct frequencies < 0.19 %; coarse is for quick runs only.
 LEVELS = {
     "coarse": {"n_theta": 16, "n_r": 1, "n_z": 6},
     "default": {"n_theta": 32, "n_r": 2, "n_z": 12},

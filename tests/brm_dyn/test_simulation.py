@@ -13,7 +13,7 @@ from brm_dyn.quaternion import error_quaternion, quaternion_dcm, rotation_quater
 from brm_dyn.scenario import HOLD, THESIS_PROFILE, CommandProfile, InitialState
 from brm_dyn.simulation import StopRule, simulate
 
-TUMBLE = InitialState(omega_rad_s=(0.02, -0.01, 0.03), alpha_rate_rad_s=0.1)
+TUMBLE = InitialState(body_rate_rad_s=(0.02, -0.01, 0.03), alpha_rate_rad_s=0.1)
 SLEW = CommandProfile((1e-3, 2e-3, -1e-3), (0.5, 0.7, 0.3), 0.05, 1.0)
 
 
@@ -33,7 +33,7 @@ def test_quaternion_helpers():
 
 
 def test_torque_free_rigid_body_conserves_momentum_energy_and_unit_quaternion():
-    r = simulate(thesis_plant(0.0), None, HOLD, 10.0, InitialState(omega_rad_s=(0.01, 0.02, -0.015)),
+    r = simulate(thesis_plant(0.0), None, HOLD, 10.0, InitialState(body_rate_rad_s=(0.01, 0.02, -0.015)),
                  n_output=21)
     H = np.linalg.norm(r.angular_momentum_inertial(), axis=1)
     E = r.rigid_kinetic_energy()
@@ -44,7 +44,7 @@ def test_torque_free_rigid_body_conserves_momentum_energy_and_unit_quaternion():
 
 def test_constant_spin_matches_the_closed_form_quaternion():
     w = 0.2
-    r = simulate(thesis_plant(0.0), None, HOLD, 5.0, InitialState(omega_rad_s=(w, 0.0, 0.0)), n_output=6)
+    r = simulate(thesis_plant(0.0), None, HOLD, 5.0, InitialState(body_rate_rad_s=(w, 0.0, 0.0)), n_output=6)
     q = r.y[:, r.layout.q]
     np.testing.assert_allclose(q[:, 0], np.sin(0.5 * w * r.t), atol=1e-10)
     np.testing.assert_allclose(q[:, 3], np.cos(0.5 * w * r.t), atol=1e-10)

@@ -2,14 +2,12 @@
 InputError worded one way; failures of accepted computations are ComputationErrors, never input
 errors."""
 
-import doctest
 import os
 
 import pytest
 import scipy.integrate
 
 import fem.calculix_check
-import modal_data.errors
 from brm_dyn.errors import BrmDynError, IntegrationError
 from brm_dyn.layout import load_layout
 from brm_dyn.plant import thesis_plant
@@ -20,10 +18,6 @@ from fem.errors import CalculiXError, FEInputError
 from fem.model import build_mesh
 from modal_data.errors import ComputationError, InputError, ModalDataError
 from modal_data.thesis import thesis_modal_set
-
-
-def test_doctests():
-    assert doctest.testmod(modal_data.errors).failed == 0
 
 
 @pytest.mark.parametrize("call, error, head", [

@@ -1,14 +1,8 @@
 """Rigid-body math shared by fem and brm_dyn (modal_data/rigid_body.py) against first principles."""
 
-import doctest
-
 import numpy as np
 
 import modal_data.rigid_body as rb
-
-
-def test_doctests():
-    assert doctest.testmod(rb).failed == 0
 
 
 def test_skew_is_the_cross_product():
