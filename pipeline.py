@@ -3,7 +3,8 @@ the thesis (Figures 12–14, 17) → free-free eigenvalues over the gimbal angle
 
     python pipeline.py [--out DIR] [--config FILE] [--models beam,shell,solid]
                        [--mesh coarse|default|fine] [--n-modes N] [--attachment base|side]
-                       [--alpha-points N] [--frequency-scale S] [--export op4,dmig,mat,mbdyn,uff,vtu|all] [--quiet]
+                       [--alpha-points N] [--frequency-scale S]
+                       [--export op4,dmig,mat,mbdyn,uff,vtu,exudyn|all] [--quiet]
 
 Exit codes (modal_data.cli): 0 success; 1 a self-check failed (the report is written and shows
 which); 2 bad input (one line naming the option or config key; also a second run on a locked
@@ -35,7 +36,7 @@ from brm_report.inputs import ReportInputs
 from fem.attachment import SidePatch, patch_breaks, region_from_config
 from fem.calculix_check import calculix_cross_check, ccx_available
 from fem.body import HollowCylinder, preset
-from fem.modal_export import as_modal_set
+from fem.modal_export import as_modal_set, fe_matrices
 from fem.model import assemble_model, build_mesh, build_model
 from fem.modes import cantilever_modes
 from modal_data import read_collection, read_modal_set, write_collection, write_modal_set
@@ -129,7 +130,9 @@ def _run_locked(cfg, exports) -> int:
         if exports:
             with replaced_directory(cfg.out / "export") as export_dir:
                 for j, fmt in ((j, fmt) for j in jobs for fmt in exports):
-                    export(sets[j], fmt, export_dir)
+                    if fmt == "exudyn" and models[j].dofs_per_node != 3:
+                        continue  # Exudyn's FEMinterface takes 3-DOF nodes: the solid only (README)
+                    export(sets[j], fmt, export_dir, fe_matrices=fe_matrices(results[j]) if fmt == "exudyn" else None)
 
     with st.stage("comparisons"):
         convergence = tables.convergence(

@@ -63,3 +63,13 @@ def as_modal_set(res: CantileverModes, checks: dict | None = None) -> ModalSet:
         shapes=ModeShapes(points=model.mesh.points, cells=model.mesh.cells, cell_type=model.mesh.cell_type,
                           phi_E=phi_e, phi_R=phi_r),
     )
+
+
+def fe_matrices(res: CantileverModes) -> dict:
+    """The FE model behind ``res`` for ``modal_data.formats.export(..., fe_matrices=...)``: K, M
+    (sparse, N/m and kg, the model's DOF order), node points (m), the attachment region's nodes
+    (0-based), A (m) and the DOF per node."""
+    model = res.model
+    return {"K": model.K, "M": model.M, "points": model.mesh.points,
+            "interface_nodes": [int(n) for n in res.part.region_nodes], "point_a": [float(x) for x in res.point],
+            "dofs_per_node": model.dofs_per_node}

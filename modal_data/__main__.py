@@ -1,8 +1,9 @@
 """``python -m modal_data export SET.json --format F[,G…|all] --out DIR [--damping-ratio Z]``
 
 Writes the modal set ``SET.json`` (or every member of a collection such as ``thesis.json``)
-in the exchange formats of ``modal_data.formats`` (op4: ASCII + binary OUTPUT4, dmig: NASTRAN
-bulk data, mat: MATLAB) into DIR, one ``<name>.<suffix>`` per set and format. ``Z`` is the
+in the exchange formats of ``modal_data.formats`` that a set alone can give (op4: ASCII + binary
+OUTPUT4, dmig: NASTRAN bulk data, mat: MATLAB, mbdyn: modal .fem, uff: Universal File, vtu: a
+ParaView series; exudyn needs the FE model's K and M: ``pipeline.py --export exudyn``) into DIR, one ``<name>.<suffix>`` per set and format. ``Z`` is the
 modal damping ratio ζ written into the Craig–Bampton damping matrix (default 0).
 
 Exit codes (``modal_data.cli``): 0 written; 2 bad input (one line naming the option, file or
@@ -15,7 +16,7 @@ from pathlib import Path
 
 from modal_data.cli import EXIT_OK, run_cli
 from modal_data.errors import ModalDataError
-from modal_data.formats import EXPORT_FORMATS, export, parse_formats, read_json_sets
+from modal_data.formats import SET_FORMATS, export, parse_formats, read_json_sets
 
 
 def main(argv=None) -> int:
@@ -24,7 +25,7 @@ def main(argv=None) -> int:
     e = sub.add_parser("export", help="write a modal set in exchange formats", description=__doc__,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     e.add_argument("set", metavar="SET.json", help="a modal-set or collection JSON")
-    e.add_argument("--format", required=True, help=f"comma-separated subset of {','.join(EXPORT_FORMATS)}, or all")
+    e.add_argument("--format", required=True, help=f"comma-separated subset of {','.join(SET_FORMATS)}, or all")
     e.add_argument("--out", required=True, help="output directory (created if missing)")
     e.add_argument("--damping-ratio", type=float, default=0.0, dest="damping_ratio",
                    help="modal damping ratio ζ per mode for the Craig–Bampton formats (default 0)")
@@ -33,7 +34,7 @@ def main(argv=None) -> int:
 
 
 def _export(args) -> int:
-    formats = parse_formats(args.format)
+    formats = parse_formats(args.format, allowed=SET_FORMATS)
     if not formats:
         raise ModalDataError("--format", "is empty; name at least one format")
     path = Path(args.set)

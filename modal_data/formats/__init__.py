@@ -8,6 +8,7 @@ units, DOF conventions and what it cannot carry.
 - ``mbdyn``: the MBDyn modal element ``.fem`` (record groups 1–10 and 12, synthetic node A);
 - ``uff``: Universal File datasets 164, 2411, 2412, 55 (mode shapes for test correlation);
 - ``vtu``: a ParaView series (``.pvd`` + one VTU per mode, stable field names);
+- ``exudyn``: the solid's sparse K, M, nodes and interface node set for Exudyn's FEMinterface;
 - ``calculix``: the C3D20 cross-check deck and the ``.dat`` reader.
 
 :func:`export` writes one format of a set into a directory; :func:`read_set` reads a set from
@@ -22,6 +23,7 @@ from modal_data.errors import ModalDataError
 from modal_data.formats.craig_bampton import craig_bampton
 from modal_data.formats.dmig import read_dmig, write_dmig
 from modal_data.formats.matlab import read_mat, write_mat
+from modal_data.formats.exudyn import write_fe_matrices
 from modal_data.formats.mbdyn import write_mbdyn
 from modal_data.formats.op4 import read_op4, write_op4
 from modal_data.formats.uff import write_uff
@@ -29,27 +31,30 @@ from modal_data.formats.vtu import write_mode_series
 from modal_data.io import read_modal_set
 
 CRAIG_BAMPTON_FORMATS = ("op4", "dmig", "mat")
-EXPORT_FORMATS = (*CRAIG_BAMPTON_FORMATS, "mbdyn", "uff", "vtu")
+SET_FORMATS = (*CRAIG_BAMPTON_FORMATS, "mbdyn", "uff", "vtu")  # written from a modal set alone
+EXPORT_FORMATS = (*SET_FORMATS, "exudyn")  # exudyn also needs the FE model's K and M
 IMPORT_SUFFIXES = {".op4": "op4", ".dmig": "dmig", ".bdf": "dmig", ".pch": "dmig", ".mat": "mat"}
 
 
-def parse_formats(text: str | None, option: str = "--format") -> tuple:
-    """The formats named in ``text`` (comma-separated, ``all``, or empty = none), in
-    :data:`EXPORT_FORMATS` order; an unknown name raises :class:`ModalDataError` naming ``option``."""
+def parse_formats(text: str | None, option: str = "--format", allowed: tuple = EXPORT_FORMATS) -> tuple:
+    """The formats named in ``text`` (comma-separated, ``all``, or empty = none), in ``allowed``
+    order; a name not in ``allowed`` raises :class:`ModalDataError` naming ``option``."""
     names = [t.strip() for t in (text or "").split(",") if t.strip()]
     if names == ["all"]:
-        return EXPORT_FORMATS
-    bad = [t for t in names if t not in EXPORT_FORMATS]
+        return allowed
+    bad = [t for t in names if t not in allowed]
     if bad:
         raise ModalDataError(option, f"{bad[0]!r} is not allowed; allowed: a comma-separated subset of "
-                                     f"{', '.join(EXPORT_FORMATS)}, or all")
-    return tuple(f for f in EXPORT_FORMATS if f in names)
+                                     f"{', '.join(allowed)}, or all")
+    return tuple(f for f in allowed if f in names)
 
 
-def export(modal_set, fmt: str, out_dir, *, damping_ratio=None) -> list[Path]:
+def export(modal_set, fmt: str, out_dir, *, damping_ratio=None, fe_matrices: dict | None = None) -> list[Path]:
     """Write ``modal_set`` in format ``fmt`` (one of :data:`EXPORT_FORMATS`) into the existing
     directory ``out_dir`` as ``<name>.<suffix>``; ``damping_ratio`` ζ per mode for the
-    Craig–Bampton formats (default 0). Returns the paths written."""
+    Craig–Bampton formats and UFF (default 0); ``fe_matrices`` the FE model's K, M, points,
+    interface_nodes, point_a, dofs_per_node (``fem.modal_export.fe_matrices``) for ``exudyn``.
+    Returns the paths written."""
     if fmt not in EXPORT_FORMATS:
         raise ModalDataError("format", f"{fmt!r} is not allowed; allowed: {', '.join(EXPORT_FORMATS)}")
     out_dir = Path(out_dir)
@@ -57,6 +62,11 @@ def export(modal_set, fmt: str, out_dir, *, damping_ratio=None) -> list[Path]:
         raise ModalDataError("out", f"{str(out_dir)!r} is not an existing directory")
     if fmt == "vtu":
         return write_mode_series(out_dir, modal_set)
+    if fmt == "exudyn":
+        if fe_matrices is None:
+            raise ModalDataError("format", "exudyn needs the FE model's K and M, which a modal set does not hold; "
+                                           "pipeline.py --export exudyn writes it")
+        return [write_fe_matrices(out_dir / f"{modal_set.name}.exudyn.npz", name=modal_set.name, **fe_matrices)]
     if fmt == "mbdyn":
         return [write_mbdyn(out_dir / f"{modal_set.name}.fem", modal_set)]
     if fmt == "uff":
