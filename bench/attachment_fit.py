@@ -6,6 +6,16 @@
 2. The whole fit at ``level`` (starts on coarse, polish on ``level``, the finer re-solve, the
    sensitivity, the clamped rectangle): evaluations and time per mesh, and the result.
 
+Measured 2026-12-15 on the shared 2-core machine under load (load average 7–9, six other
+sessions running), PARDISO: per evaluation on the default mesh (13 440 DOF) 1.99 s reusing K, M
+and the ordering against 2.82 s rebuilding them (1.42×); the whole default fit 156 s (coarse
+starts 148 evaluations 43.6 s, default 31 evaluations 59.6 s, fine 1 evaluation 6.8 s), inside the
+pipeline 126 s. With MKL at one thread the same default evaluation took 0.63 s against 1.41 s at
+two (MKL_NUM_THREADS=1, same load): PARDISO's threads lose on a contended machine. The clamp
+limit (``coarse auto 12``, k = 1e12 N/m³ held): best RMS 13.3 % on coarse with mode 3 a bending
+mode (torsion share 0.0005), 21.3 % when re-solved on default: no clamped patch found reproduces
+Figure 12, and a narrow clamped strip is not mesh-converged.
+
 Prints; asserts nothing. Usage: python bench/attachment_fit.py [default|coarse|fine] [method] [log10 k]
 (method: a fem.solver factorization method, default ``auto``; log10 k: hold the springs at that
 stiffness instead of fitting it, e.g. 12 for the clamp limit).

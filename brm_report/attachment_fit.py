@@ -45,7 +45,7 @@ from fem.solver import fill_ordering
 FIGURE12_TYPES = (("bending_t1", "bending_t2"), ("bending_t1", "bending_t2"), ("torsion",), None, None)
 N_TARGET = len(FIGURE12_TYPES)
 TYPE_WEIGHT = 0.1  # a mode wholly of another type costs as much as a 10 % frequency miss
-N_SOLVED = N_TARGET + 1  # the sixth keeps a bending pair cut at mode 5 whole
+N_SOLVED = N_TARGET  # modes solved per evaluation (cantilever_modes solves a cut pair whole)
 PARAMS = ("z_centre_m", "z_length_m", "angular_width_deg", "log10_stiffness")
 MODEL = "solid"
 # the next finer mesh of each level, for the mesh error at the optimum (64×4×24: bench/refinement_study.py)

@@ -99,8 +99,8 @@ def attachment_fit_section(inp: ReportInputs, d: Path) -> str:
                    for m in (level, finer)) + " — the same physical region on both meshes.\n")
     out.append(
         "**What the fit can tell.** Figure 12's first five frequencies and the text's mode types are reproduced "
-        f"to {rms_fit:.1f} % RMS by a *compliant* attachment over part of the wall: a clamp of the same region is "
-        f"{r_fit['our_hz'].iloc[0] / at_fit['figure12_hz'].iloc[0]:.1f}× too stiff in mode 1, and the base clamp "
+        f"to {rms_fit:.1f} % RMS by a *compliant* attachment over part of the wall: a clamp of the same region puts "
+        f"mode 1 at {r_fit['our_hz'].iloc[0] / at_fit['figure12_hz'].iloc[0]:.1f}× Figure 12's frequency, and the base clamp "
         "cannot split the bending pair at all. So NASTRAN's tube was most likely held on one side through something "
         "much softer than its own wall (an interface, bracket or soft element), not clamped at its base. "
         "**What it cannot tell.** It is a fit of four parameters to five frequencies and three type shares, not a "

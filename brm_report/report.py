@@ -22,6 +22,7 @@ from brm_report.attachment_section import attachment_fit_section
 from brm_report.freefree_output import plot_frequencies, write_frequency_csv
 from brm_report.inputs import ReportInputs
 from brm_report.markdown import count_words, md_table, write_table_csv
+from fem.attachment import region_extent
 from modal_data import degenerate_groups
 from modal_data.thesis import FIGURE11, FIGURE12_NASTRAN_HZ, FIGURE17_ZERO_ROWS, thesis_modal_sets
 
@@ -111,8 +112,13 @@ def cantilever_vs_nastran(inp: ReportInputs, d: Path) -> str:
             f"(Figure 12's first-mode ratio {f12['receiver'][0] / f12['transmitter'][0]:.4f}): {bc}. Full table: "
             f"`modes_vs_nastran.csv` (with Figure 13 = ours × {tables.THESIS_FLEXIBILITY_FACTOR:g}).\n")
     else:
+        extents = {m: region_extent(s.shapes, np.asarray(s.attachment["region_nodes"]), cfg.attachment["azimuth_deg"])
+                   for m, s in ((m, sets[("transmitter", m)]) for m in models)}
+        computed = "; ".join(f"{m} {e['n_nodes']} nodes, z {e['z_min_m']:.3f}–{e['z_max_m']:.3f} m, angle "
+                             f"{e['angle_min_deg']:.2f}° to {e['angle_max_deg']:.2f}°" for m, e in extents.items())
         out.append(f"Attachment: the side patch {cfg.attachment}, every mesh built with rings and meridians on its "
-                   "edges, so that each model clamps exactly that rectangle. A side clamp splits the bending pair, as in "
+                   f"edges, so that each model clamps that rectangle; the clamped nodes as computed (transmitter, "
+                   f"`{cfg.mesh}` meshes): {computed}. A side clamp splits the bending pair, as in "
                    "Figure 12. The beam has no wall: its 'patch' clamps the beam nodes inside the patch's axial "
                    "extent, which makes two short cantilevers — its numbers are not comparable here. Full table: "
                    "`modes_vs_nastran.csv`.\n")

@@ -101,9 +101,10 @@ def patch_breaks(patch) -> dict:
 
 
 def region_extent(mesh: Mesh, nodes: np.ndarray, azimuth_deg: float = 0.0) -> dict:
-    """The extent of the selected ``nodes`` as computed: count, axial span z_min..z_max (m) and
-    angular span about ``azimuth_deg`` (deg, from the most negative to the most positive node
-    angle; 0 for nodes on the axis)."""
+    """The extent of the selected ``nodes`` of ``mesh`` (a Mesh, or anything with its ``points``,
+    e.g. a modal set's shapes) as computed: count, axial span z_min..z_max (m) and angular span about
+    ``azimuth_deg`` (deg, from the most negative to the most positive node angle; 0 for nodes on
+    the axis)."""
     p = mesh.points[nodes]
     r = np.hypot(p[:, 0], p[:, 1])
     d = angle_from(p, azimuth_deg)

@@ -251,7 +251,10 @@ def test_side_attachment_clamps_the_rectangle_it_names(tmp_path):
     ext = region_extent(Mesh(points, np.zeros((0, 9), int), "quad9"), np.array(s.attachment["region_nodes"]))
     assert (ext["z_min_m"], ext["z_max_m"]) == pytest.approx((1.5, 2.5), abs=1e-9)
     assert (ext["angle_min_deg"], ext["angle_max_deg"]) == pytest.approx((-45.0, 45.0), abs=1e-6)
-    assert "Not run: the fit uses the hex20 solid" in (tmp_path / "report" / "report.md").read_text()
+    text = (tmp_path / "report" / "report.md").read_text()
+    assert "Not run: the fit uses the hex20 solid" in text
+    n = len(s.attachment["region_nodes"])
+    assert f"shell {n} nodes, z 1.500–2.500 m, angle -45.00° to 45.00°" in text  # the report names what it clamped
 
 
 def test_report_states_disagreements_with_numbers(coarse):
