@@ -11,8 +11,9 @@ from fem.model import build_model
 
 TRUE_X = np.array([1.3, 1.4, 150.0, 7.0])  # z_c m, ℓ m, w deg, log10 k: inside the tube
 START = np.array([1.7, 1.0, 110.0, 7.6])
-# Recovery tolerance per parameter (absolute): 1 % of each bound range.
-TOLERANCE = 0.01
+# Recovery tolerance per parameter (absolute): 0.1 % of each bound range (4 mm, 0.35°, 0.006 in
+# log10 k); measured 2e-7 of the range after 35 evaluations.
+TOLERANCE = 1e-3
 
 
 @pytest.fixture(scope="module")
