@@ -11,7 +11,8 @@ the body frame, six columns) run the FE case (``fe_case``: 6 rigid DOF at B*); t
 sets (about B*, rotations only) run the thesis case (``thesis_case``: the Figure 11 rigid
 inertia). Writes ``DIR/freefree_<model>.csv`` and ``.png`` (``brm_report.freefree_output``, the
 one home of that table, so the CSV is the pipeline's byte for byte) and
-``DIR/freefree_<model>.md``, a short summary. ``--frequency-scale`` multiplies every ω as
+``DIR/freefree_<model>.md``, a short summary (the three replace their old versions together, whole or
+not at all). ``--frequency-scale`` multiplies every ω as
 ``pipeline.py --frequency-scale`` does.
 
 Layering: this module and ``brm_dyn/__main__.py`` are command-line entry points, i.e. the
@@ -25,6 +26,7 @@ of ``modal_data.cli``.
 
 import argparse
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +37,7 @@ from brm_dyn.layout import BODIES, load_layout
 from brm_dyn.thesis_case import thesis_free_free
 from brm_report.freefree_output import plot_frequencies, write_frequency_csv
 from modal_data import ModalDataError
+from modal_data.atomic import staged_files
 from modal_data.cli import EXIT_CHECK_FAILED, EXIT_OK, run_cli
 from modal_data.formats import read_set
 
@@ -109,10 +112,15 @@ def run(args) -> int:
     label, result, sets, case = solve(args)
     checks = self_checks(result)
     out.mkdir(parents=True, exist_ok=True)
-    write_frequency_csv(result, out / f"freefree_{label}.csv")
-    plot_frequencies(result, out / f"freefree_{label}.png", title=f"Free-free {label}",
-                     reference_hz={f"{b} cantilever": sets[b].frequencies_hz for b in BODIES})
-    (out / f"freefree_{label}.md").write_text(summary(label, result, sets, case, checks))
+    with tempfile.TemporaryDirectory(dir=out, prefix=".freefree.") as tmp:  # the three files replace theirs together
+        draft = Path(tmp)
+        write_frequency_csv(result, draft / f"freefree_{label}.csv")
+        plot_frequencies(result, draft / f"freefree_{label}.png", title=f"Free-free {label}",
+                         reference_hz={f"{b} cantilever": sets[b].frequencies_hz for b in BODIES})
+        (draft / f"freefree_{label}.md").write_text(summary(label, result, sets, case, checks))
+        with staged_files(out) as stage:
+            for f in sorted(draft.iterdir()):
+                stage(f.name, f.read_bytes())
     print(f"free-free: {out / f'freefree_{label}.csv'}")
     failed = [c["check"] for c in checks if not c["passed"]]
     if failed:
