@@ -29,12 +29,11 @@ def file_names(table: str) -> tuple[str, str]:
 
 def _plot(df: pd.DataFrame, table: str, path: Path, thresholds: dict) -> None:
     import matplotlib
+    from matplotlib.figure import Figure  # renders PNG through Agg; the caller's backend is left alone
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig = Figure(figsize=(12, 4.8))
+    axes = fig.subplots(1, 2)
+    colours = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
     sets = list(dict.fromkeys(df["modal_set"]))
     for ax, (ours, theirs, ylabel) in zip(axes, PANELS):
         for j, name in enumerate(sets):
@@ -58,7 +57,6 @@ def _plot(df: pd.DataFrame, table: str, path: Path, thresholds: dict) -> None:
     axes[0].legend(fontsize=7, loc="best")
     fig.tight_layout()
     fig.savefig(path, format="png", dpi=120, metadata={"Software": None})
-    plt.close(fig)
 
 
 def write_sweep(df: pd.DataFrame, table: str, out_dir, thresholds: dict | None = None) -> tuple[Path, Path]:

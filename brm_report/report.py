@@ -31,10 +31,6 @@ BODY_PARAMETERS = {"inner_diameter": "inner_diameter_m", "outer_diameter": "oute
                    "poisson_ratio": "poisson_ratio", "density": "density_kg_m3"}
 
 
-def _hz_list(values) -> str:
-    return " / ".join(f"{v:.2f}" for v in values)
-
-
 def _is_figure11(modal_set) -> bool:
     """True when the set's geometry and material are Figure 11's for its body."""
     given = {**modal_set.geometry, **modal_set.material}
