@@ -71,6 +71,10 @@ def solve(args):
     alpha = default_alpha_grid() if args.alpha_points is None else default_alpha_grid(args.alpha_points)
     sets = {b: read_set(getattr(args, b), body=b, units=args.units,
                         point_a=layout.placement(b).attachment_m) for b in BODIES}
+    for b, s in sets.items():
+        if s.body != b:
+            raise ModalDataError("body", f"the file given as --{b} holds the set {s.name!r} of body {s.body!r}",
+                                 file=getattr(args, b))
     sets = {b: s.with_frequency_scale(args.frequency_scale) if args.frequency_scale != 1.0 else s
             for b, s in sets.items()}
     case = _case(sets)

@@ -99,7 +99,9 @@ def test_cli_bad_inputs_exit_2_with_one_line(files, tmp_path, capsys):
     cases = [(["--transmitter", tmp_path / "none.json", "--receiver", t], "does not exist"),
              (["--transmitter", t, "--receiver", files["op4"]["receiver"]], "units: missing"),
              (["--transmitter", files["json"]["transmitter"], "--receiver", files["json"]["receiver"],
-               "--alpha-points", 0], "n_alpha")]
+               "--alpha-points", 0], "n_alpha"),
+             (["--transmitter", files["json"]["receiver"], "--receiver", files["json"]["transmitter"]],
+              "given as --transmitter holds the set 'receiver.beam'")]
     for args, text in cases:
         assert _cli(tmp_path, *args) == 2
         err = capsys.readouterr().err.strip().splitlines()
