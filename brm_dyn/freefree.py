@@ -30,7 +30,9 @@ the smallest one cost a (k + n_r)-sized eigvalsh per angle, not an N-sized one.
 
 Roots with λ < 0 are returned as imaginary frequencies ω = i·√|λ| and flagged ``unstable``
 (never abs(), never NaN or 0). Mode vectors are scaled to |xᵀ M x| = 1. Every root is
-verified by its residual ‖K x − λ M x‖ / ((‖K‖ + |λ| ‖M‖) ‖x‖) (Frobenius norms).
+verified by its residual ‖K x − λ M x‖ / ((‖K‖ + |λ| ‖M‖) ‖x‖) (Frobenius norms), accepted up to
+``EIGEN_RESIDUAL_LIMIT``. M and K must be finite and M symmetric (to ``SYMMETRY_RTOL``), else
+FreeFreeInputError names the matrix and the reason.
 """
 
 from dataclasses import dataclass
@@ -41,6 +43,8 @@ from brm_dyn.errors import FreeFreeInputError, check
 
 DEFAULT_N_ALPHA = 181
 RIGID_TOL = 1e-8
+SYMMETRY_RTOL = 1e-12  # Eq 24's M is symmetric by construction; eigh would read one triangle only
+OMEGA_MAX = 1e100  # rad/s; ω² must stay finite (any structure is below 1e7)
 METHODS = ("condensed", "cholesky")
 
 
@@ -66,8 +70,9 @@ def assemble_free_free(omega_tau, omega_rho, M_AEO_tau, M_AEO_rho, M_ARO):
     w = {}
     for name, om in (("omega_tau", omega_tau), ("omega_rho", omega_rho)):
         om = np.asarray(om, dtype=float)
-        check(om.ndim == 1 and np.all(np.isfinite(om)) and np.all(om > 0), FreeFreeInputError,
-              name, om.tolist() if om.ndim == 1 else om.shape, "a 1-D array of ω > 0 (rad/s)")
+        check(om.ndim == 1 and np.all(np.isfinite(om)) and np.all(om > 0) and np.all(om <= OMEGA_MAX),
+              FreeFreeInputError, name, om.tolist() if om.ndim == 1 else om.shape,
+              f"a 1-D array of 0 < ω ≤ {OMEGA_MAX:g} (rad/s)")
         w[name] = om
     m_aro = np.asarray(M_ARO, dtype=float)
     m_aro = m_aro[None] if m_aro.ndim == 2 else m_aro
@@ -232,6 +237,16 @@ def free_free_eigen(M, K, n_rigid: int, alpha, *, method: str = "condensed", mod
     check(modes or method == "condensed", FreeFreeInputError, "modes", modes,
           "True with method='cholesky'")
     n_e = N - n_rigid
+    for name, a in (("M", M), ("K", K)):
+        bad = ~np.isfinite(a)
+        check(not bad.any(), FreeFreeInputError, f"{name} (values)",
+              f"{int(bad.sum())} NaN/Inf entries, first at {tuple(int(i) for i in np.argwhere(bad)[0])}" if bad.any() else "",
+              "finite numbers")
+    scale = float(np.max(np.abs(M))) if M.size else 0.0
+    asym = float(np.max(np.abs(M - np.swapaxes(M, -1, -2)))) if M.size else 0.0
+    check(asym <= SYMMETRY_RTOL * scale, FreeFreeInputError, "M (symmetry)",
+          f"max |M − Mᵀ| = {asym:.3g} = {asym / scale if scale else 0.0:.3g}·max|M|",
+          f"symmetric to {SYMMETRY_RTOL:g}·max|M| (Eq 24; a solver would silently use one triangle)")
     k_diag = np.diagonal(K, axis1=1, axis2=2)
     check(np.array_equal(K, k_diag[:, :, None] * np.eye(N)) and np.all(k_diag[:, n_e:] == 0)
           and np.all(k_diag[:, :n_e] > 0), FreeFreeInputError, "K (structure)",

@@ -152,8 +152,8 @@ def load_layout(path=None) -> Layout:
     try:
         with open(path, "rb") as fh:
             data = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise LayoutError(f"layout path = {str(path)!r} is not valid TOML ({exc}); allowed: a TOML "
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise LayoutError(f"layout path = {str(path)!r} is not valid UTF-8 TOML ({exc}); allowed: a TOML "
                           "file with [transmitter] and [receiver] tables") from exc
     return layout_from_dict(data, source=str(path))
 

@@ -17,7 +17,7 @@ A clamped (rigid) patch is the limit k → ∞.
 Objective (least squares): the five frequency residuals f_k/f_Figure12,k − 1 (k = 1..5, in
 order) and, for the three modes whose type the text names, TYPE_WEIGHT × (1 − share), where the
 share is the fraction of the mode's effective mass (about the centre of mass, as
-:func:`fem.modes.classify_modes` computes it) in the named group: bending (t1 or t2) for modes 1
+:func:`modal_data.mode_types.classify_modes` computes it) in the named group: bending (t1 or t2) for modes 1
 and 2, torsion (rz) for mode 3. A share is continuous where a hard type label would flip between
 meshes on a mixed torsion–bending mode; the labels are reported alongside. Bounded trust-region
 least squares (scipy.optimize.least_squares, ``trf``) from several starts on the coarse mesh,
@@ -37,8 +37,9 @@ from scipy.optimize import least_squares
 from fem.attachment import BaseRegion, ElasticPatch, SidePatch, patch_breaks, region_extent
 from fem.body import HollowCylinder
 from fem.model import assemble_model, build_mesh, build_model
-from fem.modes import MODE_TYPE_GROUPS, cantilever_modes, type_fractions
+from fem.modes import cantilever_modes
 from fem.solver import fill_ordering
+from modal_data.mode_types import MODE_TYPE_GROUPS, type_fractions
 
 # Figure 12's mode types by the thesis's text (II.C.1.c) as MODE_TYPE_GROUPS names; None:
 # "combinations of these effects", any type.
@@ -67,7 +68,7 @@ def patch_of(x) -> ElasticPatch:
 
 def type_share(scores: np.ndarray) -> np.ndarray:
     """Per target mode k ≤ 3 with a named type: the fraction of mode k's group scores
-    (:func:`fem.modes.type_fractions`) in the named groups (0 for a mode coupled to nothing)."""
+    (:func:`modal_data.mode_types.type_fractions`) in the named groups (0 for a mode coupled to nothing)."""
     names = list(MODE_TYPE_GROUPS)
     out = []
     for k, groups in enumerate(FIGURE12_TYPES):

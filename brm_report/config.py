@@ -9,8 +9,8 @@ TOML keys (all optional)::
     models = ["beam", "shell", "solid"]
     mesh = "default"                 # coarse | default | fine
     n_modes = 10                     # 5..50 (Figure 14 / 17 compare five modes)
-    alpha_points = 181               # gimbal angles on [0, π], ≥ 2
-    frequency_scale = 1.0            # the thesis's flexibility factor (it used 0.1), > 0
+    alpha_points = 181               # gimbal angles on [0, π], 2..3601 (0.05° steps)
+    frequency_scale = 1.0            # the thesis's flexibility factor (it used 0.1), 1e-3..1e3
     layout = "my_layout.toml"        # brm_dyn layout, relative to this file
     [attachment]                     # kind = "base" (default) or "side" + the SidePatch fields
     kind = "side"
@@ -18,16 +18,22 @@ TOML keys (all optional)::
     z_length = 1.0                   # m
     angular_width_deg = 90.0
     azimuth_deg = 0.0
-    [bodies.transmitter]             # overrides of the Figure 11 parameters (SI)
+    [bodies.transmitter]             # overrides of the Figure 11 parameters (SI), ranges in BODY_RANGES
     density = 233.23
     [meshes.solid]                   # explicit division counts instead of the named level
-    n_theta = 32
+    n_theta = 32                     # the run's models at most MAX_DOF DOF each
+
+Every size and value is checked here, before the FE stage starts (keys of models not run too):
+the message names the key, the value and the allowed range, and for mesh sizes the DOF count
+and a memory estimate.
 """
 
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from fem.body import preset
+from fem.model import mesh_counts, model_size
 from modal_data.errors import InputError, not_allowed
 
 MODELS = ("beam", "shell", "solid")
@@ -38,6 +44,21 @@ SIDE_KEYS = ("z_centre", "z_length", "angular_width_deg", "azimuth_deg")
 # of the transmitter in the default layout), 1 m long and a quarter of the circumference.
 DEFAULT_SIDE_PATCH = {"z_centre": 2.0, "z_length": 1.0, "angular_width_deg": 90.0, "azimuth_deg": 0.0}
 N_MODES_RANGE = (5, 50)
+ALPHA_POINTS_RANGE = (2, 3601)  # 0.05° steps on [0, π]; each angle holds an N × N eigenproblem
+FREQUENCY_SCALE_RANGE = (1e-3, 1e3)  # the thesis used 0.1
+# Ranges a structural engineer accepts for a telescope tube (SI): from a thin film to a
+# building, from foams to tungsten, from rubber-like to diamond stiffness.
+BODY_RANGES = {
+    "inner_diameter": (0.0, 100.0),  # m (0 = solid rod)
+    "outer_diameter": (1e-3, 100.0),  # m
+    "length": (1e-2, 1000.0),  # m
+    "youngs_modulus": (1e6, 1.5e12),  # Pa
+    "poisson_ratio": (0.0, 0.49),  # 1
+    "density": (1.0, 25000.0),  # kg/m³
+}
+SIDE_RANGES = {"z_centre": (0.0, 1000.0), "z_length": (1e-3, 1000.0), "angular_width_deg": (1.0, 360.0),
+               "azimuth_deg": (-360.0, 360.0)}
+MAX_DOF = 2_000_000  # per body model (the solver bench reaches 1e5 on 2 cores)
 TOP_KEYS = ("models", "mesh", "n_modes", "alpha_points", "frequency_scale", "layout", "attachment",
             "bodies", "meshes")
 
@@ -77,7 +98,8 @@ def _is_number(v) -> bool:
 
 
 def parse_models(value, key: str = "--models") -> tuple:
-    names = [m.strip() for m in value.split(",")] if isinstance(value, str) else list(value)
+    _require(isinstance(value, (str, list)), key, value, f"a list of models from {list(MODELS)}")
+    names = [m.strip() for m in value.split(",")] if isinstance(value, str) else value
     _require(len(names) > 0 and all(m in MODELS for m in names) and len(set(names)) == len(names),
              key, value, f"a non-empty list of distinct models from {list(MODELS)}")
     return tuple(m for m in MODELS if m in names)
@@ -99,7 +121,8 @@ def _attachment(value, key: str) -> dict:
     out = {"kind": "side", **DEFAULT_SIDE_PATCH}
     for k in SIDE_KEYS:
         if k in value:
-            _require(_is_number(value[k]), f"{key}.{k}", value[k], "a number")
+            lo, hi = SIDE_RANGES[k]
+            _require(_is_number(value[k]) and lo <= value[k] <= hi, f"{key}.{k}", value[k], f"a number {lo:g}..{hi:g}")
             out[k] = float(value[k])
     return out
 
@@ -107,7 +130,9 @@ def _attachment(value, key: str) -> dict:
 def _from_toml(path: Path) -> dict:
     _require(path.is_file(), "--config", str(path), "an existing TOML file")
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"--config {path}: not UTF-8 text ({e}); allowed: a UTF-8 TOML file") from None
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"--config {path}: not valid TOML ({e})") from None
     unknown = sorted(set(data) - set(TOP_KEYS))
@@ -139,10 +164,15 @@ def _from_toml(path: Path) -> dict:
         for name, params in t.items():
             _require(name in names and isinstance(params, dict), f"{path.name}: {table}.{name}", params,
                      f"a table named one of {list(names)}")
+            keys = allowed_keys or tuple(mesh_counts(name, "default"))  # checked for every model, run or not
             for k, v in params.items():
-                ok = (k in allowed_keys and _is_number(v)) if allowed_keys else _is_int(v)
-                _require(ok, f"{path.name}: {table}.{name}.{k}", v,
-                         f"a number, key one of {list(allowed_keys)}" if allowed_keys else "an integer count")
+                where = f"{path.name}: {table}.{name}.{k}"
+                _require(k in keys, where, v, f"a key one of {list(keys)}")
+                if allowed_keys:
+                    lo, hi = BODY_RANGES[k]
+                    _require(_is_number(v) and lo <= v <= hi, where, v, f"a number {lo:g}..{hi:g} (SI)")
+                else:
+                    _require(_is_int(v) and 1 <= v <= MAX_DOF, where, v, f"an integer count 1..{MAX_DOF}")
         out[table] = {name: dict(p) for name, p in t.items()}
     return out
 
@@ -171,6 +201,7 @@ def load_config(args) -> RunConfig:
         values["attachment"] = _attachment(args.attachment, "--attachment")
     if "frequency_scale" in values and _is_number(values["frequency_scale"]):
         values["frequency_scale"] = float(values["frequency_scale"])
+    _require(bool(args.out) and bool(str(args.out).strip()), "--out", args.out, "a non-empty directory path")
     cfg = RunConfig(out=Path(args.out), quiet=bool(args.quiet), **values)
 
     def name(key):
@@ -180,8 +211,22 @@ def load_config(args) -> RunConfig:
     lo, hi = N_MODES_RANGE
     _require(_is_int(cfg.n_modes) and lo <= cfg.n_modes <= hi, name("n_modes"), cfg.n_modes,
              f"an integer {lo} <= N <= {hi} (five modes are compared with Figures 14 and 17)")
-    _require(_is_int(cfg.alpha_points) and cfg.alpha_points >= 2, name("alpha_points"), cfg.alpha_points,
-             "an integer >= 2")
-    _require(_is_number(cfg.frequency_scale) and 0.0 < cfg.frequency_scale < float("inf"),
-             name("frequency_scale"), cfg.frequency_scale, "a finite number > 0")
+    lo, hi = ALPHA_POINTS_RANGE
+    _require(_is_int(cfg.alpha_points) and lo <= cfg.alpha_points <= hi, name("alpha_points"), cfg.alpha_points,
+             f"an integer {lo}..{hi}")
+    lo, hi = FREQUENCY_SCALE_RANGE
+    _require(_is_number(cfg.frequency_scale) and lo <= cfg.frequency_scale <= hi,
+             name("frequency_scale"), cfg.frequency_scale, f"a number {lo:g}..{hi:g}")
+    if cfg.attachment["kind"] == "side":
+        z0, half = cfg.attachment["z_centre"], 0.5 * cfg.attachment["z_length"]
+        for body in ("transmitter", "receiver"):
+            length = cfg.bodies.get(body, {}).get("length", preset(body).length)
+            _require(z0 - half < length and z0 + half > 0.0, name("attachment") + ".z_centre", z0,
+                     f"a patch overlapping the {body}'s wall, 0 < z < {length:g} m (z_length = {2 * half:g} m)")
+    for m in cfg.models:
+        n_dof, n_bytes = model_size(m, cfg.mesh, **cfg.meshes.get(m, {}))
+        counts = {**mesh_counts(m, cfg.mesh), **cfg.meshes.get(m, {})}
+        _require(n_dof <= MAX_DOF, f"meshes.{m}" if m in cfg.meshes else name("mesh"), counts,
+                 f"at most {MAX_DOF} DOF per body model; these counts give {n_dof} DOF, roughly "
+                 f"{n_bytes / 2**30:.3g} GiB for K, M and the factor")
     return cfg

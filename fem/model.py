@@ -34,21 +34,26 @@ class ElementFamily:
 
     ``make_mesh(body, **counts)`` → :class:`fem.mesh.Mesh`; ``levels``: named mesh levels →
     division counts; ``element_matrices(mesh, body, **options)`` → batched (Ke, Me), node-major
-    element DOF; ``dofs_per_node``: 6 (tx, ty, tz, rx, ry, rz) or 3 (tx, ty, tz)."""
+    element DOF; ``dofs_per_node``: 6 (tx, ty, tz, rx, ry, rz) or 3 (tx, ty, tz);
+    ``node_count(**counts)``: the mesh's node count without building it; ``row_nonzeros``: the
+    nonzeros of a K row at an interior node (nodes sharing an element × DOF per node)."""
 
     name: str
     make_mesh: Callable[..., Mesh]
     levels: Mapping[str, dict]
     element_matrices: Callable
     dofs_per_node: int
+    node_count: Callable[..., int]
+    row_nonzeros: int
 
 
 FAMILIES = {f.name: f for f in (
     ElementFamily("beam", beam_mesh.make_mesh, beam_mesh.LEVELS, timoshenko_beam.element_matrices,
-                  timoshenko_beam.DOFS_PER_NODE),
+                  timoshenko_beam.DOFS_PER_NODE, beam_mesh.node_count, 3 * 6),
     ElementFamily("shell", shell_mesh.make_mesh, shell_mesh.LEVELS, mindlin_shell.element_matrices,
-                  mindlin_shell.DOFS_PER_NODE),
-    ElementFamily("solid", solid_mesh.make_mesh, solid_mesh.LEVELS, hex20.element_matrices, hex20.DOFS_PER_NODE),
+                  mindlin_shell.DOFS_PER_NODE, shell_mesh.node_count, 25 * 6),
+    ElementFamily("solid", solid_mesh.make_mesh, solid_mesh.LEVELS, hex20.element_matrices, hex20.DOFS_PER_NODE,
+                  solid_mesh.node_count, 81 * 3),
 )}
 LEVEL_NAMES = ("coarse", "default", "fine")
 
@@ -84,17 +89,35 @@ def mesh_counts(family: str, level: str) -> dict:
 
 
 BREAK_KEYS = ("z_breaks", "theta_breaks_deg")  # extra element-edge positions (m, deg), fem.mesh.base
+# The memory estimate of a model: K and M in CSR (8-byte value + 4-byte index per nonzero) and
+# a sparse Cholesky factor of about five times K.
+BYTES_PER_NONZERO = 12 * (2 + 5)
+
+
+def _counts(family: str, level: str, counts: dict) -> dict:
+    """The level's division counts with ``counts`` (and breaks) overriding them; unknown names refused."""
+    base = mesh_counts(family, level)
+    unknown = sorted(set(counts) - set(base) - set(BREAK_KEYS))
+    require(not unknown, f"{family} mesh count", unknown[0] if unknown else None,
+            f"one of {sorted(base) + list(BREAK_KEYS)}")
+    return {**base, **counts}
+
+
+def model_size(family: str, level: str = "default", **counts) -> tuple[int, int]:
+    """(DOF count, rough memory estimate in bytes) of ``family``'s model at ``level`` with
+    ``counts`` overriding it, computed from the counts alone (nothing is allocated; breaks,
+    each adding at most one division, are not counted)."""
+    fam = element_family(family)
+    divisions = {k: v for k, v in _counts(family, level, counts).items() if k not in BREAK_KEYS}
+    n_dof = fam.node_count(**divisions) * fam.dofs_per_node
+    return n_dof, n_dof * fam.row_nonzeros * BYTES_PER_NONZERO
 
 
 def build_mesh(body: HollowCylinder, family: str, level: str = "default", **counts) -> Mesh:
     """Mesh ``body`` for ``family`` at a named ``level``; explicit division ``counts`` override
     the level's counts one by one, and ``z_breaks`` (m) / ``theta_breaks_deg`` (deg) add element
     edges at those positions (e.g. an attachment patch's edges, :func:`fem.attachment.patch_breaks`)."""
-    base = mesh_counts(family, level)
-    unknown = sorted(set(counts) - set(base) - set(BREAK_KEYS))
-    require(not unknown, f"{family} mesh count", unknown[0] if unknown else None,
-            f"one of {sorted(base) + list(BREAK_KEYS)}")
-    return element_family(family).make_mesh(body, **{**base, **counts})
+    return element_family(family).make_mesh(body, **_counts(family, level, counts))
 
 
 def assemble_model(body: HollowCylinder, mesh: Mesh, family: str, level: str | None = None,

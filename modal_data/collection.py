@@ -6,12 +6,12 @@ ordinary modal set beside the collection file; the collection stores the SHA-256
 member's JSON, so a reader notices a member replaced or edited after the collection was written.
 """
 
-import json
 from pathlib import Path
 
 from modal_data.atomic import staged_files
 from modal_data.errors import ModalDataError
 from modal_data.io import _json_bytes, read_modal_set, write_modal_set
+from modal_data.safe_read import SafeReadError, parse_json
 from modal_data.validate import sha256
 
 COLLECTION_SCHEMA = {"name": "brm.modal_collection", "version": 1}
@@ -40,16 +40,21 @@ def read_collection(path) -> dict:
     if not path.is_file():
         raise ModalDataError("path", "does not exist", file=path)
     try:
-        doc = json.loads(path.read_text())
-    except json.JSONDecodeError as e:
-        raise ModalDataError("<document>", f"not valid JSON ({e})", file=path) from None
+        doc = parse_json(path.read_bytes())
+    except SafeReadError as e:
+        raise ModalDataError("<document>", str(e), file=path) from None
+    if not isinstance(doc, dict):
+        raise ModalDataError("<root>", f"is {type(doc).__name__}; expected a JSON object", file=path)
     if doc.get("schema") != COLLECTION_SCHEMA:
         raise ModalDataError("schema", f"{doc.get('schema')!r} is not {COLLECTION_SCHEMA}", file=path)
     if not isinstance(doc.get("sets"), dict) or not doc["sets"]:
         raise ModalDataError("sets", "missing or empty", file=path)
     out = {}
     for label, m in doc["sets"].items():
-        member = path.parent / str(m.get("file"))
+        if not (isinstance(m, dict) and isinstance(m.get("file"), str) and "/" not in m["file"]):
+            raise ModalDataError(f"sets.{label}", f"is {m!r}; expected {{file: <name>.json beside it, sha256}}",
+                                 file=path)
+        member = path.parent / m["file"]
         if not member.is_file():
             raise ModalDataError(f"sets.{label}.file", f"{member.name} does not exist", file=path)
         if sha256(member.read_bytes()) != m.get("sha256"):

@@ -11,7 +11,8 @@
 - Deterministic bytes: JSON with sorted keys, repr-exact floats (``json`` writes the shortest
   string that reads back to the same float) and no timestamps; the npz is a zip written here
   with a fixed entry date and stored (uncompressed) ``.npy`` entries; so writing the same set
-  twice gives byte-identical files and the same checksums.
+  twice gives byte-identical files and the same checksums. ``content_sha256`` is the checksum of
+  the JSON's own content (``modal_data.validate.content_digest``): an edit of any value is refused.
 - Arrays are stored as float64 (points, phi_E, phi_R) and int64 (cells).
 - The thesis set (no shapes) is the JSON alone, with ``arrays`` and ``exports`` null.
 - ``read_modal_set(path)`` refuses with :class:`ModalDataError` (file, key, reason) on the first
@@ -31,8 +32,8 @@ from modal_data.atomic import staged_files
 from modal_data.errors import ModalDataError
 from modal_data.export import csv_bytes, write_vtu
 from modal_data.modal_set import SCHEMA_NAME, SCHEMA_VERSION, Coupling, ModalSet, ModeShapes
-from modal_data.validate import (CONVENTIONS, DICT_KEYS, EXPORTS, UNITS, array_contents, check_document, load,
-                                 sha256)
+from modal_data.validate import (CONVENTIONS, DICT_KEYS, EXPORTS, UNITS, array_contents, check_document,
+                                 content_digest, load, sha256)
 
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # the earliest zip date: no timestamp leaks into the bytes
 
@@ -99,7 +100,7 @@ def to_document(modal_set: ModalSet) -> tuple[dict, dict | None]:
         "M_AR": None if ms.M_AR is None else _float_list(ms.M_AR),
         "mode_types": list(ms.mode_types),
         "effective_mass_fraction": emf,
-        "arrays": None, "exports": None,
+        "arrays": None, "exports": None, "content_sha256": None,
     }
     doc.update({k: _jsonable(getattr(ms, k), k) for k in DICT_KEYS})
     if ms.shapes is None:
@@ -161,6 +162,7 @@ def write_modal_set(path, modal_set: ModalSet) -> Path:
             vtu = stage(f"{name}.vtu", writer=lambda tmp: write_vtu(tmp, stored))
             csv = stage(f"{name}.csv", csv_bytes(stored))
             doc["exports"]["vtu"]["sha256"], doc["exports"]["csv"]["sha256"] = sha256(vtu), sha256(csv)
+        doc["content_sha256"] = content_digest(doc)  # last: it covers every value above
         stage(json_file.name, _json_bytes(doc))
     return json_file
 
@@ -175,12 +177,18 @@ def read_modal_set(path) -> ModalSet:
     Returns
     -------
     ModalSet, exactly as written (checksums verified). Raises :class:`ModalDataError` on the
-    first error finding of ``modal_data.validate.validate``."""
-    doc, arrays, findings = load(path)
-    for f in findings:
-        if f.severity == "error":
-            raise f.to_error()
-    return _modal_set(doc, arrays)
+    first error finding of ``modal_data.validate.validate``, and only ModalDataError, whatever
+    the file holds."""
+    try:
+        doc, arrays, findings = load(path)
+        for f in findings:
+            if f.severity == "error":
+                raise f.to_error()
+        return _modal_set(doc, arrays)
+    except ModalDataError:
+        raise
+    except (Exception, MemoryError, RecursionError) as e:  # a gap in the checks: still the reader's error
+        raise ModalDataError("<document>", f"cannot be read ({type(e).__name__}: {e})", file=path) from None
 
 
 def _modal_set(doc: dict, arrays: dict | None) -> ModalSet:

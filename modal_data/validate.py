@@ -15,10 +15,8 @@ and never raises; the reader raises :class:`ModalDataError` on the first error.
 """
 
 import hashlib
-import io
 import json
 import math
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,7 +24,9 @@ import numpy as np
 
 from modal_data.errors import ModalDataError
 from modal_data.mac import SIGN_TIE_RTOL, effective_mass_fraction, mode_signs
+from modal_data.mode_types import FE_MODE_TYPES, classify_modes
 from modal_data.modal_set import DOF_NAMES, SCHEMA_NAME, SCHEMA_VERSION
+from modal_data.safe_read import MAX_JSON_BYTES, MAX_NPZ_BYTES, SafeReadError, npz_arrays, parse_json
 
 SOURCES = ("fem", "thesis", "op4", "dmig", "mat")  # the last three: imported Craig–Bampton models
 MODELS = {"fem": ("beam", "shell", "solid"), "thesis": ("thesis",),
@@ -73,17 +73,23 @@ REQUIRED_KEYS = (
     "schema", "name", "body", "model", "source", "units", "conventions", "geometry", "material",
     "mesh", "attachment", "coupling", "frequencies_hz", "omega_rad_s", "generalized_mass",
     "generalized_stiffness", "M_AE", "M_AR", "mode_types", "effective_mass_fraction", "checks",
-    "provenance", "arrays", "exports",
+    "provenance", "arrays", "exports", "content_sha256",
 )
 DICT_KEYS = ("geometry", "material", "mesh", "attachment", "checks", "provenance")
 EXPORTS = ("csv", "vtu")
 
 RTOL_OMEGA = 1e-12
+MAX_MAGNITUDE = 1e100  # SI values of a set (ω² ≲ 1e10, M_AR ≲ 1e9) stay far below; products stay finite
 RTOL_UNIT_MASS = 1e-8
 RTOL_STIFFNESS = 1e-8
 RTOL_SYMMETRY = 1e-10
 RTOL_RESIDUAL_MASS = 1e-9
 ATOL_FRACTION = 1e-9
+# M_AR against geometry × material: the FE mass of the coarsest sensible mesh (a faceted
+# circumference) is within a few per cent of the exact annulus; the centre of mass sits on the
+# axis at L/2 by the mesh's symmetry (1e-13 L in practice).
+RTOL_BODY_MASS = 0.05
+RTOL_CENTRE_OF_MASS = 1e-6
 
 
 def array_contents(arrays) -> list:
@@ -140,7 +146,14 @@ class _Report:
             want = " × ".join("any" if s is None else str(s) for s in shape)
             self.add(label, f"has shape {a.shape}, expected ({want})")
             return None
-        return a if np.all(np.isfinite(a)) else None  # non-finite reported by _check_finite
+        if not np.all(np.isfinite(a)):
+            return None  # reported by _check_finite
+        big = np.abs(a) > MAX_MAGNITUDE
+        if big.any():
+            self.add(label, f"holds {float(a[big][0])!r}; magnitudes above {MAX_MAGNITUDE:g} are not physical here "
+                            "(and overflow the checks)")
+            return None
+        return a
 
 
 def _numbers_only(node) -> bool:
@@ -336,6 +349,62 @@ def _check_fractions(rep, doc, expected, n, c):
             rep.add(f"effective_mass_fraction.{part}", f"differs from M_AE²/diag(M_AR) by {err:.3g} > {ATOL_FRACTION:g}")
 
 
+def _finite_numbers(table, keys):
+    """[table[k] for k in keys] when ``table`` is a dict holding finite numbers at all ``keys``."""
+    if not isinstance(table, dict):
+        return None
+    vals = [table.get(k) for k in keys]
+    ok = all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in vals)
+    return vals if ok else None
+
+
+def _check_cross(rep, doc):
+    """The parts of a set that must agree with each other: the name with body and model, the
+    coupling point with the attachment, M_AR with the geometry and material of a hollow
+    cylinder, the stored mode types with the types its own M_AE and M_AR give."""
+    body, model, name = doc.get("body"), doc.get("model"), doc.get("name")
+    if all(isinstance(v, str) for v in (body, model, name)) and name != f"{body}.{model}":
+        rep.add("name", f"is {name!r} but body and model say {f'{body}.{model}'!r}; a set is named <body>.<model>")
+    c, att = doc.get("coupling"), doc.get("attachment")
+    if isinstance(c, dict) and isinstance(att, dict) and "point_A" in att and att["point_A"] != c.get("coordinates"):
+        rep.add("coupling.coordinates", f"is {c.get('coordinates')!r} but attachment.point_A is {att['point_A']!r}; "
+                                        "the coupling is about the attachment point")
+    M_AR = doc.get("M_AR")
+    if doc.get("source") != "fem" or not (isinstance(M_AR, list) and _numbers_only(M_AR)):
+        return
+    M = np.asarray(M_AR, dtype=float)
+    if M.shape != (6, 6) or not np.all(np.isfinite(M)) or M[0, 0] <= 0.0:
+        return  # reported by the M_AR checks
+    geo = _finite_numbers(doc.get("geometry"), ("inner_diameter", "outer_diameter", "length"))
+    rho = _finite_numbers(doc.get("material"), ("density",))
+    point = c.get("coordinates") if isinstance(c, dict) else None
+    if geo is not None and rho is not None and isinstance(point, list) and _numbers_only(point) and len(point) == 3:
+        di, do, length = geo
+        exact = rho[0] * math.pi / 4.0 * (do**2 - di**2) * length
+        rel = abs(M[0, 0] / exact - 1.0) if exact > 0 else math.inf
+        if rel > RTOL_BODY_MASS:
+            rep.add("M_AR", f"mass {M[0, 0]:.6g} kg differs from density × annulus volume = {exact:.6g} kg (geometry, "
+                            f"material) by {rel:.3g} > {RTOL_BODY_MASS:g}")
+        else:
+            s_c = M[3:, :3] / M[0, 0]  # S(c), c = CM − coupling point
+            cm = np.array([s_c[2, 1], s_c[0, 2], s_c[1, 0]]) + np.asarray(point, dtype=float)
+            err = float(np.max(np.abs(cm - [0.0, 0.0, 0.5 * length])))
+            if err > RTOL_CENTRE_OF_MASS * length:
+                rep.add("M_AR", f"first moments put the centre of mass at {cm.tolist()} m, not on the axis at "
+                                f"L/2 = {0.5 * length:g} m (off by {err:.3g} m > {RTOL_CENTRE_OF_MASS:g}·L)")
+    types, M_AE = doc.get("mode_types"), doc.get("M_AE")
+    if (isinstance(types, list) and types and all(t in FE_MODE_TYPES for t in types)
+            and isinstance(M_AE, list) and _numbers_only(M_AE)):
+        m_ae = np.asarray(M_AE, dtype=float)
+        if m_ae.shape == (len(types), 6) and np.all(np.isfinite(m_ae)) and np.linalg.eigvalsh(M)[0] > 0:
+            expected = classify_modes(m_ae, M)
+            bad = [k for k, (a, b) in enumerate(zip(types, expected)) if a != b]
+            if bad:
+                k = bad[0]
+                rep.add("mode_types", f"mode {k + 1} is stored as {types[k]!r} but its M_AE and M_AR make it "
+                                      f"{expected[k]!r} (modal_data.mode_types.classify_modes)")
+
+
 def _check_checks(rep, doc):
     for key in DICT_KEYS:
         if key in doc and not isinstance(doc[key], dict):
@@ -445,6 +514,7 @@ def check_document(doc: dict, arrays: dict | None, json_file, array_file=None) -
     cols = _check_coupling(rep, doc)
     n = _check_spectrum(rep, doc)
     _check_coupling_matrices(rep, doc, n, cols)
+    _check_cross(rep, doc)
     _check_checks(rep, doc)
     _check_blocks(rep, doc)
     if arrays is not None and _arrays_block(doc) is not None:
@@ -452,50 +522,67 @@ def check_document(doc: dict, arrays: dict | None, json_file, array_file=None) -
     return rep.findings
 
 
-def _load_arrays(rep: _Report, json_file: Path, block) -> dict | None:
-    """Read the npz named in ``block``: existence, checksum, no pickle. None when unusable."""
-    path = json_file.parent / str(block["file"])
+def _load_arrays(rep: _Report, base: Path, block) -> dict | None:
+    """Read the npz named in ``block`` from ``base``: existence, checksum, the safe reader's
+    limits (headers checked before allocation, no pickle). None when unusable."""
+    path = base / str(block["file"])
+    shown = rep.array_file
     if not path.is_file():
-        rep.add("arrays.file", f"names {block['file']!r}, which does not exist", file=path)
+        rep.add("arrays.file", f"names {block['file']!r}, which does not exist", file=shown)
+        return None
+    if path.stat().st_size > MAX_NPZ_BYTES:
+        rep.add("arrays.file", f"is {path.stat().st_size} bytes; at most {MAX_NPZ_BYTES} allowed", file=shown)
         return None
     data = path.read_bytes()  # read once: hashed and parsed from the same bytes
     digest = sha256(data)
     if digest != block["sha256"]:
-        rep.add("arrays.sha256", f"checksum mismatch: file has {digest}, JSON says {block['sha256']!r}", file=path)
+        rep.add("arrays.sha256", f"checksum mismatch: file has {digest}, JSON says {block['sha256']!r}", file=shown)
+    if data[:6] == b"\x93NUMPY":  # a bare .npy holds one array, not the set
+        rep.add("arrays.file", "is not a readable npz archive (it is a single .npy array)", file=shown)
+        return None
     try:
-        loaded = np.load(io.BytesIO(data), allow_pickle=False)
-        if not isinstance(loaded, np.lib.npyio.NpzFile):  # a bare .npy holds one array, not the set
-            rep.add("arrays.file", "is not a readable npz archive (it is a single .npy array)", file=path)
-            return None
-        with loaded as npz:
-            return {k: npz[k] for k in npz.files}
-    except ValueError as e:  # object arrays need pickle, which is refused
-        rep.add("arrays.contents", f"cannot be read without pickle ({e})", file=path)
-    except (OSError, zipfile.BadZipFile, EOFError) as e:
-        rep.add("arrays.file", f"is not a readable npz archive ({e})", file=path)
+        return npz_arrays(data)
+    except SafeReadError as e:
+        key = "arrays.contents" if "pickle" in str(e) or "header" in str(e) else "arrays.file"
+        rep.add(key, f"cannot be read: {e}" if key == "arrays.contents" else f"is not a readable npz archive: {e}",
+                file=shown)
     return None
 
 
-def _check_exports(rep: _Report, json_file: Path, exports: dict) -> None:
+def _check_exports(rep: _Report, base: Path, exports: dict) -> None:
     for k in EXPORTS:
-        path = json_file.parent / exports[k]["file"]
+        path = base / exports[k]["file"]
+        shown = Path(rep.json_file).parent / exports[k]["file"]
         if not path.is_file():
-            rep.add(f"exports.{k}.file", f"names {exports[k]['file']!r}, which does not exist", file=path)
+            rep.add(f"exports.{k}.file", f"names {exports[k]['file']!r}, which does not exist", file=shown)
         elif sha256(path.read_bytes()) != exports[k]["sha256"]:
             rep.add(f"exports.{k}.sha256", "checksum mismatch: the file is not the one this JSON was written with",
-                    file=path)
+                    file=shown)
+
+
+def content_digest(doc: dict) -> str:
+    """SHA-256 of the document's own content: its canonical JSON (the writer's bytes) without
+    the ``content_sha256`` key itself. Any edit of any value changes it."""
+    body = {k: v for k, v in doc.items() if k != "content_sha256"}
+    return sha256(json.dumps(body, indent=1, sort_keys=True, ensure_ascii=False).encode("utf-8"))
 
 
 def load(path) -> tuple[dict | None, dict | None, list[Finding]]:
-    """(doc, arrays, findings) of the set whose JSON is ``path``; doc is None if unreadable."""
+    """(doc, arrays, findings) of the set whose JSON is ``path``; doc is None if unreadable.
+    The directory is resolved once, so the JSON and the files it names come from one
+    generation even while a writer swaps the directory (modal_data.atomic)."""
     json_file = Path(path)
     rep = _Report(json_file, None)
     if not json_file.is_file():
         rep.add("<file>", "does not exist (a set is complete only when its JSON exists)")
         return None, None, rep.findings
+    base = json_file.parent.resolve()
     try:
-        doc = json.loads(json_file.read_bytes().decode("utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        size = (base / json_file.name).stat().st_size
+        if size > MAX_JSON_BYTES:
+            raise SafeReadError(f"{size} bytes; at most {MAX_JSON_BYTES} allowed")
+        doc = parse_json((base / json_file.name).read_bytes())
+    except (OSError, SafeReadError) as e:
         rep.add("<file>", f"cannot be read as UTF-8 JSON ({e})")
         return None, None, rep.findings
     arrays = None
@@ -503,12 +590,21 @@ def load(path) -> tuple[dict | None, dict | None, list[Finding]]:
     files = _Report(json_file, array_file)
     if isinstance(doc, dict) and _check_schema(_Report(json_file, None), doc):
         if _arrays_block(doc) is not None:
-            arrays = _load_arrays(files, json_file, doc["arrays"])
+            arrays = _load_arrays(files, base, doc["arrays"])
         if _exports_block(doc) is not None:
-            _check_exports(files, json_file, doc["exports"])
-    return doc, arrays, files.findings + check_document(doc, arrays, json_file, array_file)
+            _check_exports(files, base, doc["exports"])
+    findings = files.findings + check_document(doc, arrays, json_file, array_file)
+    if isinstance(doc, dict) and "content_sha256" in doc and doc["content_sha256"] != content_digest(doc):
+        files.add("content_sha256", "does not match the document's content: the JSON was edited after it was "
+                                    "written (rewrite it with modal_data.write_modal_set)")
+        findings.append(files.findings[-1])
+    return doc, arrays, findings
 
 
 def validate(path) -> list[Finding]:
-    """Every finding for the set whose JSON is ``path`` (``<dir>/<name>.json``); never raises."""
-    return load(path)[2]
+    """Every finding for the set whose JSON is ``path`` (``<dir>/<name>.json``); never raises:
+    a failure of the checks themselves is an error finding with key ``<checker>``."""
+    try:
+        return load(path)[2]
+    except (Exception, MemoryError, RecursionError) as e:  # the checks' own failure is a finding too
+        return [Finding(str(path), "<checker>", f"the file could not be checked ({type(e).__name__}: {e})")]

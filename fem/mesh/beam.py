@@ -24,6 +24,11 @@ LEVELS = {
 }
 
 
+def node_count(n_elements: int) -> int:
+    """Nodes of :func:`make_mesh` for these counts, without building it (before any breaks)."""
+    return n_elements + 1
+
+
 def make_mesh(body: HollowCylinder, n_elements: int, z_breaks=(), theta_breaks_deg=()) -> Mesh:
     """``n_elements`` equal 2-node line elements from z = 0 to z = body.length on the axis (m),
     with nodes also at ``z_breaks`` (m)."""

@@ -37,6 +37,11 @@ _QUAD9_OFFSETS = (QUAD9_NATURAL_COORDS + 1).astype(np.int64)
 MIN_N_THETA = 3  # three quadratic arcs (six nodes around) are the fewest that close the tube
 
 
+def node_count(n_theta: int, n_z: int) -> int:
+    """Nodes of :func:`make_mesh` for these counts, without building it (before any breaks) (closed in θ)."""
+    return 2 * n_theta * (2 * n_z + 1)
+
+
 def make_mesh(body: HollowCylinder, n_theta: int, n_z: int, z_breaks=(), theta_breaks_deg=()) -> Mesh:
     """quad9 mesh of the mid-surface: ``n_theta`` (≥ 3) elements around, ``n_z`` (≥ 1) along
     (before breaks), element edges also at ``z_breaks`` (m) and ``theta_breaks_deg`` (deg)."""

@@ -33,6 +33,12 @@ LEVELS = {
 }
 
 
+def node_count(n_theta: int, n_r: int, n_z: int) -> int:
+    """Nodes of :func:`make_mesh` for these counts, without building it (before any breaks): per θ division the
+    corners and θ-edge mid-nodes ((n_r+1)(n_z+1) each), r-edge and z-edge mid-nodes."""
+    return n_theta * (2 * (n_r + 1) * (n_z + 1) + n_r * (n_z + 1) + (n_r + 1) * n_z)
+
+
 def make_mesh(body, n_theta: int, n_r: int, n_z: int, z_breaks=(), theta_breaks_deg=()) -> Mesh:
     """Hex20 mesh of ``body`` (a :class:`fem.body.HollowCylinder`) with the given element counts
     (before breaks), element edges also at ``z_breaks`` (m) and ``theta_breaks_deg`` (deg)."""

@@ -169,7 +169,7 @@ def test_validate_reports_all_findings(written_fe_set):
     findings = validate(written_fe_set)
     by_key = {f.key: f.severity for f in findings}
     assert by_key == {"omega_rad_s": "error", "units.M_AR": "error", "M_AR": "error",
-                      "checks.unit_modal_mass": "warning", "extra": "warning"}
+                      "checks.unit_modal_mass": "warning", "extra": "warning", "content_sha256": "error"}
     assert all(str(f).startswith(f"{f.severity}: {written_fe_set}: {f.key}: ") for f in findings)
 
 
