@@ -197,6 +197,17 @@ def test_hostile_collection_is_refused(collection, text, reason):
 
 # ---------------------------------------------------------------------------------- fuzzing
 
+def _never_crashes(path) -> list:
+    """validate() returns a list and read_modal_set raises nothing but a one-line ModalDataError."""
+    findings = validate(path)
+    assert isinstance(findings, list)
+    try:
+        read_modal_set(path)
+    except ModalDataError as e:
+        assert "\n" not in str(e)
+    return findings
+
+
 FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
@@ -216,14 +227,9 @@ def test_fuzzed_json_bytes(written_fe_set, edits):
             del data[i]
     written_fe_set.write_bytes(bytes(data))
     try:
-        findings = validate(written_fe_set)
-        assert isinstance(findings, list)
+        findings = _never_crashes(written_fe_set)
         if not [f for f in findings if f.severity == "error"]:  # accepted: only the layout changed
             assert json.loads(bytes(data)) == json.loads(original), "an edited set was accepted"
-        try:
-            read_modal_set(written_fe_set)
-        except ModalDataError as e:
-            assert "\n" not in str(e)
     finally:
         written_fe_set.write_bytes(original)
 
@@ -240,11 +246,7 @@ def test_fuzzed_json_values(written_fe_set, key, value):
     original = written_fe_set.read_bytes()
     try:
         _edit(written_fe_set, lambda d: d.__setitem__(key, value))
-        assert isinstance(validate(written_fe_set), list)
-        try:
-            read_modal_set(written_fe_set)
-        except ModalDataError as e:
-            assert "\n" not in str(e)
+        _never_crashes(written_fe_set)
     finally:
         written_fe_set.write_bytes(original)
 
@@ -260,11 +262,7 @@ def test_fuzzed_npz_bytes(written_fe_set, edits):
         data[pos % len(data)] ^= byte
     try:
         _replace_npz(written_fe_set, bytes(data))  # the checksum made to match: the parser must cope
-        assert isinstance(validate(written_fe_set), list)
-        try:
-            read_modal_set(written_fe_set)
-        except ModalDataError as e:
-            assert "\n" not in str(e)
+        _never_crashes(written_fe_set)
     finally:
         npz.write_bytes(original_npz)
         written_fe_set.write_bytes(original_json)
