@@ -41,7 +41,7 @@ from fem.model import assemble_model, build_mesh, build_model
 from fem.modes import cantilever_modes
 from modal_data import read_collection, read_modal_set, write_collection, write_modal_set
 from modal_data.atomic import exclusive_lock, replaced_directory
-from modal_data.cli import run_cli
+from modal_data.cli import ArgumentParser, run_cli
 from modal_data.formats import EXPORT_FORMATS, export, parse_formats
 from modal_data.thesis import FIGURE12_NASTRAN_HZ, THESIS_DESCRIPTION, thesis_modal_sets
 
@@ -49,7 +49,7 @@ BODIES = ("transmitter", "receiver")
 
 
 def parse_args(argv):
-    p = argparse.ArgumentParser(prog="pipeline.py", description=__doc__.split("\n\n")[0],
+    p = ArgumentParser(prog="pipeline.py", description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", default="out", help="output directory (default: out/)")
     p.add_argument("--config", help="TOML file: bodies, meshes, attachment, layout, n_modes, alpha grid, "

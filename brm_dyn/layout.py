@@ -35,6 +35,7 @@ BODIES = ("transmitter", "receiver")
 GIMBAL_AXES = ("t1",)
 _TOP_KEYS = {"com_tolerance_m", "gimbal", *BODIES}
 _BODY_KEYS = {"origin_m", "attachment_m"}
+MAX_COORDINATE_M = 1e3  # a spacecraft layout, in metres (and far from float overflow)
 DEFAULT_CM_SPACING_M = 3.0  # default_layout.toml: clears the receiver's sweep (2 × OD/2 = 2.36 m)
 
 
@@ -101,9 +102,9 @@ def _vector(table: dict, key: str, where: str, default=None) -> np.ndarray:
     value = table.get(key, default)
     check(value is not None, LayoutError, f"{where}.{key}", "missing", "a list of 3 numbers (m)")
     ok = (isinstance(value, (list, tuple)) and len(value) == 3
-          and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+          and all(isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) <= MAX_COORDINATE_M
                   for v in value))
-    check(ok, LayoutError, f"{where}.{key}", value, "a list of 3 finite numbers (m)")
+    check(ok, LayoutError, f"{where}.{key}", value, f"a list of 3 numbers within ±{MAX_COORDINATE_M:g} m")
     return np.array(value, dtype=float)
 
 

@@ -17,6 +17,7 @@ code   meaning
 It lives in ``modal_data`` because that is the one package every layer may import.
 """
 
+import argparse
 import errno
 import os
 import signal
@@ -95,3 +96,12 @@ def run_cli(prog: str, body, *, input_errors: tuple = (), log_dir=None) -> int:
         where = f"traceback in {log}" if log is not None else "the traceback could not be written anywhere"
         print(f"{prog}: internal error: {type(e).__name__}: {_first_line(e)} ({where})", file=sys.stderr)
         return EXIT_INTERNAL
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse with the contract's bad-input line: ``<prog>: error: <message> (see --help)``
+    and exit 2, instead of the usage block and the message (argparse makes its subparsers of
+    the same class)."""
+
+    def error(self, message):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see --help)\n")

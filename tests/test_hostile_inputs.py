@@ -251,3 +251,40 @@ def test_any_edit_without_the_checksum_is_refused(tmp_path, beam_set):
     with pytest.raises(ModalDataError) as info:
         read_modal_set(path)
     assert info.value.key == "content_sha256" and "edited after it was written" in str(info.value)
+
+
+@pytest.mark.parametrize("options, fragment", [
+    (["--n-modes", "ten"], "argument --n-modes: invalid int value: 'ten'"),
+    (["--alpha-points", "1.5"], "argument --alpha-points: invalid int value"),
+    (["--frequency-scale", "x"], "argument --frequency-scale: invalid float value"),
+    (["--bogus"], "unrecognized arguments: --bogus"),
+    (["--out"], "argument --out: expected one argument"),
+])
+def test_unparsable_option_is_one_line_exit_2(capsys, options, fragment):
+    with pytest.raises(SystemExit) as info:
+        pipeline.main(options)
+    assert info.value.code == 2
+    line = _one_line(capsys)
+    assert line.startswith("pipeline.py: error: ") and fragment in line
+
+
+# (id, layout TOML, fragment of the error line)
+BAD_LAYOUTS = [
+    ("origin_1e300", "[transmitter]\norigin_m = [1e300, 0, -2]\n[receiver]\norigin_m = [1, 0, -2]", "±1000 m"),
+    ("origin_text", '[transmitter]\norigin_m = "here"\n[receiver]\norigin_m = [1, 0, 0]', "transmitter.origin_m"),
+    ("origin_short", "[transmitter]\norigin_m = [0, 0]\n[receiver]\norigin_m = [1, 0, 0]", "transmitter.origin_m"),
+    ("extra_key", "[transmitter]\norigin_m = [0, 0, 0]\nmass = 3\n[receiver]\norigin_m = [1, 0, 0]", "transmitter.mass"),
+    ("receiver_missing", "[transmitter]\norigin_m = [0, 0, 0]", "[receiver]"),
+    ("gimbal_axis", '[gimbal]\naxis = "t2"\n[transmitter]\norigin_m = [0, 0, 0]\n[receiver]\norigin_m = [1, 0, 0]',
+     "gimbal.axis"),
+]
+
+
+@pytest.mark.parametrize("text, fragment", [c[1:] for c in BAD_LAYOUTS], ids=[c[0] for c in BAD_LAYOUTS])
+def test_bad_layout_is_refused_before_any_solve(tmp_path, capsys, no_fe_work, text, fragment):
+    (tmp_path / "lay.toml").write_text(text + "\n")
+    cfg = tmp_path / "run.toml"
+    cfg.write_text('layout = "lay.toml"\n')
+    assert pipeline.main(["--out", str(tmp_path / "out"), "--quiet", "--config", str(cfg)]) == 2
+    line = _one_line(capsys)
+    assert "lay.toml" in line and fragment in line, line
