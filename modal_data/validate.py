@@ -359,12 +359,15 @@ def _finite_numbers(table, keys):
 
 
 def _check_cross(rep, doc):
-    """The parts of a set that must agree with each other: the name with body and model, the
+    """The parts of a set that must agree with each other: the name with body and model (or
+    source, for an imported set), the
     coupling point with the attachment, M_AR with the geometry and material of a hollow
     cylinder, the stored mode types with the types its own M_AE and M_AR give."""
-    body, model, name = doc.get("body"), doc.get("model"), doc.get("name")
-    if all(isinstance(v, str) for v in (body, model, name)) and name != f"{body}.{model}":
-        rep.add("name", f"is {name!r} but body and model say {f'{body}.{model}'!r}; a set is named <body>.<model>")
+    body, model, source, name = (doc.get(k) for k in ("body", "model", "source", "name"))
+    if all(isinstance(v, str) for v in (body, model, source, name)) and \
+            name not in (f"{body}.{model}", f"{body}.{source}"):
+        rep.add("name", f"is {name!r} but body and model say {f'{body}.{model}'!r}; a set is named "
+                        "<body>.<model> (an imported one <body>.<source>)")
     c, att = doc.get("coupling"), doc.get("attachment")
     if isinstance(c, dict) and isinstance(att, dict) and "point_A" in att and att["point_A"] != c.get("coordinates"):
         rep.add("coupling.coordinates", f"is {c.get('coordinates')!r} but attachment.point_A is {att['point_A']!r}; "
