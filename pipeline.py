@@ -28,7 +28,9 @@ from brm_dyn.fe_case import fe_free_free
 from brm_dyn.freefree import default_alpha_grid
 from brm_dyn.inertia import rigid_body_from_mass_matrix
 from brm_dyn.layout import layout_for_bodies
+from brm_dyn.plant import fe_plant
 from brm_dyn.thesis_case import thesis_free_free, thesis_sensitivity
+from brm_dyn.thesis_control import control_study
 from brm_report import report, tables
 from brm_report.attachment_fit import fit as fit_attachment
 from brm_report.config import ConfigError, load_config
@@ -160,13 +162,17 @@ def _run_locked(cfg, exports) -> int:
         sensitivity = thesis_sensitivity()
         coupling = {m: compare_coupling({b: sets[(b, m)] for b in BODIES}, layout) for m in cfg.models}
 
+    with st.stage("control study"):
+        control = control_study({f"{m} (ω × {cfg.frequency_scale:g})": fe_plant({b: scaled[(b, m)] for b in BODIES}, layout)
+                                 for m in cfg.models})
+
     with st.stage("report"):
         checks = tables.checks(sets, freefree, calculix)
         with replaced_directory(cfg.out / "report") as report_dir:
             report.write(report_dir, ReportInputs(cfg=cfg, sets=sets, convergence=convergence, attachment=attachment,
                                                   freefree=freefree, fig17=fig17, sensitivity=sensitivity,
                                                   coupling=coupling, calculix=calculix, checks=checks,
-                                                  times=st.times, layout=layout))
+                                                  times=st.times, layout=layout, control=control))
     failed = checks[checks["status"] == "FAIL"]
     if not cfg.quiet:
         print(tables.timing_summary(st.times), file=sys.stderr)

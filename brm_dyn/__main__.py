@@ -2,15 +2,17 @@
 module (``cli_<name>.py``) with ``add_arguments(parser)`` and ``main(args) -> exit code``.
 
 - ``freefree``: free-free roots over α from two modal files (``brm_dyn.cli_freefree``);
+- ``simulate``: one engagement, CSV time histories, a three-panel plot, the linear closed loop
+  as .mat (``brm_dyn.cli_simulate``);
 - ``sweep``: thesis Figures 18–20 rerun on a process pool or a Dask cluster (``brm_dyn.cli_sweep``).
 """
 
 import argparse
 import sys
 
-from brm_dyn import cli_freefree, cli_sweep
+from brm_dyn import cli_freefree, cli_simulate, cli_sweep
 
-SUBCOMMANDS = {"freefree": cli_freefree, "sweep": cli_sweep}
+SUBCOMMANDS = {"freefree": cli_freefree, "simulate": cli_simulate, "sweep": cli_sweep}
 
 
 def main(argv=None) -> int:

@@ -22,6 +22,7 @@ import os
 import sys
 from pathlib import Path
 
+from brm_dyn.cli_common import add_formulation_options
 from modal_data.errors import InputError, not_allowed
 
 PROG = "python -m brm_dyn sweep"
@@ -37,14 +38,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--n-modes", type=int, dest="n_modes", help="first N modes of each FE set (default: all)")
     p.add_argument("--layout", help="layout TOML for the FE pairs (default: brm_dyn's default layout)")
     p.add_argument("--no-thesis", action="store_true", help="leave out the thesis set")
-    p.add_argument("--feedforward", default="none", choices=("none", "transmitter", "full"),
-                   help="Eq 5 feedforward (default none, as the thesis ran)")
-    p.add_argument("--sample-period", type=float, dest="sample_period", metavar="T_s",
-                   help="zero-order-hold controller at this sample period, s (default: continuous)")
-    p.add_argument("--loop-delay", type=float, default=0.0, dest="loop_delay", metavar="D",
-                   help="apply each sample's output D s later (needs --sample-period; default 0)")
-    p.add_argument("--fixed-step", type=float, dest="fixed_step", metavar="H",
-                   help="classical RK4 of step H, s, instead of adaptive DOP853")
+    add_formulation_options(p)
     p.add_argument("--duration", type=float, default=20.0, help="simulated time per case, s (default 20, the thesis's)")
     p.add_argument("--timeout", type=float, default=300.0, help="wall-clock limit per case, s (default 300)")
     g = p.add_mutually_exclusive_group()
@@ -155,18 +149,14 @@ def _run(args, out: Path) -> int:
 
 def main(args) -> int:
     """Run the sweep command (module docstring); returns the exit code (modal_data.cli)."""
-    from modal_data.atomic import exclusive_lock
-    from modal_data.cli import EXIT_IO, run_cli
+    from brm_dyn.cli_common import run_in_directory
+    from modal_data.cli import EXIT_IO
 
-    out = Path(args.out)
+    def work(out: Path) -> int:
+        try:
+            return _run(args, out)
+        except ModuleNotFoundError as e:  # an optional extra (--dask) missing: environment
+            print(f"{PROG}: environment error: {e}", file=sys.stderr)
+            return EXIT_IO
 
-    def body() -> int:
-        out.mkdir(parents=True, exist_ok=True)
-        with exclusive_lock(out):
-            try:
-                return _run(args, out)
-            except ModuleNotFoundError as e:  # an optional extra (--dask) missing: environment
-                print(f"{PROG}: environment error: {e}", file=sys.stderr)
-                return EXIT_IO
-
-    return run_cli(PROG, body, log_dir=out if out.is_dir() else None)
+    return run_in_directory(PROG, args.out, work)

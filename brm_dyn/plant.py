@@ -35,7 +35,7 @@ def _rotation_and_derivative(alpha: float) -> tuple[np.ndarray, np.ndarray]:
             np.array([[0.0, 0.0, 0.0], [0.0, -s, c], [0.0, -c, -s]]))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # arrays: identity equality and hash (linear model caches)
 class Plant:
     """The two flexible telescopes about B* (module docstring).
 

@@ -8,8 +8,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-# Figure 18–32: "the initial pointing error was 10 nanoradians"; the thesis does not say about
-# which axis, so the preset splits it equally over t1, t2, t3 (|φ| = 1e-8 rad).
+# Figure 18–32: "the initial pointing error was 10 nanoradians". The thesis does not say about
+# which axis; the preset takes t1 (the gimbal axis). The choice matters only through the ringing
+# it leaves at 20 s: about t1 or t3 the Figure 18 rate column's well-damped rows (K ≥ 1.28e6)
+# round to the thesis's; about t2, or split over the axes, the t2-coupled modes ring 15–30 %
+# above the tracking lag (brm_report's control-structure section shows the numbers).
 THESIS_INITIAL_ERROR_RAD = 1e-8
 THESIS_DURATION_S = 20.0
 
@@ -54,4 +57,4 @@ class InitialState:
     eta_rate: np.ndarray | None = None
 
 
-THESIS_INITIAL = InitialState(attitude_error_rad=tuple(np.full(3, THESIS_INITIAL_ERROR_RAD / np.sqrt(3.0))))
+THESIS_INITIAL = InitialState(attitude_error_rad=(THESIS_INITIAL_ERROR_RAD, 0.0, 0.0))

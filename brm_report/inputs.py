@@ -28,6 +28,7 @@ class ReportInputs:
     checks : tables.checks, every self-check with its status.
     times : {stage: wall time (s)}.
     layout : the brm_dyn Layout of the free-free sweep.
+    control : brm_dyn.thesis_control.ControlStudy, or None (no control section).
     """
 
     cfg: object
@@ -42,6 +43,7 @@ class ReportInputs:
     checks: pd.DataFrame
     times: dict
     layout: object
+    control: object = None
 
     @property
     def models(self) -> list:

@@ -19,6 +19,7 @@ import pandas as pd
 from brm_dyn.thesis_case import figure11_about_b_star
 from brm_report import plots, tables
 from brm_report.attachment_section import attachment_fit_section
+from brm_report.control_section import control_structure_interaction
 from brm_report.freefree_output import plot_frequencies, write_frequency_csv
 from brm_report.inputs import ReportInputs
 from brm_report.markdown import count_words, md_table, write_table_csv
@@ -281,7 +282,7 @@ def wall_time(inp: ReportInputs, d: Path) -> str:
 # The report, top to bottom. A new section: one function as above, one entry here.
 SECTIONS = (run_summary, cantilever_vs_nastran, attachment_fit_section, model_form_and_convergence,
             coupling_vs_figure14, figure17_reproduced, free_free_over_alpha, calculix_crosscheck,
-            self_checks, wall_time)
+            control_structure_interaction, self_checks, wall_time)
 
 
 def write(report_dir: Path, inputs: ReportInputs) -> Path:

@@ -68,6 +68,15 @@ FIGURE13_SIMULATION_HZ = {
     "transmitter": (0.86, 1.03, 1.67, 1.85, 2.76, 3.96, 4.80, 4.97, 5.19, 6.76),
     "receiver": (1.31, 1.57, 2.55, 2.82, 4.22, 6.04, 7.32, 7.58, 7.92, 10.30),
 }
+# Figure 18 (uncompensated PD, τ = 0.01 s, Eq 10 command, 10 nrad initial error), as printed:
+# gain K (N·m), "Max Rate Error at 20 seconds" (rad/s), "Angle Error at 20 seconds" (rad).
+# The thesis prints one significant digit; 0 means below what its angle measure resolves.
+FIGURE18_GAIN = (5.0e3, 2.0e4, 8.0e4, 3.2e5, 1.28e6, 5.12e6, 2.048e7, 5.03e7, 5.04e7, 9.36e7)
+FIGURE18_RATE_ERROR_RAD_S = (5e-6, 1e-6, 3e-7, 1e-7, 2e-8, 5e-9, 1e-9, 5e-10, 5e-4, 7e-4)
+FIGURE18_ANGLE_ERROR_RAD = (3e-5, 8e-6, 2e-6, 3e-7, 0.0, 0.0, 0.0, 0.0, 4e-4, 6e-4)
+FIGURE18_N_STABLE = 8  # the first eight rows; 50.3e6 is "the highest stable gain"
+# Section V.D: the gains at which the first, second and third axis went unstable (N·m).
+THESIS_AXIS_INSTABILITY_GAINS = (50.4e6, 85.7e6, 93.6e6)
 THESIS_DESCRIPTION = ("The thesis's own modal data: five modes per body with the single-body omega of Figure 17 "
                       "(rad/s) and the Figure 14 coupling M_AEO shared by both bodies, rotations only, about B* "
                       "in {B}. Quoted inputs, not results.")
