@@ -10,6 +10,7 @@ only) does not run in them.
 """
 
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -27,7 +28,7 @@ REPO = Path(pipeline.__file__).resolve().parent
 BASE = ["--models", "beam", "--mesh", "coarse", "--quiet"]
 OLD = [*BASE, "--n-modes", "5", "--alpha-points", "3"]
 NEW = [*BASE, "--n-modes", "6", "--alpha-points", "5"]
-WALL_TIME = b"## 8. Wall time"  # report.md's only run-dependent part starts here
+WALL_TIME = re.compile(rb"## \d+\. Wall time")  # report.md's only run-dependent part starts here
 
 DRIVER = """
 import os, signal, sys
@@ -61,7 +62,7 @@ def _snapshot(d: Path) -> dict:
     snap = {}
     for p in sorted(d.iterdir()):
         data = p.read_bytes()
-        snap[p.name] = data.split(WALL_TIME)[0] if p.name == "report.md" else data
+        snap[p.name] = WALL_TIME.split(data)[0] if p.name == "report.md" else data
     return snap
 
 
@@ -123,7 +124,8 @@ def _one_line(stderr: str) -> str:
     return lines[0]
 
 
-# kill -9 at the k-th call of each step the writers take (a run of NEW makes 44 fsyncs, 13
+# kill -9 at the k-th call of each step the writers take (counts before the control section's
+# two CSVs were added to the report; they add to the report stage's; a run of NEW made 44 fsyncs, 13
 # replaces, 2 renames, 2 symlinks). Modal stage: fsync 1-15 stage the set files (replace 1-11
 # moves them into the generation), fsync 16-28 flush the generation, rename 1 names it,
 # symlink 1 + replace 12 swap the link. Report stage: its CSVs and PNGs are written (to_csv,
