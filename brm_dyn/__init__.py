@@ -16,7 +16,10 @@ Modules (SI units throughout; frames {B} = t frame at B*, ρ = t rotated by α a
 - ``scenario``: the Eq 10 command and Eq 9 initial state (``THESIS_INITIAL``: 10 nrad);
 - ``state``: the named slots of the simulation state; ``dynamics``: its right-hand side
   (Eq 1–10 with the Eq 22–23 flexibility torque, numba-compiled);
-- ``simulation``: ``simulate`` → ``SimulationResult`` (time histories, figures of merit).
+- ``simulation``: ``simulate`` → ``SimulationResult`` (time histories, figures of merit);
+- ``linear``: the linear closed loop (A, B, C, D with names; continuous or ZOH), critical gains,
+  loop crossings, python-control and .mat export;
+- ``thesis_control``: Figure 18 and the instability gains beside ours, the sample-period hypothesis.
 This package reads modal sets (``modal_data``) only; it never imports ``fem``. The public API
 is :data:`__all__` (re-exported here).
 """
@@ -28,15 +31,17 @@ from brm_dyn.fe_case import fe_free_free
 from brm_dyn.freefree import FreeFreeResult, default_alpha_grid, free_free_eigen
 from brm_dyn.inertia import RigidBody, SpacecraftInertia, rigid_body_from_mass_matrix, spacecraft_inertia
 from brm_dyn.layout import Layout, load_layout
-from brm_dyn.plant import Plant, fe_plant, thesis_plant
+from brm_dyn.linear import LinearModel, closed_loop, critical_gains, plant_model
+from brm_dyn.plant import Plant, fe_plant, thesis_plant, thesis_preset_plant
 from brm_dyn.simulation import SimulationResult, simulate
 from brm_dyn.thesis_case import thesis_free_free, thesis_sensitivity
 from brm_dyn.transforms import transform_to_body
 
 __all__ = [
-    "BrmDynError", "Controller", "CouplingComparison", "FreeFreeResult", "IntegrationError", "Layout", "Plant",
-    "RigidBody", "SimulationResult", "SimulationTimeout", "SpacecraftInertia", "compare_coupling",
-    "default_alpha_grid", "fe_free_free", "fe_plant", "free_free_eigen", "load_layout",
-    "rigid_body_from_mass_matrix", "simulate", "spacecraft_inertia", "thesis_free_free", "thesis_plant",
-    "thesis_sensitivity", "transform_to_body",
+    "BrmDynError", "Controller", "CouplingComparison", "FreeFreeResult", "IntegrationError", "Layout",
+    "LinearModel", "Plant", "RigidBody", "SimulationResult", "SimulationTimeout", "SpacecraftInertia",
+    "closed_loop", "compare_coupling", "critical_gains", "default_alpha_grid", "fe_free_free", "fe_plant",
+    "free_free_eigen", "load_layout", "plant_model", "rigid_body_from_mass_matrix", "simulate",
+    "spacecraft_inertia", "thesis_free_free", "thesis_plant", "thesis_preset_plant", "thesis_sensitivity",
+    "transform_to_body",
 ]
