@@ -4,7 +4,9 @@ same run, with the figures of merit of both (they must agree) and of a halved to
 
 Cases: the thesis preset (Figure 17 ω, 5 + 5 modes) and FE beam sets of 10 modes per body
 (coarse Timoshenko beam, fem), unscaled and ×0.1 (the thesis's flexibility factor); Eq 8
-without feedforward, τ = 0.01 s, Eq 10 command, 10 nrad about t1, DOP853 at rtol 1e-9. Target
+without feedforward, τ = 0.01 s, Eq 10 command, 10 nrad about t1, rtol 1e-9 (old: scipy's DOP853
+on the numpy right-hand side; new: simulate's default, the compiled Dormand–Prince 5(4) calling
+the compiled right-hand side; "rtol/2": the new one at half the tolerance). Target
 (issue 13): ≥ 50× real time with the thesis set, ≥ 10× with the FE sets. Printed, not asserted.
 
 Run: python bench/simulation_speed.py   (about a minute; the first run compiles the right-hand
@@ -89,7 +91,7 @@ def main():
             print(f"{label:<30} {k:9.3g} {t_old:7.2f} {t_new:7.2f} {DURATION_S / t_old:9.1f} / {DURATION_S / t_new:8.1f} "
                   f"{t_old / t_new:8.1f} {rate_old:12.6e} / {f_new.rate_error_rad_s:12.6e} / {f_half.rate_error_rad_s:12.6e}"
                   f" {r_old.final_attitude_error():12.6e} / {f_new.angle_error_rad:12.6e}")
-    print("\nold = today's implementation (git", BASELINE_COMMIT + "); new = numba right-hand side, same DOP853 tolerances")
+    print("\nold = today's implementation (git", BASELINE_COMMIT + "); new = compiled dopri5 + compiled right-hand side")
     return 0
 
 

@@ -32,4 +32,4 @@ def add_formulation_options(p) -> None:
     p.add_argument("--loop-delay", type=float, default=0.0, dest="loop_delay", metavar="D",
                    help="apply each sample's output D s later (needs --sample-period; default 0)")
     p.add_argument("--fixed-step", type=float, dest="fixed_step", metavar="H",
-                   help="classical RK4 of step H, s, instead of adaptive DOP853")
+                   help="classical RK4 of step H, s, instead of the adaptive Dormand–Prince 5(4)")

@@ -21,20 +21,77 @@ same kinematics (brm_dyn.quaternion). Control (Eq 8): ḣ_W = H_i(s)[k_i (q_iE q
 or, for a sampled controller, a held ḣ_W supplied from outside. The wheels torque the
 spacecraft by −ḣ_W, so the total H above is conserved even with control.
 
-``derivative`` is written in the subset of numpy that numba compiles; ``compiled_derivative``
+``derivative`` is written in the subset of numpy that numba compiles, its small products as
+the loops below (numba's BLAS calls cost ~1 µs each at 3 × 3); ``compiled_derivative``
 returns the compiled function (numba is a dependency; the plain function is the reference
-the tests compare against). The state layout is brm_dyn.state's: the rigid slots occupy
+the tests compare against), brm_dyn.compiled the integrators that call it. The state layout is brm_dyn.state's: the rigid slots occupy
 y[0:19] in RIGID_SLOTS order, then η, η̇ and the compensator states.
 """
 
 import functools
 
 import numpy as np
+from numba.extending import register_jitable
 
 CONTROL_OFF, CONTROL_CONTINUOUS, CONTROL_HELD = 0, 1, 2
 FEEDFORWARD_CODES = {"none": 0, "transmitter": 1, "full": 2}
 N_RIGID = 19  # q 4, ω 3, α, α̇, h_W 3, q_c 4, ω_c 3
 
+
+@register_jitable
+def _mv(A, x):
+    """A x for A (m, n), x (n,)."""
+    m, n = A.shape
+    out = np.zeros(m)
+    for i in range(m):
+        acc = 0.0
+        for j in range(n):
+            acc += A[i, j] * x[j]
+        out[i] = acc
+    return out
+
+
+@register_jitable
+def _mtv(A, x):
+    """Aᵀ x for A (m, n), x (m,)."""
+    m, n = A.shape
+    out = np.zeros(n)
+    for i in range(m):
+        xi = x[i]
+        for j in range(n):
+            out[j] += A[i, j] * xi
+    return out
+
+
+@register_jitable
+def _mm(A, B):
+    """A B for A (m, k), B (k, n)."""
+    m, k = A.shape
+    n = B.shape[1]
+    out = np.zeros((m, n))
+    for i in range(m):
+        for p in range(k):
+            a = A[i, p]
+            for j in range(n):
+                out[i, j] += a * B[p, j]
+    return out
+
+
+@register_jitable
+def _solve3(M, b):
+    """M⁻¹ b for a 3 × 3 M by its adjugate (here the effective inertia, symmetric positive definite)."""
+    c00 = M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]
+    c01 = M[1, 2] * M[2, 0] - M[1, 0] * M[2, 2]
+    c02 = M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]
+    det = M[0, 0] * c00 + M[0, 1] * c01 + M[0, 2] * c02
+    out = np.empty(3)
+    out[0] = (c00 * b[0] + (M[0, 2] * M[2, 1] - M[0, 1] * M[2, 2]) * b[1]
+              + (M[0, 1] * M[1, 2] - M[0, 2] * M[1, 1]) * b[2]) / det
+    out[1] = (c01 * b[0] + (M[0, 0] * M[2, 2] - M[0, 2] * M[2, 0]) * b[1]
+              + (M[0, 2] * M[1, 0] - M[0, 0] * M[1, 2]) * b[2]) / det
+    out[2] = (c02 * b[0] + (M[0, 1] * M[2, 0] - M[0, 0] * M[2, 1]) * b[1]
+              + (M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]) * b[2]) / det
+    return out
 
 def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, C_tau, C_tilde_rho, rotates, profile, gain, tc,
                Af, Bf, Cf, Df, feedforward, control, held):
@@ -63,15 +120,15 @@ def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, C_tau, C_tilde_rho, rotates, 
     ca, sa = np.cos(a), np.sin(a)
     Cr = np.array([[1.0, 0.0, 0.0], [0.0, ca, sa], [0.0, -sa, ca]])
     dCr = np.array([[0.0, 0.0, 0.0], [0.0, -sa, ca], [0.0, -ca, -sa]])
-    JC = J_rho @ Cr
-    J = Cr.T @ JC
-    dJ = dCr.T @ JC + Cr.T @ (J_rho @ dCr)
+    JC = _mm(J_rho, Cr)
+    J = _mm(Cr.T, JC)
+    dJ = _mm(dCr.T, JC) + _mm(Cr.T, _mm(J_rho, dCr))
     I_S = I_tau + J
     if rotates:
         R, dR = Cr, dCr * a_d
     else:
         R, dR = np.eye(3), np.zeros((3, 3))
-    C_rho = C_tilde_rho @ R
+    C_rho = _mm(C_tilde_rho, R)
     w_rho = w.copy()
     w_rho[0] += a_d
     J1 = J[:, 0].copy()  # J_ρ t1
@@ -85,36 +142,36 @@ def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, C_tau, C_tilde_rho, rotates, 
         e4 = c1 * q1 + c2 * q2 + c3 * q3 + c4 * q4
         err = gain * (np.array([e1, e2, e3]) * e4 + tc * (w - w_c))
         xf = y[o_f:].copy()
-        h_dot = Cf @ xf + Df * err
-        dy[o_f:] = Af @ xf + Bf @ err
+        h_dot = _mv(Cf, xf) + Df * err
+        dy[o_f:] = _mv(Af, xf) + _mv(Bf, err)
         if feedforward > 0:
-            g = I_S @ w_c + h
-            m_ff = I_S @ w_c_dot + np.array([w_c[1] * g[2] - w_c[2] * g[1], w_c[2] * g[0] - w_c[0] * g[2],
+            g = _mv(I_S, w_c) + h
+            m_ff = _mv(I_S, w_c_dot) + np.array([w_c[1] * g[2] - w_c[2] * g[1], w_c[2] * g[0] - w_c[0] * g[2],
                                              w_c[0] * g[1] - w_c[1] * g[0]])
             if feedforward == 2:
                 w_ca = w_c.copy()
                 w_ca[0] += a_d
                 g = J1 * a_d
-                m_ff += (dJ * a_d) @ w_ca + J1 * a_dd + np.array(
+                m_ff += _mv(dJ * a_d, w_ca) + J1 * a_dd + np.array(
                     [w_c[1] * g[2] - w_c[2] * g[1], w_c[2] * g[0] - w_c[0] * g[2], w_c[0] * g[1] - w_c[1] * g[0]])
             h_dot = h_dot - m_ff
     elif control == CONTROL_HELD:
         h_dot = held.copy()
 
     # H about B* (module docstring), t components
-    H = I_S @ w + J1 * a_d + C_tau.T @ eta_d[:n_t] + C_rho.T @ eta_d[n_t:] + h
+    H = _mv(I_S, w) + J1 * a_d + _mtv(C_tau, eta_d[:n_t]) + _mtv(C_rho, eta_d[n_t:]) + h
     wxH = np.array([w[1] * H[2] - w[2] * H[1], w[2] * H[0] - w[0] * H[2], w[0] * H[1] - w[1] * H[0]])
     # Eq 6 right-hand side: −ḣ_W − ω × H − İ_ρ ω_ρ − J_ρ α̈ t1 − Ċ_ρᵀ η̇_ρ
-    torque = -h_dot - wxH - (dJ * a_d) @ w_rho - J1 * a_dd - dR.T @ (C_tilde_rho.T @ eta_d[n_t:])
+    torque = -h_dot - wxH - _mv(dJ * a_d, w_rho) - J1 * a_dd - _mtv(dR, _mtv(C_tilde_rho, eta_d[n_t:]))
     # receiver modal forcing without ω̇: C̃_ρ (R α̈ t1 + Ṙ ω_ρ) (Eq 7 in the coupling frame)
-    g_rho = C_tilde_rho @ (R[:, 0] * a_dd + dR @ w_rho)
+    g_rho = _mv(C_tilde_rho, R[:, 0] * a_dd + _mv(dR, w_rho))
     f_tau = w2_tau * eta[:n_t]
     f_rho = g_rho + w2_rho * eta[n_t:]
-    rhs_w = torque + C_tau.T @ f_tau + C_rho.T @ f_rho
-    w_dot = np.linalg.solve(I_S - C_tau.T @ C_tau - C_rho.T @ C_rho, rhs_w)
+    rhs_w = torque + _mtv(C_tau, f_tau) + _mtv(C_rho, f_rho)
+    w_dot = _solve3(I_S - _mm(C_tau.T, C_tau) - _mm(C_rho.T, C_rho), rhs_w)
     # Eq 23 first row for each body
-    dy[o_ed:o_ed + n_t] = -(C_tau @ w_dot) - f_tau
-    dy[o_ed + n_t:o_f] = -(C_rho @ w_dot) - f_rho
+    dy[o_ed:o_ed + n_t] = -_mv(C_tau, w_dot) - f_tau
+    dy[o_ed + n_t:o_f] = -_mv(C_rho, w_dot) - f_rho
     dy[N_RIGID:o_ed] = eta_d
     # quaternion kinematics q̇ = ½ (q4 ω − ω × q_v, −ω·q_v), for the attitude and the command
     dy[0] = 0.5 * (q4 * w[0] - (w[1] * q3 - w[2] * q2))

@@ -8,8 +8,9 @@ Eq 9 initial state, the thesis's 10 nrad), ``brm_dyn.control`` (Eq 8, Eq 19 filt
 feedforward, sample period and delay: ``Controller``), ``brm_dyn.state`` (the named slots of y),
 ``brm_dyn.dynamics`` (the right-hand side, Eq 1–10 and 22–23) and ``brm_dyn.quaternion``.
 
-Integrators: scipy's solve_ivp (DOP853 default, adaptive), or a fixed-step classical
-Runge–Kutta of step h (``fixed_step_s``; what a fixed-step Simulink ode4 run does).
+Integrators: a compiled Dormand–Prince 5(4) (``method="dopri5"``, the default; brm_dyn.compiled),
+scipy's (DOP853, RK45, Radau, LSODA, BDF), or a fixed-step classical Runge–Kutta of step h
+(``fixed_step_s``; what a fixed-step Simulink ode4 run does, also compiled).
 Controllers: continuous (the PD and its compensators are part of the ODE) or sampled: the
 state is sampled every T_s, ḣ_W is computed from the sample (compensators as ZOH-discretized
 state space) and held for one period, optionally after a loop delay.
@@ -33,7 +34,11 @@ from brm_dyn.quaternion import axis_pointing_angle, error_angle, error_quaternio
 from brm_dyn.scenario import THESIS_PROFILE, CommandProfile, InitialState
 from brm_dyn.state import StateLayout, initial_vector
 
-METHODS = ("DOP853", "RK45", "Radau", "LSODA", "BDF")
+# "dopri5": the compiled Dormand–Prince 5(4) of brm_dyn.compiled (the default); the others are
+# scipy.integrate's, stepping the (compiled or plain) right-hand side from Python.
+METHODS = ("dopri5", "DOP853", "RK45", "Radau", "LSODA", "BDF")
+# steps per call of a compiled integrator, between which the StopRule's wall clock is checked
+CHUNK_STEPS = 20000
 # The thesis reads its figures of merit "at 20 seconds" off a plotted history: the rate error is
 # the largest |ω_c − ω| of the three axes over the last second (its envelope there).
 RATE_WINDOW_S = 1.0
@@ -165,6 +170,11 @@ class _Equations:
         self.no_filter = (np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((3, 0)))
         self.held = np.zeros(3)
 
+    def args(self, control, held) -> tuple:
+        """The right-hand side's arguments after (t, y), as one tuple (brm_dyn.compiled)."""
+        return (*self.plant_args, self.gain, self.tc, *self.continuous_filters, self.ff, control,
+                np.ascontiguousarray(held, dtype=float))
+
     def __call__(self, t, y, control, held=None):
         self.n_calls += 1
         return self.f(float(t), y, *self.plant_args, self.gain, self.tc, *self.continuous_filters, self.ff,
@@ -252,22 +262,52 @@ def _no_watch(t, y) -> None:
     return None
 
 
+def watch_limit(watch) -> float:
+    """The rate-error limit (rad/s) a compiled loop checks after every step: the StopRule's, or inf."""
+    return getattr(watch, "limit", np.inf)
+
+
+def _compiled_status(status, t, y, method):
+    """Raise for a compiled loop's early stop (brm_dyn.compiled status codes)."""
+    from brm_dyn import compiled
+    if status == compiled.RATE_LIMIT:
+        raise _Stopped(t, y.copy())
+    if status == compiled.STEP_UNDERFLOW:
+        raise IntegrationError(f"{method}: step size underflow at t = {t:.6g} s (try method='Radau')")
+
+
 def _rk4(eq, y, t0, t1, h, control, held, watch=_no_watch):
-    """Classical Runge–Kutta from t0 to t1 in steps h (t1 − t0 a whole number of steps);
-    ``watch(t, y)`` after every step."""
+    """Classical Runge–Kutta from t0 to t1 in steps h (t1 − t0 a whole number of steps), the
+    compiled loop of brm_dyn.compiled; ``watch(t, y)`` every CHUNK_STEPS steps (its rate limit
+    inside the loop, after every step)."""
+    from brm_dyn import compiled
     n = int(round((t1 - t0) / h))
     check(n >= 1 and abs(n * h - (t1 - t0)) <= 1e-9 * max(h, t1 - t0), SimulationInputError, "fixed_step_s", h,
           f"a step that divides every interval between sample and delay instants (here {t1 - t0:.6g} s)")
-    t = t0
-    for _ in range(n):
-        k1 = eq(t, y, control, held)
-        k2 = eq(t + 0.5 * h, y + 0.5 * h * k1, control, held)
-        k3 = eq(t + 0.5 * h, y + 0.5 * h * k2, control, held)
-        k4 = eq(t + h, y + h * k3, control, held)
-        y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        t += h
-        watch(t, y)
+    args, done = eq.args(control, held), 0
+    while done < n:
+        y, steps, calls, status = compiled.rk4(t0 + done * h, n - done, h, y, CHUNK_STEPS, watch_limit(watch), args)
+        done += steps
+        eq.n_calls += calls
+        _compiled_status(status, t0 + done * h, y, "RK4")
+        watch(t0 + done * h, y)
     return y
+
+
+def _dopri5(eq, y, t0, t1, t_inside, out, rtol, atol, control, held, first_step, watch=_no_watch):
+    """brm_dyn.compiled's Dormand–Prince 5(4) from t0 to t1, landing on the output times
+    ``t_inside`` (rows of ``out``); ``watch`` as _rk4's. Returns (y(t1), the next step size)."""
+    from brm_dyn import compiled
+    args, t, h, k = eq.args(control, held), t0, first_step or 0.0, 0
+    while True:
+        y, t, h, rows, calls, status = compiled.dopri5(t, t1, y, t_inside[k:], out[k:], rtol, atol, h, CHUNK_STEPS,
+                                                       watch_limit(watch), args)
+        k += rows
+        eq.n_calls += calls
+        _compiled_status(status, t, y, "dopri5")
+        watch(t, y)
+        if status == compiled.DONE:
+            return y, h
 
 
 def _adaptive(eq, y, t0, t1, t_inside, out, method, rtol, atol, control, held, first_step, watch=_no_watch):
@@ -292,7 +332,7 @@ def _adaptive(eq, y, t0, t1, t_inside, out, method, rtol, atol, control, held, f
 
 
 def simulate(plant: Plant, controller: Controller | None = None, profile: CommandProfile = THESIS_PROFILE,
-             duration_s: float = 20.0, initial: InitialState = InitialState(), *, method: str = "DOP853",
+             duration_s: float = 20.0, initial: InitialState = InitialState(), *, method: str = "dopri5",
              rtol: float = 1e-10, atol: float = 1e-14, n_output: int = 401, fixed_step_s: float | None = None,
              compiled: bool = True, stop: StopRule | None = None) -> SimulationResult:
     """Integrate the BRM equations of motion (brm_dyn.dynamics) over [0, ``duration_s``] (s).
@@ -305,11 +345,13 @@ def simulate(plant: Plant, controller: Controller | None = None, profile: Comman
         its ``sample_period_s`` / ``loop_delay_s`` make the loop sampled-data.
     profile : the Eq 10 command (``THESIS_PROFILE``) or another CommandProfile (``HOLD``).
     initial : the Eq 9 state and an initial attitude error (``THESIS_INITIAL``: 10 nrad).
-    method, rtol, atol : solve_ivp's (adaptive) integrator; Radau/LSODA/BDF for stiff cases.
+    method, rtol, atol : the adaptive integrator: "dopri5" (compiled Dormand–Prince 5(4), the
+        default) or one of scipy's (DOP853, RK45; Radau/LSODA/BDF for stiff cases).
     fixed_step_s : a fixed step h (s) for classical RK4 instead (it must divide the sample period,
         the delay and the output interval duration_s / (n_output − 1)).
     n_output : number of equally spaced output times (≥ 2).
-    compiled : use the numba-compiled right-hand side (False: the plain-numpy reference).
+    compiled : scipy's methods step the numba-compiled right-hand side (False: the plain-numpy
+        reference); "dopri5" and the fixed-step RK4 are compiled loops either way.
     stop : a StopRule (a rate-error limit ends the run early, the result then ends at that step
         and says so in ``stop_reason``; a wall-clock limit raises SimulationTimeout), or None.
 
@@ -375,7 +417,11 @@ def _integrate(eq, y, cuts, t_out, out, sampled, fixed_step_s, method, rtol, ato
             y = _rk4(eq, y, t0, t1, fixed_step_s, control, held, watch)
             continue
         inside = t_out[(t_out > t0 + 1e-12 * duration_s) & (t_out < t1 - 1e-12 * duration_s)]
-        y, first_step = _adaptive(eq, y, t0, t1, inside, out[k_out:k_out + inside.size], method, rtol, atol,
-                                  control, held, first_step, watch)
+        if method == "dopri5":
+            y, first_step = _dopri5(eq, y, t0, t1, inside, out[k_out:k_out + inside.size], rtol, atol, control, held,
+                                    first_step, watch)
+        else:
+            y, first_step = _adaptive(eq, y, t0, t1, inside, out[k_out:k_out + inside.size], method, rtol, atol,
+                                      control, held, first_step, watch)
         k_out += inside.size
     return y, k_out

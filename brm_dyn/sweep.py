@@ -129,10 +129,11 @@ class Case:
     the same on every axis, described by ``compensator`` (a label). Formulation: ``feedforward``
     (the Eq 5 term, a brm_dyn.control.Feedforward value; the thesis ran without it),
     ``sample_period_s`` / ``loop_delay_s`` (a zero-order-hold controller; None: continuous),
-    ``fixed_step_s`` (classical RK4 of that step; None: DOP853 at ``rtol``/``atol``). The run
-    lasts ``duration_s`` from the thesis's 10 nrad (brm_dyn.scenario.THESIS_INITIAL) under the
-    Eq 10 command; it stops as unstable when |ω_c − ω| exceeds ``divergence_rad_s`` and fails
-    after ``timeout_s`` of wall clock. ``thesis``: the printed row."""
+    ``fixed_step_s`` (classical RK4 of that step; None: simulate's adaptive default at
+    ``rtol``/``atol``). The run lasts ``duration_s`` from the thesis's 10 nrad
+    (brm_dyn.scenario.THESIS_INITIAL) under the Eq 10 command; it stops as unstable when
+    |ω_c − ω| exceeds ``divergence_rad_s`` and fails after ``timeout_s`` of wall clock.
+    ``thesis``: the printed row."""
 
     table: str
     modal_set: ModalSetRef

@@ -180,3 +180,15 @@ def test_stop_rule_ends_a_diverging_run_past_its_rate_limit_and_times_out(fixed_
     assert simulate(plant, ctrl, THESIS_PROFILE, 1.0, init, stop=StopRule(1e3)).stop_reason == ""
     with pytest.raises(SimulationTimeout, match="wall-clock limit 1e-06 s"):
         simulate(plant, ctrl, THESIS_PROFILE, 20.0, init, fixed_step_s=fixed_step_s, stop=StopRule(wall_clock_s=1e-6))
+
+
+def test_compiled_dopri5_gives_scipys_dop853_figures_of_merit(truss_plant):
+    """The compiled Dormand–Prince 5(4) (the default) against scipy's DOP853 on an FE plant
+    with filters, the Eq 10 command and an initial error: the same figures of merit to 1e-6."""
+    from brm_dyn.control import lead_lag
+    ctrl = Controller(3e5, 0.05, (lead_lag(2.0, 5.0, 0.7),), Feedforward.NONE)
+    init = InitialState(attitude_error_rad=(1e-8, -2e-8, 5e-9))
+    fom = [simulate(truss_plant, ctrl, THESIS_PROFILE, 5.0, init, method=m, rtol=1e-10, n_output=501).figures_of_merit()
+           for m in ("dopri5", "DOP853")]
+    for key in ("rate_error_rad_s", "angle_error_rad", "t2_pointing_error_rad"):
+        assert getattr(fom[0], key) == pytest.approx(getattr(fom[1], key), rel=1e-6)
