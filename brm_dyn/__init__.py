@@ -19,7 +19,11 @@ Modules (SI units throughout; frames {B} = t frame at B*, ρ = t rotated by α a
 - ``simulation``: ``simulate`` → ``SimulationResult`` (time histories, figures of merit);
 - ``linear``: the linear closed loop (A, B, C, D with names; continuous or ZOH), critical gains,
   loop crossings, python-control and .mat export;
-- ``thesis_control``: Figure 18 and the instability gains beside ours, the sample-period hypothesis.
+- ``thesis_control``: Figure 18 and the instability gains beside ours, the sample-period hypothesis;
+- ``sweep``: Figures 18–20 style sweeps, frozen ``Case`` lists → a pandas table over any
+  ``concurrent.futures`` executor (``run_sweep``; a process pool or Dask); ``sweep_cases`` the
+  built-in lists with the printed rows, ``sweep_output`` their CSV and plots (imported on use:
+  pandas and tqdm stay out of ``import brm_dyn``).
 This package reads modal sets (``modal_data``) only; it never imports ``fem``. The public API
 is :data:`__all__` (re-exported here).
 """
