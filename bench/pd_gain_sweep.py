@@ -30,7 +30,8 @@ from brm_dyn.control import Controller
 from brm_dyn.plant import fe_plant, max_thesis_coupling_scale, thesis_plant
 from brm_dyn.scenario import THESIS_PROFILE, InitialState
 from brm_dyn.simulation import simulate
-from brm_dyn.sweep_cases import FIGURE18_GAINS_N_M, free_free_rad_s
+from brm_dyn.sweep_cases import free_free_rad_s
+from modal_data.thesis import FIGURE18_GAIN
 
 TIME_CONSTANT_S = 0.01
 INITIAL = InitialState(attitude_error_rad=tuple(np.full(3, 1e-8 / np.sqrt(3))))
@@ -58,7 +59,7 @@ def sweep(label, plant):
     print(f"\n== {label}: {plant.name}; bound ratio {plant.bound_ratio():.3f}; "
           f"free-free ω (rad/s) {np.array2string(ff[:6], precision=3)}")
     print(f"{'gain':>12} {'compensator':<26} {'max |ω_c−ω| 19–20 s':>21} {'angle err 20 s':>15} {'cpu s':>6}")
-    rows = [(k, "none", ()) for k in FIGURE18_GAINS_N_M]
+    rows = [(k, "none", ()) for k in FIGURE18_GAIN]
     rows += [(k, "lag 14/6, ζ 1/1.5", (lead_lag(14.0, 6.0, 1.0, 1.5),)) for k in (5.1e7, 2.58e8)]
     notches = tuple(nmp_notch(float(w), -1e-5, 1.0) for w in ff[:3])
     rows += [(5.1e7, "NMP notch ×3, ζ −1e-5/1", notches)]

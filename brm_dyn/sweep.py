@@ -17,7 +17,11 @@ max over the same window GROWTH_SPAN_S earlier.
 Status ``unstable``: the run reached the case's divergence limit on |ω_c − ω| (it stops there),
 or ``growth`` > ``GROWTH_LIMIT`` (an exponential growth of ≥ ln(10)/5 s ≈ 0.46 1/s; the
 quasi-static tracking lag of a stable run changes by < 2× over 5 s of the Eq 10 command, whose
-periods are ≥ 300 s). Slower growth is not detected by the nonlinear run alone.
+periods are ≥ 300 s). Slower growth is not detected by the nonlinear run alone: the linear closed loop at α = 0
+(brm_dyn.linear) is also formed for every case, and a case whose run looks stable but whose
+linear model is unstable is ``unstable`` with that reason (``linear_stability``: max Re λ, or
+max |z| − 1 for a sampled loop; ``linear_critical_gain_N_m``: the formulation's lowest per-axis
+critical gain, drawn on the plots).
 """
 
 import dataclasses
@@ -37,8 +41,9 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from brm_dyn.control import THESIS_TIME_CONSTANT_S, Controller, Feedforward, SecondOrderFilter
-from brm_dyn.errors import SimulationInputError, SimulationTimeout, check
+from brm_dyn.errors import ControlInputError, SimulationInputError, SimulationTimeout, check
 from brm_dyn.layout import load_layout
+from brm_dyn.linear import MARGINAL, REFERENCE_GAIN, closed_loop, critical_gains, rk4_step_model
 from brm_dyn.plant import (THESIS_PRESET_COUPLING_FRACTION, Plant, fe_plant, max_thesis_coupling_scale,
                            thesis_plant)
 from brm_dyn.scenario import THESIS_DURATION_S, THESIS_INITIAL, THESIS_PROFILE
@@ -196,27 +201,68 @@ def run_case(case: Case) -> dict:
 def _run_case(case: Case) -> dict:
     t0 = time.perf_counter()
     out = {"status": "failed", "reason": "", **dict.fromkeys(FIGURES_OF_MERIT, np.nan), "growth": np.nan,
-           "t_end_s": np.nan, "n_rhs": 0}
+           "linear_stability": np.nan, "linear_critical_gain_N_m": np.nan, "t_end_s": np.nan, "n_rhs": 0}
     try:
         plant = build_plant(case.modal_set)
         controller = Controller(case.gain_N_m, case.time_constant_s, case.compensators,
                                 Feedforward(case.feedforward), case.sample_period_s, case.loop_delay_s)
+        linear_note = _linear_columns(case, plant, controller, out)
         n_output = int(round(case.duration_s * 100)) + 1  # 10 ms: the windows above are resolved
         r = simulate(plant, controller, THESIS_PROFILE, case.duration_s, THESIS_INITIAL, rtol=case.rtol,
                      atol=case.atol, n_output=n_output, fixed_step_s=case.fixed_step_s,
                      stop=StopRule(case.divergence_rad_s, case.timeout_s))
         out.update(r.figures_of_merit().as_dict(), t_end_s=float(r.t[-1]), n_rhs=int(r.n_rhs))
         if r.stop_reason:
-            out.update(status="unstable", reason=r.stop_reason)
+            status, reason = "unstable", r.stop_reason
         else:
-            status, reason, growth = _stable_or_growing(r.t, r.rate_error_rad_s)
-            out.update(status=status, reason=reason, growth=growth)
+            status, reason, out["growth"] = _stable_or_growing(r.t, r.rate_error_rad_s)
+        linear_unstable = out["linear_stability"] > MARGINAL
+        if status == "stable" and linear_unstable:
+            status, reason = "unstable", (f"the linear closed loop is unstable (stability measure "
+                                          f"{out['linear_stability']:+.3g}); the run's growth ×{out['growth']:.3g} "
+                                          f"stayed under the limit")
+        elif status == "unstable" and out["linear_stability"] <= MARGINAL:
+            reason += "; the linear closed loop (α = 0) is stable"
+        out.update(status=status, reason="; ".join(filter(None, (reason, linear_note))))
     except SimulationTimeout as e:
         out["reason"] = f"timeout: {e}"
     except Exception as e:  # noqa: BLE001 — one case's failure is a result, the sweep goes on
         out["reason"] = f"{type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}"
     out["wall_s"] = time.perf_counter() - t0
     return out
+
+
+def _linear_columns(case: Case, plant: Plant, controller: Controller, out: dict) -> str:
+    """Fill ``out``'s linear columns (brm_dyn.linear at α = 0): ``linear_stability`` of this
+    case (max Re λ 1/s continuous, max |z| − 1 sampled or with a fixed RK4 step; > 0 unstable)
+    and ``linear_critical_gain_N_m`` of its formulation; returns a note if the model failed."""
+    try:
+        model = closed_loop(plant, controller)
+        if case.fixed_step_s is not None and not model.is_discrete:
+            model = rk4_step_model(model, case.fixed_step_s)
+        out["linear_stability"] = model.stability_measure()
+        out["linear_critical_gain_N_m"] = linear_critical_gain(case.modal_set, case.time_constant_s, case.compensators,
+                                                               case.sample_period_s, case.loop_delay_s,
+                                                               case.fixed_step_s)
+        return ""
+    except Exception as e:  # noqa: BLE001 — the nonlinear run still decides
+        return f"linear model: {type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}"
+
+
+@functools.lru_cache(maxsize=64)
+def linear_critical_gain(ref: ModalSetRef, time_constant_s: float, compensators: tuple,
+                         sample_period_s: float | None, loop_delay_s: float, fixed_step_s: float | None) -> float:
+    """The lowest of the three per-axis critical gains (N·m) of the linear closed loop at α = 0
+    (brm_dyn.linear.critical_gains: one axis scanned to 1e11, the others at REFERENCE_GAIN) in
+    this formulation (a fixed RK4 step counts only without a sample period); inf if every axis
+    stays stable, nan if the loop is unstable already at the scan's lowest gain. Cached per process."""
+    controller = Controller(REFERENCE_GAIN, time_constant_s, compensators, Feedforward.NONE, sample_period_s,
+                            loop_delay_s)
+    step = fixed_step_s if sample_period_s is None else None
+    try:
+        return float(np.min(critical_gains(build_plant(ref), controller, integrator_step_s=step)))
+    except ControlInputError:  # unstable at k_low: no threshold to draw
+        return float("nan")
 
 
 def case_columns(case: Case) -> dict:

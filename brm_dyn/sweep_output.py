@@ -8,8 +8,10 @@ PNG ``sweep_fig<table>.png``: rate error and the t2-axis pointing error at the e
 the thesis's angle column matches, brm_dyn.simulation.FiguresOfMerit) against the gain, log–log,
 one colour per modal set (filled: stable, ×: unstable, at the value where the run ended),
 the thesis's printed points as black stars (open: the rows it calls unstable), and the linear
-closed-loop model's critical gain of each modal set as a dashed vertical line where given.
-Failed cases are not drawn; the title counts them. Both files replaced whole or not at all.
+closed-loop model's critical gain (column linear_critical_gain_N_m) of each modal set as a dashed
+vertical line where it is finite; the title names the sets whose linear loop has none below
+1e11 N·m. Failed cases are not drawn; the title counts them. Both files replaced whole or not
+at all.
 """
 
 from pathlib import Path
@@ -27,7 +29,7 @@ def file_names(table: str) -> tuple[str, str]:
     return f"sweep_fig{table}.csv", f"sweep_fig{table}.png"
 
 
-def _plot(df: pd.DataFrame, table: str, path: Path, thresholds: dict) -> None:
+def _plot(df: pd.DataFrame, table: str, path: Path) -> None:
     import matplotlib
     from matplotlib.figure import Figure  # renders PNG through Agg; the caller's backend is left alone
 
@@ -42,8 +44,9 @@ def _plot(df: pd.DataFrame, table: str, path: Path, thresholds: dict) -> None:
                 r = rows[(rows["status"] == status) & (rows[ours] > 0)]
                 ax.scatter(r["gain_N_m"], r[ours], marker=marker, color=c, s=30,
                            label=f"{name}: {status}" if len(r) else None)
-            if name in thresholds:
-                ax.axvline(thresholds[name], color=c, ls="--", lw=1.0, label=f"{name}: linear K_crit")
+            k_crit = np.unique(rows["linear_critical_gain_N_m"].to_numpy(float))
+            for n, k in enumerate(k_crit[np.isfinite(k_crit)]):
+                ax.axvline(k, color=c, ls="--", lw=1.0, label=None if n else f"{name}: linear K_crit")
         th = df.drop_duplicates(["gain_N_m", "compensator", "omega_z", "omega_p", "zeta_z", "zeta_p"])
         th = th[th[theirs] > 0]
         for status, fill in (("stable", "k"), ("unstable", "none")):
@@ -53,20 +56,21 @@ def _plot(df: pd.DataFrame, table: str, path: Path, thresholds: dict) -> None:
         ax.set(xscale="log", yscale="log", xlabel="PD gain k (N·m)", ylabel=ylabel)
         ax.grid(True, which="both", alpha=0.3)
     n_failed = int((df["status"] == "failed").sum())
-    fig.suptitle(f"Figure {table} rerun: {len(df)} cases" + (f", {n_failed} failed (not drawn)" if n_failed else ""))
+    no_limit = [name for name in sets if np.isposinf(df.loc[df["modal_set"] == name, "linear_critical_gain_N_m"]).all()]
+    fig.suptitle(f"Figure {table} rerun: {len(df)} cases" + (f", {n_failed} failed (not drawn)" if n_failed else "")
+                 + (f"; linear loop stable to 1e11 N·m: {', '.join(no_limit)}" if no_limit else ""), fontsize=10)
     axes[0].legend(fontsize=7, loc="best")
     fig.tight_layout()
     fig.savefig(path, format="png", dpi=120, metadata={"Software": None})
 
 
-def write_sweep(df: pd.DataFrame, table: str, out_dir, thresholds: dict | None = None) -> tuple[Path, Path]:
-    """Write the table's CSV and PNG (module docstring) into ``out_dir``; ``thresholds``:
-    {modal-set label: critical gain (N·m)} of the linear model. Returns (csv, png) paths."""
+def write_sweep(df: pd.DataFrame, table: str, out_dir) -> tuple[Path, Path]:
+    """Write the table's CSV and PNG (module docstring) into ``out_dir``; returns their paths."""
     out_dir = Path(out_dir)
     csv_name, png_name = file_names(table)
     with staged_files(out_dir) as stage:
         stage(csv_name, df.to_csv(index=False).encode())
-        stage(png_name, writer=lambda tmp: _plot(df, table, tmp, thresholds or {}))
+        stage(png_name, writer=lambda tmp: _plot(df, table, tmp))
     return out_dir / csv_name, out_dir / png_name
 
 

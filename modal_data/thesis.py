@@ -77,6 +77,19 @@ FIGURE18_ANGLE_ERROR_RAD = (3e-5, 8e-6, 2e-6, 3e-7, 0.0, 0.0, 0.0, 0.0, 4e-4, 6e
 FIGURE18_N_STABLE = 8  # the first eight rows; 50.3e6 is "the highest stable gain"
 # Section V.D: the gains at which the first, second and third axis went unstable (N·m).
 THESIS_AXIS_INSTABILITY_GAINS = (50.4e6, 85.7e6, 93.6e6)
+# Figure 28's caption: a gain the text calls obviously unstable, with no Figure 18 row (N·m).
+FIGURE28_GAIN = 81.92e6
+# Figure 19 (three non-minimum-phase notches "at the first three modes", τ = 0.01 s), as printed:
+# (gain N·m, ζ_z, ζ_p, max rate error at 20 s rad/s, angle error at 20 s rad), every row stable.
+FIGURE19_ROWS = ((51e6, -1e-5, 1.0, 5e-8, 0.0), (60e6, -1e-5, 0.7, 4e-7, 0.0), (55e6, -1e-5, 0.7, 3e-7, 0.0))
+# Figure 20 (one phase-lag filter, Eq 19 with ω_p < ω_z, τ = 0.01 s), as printed: (gain N·m,
+# ω_z rad/s, ω_p rad/s, ζ_z, ζ_p, max rate error at 20 s rad/s, angle error at 20 s rad), all stable.
+FIGURE20_ROWS = (
+    (51e6, 14, 6, 1, 1.5, 5e-10, 0.0), (60e6, 14, 6, 1, 1.5, 4e-10, 0.0), (86e6, 14, 6, 1, 1.5, 3e-10, 0.0),
+    (95e6, 14, 6, 1, 1.5, 3e-10, 0.0), (105e6, 14, 6, 1, 1.5, 3e-10, 0.0), (115e6, 14, 6, 1, 1.5, 2e-10, 0.0),
+    (125e6, 14, 6, 1, 1.5, 2e-10, 0.0), (140e6, 14, 6, 1, 1.5, 1.8e-10, 0.0), (160e6, 14, 6, 1, 1.5, 1.5e-10, 0.0),
+    (258e6, 14, 6, 1, 1.5, 1e-10, 0.0), (258e6, 20, 6, 0.3, 0.33, 1.2e-10, 0.0), (258e6, 20, 6, 0.3, 0.35, 1.2e-10, 0.0),
+    (258e6, 20, 6, 0.2, 0.21, 1.2e-10, 0.0), (500e6, 20, 6, 0.2, 0.21, 5e-11, 0.0))
 THESIS_DESCRIPTION = ("The thesis's own modal data: five modes per body with the single-body omega of Figure 17 "
                       "(rad/s) and the Figure 14 coupling M_AEO shared by both bodies, rotations only, about B* "
                       "in {B}. Quoted inputs, not results.")

@@ -17,12 +17,11 @@ from brm_dyn.__main__ import main
 from brm_dyn.plant import fe_plant
 from brm_dyn.sweep import (FIGURES_OF_MERIT, GROWTH_LIMIT, TIMING_COLUMNS, Case, ModalSetRef, _stable_or_growing, build_plant,
                            dask_executor, run_sweep)
-from brm_dyn.sweep_cases import (FIGURE18, FIGURE19, FIGURE20, figure19_cases, free_free_rad_s, modal_set_refs,
-                                 table_cases)
+from brm_dyn.sweep_cases import figure19_cases, free_free_rad_s, modal_set_refs, table_cases
 from brm_dyn.sweep_output import write_sweep
 from brm_dyn import sweep
 from modal_data import effective_mass_fraction, write_modal_set
-from modal_data.thesis import thesis_modal_sets
+from modal_data.thesis import FIGURE18_GAIN, FIGURE19_ROWS, FIGURE20_ROWS as FIGURE20, thesis_modal_sets
 
 THESIS = ModalSetRef()
 _real_run_case = sweep._run_case
@@ -42,7 +41,8 @@ def test_local_pool_and_dask_local_cluster_give_identical_tables(reduced_cases):
         local = run_sweep(reduced_cases, pool, progress=False)
     with dask_executor("local", processes=False, n_workers=1, threads_per_worker=2) as ex:
         dask = run_sweep(reduced_cases, ex, progress=False)
-    assert list(local["status"]) == ["stable", "stable", "stable", "unstable"]
+    assert list(local["status"]) == ["stable", "stable", "unstable", "unstable"]
+    assert local["reason"][2].startswith("the linear closed loop is unstable")  # a slow lag-filter mode
     pd.testing.assert_frame_equal(local.drop(columns=list(TIMING_COLUMNS)), dask.drop(columns=list(TIMING_COLUMNS)),
                                   check_exact=True)
     assert (local["gain_N_m"].to_numpy() == [c.gain_N_m for c in reduced_cases]).all()  # case order kept
@@ -76,12 +76,12 @@ def test_growth_classifier_on_a_known_exponential_and_a_ramp():
 def test_builtin_lists_carry_the_printed_rows():
     f18 = table_cases("18", [THESIS])
     printed = {c.gain_N_m: c.thesis for c in f18}
-    assert [k for k, *_ in FIGURE18] == sorted(k for k in printed if printed[k].rate_error_rad_s is not None)
+    assert list(FIGURE18_GAIN) == sorted(k for k in printed if printed[k].rate_error_rad_s is not None)
     assert printed[5.04e7].status == "unstable" and printed[5.03e7].rate_error_rad_s == 5e-10
     f20 = table_cases("20", [THESIS])
     assert len(f20) == len(FIGURE20) and max(c.gain_N_m for c in f20) == 5e8
     assert all(c.compensators[0].omega_p < c.compensators[0].omega_z for c in f20)  # phase lag
-    assert len(table_cases("19", modal_set_refs())) == len(FIGURE19)
+    assert len(table_cases("19", modal_set_refs())) == len(FIGURE19_ROWS)
 
 
 def test_figure19_notches_sit_at_the_plant_free_free_modes():
@@ -128,7 +128,8 @@ def test_fe_pair_from_files_and_the_cli_writes_readable_tables(tmp_path, truss_s
         rows = list(csv.DictReader(fh))
     assert len(rows) == 2 * len(FIGURE20)
     assert {r["modal_set"] for r in rows} == {THESIS.label, "FE beam ω×0.1"}
-    assert {r["status"] for r in rows} == {"stable"}
+    assert {r["status"] for r in rows} <= {"stable", "unstable"}
+    assert all((r["status"] == "unstable") == (float(r["linear_stability"]) > 1e-9) for r in rows)  # 1 s: no growth seen
     assert [float(r["thesis_rate_error_rad_s"]) for r in rows[:len(FIGURE20)]] == [row[5] for row in FIGURE20]
     assert all(float(r["rate_error_rad_s"]) > 0 for r in rows)
     image = matplotlib.image.imread(out / "sweep_fig20.png")
@@ -148,10 +149,11 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys, extra, needle):
 
 def test_write_sweep_draws_thresholds_and_replaces_whole(tmp_path, reduced_cases):
     rows = [{"status": "stable", "reason": "", **dict.fromkeys(FIGURES_OF_MERIT, 1e-9 * (i + 1)),
-             "growth": 1.0, "t_end_s": 2.0, "n_rhs": 10, "wall_s": 0.1} for i in range(len(reduced_cases))]
+             "growth": 1.0, "linear_stability": -1.0, "linear_critical_gain_N_m": (5e7, np.inf)[i % 2],
+             "t_end_s": 2.0, "n_rhs": 10, "wall_s": 0.1} for i in range(len(reduced_cases))]
     from brm_dyn.sweep import sweep_table
     df = sweep_table(reduced_cases, rows)
-    csv_path, png_path = write_sweep(df, "18", tmp_path, thresholds={THESIS.label: 5e7})
+    csv_path, png_path = write_sweep(df, "18", tmp_path)
     assert pd.read_csv(csv_path).shape == df.shape and png_path.stat().st_size > 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sweep_fig18.csv", "sweep_fig18.png"]
 
@@ -170,3 +172,16 @@ def test_a_case_that_kills_its_worker_is_the_only_one_failed(monkeypatch):
         table = run_sweep(cases, pool, progress=False)
     assert list(table["status"]) == ["stable", "failed", "stable", "stable"]
     assert table["reason"][1].startswith("worker process died (BrokenProcessPool")
+
+
+def test_linear_critical_gain_of_a_sampled_loop_is_bracketed_by_the_nonlinear_runs():
+    base = table_cases("18", [THESIS], duration_s=3.0, sample_period_s=0.02)[0]
+    with ProcessPoolExecutor(2) as pool:
+        k_crit = run_sweep([base], pool, progress=False)["linear_critical_gain_N_m"][0]
+        table = run_sweep([dataclasses.replace(base, gain_N_m=f * k_crit) for f in (0.8, 1.25)], pool, progress=False)
+    # the rigid estimate 2 I_eff / (τ T_s) of the per-sample rate loop (CSI-NOTES), lowest axis
+    i_eff = np.linalg.eigvalsh(build_plant(THESIS).effective_inertia(0.0))[0]
+    assert 0.5 < k_crit / (2 * i_eff / (0.01 * 0.02)) < 1.5
+    assert list(table["status"]) == ["stable", "unstable"]
+    assert table["linear_stability"][0] < 0 < table["linear_stability"][1]
+    assert table["reason"][1].startswith("|ω_c − ω| exceeded")  # the nonlinear run diverges by itself
