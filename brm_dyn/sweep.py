@@ -17,11 +17,11 @@ max over the same window GROWTH_SPAN_S earlier.
 Status ``unstable``: the run reached the case's divergence limit on |ω_c − ω| (it stops there),
 or ``growth`` > ``GROWTH_LIMIT`` (an exponential growth of ≥ ln(10)/5 s ≈ 0.46 1/s; the
 quasi-static tracking lag of a stable run changes by < 2× over 5 s of the Eq 10 command, whose
-periods are ≥ 300 s). Slower growth is not detected by the nonlinear run alone: the linear closed loop at α = 0
-(brm_dyn.linear) is also formed for every case, and a case whose run looks stable but whose
-linear model is unstable is ``unstable`` with that reason (``linear_stability``: max Re λ, or
-max |z| − 1 for a sampled loop; ``linear_critical_gain_N_m``: the formulation's lowest per-axis
-critical gain, drawn on the plots).
+periods are ≥ 300 s). Slower growth is not detected by the nonlinear run alone: the linear
+closed loop at α = 0 (brm_dyn.linear) is also formed for every case, and a case whose run looks
+stable but whose linear model is unstable is ``unstable`` with that reason
+(``linear_stability``: max Re λ, or max |z| − 1 for a sampled loop; ``linear_critical_gain_N_m``:
+the formulation's lowest per-axis critical gain, drawn on the plots).
 """
 
 import dataclasses
@@ -191,9 +191,10 @@ def _stable_or_growing(t, rate_error) -> tuple[str, str, float]:
 
 
 def run_case(case: Case) -> dict:
-    """Run one case (module docstring) and return {status, reason, the figures of merit, growth,
-    t_end_s, n_rhs, wall_s}; never raises for a case's own failure
-    (bad input, timeout, divergence, any exception): its status and reason say what happened."""
+    """Run one case (module docstring) and return {status (one of STATUSES), reason, the figures
+    of merit, growth, the linear columns, t_end_s, n_rhs (right-hand-side calls), wall_s}; never
+    raises for a case's own failure (bad input, timeout, divergence, any exception): its status
+    and reason say what happened."""
     with threadpool_limits(1):  # one BLAS thread per case: the parallelism is across cases
         return _run_case(case)
 

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from brm_dyn.sweep import STATUSES
 from modal_data.atomic import staged_files
 
 PANELS = (("rate_error_rad_s", "thesis_rate_error_rad_s", "max |ω_c − ω|, last 1 s (rad/s)"),
@@ -77,4 +78,4 @@ def write_sweep(df: pd.DataFrame, table: str, out_dir) -> tuple[Path, Path]:
 def status_summary(df: pd.DataFrame) -> pd.DataFrame:
     """Case counts by modal set and status (stable, unstable, failed)."""
     counts = df.groupby(["modal_set", "status"], sort=False).size().unstack(fill_value=0)
-    return counts.reindex(columns=["stable", "unstable", "failed"], fill_value=0).astype(np.int64)
+    return counts.reindex(columns=list(STATUSES), fill_value=0).astype(np.int64)
