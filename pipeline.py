@@ -4,7 +4,7 @@ the thesis (Figures 12–14, 17) → free-free eigenvalues over the gimbal angle
     python pipeline.py [--out DIR] [--config FILE] [--models beam,shell,solid]
                        [--mesh coarse|default|fine] [--n-modes N] [--attachment base|side]
                        [--alpha-points N] [--frequency-scale S]
-                       [--export op4,dmig,mat,mbdyn,uff,vtu,exudyn|all] [--quiet]
+                       [--export op4,dmig,mat,mbdyn,uff,vtu,exudyn|all] [--no-truth] [--quiet]
 
 Exit codes (modal_data.cli): 0 success; 1 a self-check failed (the report is written and shows
 which); 2 bad input (one line naming the option or config key; also a second run on a locked
@@ -35,12 +35,14 @@ from brm_report import report, tables
 from brm_report.attachment_fit import fit as fit_attachment
 from brm_report.config import ConfigError, load_config
 from brm_report.inputs import ReportInputs
+from brm_report.truth import free_free_truth, solve_times
 from fem.attachment import SidePatch, patch_breaks, region_from_config
 from fem.calculix_check import calculix_cross_check, ccx_available
 from fem.body import HollowCylinder, preset
 from fem.modal_export import as_modal_set, fe_matrices
 from fem.model import assemble_model, build_mesh, build_model
 from fem.modes import cantilever_modes
+from fem.scaling import cantilever_modes_shared
 from modal_data import read_collection, read_modal_set, write_collection, write_modal_set
 from modal_data.atomic import exclusive_lock, replaced_directory
 from modal_data.cli import ArgumentParser, run_cli
@@ -58,7 +60,7 @@ def parse_args(argv):
                                     "frequency scale (keys in brm_report/config.py)")
     p.add_argument("--models", help="comma-separated element families (default: beam,shell,solid)")
     p.add_argument("--mesh", help="mesh level coarse|default|fine (default: default)")
-    p.add_argument("--n-modes", type=int, dest="n_modes", help="cantilever modes per body, 5..50 (default 10)")
+    p.add_argument("--n-modes", type=int, dest="n_modes", help="cantilever modes per body, 5..50 (default 20)")
     p.add_argument("--attachment", help="base (the z = 0 face, default) or side (a clamped patch on the wall)")
     p.add_argument("--alpha-points", type=int, dest="alpha_points",
                    help="gimbal angles on [0, π] for the free-free sweep (default 181)")
@@ -67,6 +69,9 @@ def parse_args(argv):
                         "the modal files keep the FE values (default 1)")
     p.add_argument("--export", default="", help=f"also write each FE set as {','.join(EXPORT_FORMATS)} "
                                                 "(comma-separated, or all) into OUT/export/ (default: none)")
+    p.add_argument("--no-truth", action="store_true", dest="no_truth",
+                   help="skip the full FE free-free model of the assembled spacecraft (the n vs 2n convergence "
+                        "estimate still runs)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     return p.parse_args(argv)
 
@@ -121,7 +126,7 @@ def _run_locked(cfg, exports) -> int:
         models = {j: assemble_model(bodies[j[0]], meshes[j], j[1], None if j[1] in cfg.meshes else cfg.mesh)
                   for j in st.bar(jobs, "assembly")}
     with st.stage("eigen solves"):
-        results = {j: cantilever_modes(models[j], region, cfg.n_modes) for j in st.bar(jobs, "eigen solves")}
+        results = cantilever_modes_shared(models, region, cfg.n_modes)  # receiver scaled from transmitter
     with st.stage("modal files"):
         with replaced_directory(cfg.out / "modal") as modal_dir:
             names = {j: write_modal_set(modal_dir, as_modal_set(results[j])).name for j in st.bar(jobs, "modal files")}
@@ -166,13 +171,19 @@ def _run_locked(cfg, exports) -> int:
         control = control_study({f"{m} (ω × {cfg.frequency_scale:g})": fe_plant({b: scaled[(b, m)] for b in BODIES}, layout)
                                  for m in cfg.models})
 
+    with st.stage("free-free truth"):
+        truth = {m: free_free_truth({b: models[(b, m)] for b in BODIES}, region, layout, cfg.n_modes, alpha,
+                                    cfg.truth_angles_deg if m in cfg.truth_models else (), m)
+                 for m in st.bar(cfg.models, "free-free truth")}
+    st.times.update(solve_times(truth))
+
     with st.stage("report"):
-        checks = tables.checks(sets, freefree, calculix)
+        checks = tables.checks(sets, freefree, calculix, truth)
         with replaced_directory(cfg.out / "report") as report_dir:
             report.write(report_dir, ReportInputs(cfg=cfg, sets=sets, convergence=convergence, attachment=attachment,
                                                   freefree=freefree, fig17=fig17, sensitivity=sensitivity,
                                                   coupling=coupling, calculix=calculix, checks=checks,
-                                                  times=st.times, layout=layout, control=control))
+                                                  times=st.times, layout=layout, control=control, truth=truth))
     failed = checks[checks["status"] == "FAIL"]
     if not cfg.quiet:
         print(tables.timing_summary(st.times), file=sys.stderr)

@@ -38,6 +38,7 @@ FreeFreeInputError names the matrix and the reason.
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from brm_dyn.errors import FreeFreeInputError, check
 
@@ -253,14 +254,17 @@ def free_free_eigen(M, K, n_rigid: int, alpha, *, method: str = "condensed", mod
           "not diag(ω², 0)", f"Eq 24: diagonal, ω² > 0 on the first {n_e} DOF, 0 on the last {n_rigid}")
     check(np.allclose(M[:, :n_e, :n_e], np.eye(n_e), rtol=0.0, atol=1e-12), FreeFreeInputError,
           f"M[:, :{n_e}, :{n_e}]", "not the identity", "identity (unit modal mass, Eq 12)")
-    m_eig = _m_spectrum(M[:, :n_e, n_e:], M[:, n_e:, n_e:])
-    spd = m_eig[:, 0] > N * np.finfo(float).eps * np.max(np.abs(m_eig), axis=1)
-    if method == "cholesky":
-        check(bool(spd.all()), FreeFreeInputError, "method", method,
-              f"'condensed': M is not positive definite at {int((~spd).sum())} angles")
-        lam, X, lam_r, Xr, ok = _cholesky(M, K, n_rigid, rigid_tol)
-    else:
-        lam, X, lam_r, Xr, ok = _condensed(M, np.sqrt(k_diag[:, :n_e]), n_rigid, modes)
+    # Batched LAPACK on small matrices runs fastest on one BLAS thread: eigh of 181 angles of
+    # 80 × 80, 0.44 s against 5.8 s on two threads of a busy 2-core machine (numpy's OpenBLAS).
+    with threadpool_limits(limits=1, user_api="blas"):
+        m_eig = _m_spectrum(M[:, :n_e, n_e:], M[:, n_e:, n_e:])
+        spd = m_eig[:, 0] > N * np.finfo(float).eps * np.max(np.abs(m_eig), axis=1)
+        if method == "cholesky":
+            check(bool(spd.all()), FreeFreeInputError, "method", method,
+                  f"'condensed': M is not positive definite at {int((~spd).sum())} angles")
+            lam, X, lam_r, Xr, ok = _cholesky(M, K, n_rigid, rigid_tol)
+        else:
+            lam, X, lam_r, Xr, ok = _condensed(M, np.sqrt(k_diag[:, :n_e]), n_rigid, modes)
     residual = np.maximum(_residuals(M, K, lam, X), _residuals(M, K, lam_r, Xr)) if modes else None
     omega = np.where(lam >= 0, np.sqrt(np.abs(lam)) + 0j, 1j * np.sqrt(np.abs(lam)))
     return FreeFreeResult(alpha, n_rigid, lam, omega, X, lam_r, Xr, lam < 0, spd,

@@ -8,10 +8,13 @@ TOML keys (all optional)::
 
     models = ["beam", "shell", "solid"]
     mesh = "default"                 # coarse | default | fine
-    n_modes = 10                     # 5..50 (Figure 14 / 17 compare five modes)
+    n_modes = 20                     # 5..50 (Figure 14 / 17 compare five modes); 20 puts the first
+                                     # 12 free-free roots of the default solid within 0.5 % (truth.py)
     alpha_points = 181               # gimbal angles on [0, π], 2..3601 (0.05° steps)
     frequency_scale = 1.0            # the thesis's flexibility factor (it used 0.1), 1e-3..1e3
     layout = "my_layout.toml"        # brm_dyn layout, relative to this file
+    truth_models = ["shell", "solid"]  # models also solved free-free as one FE model ([] or --no-truth: none)
+    truth_angles_deg = [0.0, 45.0, 90.0, 180.0]  # gimbal angles of that full model, 0..180 deg
     [attachment]                     # kind = "base" (default) or "side" + the SidePatch fields
     kind = "side"
     z_centre = 2.0                   # m
@@ -60,7 +63,7 @@ SIDE_RANGES = {"z_centre": (0.0, 1000.0), "z_length": (1e-3, 1000.0), "angular_w
                "azimuth_deg": (-360.0, 360.0)}
 MAX_DOF = 2_000_000  # per body model (the solver bench reaches 1e5 on 2 cores)
 TOP_KEYS = ("models", "mesh", "n_modes", "alpha_points", "frequency_scale", "layout", "attachment",
-            "bodies", "meshes")
+            "bodies", "meshes", "truth_models", "truth_angles_deg")
 
 
 class ConfigError(InputError):
@@ -79,7 +82,7 @@ class RunConfig:
     out: Path = Path("out")
     models: tuple = MODELS
     mesh: str = "default"
-    n_modes: int = 10
+    n_modes: int = 20
     attachment: dict = field(default_factory=lambda: {"kind": "base"})
     alpha_points: int = 181
     frequency_scale: float = 1.0
@@ -87,6 +90,8 @@ class RunConfig:
     bodies: dict = field(default_factory=dict)  # body -> {parameter: value} overrides
     meshes: dict = field(default_factory=dict)  # model -> explicit counts
     quiet: bool = False
+    truth_models: tuple = ("shell", "solid")  # of those in models; the others get the n vs 2n estimate only
+    truth_angles_deg: tuple = (0.0, 45.0, 90.0, 180.0)
 
 
 def _is_int(v) -> bool:
@@ -155,6 +160,16 @@ def _from_toml(path: Path) -> dict:
         out["layout"] = lay
     if "attachment" in data:
         out["attachment"] = _attachment(data["attachment"], f"{path.name}: attachment")
+    if "truth_models" in data:
+        v = data["truth_models"]
+        _require(isinstance(v, list) and all(m in MODELS for m in v), f"{path.name}: truth_models", v,
+                 f"a list of models from {list(MODELS)}")
+        out["truth_models"] = tuple(m for m in MODELS if m in v)
+    if "truth_angles_deg" in data:
+        v = data["truth_angles_deg"]
+        _require(isinstance(v, list) and len(v) >= 1 and all(_is_number(a) and 0.0 <= a <= 180.0 for a in v),
+                 f"{path.name}: truth_angles_deg", v, "a non-empty list of angles 0 <= α <= 180 (deg)")
+        out["truth_angles_deg"] = tuple(float(a) for a in v)
     for table, allowed_keys in (("bodies", BODY_KEYS), ("meshes", None)):
         if table not in data:
             continue
@@ -199,6 +214,8 @@ def load_config(args) -> RunConfig:
             origin[key] = "--" + key.replace("_", "-")
     if args.attachment is not None:
         values["attachment"] = _attachment(args.attachment, "--attachment")
+    if getattr(args, "no_truth", False):
+        values["truth_models"] = ()
     if "frequency_scale" in values and _is_number(values["frequency_scale"]):
         values["frequency_scale"] = float(values["frequency_scale"])
     _require(bool(args.out) and bool(str(args.out).strip()), "--out", args.out, "a non-empty directory path")

@@ -6,7 +6,7 @@ A new section that needs a new result adds one field here (with a default, so th
 callers are unchanged).
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import pandas as pd
 
@@ -29,6 +29,7 @@ class ReportInputs:
     times : {stage: wall time (s)}.
     layout : the brm_dyn Layout of the free-free sweep.
     control : brm_dyn.thesis_control.ControlStudy, or None (no control section).
+    truth : {model: brm_report.truth.ModelTruth}, the free-free convergence study (empty: not run).
     """
 
     cfg: object
@@ -44,6 +45,7 @@ class ReportInputs:
     times: dict
     layout: object
     control: object = None
+    truth: dict = field(default_factory=dict)
 
     @property
     def models(self) -> list:

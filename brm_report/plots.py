@@ -4,9 +4,11 @@ Figures are built with ``matplotlib.figure.Figure``, which renders PNG through A
 pyplot, so importing or calling this module never switches the caller's backend.
 """
 
+from itertools import cycle
 from pathlib import Path
 
 import numpy as np
+from matplotlib import colormaps
 from matplotlib.figure import Figure
 
 SAVE = {"dpi": 110, "metadata": {"Software": None}}
@@ -68,3 +70,28 @@ def coupling_bars(comparisons: dict, path) -> Path:
     fig.tight_layout()
     fig.savefig(path, **SAVE)
     return Path(path)
+
+
+def tracked_frequencies(alpha_deg, hz, ids, labels: dict, trusted, path, title: str) -> Path:
+    """Free-free roots over α drawn by tracked mode id (brm_dyn.tracking), not by sort order:
+    ``hz``, ``ids``, ``trusted`` (n_α, n) in sort order, ``labels`` {id: text}. A mode is a solid
+    line where its root is converged (``trusted``) and a thin grey dotted line where it is not;
+    the legend names the modes converged somewhere."""
+    path = Path(path)
+    fig = Figure(figsize=(9, 5.5))
+    ax = fig.subplots()
+    colours = cycle(np.vstack([colormaps[c].colors for c in ("tab20", "tab20b", "tab20c")]))
+    for k in np.unique(ids):
+        col = np.argmax(ids == k, axis=1)  # each id appears once per angle
+        f = hz[np.arange(hz.shape[0]), col]
+        ok = trusted[np.arange(hz.shape[0]), col]
+        ax.plot(alpha_deg, np.where(ok, np.nan, f), ls=":", lw=0.8, color="0.6")
+        if ok.any():
+            ax.plot(alpha_deg, np.where(ok, f, np.nan), lw=1.5, color=next(colours), label=f"{k}: {labels[int(k)]}")
+    ax.set(xlabel="gimbal angle α (deg)", ylabel="frequency (Hz)", title=title)
+    ax.legend(fontsize=6, loc="center left", bbox_to_anchor=(1.0, 0.5), title="mode id (converged)",
+              title_fontsize=7)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, **SAVE)
+    return path

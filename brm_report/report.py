@@ -23,6 +23,7 @@ from brm_report.control_section import control_structure_interaction
 from brm_report.freefree_output import plot_frequencies, write_frequency_csv
 from brm_report.inputs import ReportInputs
 from brm_report.markdown import count_words, md_table, write_table_csv
+from brm_report.truth import free_free_truth_section
 from fem.attachment import region_extent
 from modal_data import degenerate_groups
 from modal_data.thesis import FIGURE11, FIGURE12_NASTRAN_HZ, FIGURE17_ZERO_ROWS, thesis_modal_sets
@@ -219,8 +220,13 @@ def free_free_over_alpha(inp: ReportInputs, d: Path) -> str:
     sets, scale = inp.sets, inp.cfg.frequency_scale
     for m, r in inp.freefree.items():
         write_frequency_csv(r, d / f"freefree_{m}.csv")
-        plot_frequencies(r, d / f"freefree_{m}.png",
-                         title=f"Free-free ({m}, rigid interface, S = {scale:g})",
+        title = f"Free-free ({m}, rigid interface, S = {scale:g})"
+        if m in inp.truth:  # by tracked mode, converged roots only in colour
+            t = inp.truth[m]
+            plots.tracked_frequencies(np.degrees(t.alpha_rad), t.hz * scale, t.ids, t.labels, t.trusted,
+                                      d / f"freefree_{m}.png", title)
+            continue
+        plot_frequencies(r, d / f"freefree_{m}.png", title=title,
                          reference_hz={f"cantilever {b}": sets[(b, m)].frequencies_hz * scale
                                        for b in ("transmitter", "receiver")})
     n_rigid = next(iter(inp.freefree.values())).n_rigid
@@ -233,11 +239,17 @@ def free_free_over_alpha(inp: ReportInputs, d: Path) -> str:
                      "f_last_min_hz": float(f[:, -1].real.min()), "f_last_max_hz": float(f[:, -1].real.max()),
                      "cantilever_f1_transmitter_hz": float(sets[("transmitter", m)].frequencies_hz[0]) * scale,
                      "cantilever_f1_receiver_hz": float(sets[("receiver", m)].frequencies_hz[0]) * scale})
+        if m in inp.truth:
+            rows[-1].update(converged_roots=len(inp.truth[m].converged_roots),
+                            trusted_up_to_hz=inp.truth[m].trusted_up_to_hz * scale)
     out = ["## Free-free modes of the spacecraft over the gimbal angle α\n",
            f"Eq 24–25 with {n_rigid} rigid DOF at B* (rigid modes left out), the FE modal sets and the layout "
            f"`{Path(inp.layout.source).name}`. These are free-free modes *with a rigid interface* at each A: the "
            "true free-free tube can oval at its base, so its ovalling modes would lie lower.\n",
            md_table(pd.DataFrame(rows), ".4f") + "\n"]
+    if inp.truth:
+        out.append("f_last is the highest root of the synthesis and is not converged; which roots are, and up to "
+                   "which frequency the curves can be trusted, is the next section's subject.\n")
     out += [f"![free-free {m}](freefree_{m}.png)\n" for m in inp.freefree]
     return "\n".join(out)
 
@@ -281,8 +293,8 @@ def wall_time(inp: ReportInputs, d: Path) -> str:
 
 # The report, top to bottom. A new section: one function as above, one entry here.
 SECTIONS = (run_summary, cantilever_vs_nastran, attachment_fit_section, model_form_and_convergence,
-            coupling_vs_figure14, figure17_reproduced, free_free_over_alpha, calculix_crosscheck,
-            control_structure_interaction, self_checks, wall_time)
+            coupling_vs_figure14, figure17_reproduced, free_free_over_alpha, free_free_truth_section,
+            calculix_crosscheck, control_structure_interaction, self_checks, wall_time)
 
 
 def write(report_dir: Path, inputs: ReportInputs) -> Path:

@@ -118,11 +118,16 @@ def coupling(comparisons: dict) -> pd.DataFrame:
 CALCULIX_RTOL = 1e-5  # issue 3: frequencies and participation factors equal to 1e-5
 
 
-def checks(sets: dict, freefree: dict, calculix: pd.DataFrame | None = None) -> pd.DataFrame:
+def checks(sets: dict, freefree: dict, calculix: pd.DataFrame | None = None, truth: dict | None = None) -> pd.DataFrame:
     """Every self-check with its figure, limit and PASS/FAIL: the FE checks of each modal set,
-    per model the free-free solve (rigid modes found at every angle, residual), and the
-    CalculiX cross-check of the transmitter solid when it ran."""
+    per model the free-free solve (rigid modes found at every angle, residual), the CalculiX
+    cross-check of the transmitter solid when it ran, and the free-free truth study's checks
+    (``truth``: {model: brm_report.truth.ModelTruth})."""
     rows = []
+    for model, t in (truth or {}).items():
+        for name, c in t.checks.items():
+            rows.append({"scope": f"truth.{model}", "check": name, "value": c["value"], "limit": c["limit"],
+                         "status": "PASS" if c["passed"] else "FAIL"})
     if calculix is not None:
         for key in ("max_freq_rel_diff", "max_participation_rel_diff"):
             v = calculix.attrs[key]
@@ -149,6 +154,8 @@ def effective_mass_captured(sets: dict) -> pd.DataFrame:
 
 
 def timing_summary(times: dict) -> str:
-    total = sum(times.values())
-    lines = ["stage            wall time (s)"] + [f"{k:<16} {v:10.2f}" for k, v in times.items()]
-    return "\n".join(lines + [f"{'total':<16} {total:10.2f}"])
+    """The wall-time table; an indented key is a part of the stage above it (not added again)."""
+    total = sum(v for k, v in times.items() if not k.startswith(" "))
+    w = max([16, *map(len, times)])
+    lines = [f"{'stage':<{w}} wall time (s)"] + [f"{k:<{w}} {v:10.2f}" for k, v in times.items()]
+    return "\n".join(lines + [f"{'total':<{w}} {total:10.2f}"])

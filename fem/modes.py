@@ -26,7 +26,7 @@ from modal_data import degenerate_groups, effective_mass_fraction, mode_signs
 from modal_data.mac import PAIR_RTOL, SIGN_TIE_RTOL
 from modal_data.mode_types import classify_modes
 
-MAX_MODES = 50
+MAX_MODES = 100  # twice the pipeline's largest n_modes: the reference of its convergence estimate
 
 
 @dataclass(frozen=True)
@@ -129,8 +129,8 @@ def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0,
     model : the assembled body (:func:`fem.model.build_model`), body frame, SI units.
     region : the attachment region joined rigidly to A (default :class:`~fem.attachment.BaseRegion`,
         the base face z = 0).
-    n_modes : modes wanted, 1..50 and below the free DOF count (a degenerate pair cut by it is
-        returned whole).
+    n_modes : modes wanted, 1..MAX_MODES (100) and below the free DOF count (a degenerate pair
+        cut by it is returned whole).
     point : A in the body frame (m).
     dense : solve with LAPACK (small models; allows every mode).
     factor_method : :func:`fem.solver.factorize` method (``auto``: the fastest installed).

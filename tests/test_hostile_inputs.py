@@ -147,7 +147,7 @@ def test_layout_that_is_not_utf8(tmp_path, capsys, no_fe_work):
 def test_internal_error_exits_70_with_a_log(tmp_path, capsys, monkeypatch):
     def bug(*a, **k):
         raise ZeroDivisionError("a bug")
-    monkeypatch.setattr(pipeline, "cantilever_modes", bug)
+    monkeypatch.setattr(pipeline, "cantilever_modes_shared", bug)  # the eigen-solve stage
     out = tmp_path / "out"
     out.mkdir()
     assert pipeline.main(["--out", str(out), *SMALL]) == 70
@@ -160,7 +160,7 @@ def test_internal_error_exits_70_with_a_log(tmp_path, capsys, monkeypatch):
 def test_out_of_memory_exits_74(tmp_path, capsys, monkeypatch):
     def oom(*a, **k):
         raise MemoryError
-    monkeypatch.setattr(pipeline, "cantilever_modes", oom)
+    monkeypatch.setattr(pipeline, "cantilever_modes_shared", oom)  # the eigen-solve stage
     assert pipeline.main(["--out", str(tmp_path / "out"), *SMALL]) == 74
     assert "out of memory" in _one_line(capsys)
 

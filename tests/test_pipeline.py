@@ -7,6 +7,7 @@ Frequencies in Hz unless a column says rad/s.
 """
 
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -29,7 +30,7 @@ MODELS = ("beam", "shell", "solid")
 BODIES = ("transmitter", "receiver")
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 OPTIONS = ("--out", "--config", "--models", "--mesh", "--n-modes", "--attachment", "--alpha-points",
-           "--frequency-scale", "--export", "--quiet")
+           "--frequency-scale", "--export", "--no-truth", "--quiet")
 SMALL = ["--models", "beam,shell", "--mesh", "coarse", "--alpha-points", "11", "--quiet"]
 # Figure 17 with coupling, the seven real roots (rad/s, α = 0) the thesis prints.
 FIGURE17_REAL_RAD_S = (6.947, 8.349, 11.374, 13.737, 17.299, 17.426, 26.411)
@@ -86,7 +87,8 @@ def test_every_report_file_is_written(coarse):
     rep = coarse / "report"
     csvs = ["modes_vs_nastran", "attachment_fit_modes", "attachment_fit_sensitivity", "attachment_fit_starts",
             "attachment_fit_prediction", "attachment_rigid_patch", "coupling_vs_thesis", "figure17", "checks",
-            *(f"freefree_{m}" for m in MODELS)]
+            *(f"freefree_{m}" for m in MODELS), *(f"freefree_tracked_{m}" for m in MODELS),
+            "freefree_truth_shell", "freefree_truth_solid"]
     for name in csvs:
         assert (rep / f"{name}.csv").stat().st_size > 0, name
     assert (rep / "calculix_crosscheck.csv").is_file() == ccx_available()
@@ -113,7 +115,7 @@ def test_torsion_closed_form_value():
 @pytest.mark.parametrize("model", MODELS)
 def test_transmitter_modes_physical(coarse, model):
     s = read_modal_set(coarse / "modal" / f"transmitter.{model}.json")
-    assert s.name == f"transmitter.{model}" and s.model == model and s.n_modes == 10
+    assert s.name == f"transmitter.{model}" and s.model == model and s.n_modes == 20
     f = s.frequencies_hz
     assert np.all(np.diff(f) >= 0)
     # Axisymmetric tube on an axisymmetric clamp: a degenerate first bending pair.
@@ -208,7 +210,9 @@ def test_checks_all_pass(coarse):
     df = _csv(coarse, "checks")
     assert list(df.columns) == ["scope", "check", "value", "limit", "status"]
     n_calculix = 2 if ccx_available() else 0  # frequencies and participation factors vs ccx
-    assert len(df) == len(BODIES) * len(MODELS) * 4 + len(MODELS) * 2 + n_calculix
+    # the truth study: per model its estimate check, and 4 checks at each of 4 angles for shell and solid
+    n_truth = len(MODELS) + 2 * 4 * 4
+    assert len(df) == len(BODIES) * len(MODELS) * 4 + len(MODELS) * 2 + n_calculix + n_truth
     assert (df["scope"] == "calculix.transmitter.solid").sum() == n_calculix
     assert set(df["status"]) == {"PASS"}
     assert np.all(df["value"] < df["limit"])
@@ -220,10 +224,32 @@ def test_freefree_table(coarse, model):
     assert len(df) == 181
     np.testing.assert_allclose(df["alpha_deg"], np.linspace(0.0, 180.0, 181), atol=1e-9)
     f = _freefree_hz(coarse, model)
-    assert f.shape[1] == 2 * 10  # both bodies' elastic modes
+    assert f.shape[1] == 2 * 20  # both bodies' elastic modes
     assert np.all(np.isfinite(f)) and np.all(f > 0)
     assert np.all(np.diff(f, axis=1) >= -1e-9)
     assert df["rigid_ok"].all() and df["m_positive_definite"].all() and (df["n_unstable"] == 0).all()
+
+
+def test_freefree_listed_roots_are_within_their_stated_error(coarse):
+    """Read back from the files: every root the report lists as converged lies within its stated
+    error of the full FE model at every sampled angle, the default band holds the first 12 roots,
+    and no CMS root lies below the full model's root of the same order (Rayleigh–Ritz)."""
+    tracked, truth = _csv(coarse, "freefree_tracked_solid"), _csv(coarse, "freefree_truth_solid")
+    assert set(truth["alpha_deg"]) == {0.0, 45.0, 90.0, 180.0}
+    for a, g in truth.groupby("alpha_deg"):
+        err = 100 * (g.sort_values("cms_root")["cms_hz"].to_numpy() / g.sort_values("full_root")["full_hz"].to_numpy() - 1)
+        t = tracked[np.isclose(tracked["alpha_deg"], a)].sort_values("root")
+        ok, stated = t["converged"].to_numpy(), t["stated_error_pct"].to_numpy()
+        assert len(t) == len(err) and ok[:12].all()
+        assert np.all(err[ok] <= stated[ok]) and np.all(stated[ok] <= 0.5) and err.min() > -1e-7
+    always = tracked.groupby("root")["converged"].all()
+    section = next(p for p in (coarse / "report" / "report.md").read_text().split("\n## ") if "converged band" in p)
+    section = section.split("**solid**")[1].split("Full FE model")[0]  # the solid's paragraph and table
+    listed = [int(line.split("|")[1]) for line in section.splitlines() if re.match(r"\| \d+ \| ", line)]
+    assert listed == list(always[always].index)
+    trusted = float(re.search(r"trusted up to ([0-9.]+) Hz", section).group(1))
+    first_bad = int(always.index[~always.to_numpy()][0])
+    assert trusted == pytest.approx(tracked[tracked["root"] == first_bad]["frequency_hz"].min(), abs=0.006)
 
 
 def test_coupling_vs_thesis(coarse):

@@ -43,7 +43,8 @@ def test_defaults():
     cfg = load_config(parse_args([]))
     assert cfg == RunConfig()
     assert cfg.out == Path("out") and cfg.models == ("beam", "shell", "solid") and cfg.mesh == "default"
-    assert cfg.n_modes == 10 and cfg.alpha_points == 181 and cfg.frequency_scale == 1.0
+    assert cfg.n_modes == 20 and cfg.alpha_points == 181 and cfg.frequency_scale == 1.0
+    assert cfg.truth_models == ("shell", "solid") and cfg.truth_angles_deg == (0.0, 45.0, 90.0, 180.0)
     assert cfg.attachment == {"kind": "base"} and cfg.layout is None and cfg.bodies == {} and cfg.meshes == {}
     assert cfg.quiet is False
 
@@ -165,3 +166,15 @@ def test_config_error_is_a_value_error():
 def test_frequency_scale_accepts_integer_in_toml(tmp_path):
     cfg = _config(tmp_path, "frequency_scale = 2\n")
     assert cfg.frequency_scale == 2.0 and isinstance(cfg.frequency_scale, float)
+
+
+def test_truth_options(tmp_path):
+    assert load_config(parse_args(["--no-truth"])).truth_models == ()
+    cfg_file = tmp_path / "cfg.toml"
+    cfg_file.write_text('truth_models = ["shell", "solid"]\ntruth_angles_deg = [30, 120.5]\n')
+    cfg = load_config(parse_args(["--config", str(cfg_file)]))
+    assert cfg.truth_models == ("shell", "solid") and cfg.truth_angles_deg == (30.0, 120.5)
+    for text, key in (('truth_angles_deg = [200.0]\n', "truth_angles_deg"), ('truth_models = ["plate"]\n', "truth_models")):
+        cfg_file.write_text(text)
+        with pytest.raises(ConfigError, match=key):
+            load_config(parse_args(["--config", str(cfg_file)]))

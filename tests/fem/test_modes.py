@@ -77,7 +77,7 @@ def test_modal_set_fields(beam_small):
     assert np.allclose(ms.shapes.phi_R[5, :, 5], 1.0)
 
 
-@pytest.mark.parametrize("n_modes, match", [(0, "n_modes"), (51, "n_modes"), (2.5, "n_modes")])
+@pytest.mark.parametrize("n_modes, match", [(0, "n_modes"), (101, "n_modes"), (2.5, "n_modes")])
 def test_bad_n_modes(beam_small, n_modes, match):
     with pytest.raises(FEInputError, match=match):
         cantilever_modes(beam_small, n_modes=n_modes)

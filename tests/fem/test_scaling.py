@@ -1,0 +1,46 @@
+"""fem.scaling: the receiver's cantilever modes scaled from the transmitter's against a direct solve."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from fem.body import receiver, transmitter
+from fem.model import build_model
+from fem.modes import cantilever_modes
+from fem.scaling import cantilever_modes_shared, density_scaled, differs_only_in_density
+
+COUNTS = {"n_theta": 8, "n_r": 1, "n_z": 3}
+# Tolerance of the scaled result against a direct solve: frequencies to 1e-10 relative, shapes
+# and couplings to 1e-7 of their largest entry (block Lanczos residual 1e-10, pair orientation).
+FREQ_RTOL, SHAPE_RTOL = 1e-10, 1e-7
+
+
+@pytest.fixture(scope="module")
+def models():
+    return {b: build_model(f(), "solid", **COUNTS) for b, f in (("transmitter", transmitter), ("receiver", receiver))}
+
+
+def test_scaled_equals_direct_solve(models):
+    direct = cantilever_modes(models["receiver"], n_modes=12)
+    scaled = density_scaled(cantilever_modes(models["transmitter"], n_modes=12), models["receiver"])
+    np.testing.assert_allclose(scaled.omega2, direct.omega2, rtol=FREQ_RTOL)
+    for name in ("phi_E", "M_AE", "M_AR", "phi_R"):
+        a, b = getattr(scaled, name), getattr(direct, name)
+        assert np.abs(a - b).max() <= SHAPE_RTOL * np.abs(b).max(), name
+    assert scaled.mode_types == direct.mode_types
+    gram = scaled.phi_E.T @ (direct.part.M_II @ scaled.phi_E)
+    assert np.abs(gram - np.eye(12)).max() < 1e-10
+
+
+def test_shared_solve_only_where_density_is_the_only_difference(models):
+    res = cantilever_modes_shared(models, None, 6)
+    assert res["transmitter"].model is models["transmitter"] and res["receiver"].model is models["receiver"]
+    stiffer = dataclasses.replace(receiver(), youngs_modulus=2.0e8)
+    other = build_model(stiffer, "solid", **COUNTS)
+    assert not differs_only_in_density(models["transmitter"], other)
+    assert not differs_only_in_density(models["transmitter"], build_model(receiver(), "solid", n_theta=9, n_r=1, n_z=3))
+    with pytest.raises(ValueError, match="more than density"):
+        density_scaled(res["transmitter"], other)
+    direct = cantilever_modes_shared({"t": models["transmitter"], "s": other}, None, 6)
+    np.testing.assert_allclose(direct["s"].omega2 / res["receiver"].omega2, 2.0 * 100.01 / 100.01, rtol=1e-9)
