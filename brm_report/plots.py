@@ -89,8 +89,12 @@ def tracked_frequencies(alpha_deg, hz, ids, labels: dict, trusted, path, title: 
         if ok.any():
             ax.plot(alpha_deg, np.where(ok, f, np.nan), lw=1.5, color=next(colours), label=f"{k}: {labels[int(k)]}")
     ax.set(xlabel="gimbal angle α (deg)", ylabel="frequency (Hz)", title=title)
-    ax.legend(fontsize=6, loc="center left", bbox_to_anchor=(1.0, 0.5), title="mode id (converged)",
-              title_fontsize=7)
+    if trusted.any():
+        ax.legend(fontsize=6, loc="center left", bbox_to_anchor=(1.0, 0.5), title="mode id (converged)",
+                  title_fontsize=7)
+    else:  # an empty legend would hide that nothing on this plot is converged
+        ax.text(0.5, 0.5, "no root converged to the stated limit", transform=ax.transAxes,
+                ha="center", va="center", color="0.3")
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, **SAVE)
