@@ -23,19 +23,6 @@ def quaternion_dcm(q) -> np.ndarray:
     return (s * s - v @ v) * np.eye(3) + 2.0 * np.outer(v, v) - 2.0 * s * skew(v)
 
 
-def cross(a, b) -> np.ndarray:
-    """a × b for 3-vectors (np.cross costs ~50 µs a call, too much inside the ODE right side)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
-
-
-def quaternion_rate(q, omega) -> np.ndarray:
-    """q̇ = ½ (q4 ω − ω × q_v, −ω·q_v) for the body rate ω (rad/s, body components)."""
-    out = np.empty(4)
-    out[:3] = 0.5 * (q[3] * omega - cross(omega, q[:3]))
-    out[3] = -0.5 * (omega @ q[:3])
-    return out
-
-
 def error_quaternion(q_command, q) -> np.ndarray:
     """q_E with C(q_E) = C(q) C(q_c)ᵀ: the attitude q relative to the command q_c; q and
     q_command (..., 4), batched over leading axes."""
