@@ -27,7 +27,7 @@ from brm_dyn.coupling import compare_coupling
 from brm_dyn.fe_case import fe_free_free
 from brm_dyn.freefree import default_alpha_grid
 from brm_dyn.inertia import rigid_body_from_mass_matrix
-from brm_dyn.layout import layout_for_bodies
+from brm_dyn.layout import BODIES, layout_for_bodies
 from brm_dyn.plant import fe_plant
 from brm_dyn.thesis_case import thesis_free_free, thesis_sensitivity
 from brm_dyn.thesis_control import control_study
@@ -48,9 +48,6 @@ from modal_data.atomic import exclusive_lock, replaced_directory
 from modal_data.cli import ArgumentParser, run_cli
 from modal_data.formats import EXPORT_FORMATS, export, parse_formats
 from modal_data.thesis import FIGURE12_NASTRAN_HZ, THESIS_DESCRIPTION, thesis_modal_sets
-
-BODIES = ("transmitter", "receiver")
-
 
 def parse_args(argv):
     p = ArgumentParser(prog="pipeline.py", description=__doc__.split("\n\n")[0],
