@@ -28,7 +28,6 @@ the tests compare against), brm_dyn.compiled the integrators that call it. The s
 y[0:19] in RIGID_SLOTS order, then η, η̇ and the compensator states.
 """
 
-import functools
 
 import numpy as np
 from numba.extending import register_jitable
@@ -190,8 +189,8 @@ def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, C_tau, C_tilde_rho, rotates, 
     return dy
 
 
-@functools.cache
 def compiled_derivative():
-    """``derivative`` compiled by numba (first call compiles, ~seconds; cached on disk)."""
-    import numba
-    return numba.njit(cache=True)(derivative)
+    """``derivative`` compiled by numba: brm_dyn.compiled's copy, the one its integrators call, so
+    a process compiles (or loads from numba's disk cache) one version, not two."""
+    from brm_dyn.compiled import derivative as compiled  # imports numba on first use only
+    return compiled
