@@ -15,7 +15,6 @@ units, DOF conventions and what it cannot carry.
 any file ``brm`` understands (our JSON, a collection member, or an imported Craig–Bampton file).
 """
 
-import json
 from pathlib import Path
 
 from modal_data.collection import COLLECTION_SCHEMA, read_collection
@@ -29,6 +28,7 @@ from modal_data.formats.op4 import read_op4, write_op4
 from modal_data.formats.uff import write_uff
 from modal_data.formats.vtu import write_mode_series
 from modal_data.io import read_modal_set
+from modal_data.safe_read import SafeReadError, parse_json
 
 CRAIG_BAMPTON_FORMATS = ("op4", "dmig", "mat")
 SET_FORMATS = (*CRAIG_BAMPTON_FORMATS, "mbdyn", "uff", "vtu")  # written from a modal set alone
@@ -110,8 +110,8 @@ def read_json_sets(path) -> dict:
     """{label: ModalSet} of a collection JSON, or {name: set} of a modal-set JSON."""
     path = Path(path)
     try:
-        schema = json.loads(path.read_text()).get("schema")
-    except (json.JSONDecodeError, UnicodeDecodeError, AttributeError):
+        schema = parse_json(path.read_bytes()).get("schema")
+    except (SafeReadError, AttributeError):
         schema = None  # the set reader names what is wrong
     if schema == COLLECTION_SCHEMA:
         return read_collection(path)
