@@ -136,8 +136,8 @@ def _truth_at(layout, models, res, sets, n, alpha_deg, region, q_grid, ids_grid,
     t0 = time.perf_counter()
     full = free_free_modes(am, 2 * n)
     solve_s = time.perf_counter() - t0
-    cms = fe_free_free(sets, layout, [a], n_modes=n)
-    _, m_eq24, _, _ = fe_system(sets, layout, [a], n_modes=n)
+    system, m_eq24, k_eq24, _ = fe_system(sets, layout, [a], n_modes=n)
+    cms = free_free_eigen(m_eq24, k_eq24, N_RIGID, system.alpha_rad)  # fe_free_free on the system built once
     psi = np.hstack([am.embed(i, res[b].phi_E[:, :n]) for i, b in enumerate(BODIES)] + [am.rigid_modes()])
     m_psi = am.M @ psi
     basis_err = np.linalg.norm(psi.T @ m_psi - m_eq24[0]) / np.linalg.norm(m_eq24[0])
