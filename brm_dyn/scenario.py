@@ -26,12 +26,6 @@ class CommandProfile:
     gimbal_amplitude: float = 1.1484e-4  # rad/s²
     gimbal_frequency: float = 0.0209  # rad/s
 
-    def rate_acceleration(self, t: float) -> np.ndarray:
-        return np.asarray(self.rate_amplitudes) * np.sin(np.asarray(self.rate_frequencies) * t)
-
-    def gimbal_acceleration(self, t: float) -> float:
-        return self.gimbal_amplitude * np.sin(self.gimbal_frequency * t)
-
     def as_array(self) -> np.ndarray:
         """(a_1, a_2, a_3, f_1, f_2, f_3, a_α, f_α): the packed form the right-hand side reads."""
         return np.array([*self.rate_amplitudes, *self.rate_frequencies, self.gimbal_amplitude,

@@ -32,7 +32,6 @@ class StateLayout:
     eta: slice
     eta_rate: slice
     filters: tuple  # one slice per axis
-    n_tau: int
     size: int
 
     @classmethod
@@ -46,18 +45,7 @@ class StateLayout:
             start += n
         return cls(slots["q"], slots["omega"], slots["alpha"].start, slots["alpha_rate"].start,
                    slots["wheel"], slots["q_c"], slots["omega_c"], slots["eta"], slots["eta_rate"],
-                   tuple(slots[f"filter{i}"] for i in range(3)), n_tau, start)
-
-    @property
-    def filter_states(self) -> slice:
-        """All compensator states (the three axes' blocks are contiguous)."""
-        return slice(self.filters[0].start, self.filters[2].stop)
-
-    def eta_tau(self, y) -> np.ndarray:
-        return y[..., self.eta.start:self.eta.start + self.n_tau]
-
-    def eta_rho(self, y) -> np.ndarray:
-        return y[..., self.eta.start + self.n_tau:self.eta.stop]
+                   tuple(slots[f"filter{i}"] for i in range(3)), start)
 
 
 def initial_vector(layout: StateLayout, initial: InitialState) -> np.ndarray:
