@@ -29,7 +29,7 @@ import functools
 import math
 import os
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -250,8 +250,7 @@ def rk4_step_model(model: LinearModel, step_s: float) -> LinearModel:
 def _with_axis_gain(controller: Controller, axis: int, gain: float, other_gain: float) -> Controller:
     g = np.full(3, other_gain, dtype=float)
     g[axis] = gain
-    return Controller(g, controller.time_constant, controller.compensators, controller.feedforward,
-                      controller.sample_period_s, controller.loop_delay_s)
+    return replace(controller, gain=g)
 
 
 def critical_gains(plant: Plant, controller: Controller, alpha: float = 0.0, zeta=0.0, *, k_low: float = 1e3,

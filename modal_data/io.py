@@ -187,7 +187,7 @@ def read_modal_set(path) -> ModalSet:
         return _modal_set(doc, arrays)
     except ModalDataError:
         raise
-    except (Exception, MemoryError, RecursionError) as e:  # a gap in the checks: still the reader's error
+    except Exception as e:  # a gap in the checks: still the reader's error
         raise ModalDataError("<document>", f"cannot be read ({type(e).__name__}: {e})", file=path) from None
 
 

@@ -609,5 +609,5 @@ def validate(path) -> list[Finding]:
     a failure of the checks themselves is an error finding with key ``<checker>``."""
     try:
         return load(path)[2]
-    except (Exception, MemoryError, RecursionError) as e:  # the checks' own failure is a finding too
+    except Exception as e:  # the checks' own failure is a finding too
         return [Finding(str(path), "<checker>", f"the file could not be checked ({type(e).__name__}: {e})")]
