@@ -19,7 +19,8 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from brm_dyn.layout import load_layout
-from brm_report.truth import DEFAULT_ANGLES_DEG, placements
+from brm_report.config import RunConfig
+from brm_report.truth import placements
 from fem.assembled import N_RIGID, assemble_bodies, free_free_modes
 from fem.body import receiver, transmitter
 from fem.model import build_model
@@ -40,7 +41,7 @@ def main():
     layout = load_layout()
     print(f"{'alpha':>6} {'n_dof':>6} {'assemble s':>10} {'fast s':>7} {'method':>8} {'ARPACK+SuperLU s':>16} "
           f"{'ratio':>6} {'max |Δf|/f':>10}")
-    for a_deg in DEFAULT_ANGLES_DEG:
+    for a_deg in RunConfig().truth_angles_deg:
         am, t_asm = timed(lambda: assemble_bodies(placements(layout, models, np.radians(a_deg))))
         fast, t_fast = timed(lambda: free_free_modes(am, N_ELASTIC))
         sigma = fast.shift

@@ -44,12 +44,12 @@ from brm_dyn.frames import rotation_rho_from_B
 from brm_dyn.layout import BODIES
 from brm_dyn.tracking import labels_by_id, mode_labels, track_modes
 from fem.assembled import Placement, assemble_bodies, free_free_modes
+from fem.checks import check_record
 from fem.modal_export import as_modal_set
 from fem.modes import MAX_MODES
 from fem.scaling import cantilever_modes_shared
 from modal_data import degenerate_groups
 
-DEFAULT_ANGLES_DEG = (0.0, 45.0, 90.0, 180.0)
 TOLERANCE_PCT = 0.5  # a root is shown as converged where its stated error is at most this
 ERROR_FACTOR = 3.0  # stated error = ERROR_FACTOR × (f(n) / f(2n) − 1), module docstring
 BOUND_TOL_PCT = 1e-7  # Rayleigh–Ritz: CMS ≥ full to round-off (percent)
@@ -113,11 +113,6 @@ def _leading_band(stated: np.ndarray) -> np.ndarray:
     return np.cumprod(stated <= TOLERANCE_PCT, axis=1).astype(bool)
 
 
-def _check(value: float, limit: float) -> dict:
-    """A self-check in the project's form: passed when value < limit."""
-    return {"value": float(value), "limit": float(limit), "passed": bool(value < limit)}
-
-
 def _mac_pairs(full, x, m_psi, psi, groups):
     """Group MAC (n_full × n_cms) of the full modes against the CMS modes Ψ x, mass-weighted."""
     p = full.elastic_modes.T @ m_psi @ x  # φᵀ M Ψ x; φ M-orthonormal
@@ -155,9 +150,9 @@ def _truth_at(layout, models, res, sets, n, alpha_deg, region, q_grid, ids_grid,
              "mode_id": int(ids[j]), "mode": labels.get(int(ids[j]), "")} for k, j in zip(rows_k, cols_j)]
     sorted_err = 100 * (f_cms[:f_full.size] / f_full - 1)
     checks = {f"rigid_roots_max_abs_hz@{alpha_deg:g}": full.checks()["rigid_roots_max_abs_hz"],
-              f"synthesis_basis_vs_eq24_rel@{alpha_deg:g}": _check(basis_err, BASIS_RTOL),
+              f"synthesis_basis_vs_eq24_rel@{alpha_deg:g}": check_record(basis_err, BASIS_RTOL),
               # how far any CMS root lies below the full model's root of the same order
-              f"rayleigh_ritz_violation_max_pct@{alpha_deg:g}": _check(max(0.0, -sorted_err.min()), BOUND_TOL_PCT)}
+              f"rayleigh_ritz_violation_max_pct@{alpha_deg:g}": check_record(max(0.0, -sorted_err.min()), BOUND_TOL_PCT)}
     return rows, sorted_err, solve_s, am.n_dof, checks
 
 
@@ -195,10 +190,10 @@ def free_free_truth(models: dict, region, layout, n_modes: int, alpha_rad, truth
         # (at the nearest sweep angle, the sampled angle itself on the default grid)
         i = int(np.argmin(np.abs(alpha - np.radians(a_deg))))
         worst = float(np.max(err[:n_roots][claimed[i]] - stated[i][claimed[i]], initial=0.0))
-        checks[f"truth_above_stated_error_max_pct@{a_deg:g}"] = _check(worst, ROUND_OFF_PCT)
+        checks[f"truth_above_stated_error_max_pct@{a_deg:g}"] = check_record(worst, ROUND_OFF_PCT)
         on_grid = np.isclose(alpha, np.radians(a_deg), rtol=0, atol=1e-12)
         stated[on_grid] = np.maximum(stated[on_grid], err[:n_roots])
-    checks["estimate_below_zero_max_pct"] = _check(max(0.0, -estimate.min()), BOUND_TOL_PCT)
+    checks["estimate_below_zero_max_pct"] = check_record(max(0.0, -estimate.min()), BOUND_TOL_PCT)
     return ModelTruth(model, n_modes, n2, alpha, hz, estimate, stated, _leading_band(stated), ids, labels,
                       pd.DataFrame(rows), truth_sorted, solve_s, n_dof, checks)
 

@@ -29,6 +29,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from fem.attachment import BaseRegion, Partition, partition
+from fem.checks import check_record
 from fem.errors import require
 from fem.model import FEModel, rigid_body_field
 from fem.solver import factorize, lowest_modes
@@ -200,8 +201,7 @@ class FreeFreeModes:
         first elastic root above it."""
         rigid = float(np.abs(self.rigid_frequencies_hz).max())
         first = float(self.elastic_frequencies_hz[0]) if self.elastic_frequencies_hz.size else math.inf
-        return {"rigid_roots_max_abs_hz": {"value": rigid, "limit": RIGID_ROOT_TOL_HZ,
-                                           "passed": rigid < RIGID_ROOT_TOL_HZ},
+        return {"rigid_roots_max_abs_hz": check_record(rigid, RIGID_ROOT_TOL_HZ),
                 "first_elastic_root_hz": {"value": first, "limit": RIGID_ROOT_TOL_HZ,
                                           "passed": first > RIGID_ROOT_TOL_HZ}}
 

@@ -17,7 +17,8 @@ RESIDUAL_TOL = 1e-8
 RIGID_CONSTRAINT_MODE_TOL = 1e-8
 
 
-def _check(value: float, limit: float) -> dict:
+def check_record(value: float, limit: float) -> dict:
+    """A self-check in the project's form {value, limit, passed}: passed when value < limit."""
     return {"value": float(value), "limit": float(limit), "passed": bool(value < limit)}
 
 
@@ -32,10 +33,10 @@ def self_checks(res: CantileverModes) -> dict:
     exact = res.model.body.rigid_mass_about(res.point)
     family = res.model.family
     return {
-        "orthonormality_max_abs": _check(np.abs(gram - np.eye(res.n_modes)).max(), ORTHONORMALITY_TOL),
-        "eigen_residual_max_rel": _check(resid.max(), RESIDUAL_TOL),
-        "constraint_modes_rigid_rel": _check(np.linalg.norm(res.phi_R - g_int) / np.linalg.norm(g_int),
+        "orthonormality_max_abs": check_record(np.abs(gram - np.eye(res.n_modes)).max(), ORTHONORMALITY_TOL),
+        "eigen_residual_max_rel": check_record(resid.max(), RESIDUAL_TOL),
+        "constraint_modes_rigid_rel": check_record(np.linalg.norm(res.phi_R - g_int) / np.linalg.norm(g_int),
                                              RIGID_CONSTRAINT_MODE_TOL),
-        "M_AR_vs_geometry_rel": _check(np.linalg.norm(res.M_AR - exact) / np.linalg.norm(exact),
+        "M_AR_vs_geometry_rel": check_record(np.linalg.norm(res.M_AR - exact) / np.linalg.norm(exact),
                                        RIGID_MASS_RTOL[family]),
     }
