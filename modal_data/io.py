@@ -32,8 +32,8 @@ from modal_data.atomic import staged_files
 from modal_data.errors import ModalDataError
 from modal_data.export import csv_bytes, write_vtu
 from modal_data.modal_set import SCHEMA_NAME, SCHEMA_VERSION, Coupling, ModalSet, ModeShapes
-from modal_data.validate import (CONVENTIONS, DICT_KEYS, EXPORTS, UNITS, array_contents, check_document,
-                                 content_digest, load, sha256)
+from modal_data.validate import (CONVENTIONS, DICT_KEYS, EXPORTS, JSON_FORMAT, UNITS, array_contents,
+                                 check_document, content_digest, load, sha256)
 
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # the earliest zip date: no timestamp leaks into the bytes
 
@@ -116,7 +116,7 @@ def to_document(modal_set: ModalSet) -> tuple[dict, dict | None]:
 
 def _json_bytes(doc: dict) -> bytes:
     try:
-        text = json.dumps(doc, indent=1, sort_keys=True, ensure_ascii=False, allow_nan=False)
+        text = json.dumps(doc, allow_nan=False, **JSON_FORMAT)
     except ValueError as e:  # NaN/Inf: the checks name the key first; this is the last guard
         raise ModalDataError("<document>", f"not representable as strict JSON ({e})") from None
     return (text + "\n").encode("utf-8")

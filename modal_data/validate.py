@@ -563,11 +563,16 @@ def _check_exports(rep: _Report, base: Path, exports: dict) -> None:
                     file=shown)
 
 
+# How a set's JSON is serialized: the writer's bytes (modal_data.io) and the content checksum
+# below must use the same settings, or every set would fail its own checksum.
+JSON_FORMAT = {"indent": 1, "sort_keys": True, "ensure_ascii": False}
+
+
 def content_digest(doc: dict) -> str:
     """SHA-256 of the document's own content: its canonical JSON (the writer's bytes) without
     the ``content_sha256`` key itself. Any edit of any value changes it."""
     body = {k: v for k, v in doc.items() if k != "content_sha256"}
-    return sha256(json.dumps(body, indent=1, sort_keys=True, ensure_ascii=False).encode("utf-8"))
+    return sha256(json.dumps(body, **JSON_FORMAT).encode("utf-8"))
 
 
 def load(path) -> tuple[dict | None, dict | None, list[Finding]]:
