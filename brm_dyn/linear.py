@@ -27,8 +27,6 @@ a MATLAB/Simulink .mat. Stability: max Re λ < 0 (continuous) or max |z| < 1 (di
 
 import functools
 import math
-import os
-import tempfile
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -39,6 +37,7 @@ import scipy.linalg
 from brm_dyn.control import Controller
 from brm_dyn.errors import ControlInputError, check
 from brm_dyn.plant import Plant
+from modal_data.atomic import replace_file
 
 AXES = ("t1", "t2", "t3")
 # |z| − 1 or Re λ up to this counts as marginal, not unstable: a mode the loop cannot see (zero
@@ -100,19 +99,11 @@ class LinearModel:
     def save_mat(self, path) -> Path:
         """Write A, B, C, D, Ts (0 continuous) and the state/input/output names (cell arrays)
         to a MATLAB .mat file (for Simulink's State-Space block), replaced whole or not at all."""
-        path = Path(path)
         data = {"A": self.A, "B": self.B, "C": self.C, "D": self.D,
                 "Ts": 0.0 if self.sample_period_s is None else float(self.sample_period_s),
                 **{k: np.array(getattr(self, k), dtype=object) for k in ("states", "inputs", "outputs")}}
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".mat.tmp")
-        try:
-            with os.fdopen(fd, "wb") as f:
-                scipy.io.savemat(f, data)
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-        return path
+        replace_file(path, writer=lambda tmp: scipy.io.savemat(tmp, data))
+        return Path(path)
 
 
 def _second_order(plant: Plant, alpha: float, zeta) -> tuple:

@@ -7,7 +7,7 @@
   the others can go last) and the directory is fsynced. If anything fails first, the
   temporaries are removed and the old files stay as they were. Each file is replaced whole,
   the group file by file: a crash between two renames leaves a mix that the reader refuses
-  (the JSON names the others with their checksums).
+  (the JSON names the others with their checksums). :func:`replace_file` is its one-file form.
 - :func:`replaced_directory`: a whole directory (a modal set with its arrays and exports, the
   report) replaced by **one** rename. ``<parent>/<name>`` is a symbolic link to a generation
   directory ``<parent>/.<name>.<token>``; the new generation is written in
@@ -87,6 +87,15 @@ def staged_files(directory):
         for tmp in temps.values():
             tmp.unlink(missing_ok=True)
     _fsync_dir(directory)
+
+
+def replace_file(path, data: bytes | None = None, writer=None) -> Path:
+    """Replace the one file ``path`` whole (``data``, or ``writer(tmp_path)``, as
+    :func:`staged_files`); returns its absolute path."""
+    path = Path(path).absolute()
+    with staged_files(path.parent) as stage:
+        stage(path.name, data, writer)
+    return path
 
 
 def _generations(parent: Path, name: str):

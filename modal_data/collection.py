@@ -8,7 +8,7 @@ member's JSON, so a reader notices a member replaced or edited after the collect
 
 from pathlib import Path
 
-from modal_data.atomic import staged_files
+from modal_data.atomic import replace_file
 from modal_data.errors import ModalDataError
 from modal_data.io import _json_bytes, read_modal_set, write_modal_set
 from modal_data.safe_read import SafeReadError, parse_json
@@ -28,8 +28,7 @@ def write_collection(path, description: str, sets: dict) -> Path:
         member = write_modal_set(path.parent, s)
         members[label] = {"file": member.name, "sha256": sha256(member.read_bytes())}
     doc = {"schema": COLLECTION_SCHEMA, "name": path.stem, "description": description, "sets": members}
-    with staged_files(path.parent) as stage:
-        stage(path.name, _json_bytes(doc))
+    replace_file(path, _json_bytes(doc))
     return path
 
 

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from modal_data.atomic import staged_files
+from modal_data.atomic import replace_file
 from modal_data.errors import ModalDataError, require
 
 CELL_TYPES = {"hexahedron20": "C3D20"}  # meshio name → CalculiX element; node order identical
@@ -86,9 +86,7 @@ def write_calculix_deck(path, points, cells, material: dict, fixed_nodes, n_mode
                f"*DENSITY\n{_REAL(material['density'])}\n"
                "*SOLID SECTION, ELSET=EALL, MATERIAL=MAT\n")
     out.append(f"*STEP\n*FREQUENCY\n{int(n_modes)}\n*END STEP\n")
-    path = Path(path).absolute()
-    with staged_files(path.parent) as stage:
-        stage(path.name, "".join(out).encode())
+    replace_file(path, "".join(out).encode())
 
 
 def export_calculix(path, modal_set, n_modes: int | None = None) -> None:

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from modal_data.atomic import staged_files
+from modal_data.atomic import replace_file
 from modal_data.formats._pyyeti import pyyeti_module
 from modal_data.formats.craig_bampton import A_GRID_ID, CraigBampton, from_craig_bampton, refuse
 
@@ -94,10 +94,7 @@ def dmig_text(cb: CraigBampton) -> str:
 
 def write_dmig(path, cb: CraigBampton) -> Path:
     """Write :func:`dmig_text` of ``cb`` to ``path`` (replaced whole); returns the path."""
-    path = Path(path).absolute()
-    with staged_files(path.parent) as stage:
-        stage(path.name, dmig_text(cb).encode("ascii"))
-    return path
+    return replace_file(path, dmig_text(cb).encode("ascii"))
 
 
 def _comment(lines, prefix: str):

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
-from modal_data.atomic import staged_files
+from modal_data.atomic import replace_file
 from modal_data.errors import ModalDataError, require
 from modal_data.io import npz_bytes
 
@@ -45,10 +45,7 @@ def write_fe_matrices(path, *, name: str, K, M, points, interface_nodes, point_a
         a.sort_indices()
         arrays.update({f"{key}_data": a.data.astype(np.float64), f"{key}_indices": a.indices.astype(np.int64),
                        f"{key}_indptr": a.indptr.astype(np.int64)})
-    path = Path(path).absolute()
-    with staged_files(path.parent) as stage:
-        stage(path.name, npz_bytes(arrays))
-    return path
+    return replace_file(path, npz_bytes(arrays))
 
 
 def read_fe_matrices(path) -> dict:

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import scipy.io
 
-from modal_data.atomic import staged_files
+from modal_data.atomic import replace_file
 from modal_data.formats.craig_bampton import CraigBampton, from_craig_bampton, refuse
 from modal_data.modal_set import DOF_NAMES
 
@@ -35,11 +35,8 @@ def mat_variables(cb: CraigBampton) -> dict:
 
 def write_mat(path, cb: CraigBampton) -> Path:
     """Write :func:`mat_variables` of ``cb`` to ``path`` (replaced whole); returns the path."""
-    path = Path(path).absolute()
-    with staged_files(path.parent) as stage:
-        stage(path.name, writer=lambda tmp: scipy.io.savemat(tmp, mat_variables(cb), do_compression=False,
-                                                             oned_as="row"))
-    return path
+    return replace_file(path, writer=lambda tmp: scipy.io.savemat(tmp, mat_variables(cb), do_compression=False,
+                                                                   oned_as="row"))
 
 
 def _text(found: dict, key: str):

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from modal_data.atomic import staged_files
+from modal_data.atomic import replace_file
 from modal_data.errors import require
 from modal_data.modal_set import DOF_NAMES, ModalSet
 from modal_data.rigid_body import mass_properties
@@ -89,7 +89,4 @@ def mbdyn_text(modal_set: ModalSet) -> str:
 
 def write_mbdyn(path, modal_set: ModalSet) -> Path:
     """Write :func:`mbdyn_text` to ``path`` (replaced whole); returns the path."""
-    path = Path(path).absolute()
-    with staged_files(path.parent) as stage:
-        stage(path.name, mbdyn_text(modal_set).encode("ascii", errors="replace"))
-    return path
+    return replace_file(path, mbdyn_text(modal_set).encode("ascii", errors="replace"))

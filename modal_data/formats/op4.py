@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from modal_data.atomic import staged_files
+from modal_data.atomic import replace_file
 from modal_data.formats._pyyeti import pyyeti_module
 from modal_data.formats.craig_bampton import CraigBampton, from_craig_bampton, refuse
 
@@ -88,11 +88,7 @@ def binary_op4(matrices: dict) -> bytes:
 def write_op4(path, cb: CraigBampton, binary: bool = False) -> Path:
     """Write ``cb`` as MAA, KAA, BAA, DOFTAB, POINTA to ``path`` (ASCII, or binary when
     ``binary``), replacing the file whole; returns the path."""
-    path = Path(path).absolute()
-    data = (binary_op4 if binary else ascii_op4)(_matrices(cb))
-    with staged_files(path.parent) as stage:
-        stage(path.name, data)
-    return path
+    return replace_file(path, (binary_op4 if binary else ascii_op4)(_matrices(cb)))
 
 
 def read_op4(path, *, body: str, units=None, point_a=None, dof_table=None, normalize: bool = False):

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from modal_data.atomic import staged_files
+from modal_data.atomic import replace_file
 from modal_data.errors import require
 from modal_data.modal_set import ModalSet
 
@@ -93,7 +93,4 @@ def uff_text(modal_set: ModalSet, damping_ratio=None) -> str:
 
 def write_uff(path, modal_set: ModalSet, damping_ratio=None) -> Path:
     """Write :func:`uff_text` to ``path`` (replaced whole); returns the path."""
-    path = Path(path).absolute()
-    with staged_files(path.parent) as stage:
-        stage(path.name, uff_text(modal_set, damping_ratio).encode("ascii"))
-    return path
+    return replace_file(path, uff_text(modal_set, damping_ratio).encode("ascii"))
