@@ -11,12 +11,13 @@ import argparse
 import sys
 
 from brm_dyn import cli_freefree, cli_simulate, cli_sweep
+from modal_data.cli import ArgumentParser
 
 SUBCOMMANDS = {"freefree": cli_freefree, "simulate": cli_simulate, "sweep": cli_sweep}
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m brm_dyn", description=__doc__.split("\n\n")[0])
+    p = ArgumentParser(prog="python -m brm_dyn", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="command", required=True, metavar="{" + ",".join(SUBCOMMANDS) + "}")
     for name, module in SUBCOMMANDS.items():
         module.add_arguments(sub.add_parser(name, help=module.__doc__.split("\n\n")[0],

@@ -14,13 +14,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from modal_data.cli import EXIT_OK, run_cli
+from modal_data.cli import EXIT_OK, ArgumentParser, run_cli
 from modal_data.errors import ModalDataError
 from modal_data.formats import SET_FORMATS, export, parse_formats, read_json_sets
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m modal_data", description=__doc__.split("\n\n")[0])
+    p = ArgumentParser(prog="python -m modal_data", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
     e = sub.add_parser("export", help="write a modal set in exchange formats", description=__doc__,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
