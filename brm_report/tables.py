@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 
 from brm_dyn.freefree import self_checks as freefree_self_checks
+from fem.checks import check_record
 from modal_data import DOF_NAMES, degenerate_groups, distinct_frequencies
 from modal_data.thesis import (FIGURE12_NASTRAN_HZ, FIGURE13_SIMULATION_HZ, FIGURE17_SINGLE_BODY_RAD_S,
                                FIGURE17_WITH_COUPLING_RAD_S, FIGURE17_ZERO_ROWS)
@@ -118,6 +119,12 @@ def coupling(comparisons: dict) -> pd.DataFrame:
 CALCULIX_RTOL = 1e-5  # issue 3: frequencies and participation factors equal to 1e-5
 
 
+def _check_rows(scope: str, records) -> list:
+    """Rows of the check table from (name, {value, limit, passed}) pairs."""
+    return [{"scope": scope, "check": name, "value": c["value"], "limit": c["limit"],
+             "status": "PASS" if c["passed"] else "FAIL"} for name, c in records]
+
+
 def checks(sets: dict, freefree: dict, calculix: pd.DataFrame | None = None, truth: dict | None = None) -> pd.DataFrame:
     """Every self-check with its figure, limit and PASS/FAIL: the FE checks of each modal set,
     per model the free-free solve (rigid modes found at every angle, residual), the CalculiX
@@ -125,21 +132,15 @@ def checks(sets: dict, freefree: dict, calculix: pd.DataFrame | None = None, tru
     (``truth``: {model: brm_report.truth.ModelTruth})."""
     rows = []
     for model, t in (truth or {}).items():
-        for name, c in t.checks.items():
-            rows.append({"scope": f"truth.{model}", "check": name, "value": c["value"], "limit": c["limit"],
-                         "status": "PASS" if c["passed"] else "FAIL"})
+        rows += _check_rows(f"truth.{model}", t.checks.items())
     if calculix is not None:
-        for key in ("max_freq_rel_diff", "max_participation_rel_diff"):
-            v = calculix.attrs[key]
-            rows.append({"scope": "calculix.transmitter.solid", "check": key, "value": v, "limit": CALCULIX_RTOL,
-                         "status": "PASS" if v < CALCULIX_RTOL else "FAIL"})
+        rows += _check_rows("calculix.transmitter.solid",
+                            ((key, check_record(calculix.attrs[key], CALCULIX_RTOL))
+                             for key in ("max_freq_rel_diff", "max_participation_rel_diff")))
     for (body, model), s in sets.items():
-        for name, c in s.checks.items():
-            rows.append({"scope": f"{body}.{model}", "check": name, "value": c["value"], "limit": c["limit"],
-                         "status": "PASS" if c["passed"] else "FAIL"})
+        rows += _check_rows(f"{body}.{model}", s.checks.items())
     for model, r in freefree.items():
-        rows += [{"scope": f"freefree.{model}", "check": c["check"], "value": c["value"], "limit": c["limit"],
-                  "status": "PASS" if c["passed"] else "FAIL"} for c in freefree_self_checks(r)]
+        rows += _check_rows(f"freefree.{model}", ((c["check"], c) for c in freefree_self_checks(r)))
     return pd.DataFrame(rows)
 
 
