@@ -1,8 +1,11 @@
 """What every ``python -m brm_dyn`` command that writes into ``--out`` shares: create the
 directory, hold its exclusive lock while working, and map every failure to the exit codes and
-the one-line message of modal_data.cli.run_cli."""
+the one-line message of modal_data.cli.run_cli; the loop-formulation options, the bad-option
+error and the --modal-set pair that ``simulate`` and ``sweep`` both read."""
 
 from pathlib import Path
+
+from modal_data.errors import InputError, not_allowed
 
 
 def run_in_directory(prog: str, out, work) -> int:
@@ -33,3 +36,29 @@ def add_formulation_options(p) -> None:
                    help="apply each sample's output D s later (needs --sample-period; default 0)")
     p.add_argument("--fixed-step", type=float, dest="fixed_step", metavar="H",
                    help="classical RK4 of step H, s, instead of the adaptive Dormand–Prince 5(4)")
+
+
+class BadInput(InputError):
+    """A command-line value outside its allowed range (the project's InputError: exit 2)."""
+
+
+def bad_option(name: str, value, allowed: str) -> BadInput:
+    """The BadInput for option ``name`` = ``value`` (allowed: ``allowed``)."""
+    return BadInput(not_allowed(name, value, allowed))
+
+
+def fe_pair(spec: str) -> tuple[str, str]:
+    """(transmitter JSON, receiver JSON) of a --modal-set value, both existing files."""
+    if "," in spec:
+        pair = tuple(s.strip() for s in spec.split(","))
+    elif ":" in spec:
+        directory, model = spec.rsplit(":", 1)
+        pair = tuple(str(Path(directory) / f"{b}.{model}.json") for b in ("transmitter", "receiver"))
+    else:
+        pair = ()
+    if len(pair) != 2:
+        raise bad_option("--modal-set", spec, "TRANSMITTER.json,RECEIVER.json or DIR:MODEL")
+    for path in pair:
+        if not Path(path).is_file():
+            raise bad_option("--modal-set", spec, f"existing modal-set files ({path} does not exist)")
+    return pair

@@ -26,7 +26,7 @@ import json
 import math
 from pathlib import Path
 
-from brm_dyn.cli_common import add_formulation_options
+from brm_dyn.cli_common import BadInput, add_formulation_options, fe_pair
 from modal_data.errors import not_allowed
 
 import numpy as np
@@ -59,7 +59,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def parse_filter(spec: str):
     """A SecondOrderFilter from ``KIND:A,B,C[,D]`` (module docstring)."""
-    from brm_dyn.cli_sweep import BadInput
     from brm_dyn.control import lead_lag, nmp_notch, notch
 
     kind, _, values = spec.partition(":")
@@ -75,7 +74,6 @@ def parse_filter(spec: str):
 
 def _configuration(args):
     """(plant, controller, initial state) from the options, every value checked."""
-    from brm_dyn.cli_sweep import BadInput, fe_pair
     from brm_dyn.control import Controller, Feedforward
     from brm_dyn.scenario import InitialState
     from brm_dyn.sweep import ModalSetRef, build_plant

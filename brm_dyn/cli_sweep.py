@@ -22,8 +22,7 @@ import os
 import sys
 from pathlib import Path
 
-from brm_dyn.cli_common import add_formulation_options
-from modal_data.errors import InputError, not_allowed
+from brm_dyn.cli_common import add_formulation_options, bad_option, fe_pair
 
 PROG = "python -m brm_dyn sweep"
 
@@ -48,38 +47,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, help="output directory")
 
 
-class BadInput(InputError):
-    """A command-line value outside its allowed range (the project's InputError: exit 2)."""
-
-
-def _bad(name: str, value, allowed: str) -> BadInput:
-    return BadInput(not_allowed(name, value, allowed))
-
-
-def fe_pair(spec: str) -> tuple[str, str]:
-    """(transmitter JSON, receiver JSON) of a --modal-set value, both existing files."""
-    if "," in spec:
-        pair = tuple(s.strip() for s in spec.split(","))
-    elif ":" in spec:
-        directory, model = spec.rsplit(":", 1)
-        pair = tuple(str(Path(directory) / f"{b}.{model}.json") for b in ("transmitter", "receiver"))
-    else:
-        pair = ()
-    if len(pair) != 2:
-        raise _bad("--modal-set", spec, "TRANSMITTER.json,RECEIVER.json or DIR:MODEL")
-    for path in pair:
-        if not Path(path).is_file():
-            raise _bad("--modal-set", spec, f"existing modal-set files ({path} does not exist)")
-    return pair
-
-
 def _scales(text: str) -> tuple[float, ...]:
     try:
         scales = tuple(float(s) for s in text.split(","))
     except ValueError:
         scales = ()
     if not scales or not all(0 < s < float("inf") for s in scales):
-        raise _bad("--frequency-scales", text, "comma-separated finite numbers > 0")
+        raise bad_option("--frequency-scales", text, "comma-separated finite numbers > 0")
     return scales
 
 
@@ -90,19 +64,19 @@ def _cases(args):
     for name, value in (("--duration", args.duration), ("--timeout", args.timeout),
                         ("--sample-period", args.sample_period), ("--fixed-step", args.fixed_step)):
         if value is not None and not 0 < value < float("inf"):
-            raise _bad(name, value, "a finite number of seconds > 0")
+            raise bad_option(name, value, "a finite number of seconds > 0")
     if not 0 <= args.loop_delay < float("inf") or (args.loop_delay > 0 and args.sample_period is None):
-        raise _bad("--loop-delay", args.loop_delay, "a finite number of seconds ≥ 0, > 0 only with --sample-period")
+        raise bad_option("--loop-delay", args.loop_delay, "a finite number of seconds ≥ 0, > 0 only with --sample-period")
     if args.workers is not None and args.workers < 1:
-        raise _bad("--workers", args.workers, "an integer ≥ 1")
+        raise bad_option("--workers", args.workers, "an integer ≥ 1")
     if args.layout is not None and not Path(args.layout).is_file():
-        raise _bad("--layout", args.layout, "an existing layout TOML file")
+        raise bad_option("--layout", args.layout, "an existing layout TOML file")
     pairs = [fe_pair(s) for s in args.modal_sets]
     ref_options = {k: v for k, v in (("n_modes", args.n_modes), ("layout", args.layout)) if v is not None}
     refs = modal_set_refs(pairs, _scales(args.frequency_scales), **ref_options)
     refs = refs[1:] if args.no_thesis else refs
     if not refs:
-        raise _bad("--no-thesis", True, "at least one --modal-set with --no-thesis")
+        raise bad_option("--no-thesis", True, "at least one --modal-set with --no-thesis")
     for ref in refs:  # every plant is built (and its input checked) before any case runs
         build_plant(ref)
     tables = TABLES if args.table == "all" else (args.table,)
