@@ -69,6 +69,16 @@ class PDLaw:
         return self.gain * (q_error[:3] * q_error[3] + self.time_constant * omega_error)
 
 
+def hold_transition(A, B, tau: float) -> tuple:
+    """(Φ, Γ) = (e^{A τ}, ∫₀^τ e^{A s} ds B) for an input held constant over τ (s), by the block
+    exponential expm([[A, B], [0, 0]] τ); B is (n, m)."""
+    n, m = B.shape
+    block = np.zeros((n + m, n + m))
+    block[:n, :n], block[:n, n:] = A, B
+    e = scipy.linalg.expm(block * tau)
+    return e[:n, :n], e[:n, n:]
+
+
 @dataclass(frozen=True)
 class StateSpace:
     """ẋ = A x + B u, y = C x + D u, single input and output (SISO)."""
@@ -96,11 +106,8 @@ class StateSpace:
     def zero_order_hold(self, sample_period_s: float) -> "StateSpace":
         """The ZOH-equivalent discrete system x_{k+1} = A x_k + B u_k, y_k = C x_k + D u_k of
         sample period T_s (s), by the block exponential expm([[A, B], [0, 0]] T_s)."""
-        n = self.n_states
-        block = np.zeros((n + 1, n + 1))
-        block[:n, :n], block[:n, n] = self.A, self.B
-        e = scipy.linalg.expm(block * sample_period_s)
-        return StateSpace(e[:n, :n], e[:n, n], self.C, self.D)
+        phi, gamma = hold_transition(self.A, self.B[:, None], sample_period_s)
+        return StateSpace(phi, gamma[:, 0], self.C, self.D)
 
     def transfer(self, s) -> np.ndarray:
         """C (s1 − A)⁻¹ B + D at the complex points ``s``."""

@@ -34,7 +34,7 @@ import numpy as np
 import scipy.io
 import scipy.linalg
 
-from brm_dyn.control import Controller
+from brm_dyn.control import Controller, hold_transition
 from brm_dyn.errors import ControlInputError, check
 from brm_dyn.plant import Plant
 from modal_data.atomic import replace_file
@@ -82,10 +82,11 @@ class LinearModel:
         n, m = self.A.shape[0], self.B.shape[1]
         x0 = np.zeros(n) if x0 is None else np.asarray(x0, float)
         u = np.zeros(m) if u is None else np.asarray(u, float)
-        block = np.zeros((n + m, n + m))
-        block[:n, :n], block[:n, n:] = self.A, self.B
-        z0 = np.concatenate([x0, u])
-        return np.array([self.C @ (scipy.linalg.expm(block * ti) @ z0)[:n] + self.D @ u for ti in np.atleast_1d(t)])
+        out = []
+        for ti in np.atleast_1d(t):
+            phi, gamma = hold_transition(self.A, self.B, ti)
+            out.append(self.C @ (phi @ x0 + gamma @ u) + self.D @ u)
+        return np.array(out)
 
     def to_control(self):
         """The python-control StateSpace (``pip install brm[control]``), names kept."""
@@ -146,17 +147,9 @@ def plant_model(plant: Plant, alpha: float = 0.0, zeta=0.0) -> LinearModel:
 def _zoh_pair(A, B, T: float, d: float) -> tuple:
     """(Φ, Γ0, Γ1) with x_{k+1} = Φ x_k + Γ0 u_k + Γ1 u_{k−1} for an input u_k held on
     [t_k + d, t_{k+1} + d), 0 ≤ d ≤ T (Franklin–Powell's fractional delay)."""
-    n, m = B.shape
-
-    def phi_gamma(tau):
-        block = np.zeros((n + m, n + m))
-        block[:n, :n], block[:n, n:] = A, B
-        e = scipy.linalg.expm(block * tau)
-        return e[:n, :n], e[:n, n:]
-
-    Phi, _ = phi_gamma(T)
-    Phi_a, G_a = phi_gamma(T - d)  # from t_k + d to t_{k+1}, input u_k
-    _, G_d = phi_gamma(d)  # from t_k to t_k + d, input u_{k−1}
+    Phi, _ = hold_transition(A, B, T)
+    Phi_a, G_a = hold_transition(A, B, T - d)  # from t_k + d to t_{k+1}, input u_k
+    _, G_d = hold_transition(A, B, d)  # from t_k to t_k + d, input u_{k−1}
     return Phi, G_a, Phi_a @ G_d
 
 
