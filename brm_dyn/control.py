@@ -180,6 +180,18 @@ def cascade(filters) -> StateSpace:
     return out
 
 
+def block_diagonal(filters) -> tuple:
+    """(A, B, C, D) of the three axes' SISO compensators as one block-diagonal 3-in 3-out system."""
+    A = scipy.linalg.block_diag(*(f.A for f in filters)) if any(f.n_states for f in filters) else np.zeros((0, 0))
+    n = A.shape[0]
+    B, C, start = np.zeros((n, 3)), np.zeros((3, n)), 0
+    for i, f in enumerate(filters):
+        B[start:start + f.n_states, i] = f.B
+        C[i, start:start + f.n_states] = f.C
+        start += f.n_states
+    return np.ascontiguousarray(A), B, C, np.array([f.D for f in filters], dtype=float)
+
+
 def lead_lag(omega_z, omega_p, zeta_z, zeta_p=None) -> SecondOrderFilter:
     """Eq 19 lead (ω_p > ω_z) or lag (ω_p < ω_z) filter; ζ_p defaults to ζ_z (= ζ_c, Eq 20)."""
     zeta_p = zeta_z if zeta_p is None else zeta_p

@@ -34,7 +34,7 @@ import numpy as np
 import scipy.io
 import scipy.linalg
 
-from brm_dyn.control import Controller, hold_transition
+from brm_dyn.control import Controller, block_diagonal, hold_transition
 from brm_dyn.errors import ControlInputError, check
 from brm_dyn.plant import Plant
 from modal_data.atomic import replace_file
@@ -184,12 +184,7 @@ def closed_loop(plant: Plant, controller: Controller, alpha: float = 0.0, zeta=0
     E = np.diag(0.5 * k) @ P.C[:3] + np.diag(k * tau) @ P.C[3:]
     nf = [f.n_states for f in filters]
     n_f = sum(nf)
-    Af, Bf, Cf = np.zeros((n_f, n_f)), np.zeros((n_f, 3)), np.zeros((3, n_f))
-    Df = np.array([f.D for f in filters])
-    s = 0
-    for i, f in enumerate(filters):
-        Af[s:s + nf[i], s:s + nf[i]], Bf[s:s + nf[i], i], Cf[i, s:s + nf[i]] = f.A, f.B, f.C
-        s += nf[i]
+    Af, Bf, Cf, Df = block_diagonal(filters)
     # ḣ_W = Cf x_f + Df e;  x_f' = Af x_f + Bf e;  u = −ḣ_W + d
     H_x = np.hstack([np.diag(Df) @ E, Cf])  # ḣ_W = H_x [x_p; x_f]
     filt_rows = np.hstack([Bf @ E, Af])

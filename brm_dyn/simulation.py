@@ -23,9 +23,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.integrate
-import scipy.linalg
 
-from brm_dyn.control import Controller
+from brm_dyn.control import Controller, block_diagonal
 from brm_dyn.dynamics import (CONTROL_CONTINUOUS, CONTROL_HELD, CONTROL_OFF, FEEDFORWARD_CODES, N_RIGID,
                               compiled_derivative, derivative)
 from brm_dyn.errors import IntegrationError, SimulationInputError, SimulationTimeout, check
@@ -133,18 +132,6 @@ class SimulationResult:
         return np.array([0.5 * y[L.omega] @ self.plant.inertia(y[L.alpha])[0] @ y[L.omega] for y in self.y])
 
 
-def _block_filters(filters) -> tuple:
-    """(A, B, C, D) of the three axes' SISO compensators as one block-diagonal 3-in 3-out system."""
-    A = scipy.linalg.block_diag(*(f.A for f in filters)) if any(f.n_states for f in filters) else np.zeros((0, 0))
-    n = A.shape[0]
-    B, C, start = np.zeros((n, 3)), np.zeros((3, n)), 0
-    for i, f in enumerate(filters):
-        B[start:start + f.n_states, i] = f.B
-        C[i, start:start + f.n_states] = f.C
-        start += f.n_states
-    return np.ascontiguousarray(A), B, C, np.array([f.D for f in filters], dtype=float)
-
-
 class _Equations:
     """The right-hand side with its constant arrays bound (brm_dyn.dynamics.derivative)."""
 
@@ -165,7 +152,7 @@ class _Equations:
                            np.ascontiguousarray(plant.omega_tau**2, float), np.ascontiguousarray(plant.omega_rho**2, float),
                            np.ascontiguousarray(plant.C_tau, float), np.ascontiguousarray(plant.C_rho, float),
                            bool(plant.receiver_coupling_rotates), profile.as_array())
-        self.continuous_filters = _block_filters(filters) if filters else (np.zeros((0, 0)), np.zeros((0, 3)),
+        self.continuous_filters = block_diagonal(filters) if filters else (np.zeros((0, 0)), np.zeros((0, 3)),
                                                                            np.zeros((3, 0)), np.ones(3))
         self.no_filter = (np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((3, 0)))
         self.held = np.zeros(3)
