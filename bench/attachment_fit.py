@@ -1,4 +1,4 @@
-"""Speed of the attachment fit (brm_report.attachment_fit) on the hex20 transmitter.
+"""Speed of the attachment fit (brm.studies.attachment_fit) on the hex20 transmitter.
 
 1. Per evaluation, against a baseline in the same script: the fit's evaluation (K and M
    assembled once, the fill ordering of K + K_s reused, only the springs re-integrated) vs a
@@ -26,12 +26,12 @@ import time
 
 import numpy as np
 
-from brm_report import attachment_fit as af
+from brm.studies import attachment_fit as af
 from fem.body import transmitter
 from fem.model import build_model
 from fem.modes import cantilever_modes
 from fem.solver import available_methods, fill_ordering
-from modal_data.thesis import FIGURE12_NASTRAN_HZ
+from brm_kernel.thesis import FIGURE12_NASTRAN_HZ
 
 N_EVAL = 4
 

@@ -1,4 +1,4 @@
-"""Throughput of the batched Eq 25 solver (brm_dyn.freefree.free_free_eigen), angles/second.
+"""Throughput of the batched Eq 25 solver (brm_dyn.freefree.eigen.free_free_eigen), angles/second.
 
 Two problems, each over the 181-angle grid α ∈ [0, π]:
 1. the thesis case, 13 × 13 (5 + 5 modes, 3 rotations at B*; M indefinite → condensed path),
@@ -20,11 +20,11 @@ import numpy as np
 import scipy.linalg
 from threadpoolctl import threadpool_limits
 
-from brm_dyn.fe_case import N_RIGID
-from brm_dyn.freefree import assemble_free_free, default_alpha_grid, free_free_eigen
-from brm_dyn.layout import BODIES, load_layout
-from brm_dyn.thesis_case import N_RIGID_ROTATION_ONLY, figure11_rigid_bodies, thesis_matrices
-from brm_dyn.transforms import transform_to_body
+from brm_dyn.freefree.fe_case import N_RIGID
+from brm_dyn.freefree.eigen import assemble_free_free, default_alpha_grid, free_free_eigen
+from brm_dyn.spacecraft.layout import BODIES, load_layout
+from brm_dyn.freefree.thesis_case import N_RIGID_ROTATION_ONLY, figure11_rigid_bodies, thesis_matrices
+from brm_dyn.spacecraft.transforms import transform_to_body
 
 ALPHA = default_alpha_grid()
 

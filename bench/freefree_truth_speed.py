@@ -18,9 +18,9 @@ import time
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from brm_dyn.layout import load_layout
-from brm_report.config import RunConfig
-from brm_report.truth import placements
+from brm_dyn.spacecraft.layout import load_layout
+from brm.report.config import RunConfig
+from brm.studies.truth import placements
 from fem.assembled import N_RIGID, assemble_bodies, free_free_modes
 from fem.body import receiver, transmitter
 from fem.model import build_model

@@ -1,16 +1,16 @@
 """Figure 18–20 style sweep: PD gain (Eq 8, τ = 0.01 s) against the rate and angle error at
-20 s of the nonlinear rigid + flexible simulation (brm_dyn.simulation), Eq 10 command, 10 nrad
+20 s of the nonlinear rigid + flexible simulation (brm_dyn.simulation.engagement), Eq 10 command, 10 nrad
 initial pointing error (split equally over t1, t2, t3), Eq 5 transmitter feedforward.
 
 Plants (neither is the thesis's, so the numbers are not expected to match Figure 18):
 - "thesis ω": Figure 17 single-body ω with the Figure 14 coupling pattern scaled to half its
-  largest physical size (Figure 14 itself makes I_S − Σ CᵀC indefinite — brm_dyn.thesis_case —
+  largest physical size (Figure 14 itself makes I_S − Σ CᵀC indefinite — brm_dyn.freefree.thesis_case —
   so the exact algebraic-loop solution of Eq 22 diverges; the thesis's Simulink run cannot
   have solved that loop consistently);
 - "FE beam": coarse Timoshenko beam sets for both bodies (fem), ω × 0.1 (the thesis's
   flexibility factor), attached at the base centre, default layout.
 Plain PD here is collocated (sensor and wheels on the rigid {B}) on an undamped but passive
-plant, so no gain destabilizes it (tests/brm_dyn/test_control.py checks the linearized loop
+plant, so no gain destabilizes it (tests/brm_dyn/control/test_laws.py checks the linearized loop
 up to 1e10): the thesis's loss of stability at 5.04e7 is not reproduced. Also printed: rows
 with the Figure 20 lag filter and Figure 19 NMP notches (at our plant's first three free-free
 frequencies). Nothing is asserted.
@@ -24,14 +24,14 @@ import time
 
 import numpy as np
 
-from brm_dyn.control import lead_lag, nmp_notch
-from brm_dyn.layout import BODIES
-from brm_dyn.control import Controller
+from brm_dyn.control.laws import lead_lag, nmp_notch
+from brm_dyn.spacecraft.layout import BODIES
+from brm_dyn.control.laws import Controller
 from brm_dyn.plant import fe_plant, max_thesis_coupling_scale, thesis_plant
-from brm_dyn.scenario import THESIS_PROFILE, InitialState
-from brm_dyn.simulation import simulate
-from brm_dyn.sweep_cases import free_free_rad_s
-from modal_data.thesis import FIGURE18_GAIN
+from brm_dyn.simulation.scenario import THESIS_PROFILE, InitialState
+from brm_dyn.simulation.engagement import simulate
+from brm_dyn.sweeps.cases import free_free_rad_s
+from brm_kernel.thesis import FIGURE18_GAIN
 
 TIME_CONSTANT_S = 0.01
 INITIAL = InitialState(attitude_error_rad=tuple(np.full(3, 1e-8 / np.sqrt(3))))

@@ -1,4 +1,4 @@
-"""Speed of the 20 s thesis engagement (brm_dyn.simulation.simulate) against today's
+"""Speed of the 20 s thesis engagement (brm_dyn.simulation.engagement.simulate) against today's
 implementation — the pre-split simulation.py, loaded from git (commit BASELINE_COMMIT) — in the
 same run, with the figures of merit of both (they must agree) and of a halved tolerance.
 
@@ -22,11 +22,11 @@ from pathlib import Path
 
 import numpy as np
 
-from brm_dyn.control import Controller
-from brm_dyn.layout import BODIES
+from brm_dyn.control.laws import Controller
+from brm_dyn.spacecraft.layout import BODIES
 from brm_dyn.plant import THESIS_PRESET_COUPLING_FRACTION, fe_plant, max_thesis_coupling_scale
-from brm_dyn.scenario import THESIS_INITIAL, THESIS_PROFILE
-from brm_dyn.simulation import simulate
+from brm_dyn.simulation.scenario import THESIS_INITIAL, THESIS_PROFILE
+from brm_dyn.simulation.engagement import simulate
 
 BASELINE_COMMIT = "692c7f2"  # main just before the split (issue 12 item 4)
 GAINS = (2e4, 5.03e7)
@@ -35,9 +35,9 @@ RTOL = 1e-9
 
 
 def baseline_module():
-    """The pre-split brm_dyn/simulation.py as a module (git show of BASELINE_COMMIT)."""
+    """The pre-split brm_dyn/simulation/engagement.py as a module (git show of BASELINE_COMMIT)."""
     root = Path(__file__).resolve().parents[1]
-    src = subprocess.run(["git", "-C", str(root), "show", f"{BASELINE_COMMIT}:brm_dyn/simulation.py"],
+    src = subprocess.run(["git", "-C", str(root), "show", f"{BASELINE_COMMIT}:brm_dyn/simulation/engagement.py"],
                          capture_output=True, text=True, check=True).stdout
     path = Path(tempfile.mkdtemp()) / "simulation_baseline.py"
     path.write_text(src)

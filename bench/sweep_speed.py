@@ -1,4 +1,4 @@
-"""The full Figure 18–20 sweep (brm_dyn.sweep_cases) on the thesis set: serial in this process
+"""The full Figure 18–20 sweep (brm_dyn.sweeps.cases) on the thesis set: serial in this process
 against a process pool over every core (and optionally a Dask LocalCluster), same cases. Prints
 the wall time of each, the speed-up, the status counts, and checks the tables are identical
 (timing columns aside). Target (issue 14): the pool run ≤ 2 min on a 2-core machine.
@@ -12,9 +12,9 @@ import time
 
 import pandas as pd
 
-from brm_dyn.sweep import TIMING_COLUMNS, dask_executor, default_executor, run_case, sweep_table, run_sweep
-from brm_dyn.sweep_cases import TABLES, modal_set_refs, table_cases
-from brm_dyn.sweep_output import status_summary
+from brm_dyn.sweeps.sweep import TIMING_COLUMNS, dask_executor, default_executor, run_case, sweep_table, run_sweep
+from brm_dyn.sweeps.cases import TABLES, modal_set_refs, table_cases
+from brm.report.sweep_output import status_summary
 
 
 def main():

@@ -28,18 +28,18 @@ This package reads modal sets (``modal_data``) only; it never imports ``fem``. T
 is :data:`__all__` (re-exported here).
 """
 
-from brm_dyn.control import Controller
-from brm_dyn.coupling import CouplingComparison, compare_coupling
+from brm_dyn.control.laws import Controller
+from brm_dyn.freefree.coupling import CouplingComparison, compare_coupling
 from brm_dyn.errors import BrmDynError, IntegrationError, SimulationTimeout
-from brm_dyn.fe_case import fe_free_free
-from brm_dyn.freefree import FreeFreeResult, default_alpha_grid, free_free_eigen
-from brm_dyn.inertia import RigidBody, SpacecraftInertia, rigid_body_from_mass_matrix, spacecraft_inertia
-from brm_dyn.layout import Layout, load_layout
-from brm_dyn.linear import LinearModel, closed_loop, critical_gains, plant_model
+from brm_dyn.freefree.fe_case import fe_free_free
+from brm_dyn.freefree.eigen import FreeFreeResult, default_alpha_grid, free_free_eigen
+from brm_dyn.spacecraft.inertia import RigidBody, SpacecraftInertia, rigid_body_from_mass_matrix, spacecraft_inertia
+from brm_dyn.spacecraft.layout import Layout, load_layout
+from brm_dyn.control.linear import LinearModel, closed_loop, critical_gains, plant_model
 from brm_dyn.plant import Plant, fe_plant, thesis_plant, thesis_preset_plant
-from brm_dyn.simulation import SimulationResult, simulate
-from brm_dyn.thesis_case import thesis_free_free, thesis_sensitivity
-from brm_dyn.transforms import transform_to_body
+from brm_dyn.simulation.engagement import SimulationResult, simulate
+from brm_dyn.freefree.thesis_case import thesis_free_free, thesis_sensitivity
+from brm_dyn.spacecraft.transforms import transform_to_body
 
 __all__ = [
     "BrmDynError", "Controller", "CouplingComparison", "FreeFreeResult", "IntegrationError", "Layout",

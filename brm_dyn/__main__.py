@@ -1,31 +1,10 @@
-"""``python -m brm_dyn <subcommand>``: a small dispatcher; each subcommand lives in its own
-module (``cli_<name>.py``) with ``add_arguments(parser)`` and ``main(args) -> exit code``.
+"""``python -m brm_dyn {freefree,simulate,sweep} …``: a shim onto ``python -m brm`` (the commands
+live in the application package, ``brm/cli/``). The library names the application by string, at
+run time only: brm_dyn imports nothing above itself."""
 
-- ``freefree``: free-free roots over α from two modal files (``brm_dyn.cli_freefree``);
-- ``simulate``: one engagement, CSV time histories, a three-panel plot, the linear closed loop
-  as .mat (``brm_dyn.cli_simulate``);
-- ``sweep``: thesis Figures 18–20 rerun on a process pool or a Dask cluster (``brm_dyn.cli_sweep``).
-"""
-
-import argparse
+import runpy
 import sys
 
-from brm_dyn import cli_freefree, cli_simulate, cli_sweep
-from modal_data.cli import ArgumentParser
-
-SUBCOMMANDS = {"freefree": cli_freefree, "simulate": cli_simulate, "sweep": cli_sweep}
-
-
-def main(argv=None) -> int:
-    p = ArgumentParser(prog="python -m brm_dyn", description=__doc__.split("\n\n")[0])
-    sub = p.add_subparsers(dest="command", required=True, metavar="{" + ",".join(SUBCOMMANDS) + "}")
-    for name, module in SUBCOMMANDS.items():
-        module.add_arguments(sub.add_parser(name, help=module.__doc__.split("\n\n")[0],
-                                            description=module.__doc__,
-                                            formatter_class=argparse.RawDescriptionHelpFormatter))
-    args = p.parse_args(argv)
-    return SUBCOMMANDS[args.command].main(args)
-
-
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.argv[0] = "python -m brm_dyn"
+    runpy.run_module("brm.shim", run_name="__main__")

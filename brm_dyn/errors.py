@@ -1,10 +1,10 @@
-"""The dynamics package's errors, in the project's vocabulary (``modal_data.errors``): every bad
+"""The dynamics package's errors, in the project's vocabulary (``brm_kernel.errors``): every bad
 input raises a :class:`BrmDynError` (an ``InputError``, a ``ValueError``) naming its key or
 parameter, the value and the allowed range; a failed integration of accepted input raises
 :class:`IntegrationError`, a wall-clock limit :class:`SimulationTimeout` (both
 ``ComputationError``, a ``RuntimeError``)."""
 
-from modal_data.errors import ComputationError, InputError, not_allowed
+from brm_kernel.errors import ComputationError, InputError, not_allowed
 
 
 class BrmDynError(InputError):
@@ -36,7 +36,7 @@ class IntegrationError(ComputationError):
 
 
 class SimulationTimeout(ComputationError, TimeoutError):
-    """A simulation reached its wall-clock limit (brm_dyn.simulation.StopRule); not bad input."""
+    """A simulation reached its wall-clock limit (brm_dyn.simulation.engagement.StopRule); not bad input."""
 
 
 def check(ok: bool, error: type, name: str, value, allowed: str) -> None:

@@ -1,26 +1,26 @@
 """The two flexible telescopes about B* as the simulation and the linear model see them.
 
 Frames and units: {B} = t frame of the transmitter τ at the system CM B*; the receiver ρ is
-{B} turned by the gimbal angle α about t1 (brm_dyn.frames, Eq 18). kg·m², rad/s; modal
+{B} turned by the gimbal angle α about t1 (brm_dyn.spacecraft.frames, Eq 18). kg·m², rad/s; modal
 coordinates η (the thesis's q_τ, q_ρ) of unit modal mass, coupling C_b = the rotation columns
 (rx, ry, rz) of each body's M_AEO (Eq 16–18, about B* in {B}, kg^½·m).
 
 I_S(α) = I_τ* + J_ρ(α) (II.B.1), J_ρ(α) = ᵗC^ρ J′_ρ ^ρC^t. The receiver's coupling is fixed in
 ρ for an FE set, C_ρ(α) = C̃_ρ ^ρC^t(α); the thesis used Figure 14 for every α (constant).
 The Eq 22 algebraic loop is solvable only if I_S − Σ C_bᵀ C_b is positive definite, false
-for the unscaled Figure 14 coupling (brm_dyn.thesis_case), hence ``coupling_scale``.
+for the unscaled Figure 14 coupling (brm_dyn.freefree.thesis_case), hence ``coupling_scale``.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 
-from brm_dyn.coupling import bound_ratio, thesis_bounds
+from brm_dyn.freefree.coupling import bound_ratio, thesis_bounds
 from brm_dyn.errors import SimulationInputError, check
-from brm_dyn.fe_case import fe_system
-from brm_dyn.layout import Layout
-from brm_dyn.thesis_case import figure11_about_b_star
-from modal_data.thesis import thesis_modal_sets
+from brm_dyn.freefree.fe_case import fe_system
+from brm_dyn.spacecraft.layout import Layout
+from brm_dyn.freefree.thesis_case import figure11_about_b_star
+from modal_data.thesis_sets import thesis_modal_sets
 
 CHECK_ANGLES = np.linspace(0.0, 2.0 * np.pi, 37)
 # The thesis-faithful preset's coupling: Figure 14's pattern at this fraction of its largest
@@ -29,7 +29,7 @@ THESIS_PRESET_COUPLING_FRACTION = 0.5
 
 
 def _rotation_and_derivative(alpha: float) -> tuple[np.ndarray, np.ndarray]:
-    """(^ρC^t(α), d ^ρC^t/dα) of Eq 18 for one angle (scalar fast path of brm_dyn.frames)."""
+    """(^ρC^t(α), d ^ρC^t/dα) of Eq 18 for one angle (scalar fast path of brm_dyn.spacecraft.frames)."""
     c, s = np.cos(alpha), np.sin(alpha)
     return (np.array([[1.0, 0.0, 0.0], [0.0, c, s], [0.0, -s, c]]),
             np.array([[0.0, 0.0, 0.0], [0.0, -s, c], [0.0, -c, -s]]))
@@ -96,7 +96,7 @@ class Plant:
         return self.inertia(alpha)[0] - self.C_tau.T @ self.C_tau - c_rho.T @ c_rho
 
     def bound_ratio(self, alpha: float = 0.0) -> float:
-        """λ_max(Σ CᵀC, I_S(α)) (brm_dyn.coupling.bound_ratio): < 1 is physical."""
+        """λ_max(Σ CᵀC, I_S(α)) (brm_dyn.freefree.coupling.bound_ratio): < 1 is physical."""
         c = np.vstack([self.C_tau, self.C_rho @ self.receiver_rotation(alpha)[0]])
         return bound_ratio(c, self.inertia(alpha)[0])
 
@@ -119,13 +119,13 @@ def thesis_plant(coupling_scale: float = 1.0, layout: Layout | None = None,
 
 def max_thesis_coupling_scale(layout: Layout | None = None) -> float:
     """The scale s at which I_S − s² Σ CᵀC (Figure 14, α = 0) becomes singular: 1/√(the
-    spacecraft bound ratio of :func:`brm_dyn.coupling.thesis_bounds`)."""
+    spacecraft bound ratio of :func:`brm_dyn.freefree.coupling.thesis_bounds`)."""
     return float(1.0 / np.sqrt(thesis_bounds(layout)["spacecraft"]))
 
 
 def fe_plant(sets: dict, layout: Layout | None = None, n_modes: int | None = None) -> Plant:
     """The plant of two FE modal sets (about their attachment points A, 6 columns; see
-    brm_dyn.fe_case): rotation blocks of M_ARO and rotation columns of M_AEO at α = 0."""
+    brm_dyn.freefree.fe_case): rotation blocks of M_ARO and rotation columns of M_AEO at α = 0."""
     system, _, _, omega = fe_system(sets, layout, [0.0], n_modes)
     return Plant(system.transmitter.M_ARO[0, 3:, 3:], system.receiver.M_ARO[0, 3:, 3:],
                  omega["transmitter"], omega["receiver"], system.transmitter.M_AEO[0, :, 3:],

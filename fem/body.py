@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from fem.errors import require
-from modal_data.rigid_body import hollow_cylinder_inertia, rigid_mass_matrix
-from modal_data.thesis import FIGURE11
+from brm_kernel.rigid_body import hollow_cylinder_inertia, rigid_mass_matrix
+from brm_kernel.thesis import FIGURE11
 
 
 @dataclass(frozen=True)
@@ -94,7 +94,7 @@ class HollowCylinder:
         """The exact 6 × 6 rigid-body mass about ``point`` (body frame, m), DOF order
         (tx, ty, tz, rx, ry, rz): for rigid motion u(x) = u_P + θ × (x − P),
         M = ∫ρ Gᵀ G dV with G = [1, −S(x − P)] — mass, first moments and the inertia tensor
-        by the parallel-axis theorem (``modal_data.rigid_body``). Units: kg, kg·m, kg·m²."""
+        by the parallel-axis theorem (``brm_kernel.rigid_body``). Units: kg, kg·m, kg·m²."""
         return rigid_mass_matrix(self.mass, self.centre_of_mass - np.asarray(point, dtype=float),
                                  self.inertia_about_cm())
 
@@ -105,7 +105,7 @@ class HollowCylinder:
 
 def preset(name: str) -> HollowCylinder:
     """The telescope ``name`` ("transmitter" or "receiver") with the Figure 11 geometry and
-    material of ``modal_data.thesis.FIGURE11`` (its printed mass is not used)."""
+    material of ``brm_kernel.thesis.FIGURE11`` (its printed mass is not used)."""
     require(name in FIGURE11, "body", name, f"one of {sorted(FIGURE11)}")
     p = FIGURE11[name]
     return HollowCylinder(name, p.inner_diameter_m, p.outer_diameter_m, p.length_m, p.youngs_modulus_pa,

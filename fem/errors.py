@@ -1,4 +1,4 @@
-"""The FE stage's errors, in the project's vocabulary (``modal_data.errors``).
+"""The FE stage's errors, in the project's vocabulary (``brm_kernel.errors``).
 
 Every bad input raises :class:`FEInputError` (an ``InputError``, a ``ValueError``) whose message
 names the parameter, the value received and the allowed range, so a user can fix it without
@@ -9,7 +9,7 @@ factorization or eigen-solve) or :class:`CalculiXError` (the external ``ccx``), 
 
 import numpy as np
 
-from modal_data.errors import ComputationError, InputError, not_allowed
+from brm_kernel.errors import ComputationError, InputError, not_allowed
 
 
 class FEInputError(InputError):

@@ -44,7 +44,7 @@ from threadpoolctl import threadpool_limits
 
 from fem import pardiso
 from fem.errors import FEInputError, SolverError
-from modal_data.errors import not_allowed
+from brm_kernel.errors import not_allowed
 
 # ARPACK tolerance (SuperLU path) on the Ritz residual relative to the Ritz value: machine
 # precision, since a looser one let ARPACK skip the partner of a degenerate pair.

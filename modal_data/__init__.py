@@ -8,7 +8,7 @@ The public API is :data:`__all__`.
 """
 
 from modal_data.collection import read_collection, write_collection
-from modal_data.errors import ComputationError, InputError, ModalDataError
+from brm_kernel.errors import ComputationError, InputError, ModalDataError
 from modal_data.export import write_vtu
 from modal_data.io import read_modal_set, write_modal_set
 from modal_data.mac import (PAIR_RTOL, apply_mode_sign_rule, degenerate_groups, distinct_frequencies,

@@ -1,54 +1,10 @@
-"""``python -m modal_data export SET.json --format F[,G…|all] --out DIR [--damping-ratio Z]``
+"""``python -m modal_data export …``: a shim onto ``python -m brm export`` (the command lives in the
+application package, ``brm/cli/export.py``). The library names the application by string, at run
+time only: modal_data imports nothing above itself."""
 
-Writes the modal set ``SET.json`` (or every member of a collection such as ``thesis.json``)
-in the exchange formats of ``modal_data.formats`` that a set alone can give (op4: ASCII + binary
-OUTPUT4, dmig: NASTRAN bulk data, mat: MATLAB, mbdyn: modal .fem, uff: Universal File, vtu: a
-ParaView series; exudyn needs the FE model's K and M: ``pipeline.py --export exudyn``) into DIR, one ``<name>.<suffix>`` per set and format. ``Z`` is the
-modal damping ratio ζ written into the Craig–Bampton damping matrix (default 0).
-
-Exit codes (``modal_data.cli``): 0 written; 2 bad input (one line naming the option, file or
-key); 74 a file could not be read or written; 70 an internal error (traceback in a log file).
-"""
-
-import argparse
+import runpy
 import sys
-from pathlib import Path
-
-from modal_data.cli import EXIT_OK, ArgumentParser, run_cli
-from modal_data.errors import ModalDataError
-from modal_data.formats import SET_FORMATS, export, parse_formats, read_json_sets
-
-
-def main(argv=None) -> int:
-    p = ArgumentParser(prog="python -m modal_data", description=__doc__.split("\n\n")[0])
-    sub = p.add_subparsers(dest="command", required=True)
-    e = sub.add_parser("export", help="write a modal set in exchange formats", description=__doc__,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
-    e.add_argument("set", metavar="SET.json", help="a modal-set or collection JSON")
-    e.add_argument("--format", required=True, help=f"comma-separated subset of {','.join(SET_FORMATS)}, or all")
-    e.add_argument("--out", required=True, help="output directory (created if missing)")
-    e.add_argument("--damping-ratio", type=float, default=0.0, dest="damping_ratio",
-                   help="modal damping ratio ζ per mode for the Craig–Bampton formats (default 0)")
-    args = p.parse_args(argv)
-    return run_cli("modal_data export", lambda: _export(args))
-
-
-def _export(args) -> int:
-    formats = parse_formats(args.format, allowed=SET_FORMATS)
-    if not formats:
-        raise ModalDataError("--format", "is empty; name at least one format")
-    path = Path(args.set)
-    if not path.is_file():
-        raise ModalDataError("SET.json", "does not exist", file=path)
-    sets = read_json_sets(path).values()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    for s in sets:
-        for fmt in formats:
-            for written in export(s, fmt, out, damping_ratio=args.damping_ratio):
-                print(written)
-    return EXIT_OK
-
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.argv[0] = "python -m modal_data"
+    runpy.run_module("brm.shim", run_name="__main__")

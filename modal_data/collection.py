@@ -8,10 +8,10 @@ member's JSON, so a reader notices a member replaced or edited after the collect
 
 from pathlib import Path
 
-from modal_data.atomic import replace_file
-from modal_data.errors import ModalDataError
+from brm_kernel.atomic import replace_file
+from brm_kernel.errors import ModalDataError
 from modal_data.io import _json_bytes, read_modal_set, write_modal_set
-from modal_data.safe_read import SafeReadError, parse_json
+from brm_kernel.safe_read import SafeReadError, parse_json
 from modal_data.validate import sha256
 
 COLLECTION_SCHEMA = {"name": "brm.modal_collection", "version": 1}

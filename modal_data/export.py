@@ -19,11 +19,9 @@ in pandas ≥ 3; older pandas needs ``float_precision="round_trip"``).
 
 import io
 
-import meshio
 import numpy as np
-import pandas as pd
 
-from modal_data.errors import require
+from brm_kernel.errors import require
 from modal_data.modal_set import DOF_NAMES, ModalSet
 
 
@@ -32,7 +30,7 @@ def mode_field_name(k: int) -> str:
     return f"mode_{k + 1:02d}"
 
 
-def vtu_mesh(modal_set: ModalSet) -> meshio.Mesh:
+def vtu_mesh(modal_set: ModalSet) -> "meshio.Mesh":
     """The meshio mesh of the set's shapes with one vector field per mode (see module doc)."""
     s = modal_set.shapes
     require(s is not None, "modal_set.shapes", None, "ModeShapes (a VTU needs the mesh and the shapes)")
@@ -44,6 +42,7 @@ def vtu_mesh(modal_set: ModalSet) -> meshio.Mesh:
             point_data[f"{name}_rot"] = np.ascontiguousarray(s.phi_E[k, :, 3:])
     for j, dof in enumerate(DOF_NAMES):
         point_data[f"constraint_{dof}"] = np.ascontiguousarray(s.phi_R[j, :, :3])
+    import meshio  # imported on use: ``import modal_data`` stays light
     return meshio.Mesh(s.points, [(s.cell_type, s.cells)], point_data=point_data)
 
 
@@ -65,9 +64,10 @@ def field_data_xml(modal_set: ModalSet) -> str:
     return "".join(out) + "</FieldData>\n"
 
 
-def write_vtu_mesh(path, mesh: meshio.Mesh, field_data: str) -> None:
+def write_vtu_mesh(path, mesh: "meshio.Mesh", field_data: str) -> None:
     """Write ``mesh`` to ``path`` (VTU XML, binary, zlib; deterministic bytes) with the
     ``<FieldData>`` block ``field_data`` placed where VTK reads it (before the Piece)."""
+    import meshio
     meshio.write(str(path), mesh, file_format="vtu")
     with open(path, "rb") as f:
         text = f.read().decode()
@@ -82,7 +82,7 @@ def write_vtu(path, modal_set: ModalSet) -> None:
     write_vtu_mesh(path, vtu_mesh(modal_set), field_data_xml(modal_set))
 
 
-def mode_table(modal_set: ModalSet) -> pd.DataFrame:
+def mode_table(modal_set: ModalSet) -> "pd.DataFrame":
     """One row per mode: mode, frequency_hz, omega_rad_s, type, fractions and cumulative."""
     table = {
         "mode": np.arange(1, modal_set.n_modes + 1),
@@ -97,6 +97,7 @@ def mode_table(modal_set: ModalSet) -> pd.DataFrame:
         values = np.asarray(emf[part])
         for j, dof in enumerate(modal_set.coupling.columns):
             table[f"{prefix}_{dof}"] = values[:, j]
+    import pandas as pd  # imported on use
     return pd.DataFrame(table)
 
 

@@ -28,8 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from modal_data.atomic import staged_files
-from modal_data.errors import ModalDataError
+from brm_kernel.atomic import staged_files
+from brm_kernel.errors import ModalDataError
 from modal_data.export import csv_bytes, write_vtu
 from modal_data.modal_set import SCHEMA_NAME, SCHEMA_VERSION, Coupling, ModalSet, ModeShapes
 from modal_data.validate import (CONVENTIONS, DICT_KEYS, EXPORTS, JSON_FORMAT, UNITS, array_contents,

@@ -16,7 +16,7 @@ import dataclasses
 
 import numpy as np
 
-from modal_data.errors import require
+from brm_kernel.errors import require
 from modal_data.modal_set import DOF_NAMES, ModalSet
 
 SIGN_TIE_RTOL = 1e-6

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from modal_data.errors import require
+from brm_kernel.errors import require
 
 SCHEMA_NAME = "brm.modal_set"
 SCHEMA_VERSION = 1

@@ -22,11 +22,11 @@ from pathlib import Path
 
 import numpy as np
 
-from modal_data.errors import ModalDataError
+from brm_kernel.errors import ModalDataError
 from modal_data.mac import SIGN_TIE_RTOL, effective_mass_fraction, mode_signs
 from modal_data.mode_types import FE_MODE_TYPES, classify_modes
 from modal_data.modal_set import DOF_NAMES, SCHEMA_NAME, SCHEMA_VERSION
-from modal_data.safe_read import MAX_JSON_BYTES, MAX_NPZ_BYTES, SafeReadError, npz_arrays, parse_json
+from brm_kernel.safe_read import MAX_JSON_BYTES, MAX_NPZ_BYTES, SafeReadError, npz_arrays, parse_json
 
 SOURCES = ("fem", "thesis", "op4", "dmig", "mat")  # the last three: imported Craig–Bampton models
 MODELS = {"fem": ("beam", "shell", "solid"), "thesis": ("thesis",),
@@ -578,7 +578,7 @@ def content_digest(doc: dict) -> str:
 def load(path) -> tuple[dict | None, dict | None, list[Finding]]:
     """(doc, arrays, findings) of the set whose JSON is ``path``; doc is None if unreadable.
     The directory is resolved once, so the JSON and the files it names come from one
-    generation even while a writer swaps the directory (modal_data.atomic)."""
+    generation even while a writer swaps the directory (brm_kernel.atomic)."""
     json_file = Path(path)
     rep = _Report(json_file, None)
     if not json_file.is_file():

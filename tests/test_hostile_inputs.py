@@ -11,16 +11,18 @@ import numpy as np
 import pytest
 
 import pipeline
-from brm_dyn.layout import default_layout_path
+from brm import pipeline as job
+from brm_dyn.spacecraft.layout import default_layout_path
 from fem.body import preset
 from fem.modal_export import as_modal_set
 from fem.model import build_model
 from fem.modes import cantilever_modes
 from modal_data import ModalDataError, read_modal_set, write_modal_set
-from modal_data.rigid_body import skew
+from brm_kernel.rigid_body import skew
 from modal_data.validate import content_digest, validate
 
-SMALL = ["--models", "beam", "--mesh", "coarse", "--n-modes", "5", "--alpha-points", "3", "--quiet"]
+SMALL = ["--models", "beam", "--mesh", "coarse", "--n-modes", "5", "--alpha-points", "3", "--quiet",
+         "--skip", "convergence,control,truth"]
 
 
 @pytest.fixture
@@ -28,7 +30,7 @@ def no_fe_work(monkeypatch):
     """Fail the test if the FE stage starts."""
     def refuse(*a, **k):
         raise AssertionError("the FE stage started before the input was checked")
-    monkeypatch.setattr(pipeline, "build_mesh", refuse)
+    monkeypatch.setattr(job, "build_mesh", refuse)
 
 
 def _one_line(capsys) -> str:
@@ -147,7 +149,7 @@ def test_layout_that_is_not_utf8(tmp_path, capsys, no_fe_work):
 def test_internal_error_exits_70_with_a_log(tmp_path, capsys, monkeypatch):
     def bug(*a, **k):
         raise ZeroDivisionError("a bug")
-    monkeypatch.setattr(pipeline, "cantilever_modes_shared", bug)  # the eigen-solve stage
+    monkeypatch.setattr(job, "cantilever_modes_shared", bug)  # the eigen-solve stage
     out = tmp_path / "out"
     out.mkdir()
     assert pipeline.main(["--out", str(out), *SMALL]) == 70
@@ -160,7 +162,7 @@ def test_internal_error_exits_70_with_a_log(tmp_path, capsys, monkeypatch):
 def test_out_of_memory_exits_74(tmp_path, capsys, monkeypatch):
     def oom(*a, **k):
         raise MemoryError
-    monkeypatch.setattr(pipeline, "cantilever_modes_shared", oom)  # the eigen-solve stage
+    monkeypatch.setattr(job, "cantilever_modes_shared", oom)  # the eigen-solve stage
     assert pipeline.main(["--out", str(tmp_path / "out"), *SMALL]) == 74
     assert "out of memory" in _one_line(capsys)
 

@@ -19,7 +19,8 @@ import pytest
 
 import fem.checks
 import pipeline
-from brm_dyn.__main__ import main as brm_dyn_main
+from brm.cli import run as run_command
+from brm.__main__ import main as brm_dyn_main
 from fem.body import preset
 from fem.calculix_check import ccx_available
 from modal_data import read_collection, read_modal_set
@@ -31,7 +32,8 @@ BODIES = ("transmitter", "receiver")
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 OPTIONS = ("--out", "--config", "--models", "--mesh", "--n-modes", "--attachment", "--alpha-points",
            "--frequency-scale", "--export", "--no-truth", "--quiet")
-SMALL = ["--models", "beam,shell", "--mesh", "coarse", "--alpha-points", "11", "--quiet"]
+# the small runs check files, identity and scaling: the studies are left out (the coarse run has them)
+SMALL = ["--models", "beam,shell", "--mesh", "coarse", "--alpha-points", "11", "--quiet", "--skip", "control,truth"]
 # Figure 17 with coupling, the seven real roots (rad/s, α = 0) the thesis prints.
 FIGURE17_REAL_RAD_S = (6.947, 8.349, 11.374, 13.737, 17.299, 17.426, 26.411)
 DENSITY_RATIO = 233.23 / 100.01  # transmitter / receiver (Figure 11)
@@ -170,7 +172,7 @@ def test_attachment_fit_numbers_come_from_the_mesh_they_name(coarse):
     gives the report's frequencies; one level finer changes them by no more than the mesh error the
     report prints; the clamped rectangle selects the same region on both meshes; the base row is
     the modal set's own solve."""
-    from brm_report import attachment_fit as af
+    from brm.studies import attachment_fit as af
     modes, sens = _csv(coarse, "attachment_fit_modes"), _csv(coarse, "attachment_fit_sensitivity")
     assert list(sens["parameter"]) == list(af.PARAMS) and set(sens["mesh"]) == {"coarse"}
     assert set(modes["mesh"]) == {"coarse", "default"}
@@ -271,7 +273,7 @@ def test_side_attachment_clamps_the_rectangle_it_names(tmp_path):
     from fem.attachment import region_extent
     from fem.mesh import Mesh
     assert _run(tmp_path, "--attachment", "side", "--models", "shell", "--mesh", "coarse", "--alpha-points", "3",
-                "--quiet") == 0
+                "--quiet", "--skip", "convergence,control,truth") == 0
     s = read_modal_set(tmp_path / "modal" / "transmitter.shell.json")
     points = meshio.read(tmp_path / "modal" / "transmitter.shell.vtu").points
     ext = region_extent(Mesh(points, np.zeros((0, 9), int), "quad9"), np.array(s.attachment["region_nodes"]))
@@ -370,13 +372,14 @@ def test_help_lists_every_option():
     assert r.returncode == 0 and r.stderr == ""
     for opt in OPTIONS:
         assert opt in r.stdout, opt
-        assert opt in pipeline.__doc__, opt  # the module docstring's usage line too
+        assert opt in run_command.__doc__, opt  # the command docstring's usage line too
 
 
 def test_failed_self_check_exits_1_and_still_reports(tmp_path, monkeypatch, capsys):
     # The beam's M_AR is exact to ~2e-14; a zero tolerance must fail that check for both bodies.
     monkeypatch.setitem(fem.checks.RIGID_MASS_RTOL, "beam", 0.0)
-    assert _run(tmp_path, "--models", "beam", "--mesh", "coarse", "--alpha-points", "3", "--quiet") == 1
+    assert _run(tmp_path, "--models", "beam", "--mesh", "coarse", "--alpha-points", "3", "--quiet",
+                "--skip", "convergence,control,truth") == 1
     err = capsys.readouterr().err
     assert "self-check failed" in err and "transmitter.beam:M_AR_vs_geometry_rel" in err
     checks = pd.read_csv(tmp_path / "report" / "checks.csv")

@@ -21,11 +21,12 @@ import pytest
 
 import pipeline
 from modal_data import read_collection
-from modal_data.atomic import exclusive_lock
+from brm_kernel.atomic import exclusive_lock
 from modal_data.validate import validate
 
 REPO = Path(pipeline.__file__).resolve().parent
-BASE = ["--models", "beam", "--mesh", "coarse", "--quiet"]
+# the studies write no file of their own: an atomicity test runs only the stages that write
+BASE = ["--models", "beam", "--mesh", "coarse", "--quiet", "--skip", "convergence,control,truth"]
 OLD = [*BASE, "--n-modes", "5", "--alpha-points", "3"]
 NEW = [*BASE, "--n-modes", "6", "--alpha-points", "5"]
 WALL_TIME = re.compile(rb"## \d+\. Wall time")  # report.md's only run-dependent part starts here

@@ -68,7 +68,7 @@ from fem.element.chunks import for_each_chunk
 from fem.errors import require
 from fem.mesh import Mesh
 from fem.mesh.node_order import QUAD9_NATURAL_COORDS
-from modal_data.rigid_body import skew
+from brm_kernel.rigid_body import skew
 
 DOFS_PER_NODE = 6
 NODES_PER_ELEMENT = 9

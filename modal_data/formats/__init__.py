@@ -18,7 +18,7 @@ any file ``brm`` understands (our JSON, a collection member, or an imported Crai
 from pathlib import Path
 
 from modal_data.collection import COLLECTION_SCHEMA, read_collection
-from modal_data.errors import ModalDataError
+from brm_kernel.errors import ModalDataError
 from modal_data.formats.craig_bampton import craig_bampton
 from modal_data.formats.dmig import read_dmig, write_dmig
 from modal_data.formats.matlab import read_mat, write_mat
@@ -28,7 +28,7 @@ from modal_data.formats.op4 import read_op4, write_op4
 from modal_data.formats.uff import write_uff
 from modal_data.formats.vtu import write_mode_series
 from modal_data.io import read_modal_set
-from modal_data.safe_read import SafeReadError, parse_json
+from brm_kernel.safe_read import SafeReadError, parse_json
 
 CRAIG_BAMPTON_FORMATS = ("op4", "dmig", "mat")
 SET_FORMATS = (*CRAIG_BAMPTON_FORMATS, "mbdyn", "uff", "vtu")  # written from a modal set alone

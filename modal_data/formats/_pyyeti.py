@@ -9,7 +9,7 @@ import importlib
 
 import numpy as np
 
-from modal_data.errors import ModalDataError
+from brm_kernel.errors import ModalDataError
 
 
 def pyyeti_module(name: str):

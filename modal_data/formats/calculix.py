@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from modal_data.atomic import replace_file
-from modal_data.errors import ModalDataError, require
+from brm_kernel.atomic import replace_file
+from brm_kernel.errors import ModalDataError, require
 
 CELL_TYPES = {"hexahedron20": "C3D20"}  # meshio name → CalculiX element; node order identical
 _PER_LINE = 16  # Abaqus/CalculiX: at most 16 entries per data line

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from modal_data.errors import ModalDataError, require
+from brm_kernel.errors import ModalDataError, require
 from modal_data.mac import effective_mass_fraction
 from modal_data.modal_set import DOF_NAMES, Coupling, ModalSet
 

@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
-from modal_data.atomic import replace_file
-from modal_data.errors import ModalDataError, require
+from brm_kernel.atomic import replace_file
+from brm_kernel.errors import ModalDataError, require
 from modal_data.io import npz_bytes
 
 DOFS_PER_NODE = 3

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import scipy.io
 
-from modal_data.atomic import replace_file
+from brm_kernel.atomic import replace_file
 from modal_data.formats.craig_bampton import CraigBampton, from_craig_bampton, refuse
 from modal_data.modal_set import DOF_NAMES
 

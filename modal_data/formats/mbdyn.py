@@ -11,7 +11,7 @@ zero initial modal displacements and velocities, RG5–7 node coordinates, RG8 t
 diag(generalized_mass) (= 1 to round-off: unit modal mass), RG10 the modal stiffness
 diag(generalized_stiffness) (= ω², rad²/s²), and RG12 the global inertia from
 M_AR: mass (kg), centre of mass (m) and the inertia tensor about it (kg·m², products with the
-minus sign inside, ``modal_data.rigid_body``).
+minus sign inside, ``brm_kernel.rigid_body``).
 
 Nodes: every mesh node, labels ``1``…``n`` (1-based, as in the CalculiX deck and UFF), plus a
 synthetic node ``A`` — the attachment point, which is not a mesh node — with zero mode shapes
@@ -36,10 +36,10 @@ from pathlib import Path
 
 import numpy as np
 
-from modal_data.atomic import replace_file
-from modal_data.errors import require
+from brm_kernel.atomic import replace_file
+from brm_kernel.errors import require
 from modal_data.modal_set import DOF_NAMES, ModalSet
-from modal_data.rigid_body import mass_properties
+from brm_kernel.rigid_body import mass_properties
 
 A_LABEL = "A"
 _REAL = "{:.16e}".format  # 17 significant digits: the doubles come back bit for bit

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from modal_data.atomic import replace_file
+from brm_kernel.atomic import replace_file
 from modal_data.formats._pyyeti import pyyeti_module
 from modal_data.formats.craig_bampton import CraigBampton, from_craig_bampton, refuse
 

@@ -27,8 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from modal_data.atomic import replace_file
-from modal_data.errors import require
+from brm_kernel.atomic import replace_file
+from brm_kernel.errors import require
 from modal_data.modal_set import ModalSet
 
 DELIMITER = f"{-1:6d}\n"

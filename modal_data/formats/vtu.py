@@ -18,8 +18,8 @@ from pathlib import Path
 import meshio
 import numpy as np
 
-from modal_data.atomic import staged_files
-from modal_data.errors import require
+from brm_kernel.atomic import staged_files
+from brm_kernel.errors import require
 from modal_data.export import text_array, mode_field_name, write_vtu_mesh
 from modal_data.modal_set import ModalSet
 

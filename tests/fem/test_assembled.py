@@ -15,7 +15,7 @@ from fem.body import receiver, transmitter
 from fem.errors import FEInputError
 from fem.model import build_model
 from fem.modes import cantilever_modes
-from modal_data.rigid_body import skew
+from brm_kernel.rigid_body import skew
 
 
 def _rot(axis, angle):

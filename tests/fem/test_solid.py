@@ -15,7 +15,7 @@ from fem.errors import FEInputError
 from fem.mesh.node_order import HEX20_NATURAL_COORDS
 from fem.mesh.solid import LEVELS, make_mesh
 from fem.model import build_model, rigid_body_field
-from modal_data.rigid_body import skew
+from brm_kernel.rigid_body import skew
 
 BODY = transmitter()
 

@@ -9,7 +9,7 @@ import pytest
 
 from modal_data import ModalDataError, read_modal_set, write_modal_set
 from modal_data.export import mode_field_name, vtu_mesh
-from tests.modal_data.conftest import hex20_set
+from tests.fixtures.modal_sets import hex20_set
 
 
 def test_field_name_format():

@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from modal_data import ModalDataError, read_collection, read_modal_set, write_collection
-from modal_data.safe_read import MAX_COMPRESSION_RATIO, MAX_INT_DIGITS, MAX_JSON_DEPTH
+from brm_kernel.safe_read import MAX_COMPRESSION_RATIO, MAX_INT_DIGITS, MAX_JSON_DEPTH
 from modal_data.validate import REQUIRED_KEYS, sha256, validate
 
 

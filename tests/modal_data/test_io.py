@@ -148,7 +148,7 @@ def test_crash_mid_write_leaves_no_readable_half_set(tmp_path, monkeypatch, make
 
 def test_thesis_collection_round_trip_and_refusals(tmp_path):
     from modal_data import read_collection, write_collection
-    from modal_data.thesis import THESIS_DESCRIPTION, thesis_modal_sets
+    from modal_data.thesis_sets import THESIS_DESCRIPTION, thesis_modal_sets
 
     sets = thesis_modal_sets()
     path = write_collection(tmp_path / "thesis.json", THESIS_DESCRIPTION, sets)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from modal_data.errors import ModalDataError
+from brm_kernel.errors import ModalDataError
 from modal_data.mac import mac
 
 

@@ -13,7 +13,7 @@ import pytest
 from modal_data import ModalDataError, apply_mode_sign_rule, fix_mode_signs, mac, mode_signs, read_modal_set
 from modal_data.io import npz_bytes
 from modal_data.validate import array_contents, sha256, validate
-from tests.modal_data.conftest import rigid_field
+from tests.fixtures.modal_sets import rigid_field
 
 
 def edit_json(path, change):

@@ -13,7 +13,7 @@ from fem.calculix_check import ccx_available, pair_invariants, run_ccx
 from fem.model import build_model, rigid_body_field
 from modal_data import ModalSet, ModeShapes, degenerate_groups
 from modal_data.formats.calculix import read_calculix_dat, write_calculix_deck
-from modal_data.errors import ModalDataError
+from brm_kernel.errors import ModalDataError
 
 N_MODES = 10
 COUNTS = {"n_theta": 16, "n_r": 1, "n_z": 4}
@@ -134,7 +134,7 @@ def test_deck_layout_and_bad_input(tmp_path):
     i = lines.index("*ELEMENT, TYPE=C3D20, ELSET=EALL")
     assert [int(v) for v in (lines[i + 1] + lines[i + 2]).replace(",", " ").split()] == [1, *(mesh.cells[0] + 1)]
     assert all(len(field.strip()) <= 20 for ln in lines if ln[:1].isdigit() for field in ln.split(","))
-    assert not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")]  # no temporary left (modal_data.atomic)
+    assert not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")]  # no temporary left (brm_kernel.atomic)
     with pytest.raises(ModalDataError, match="fixed_nodes"):
         write_calculix_deck(path, mesh.points, mesh.cells, mat, [], 4)
     with pytest.raises(ModalDataError, match="n_modes"):

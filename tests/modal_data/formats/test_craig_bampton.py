@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import scipy.io
 
-from modal_data.errors import ModalDataError
+from brm_kernel.errors import ModalDataError
 from modal_data.formats import export, parse_formats, read_set
 from modal_data.formats._pyyeti import pyyeti_module
 from modal_data.formats.craig_bampton import A_GRID_ID, FIRST_SPOINT_ID, craig_bampton, from_craig_bampton
@@ -23,7 +23,7 @@ DMIG_RTOL = 1e-10  # at least 10 significant digits per 16-character field
 
 @pytest.fixture(scope="module")
 def chain():
-    from tests.modal_data.conftest import build_fe_set
+    from tests.fixtures.modal_sets import build_fe_set
 
     return build_fe_set(seed=3, n_modes=5)
 

@@ -10,10 +10,10 @@ from fem.body import transmitter
 from fem.modal_export import as_modal_set, fe_matrices
 from fem.model import build_model
 from fem.modes import cantilever_modes
-from modal_data.errors import ModalDataError
+from brm_kernel.errors import ModalDataError
 from modal_data.formats import export
 from modal_data.formats.exudyn import fem_interface, read_fe_matrices
-from modal_data.rigid_body import mass_properties
+from brm_kernel.rigid_body import mass_properties
 
 exudyn_fem = pytest.importorskip("exudyn.FEM")
 N_MODES = 6

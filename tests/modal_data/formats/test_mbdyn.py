@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from modal_data.formats import export
-from modal_data.rigid_body import rigid_mass_matrix
-from tests.modal_data.conftest import hex20_set
+from brm_kernel.rigid_body import rigid_mass_matrix
+from tests.fixtures.modal_sets import hex20_set
 
 REQUIRED = (1, 2, 5, 6, 7, 8, 9, 10)
 _GROUP = re.compile(r"^\*\*\s*RECORD GROUP\s+(\S+?)\s*(,.*)?$")

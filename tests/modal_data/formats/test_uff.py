@@ -6,7 +6,7 @@ import pytest
 
 from modal_data import mac
 from modal_data.formats import export
-from tests.modal_data.conftest import hex20_set
+from tests.fixtures.modal_sets import hex20_set
 
 pyuff = pytest.importorskip("pyuff")
 UFF_RTOL = 5e-6  # E13.5: 6 significant digits

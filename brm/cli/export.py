@@ -1,0 +1,50 @@
+"""``python -m modal_data export SET.json --format F[,G…|all] --out DIR [--damping-ratio Z]``
+
+Writes the modal set ``SET.json`` (or every member of a collection such as ``thesis.json``)
+in the exchange formats of ``modal_data.formats`` that a set alone can give (op4: ASCII + binary
+OUTPUT4, dmig: NASTRAN bulk data, mat: MATLAB, mbdyn: modal .fem, uff: Universal File, vtu: a
+ParaView series; exudyn needs the FE model's K and M: ``pipeline.py --export exudyn``) into DIR, one ``<name>.<suffix>`` per set and format. ``Z`` is the
+modal damping ratio ζ written into the Craig–Bampton damping matrix (default 0).
+
+Exit codes (``brm_kernel.cli``): 0 written; 2 bad input (one line naming the option, file or
+key); 74 a file could not be read or written; 70 an internal error (traceback in a log file).
+"""
+
+import argparse
+from pathlib import Path
+
+from brm_kernel.cli import EXIT_OK, run_cli
+from brm_kernel.errors import ModalDataError
+from modal_data.formats import SET_FORMATS, export, parse_formats, read_json_sets
+
+
+def add_arguments(e: argparse.ArgumentParser) -> None:
+    """The export command's options."""
+    e.add_argument("set", metavar="SET.json", help="a modal-set or collection JSON")
+    e.add_argument("--format", required=True, help=f"comma-separated subset of {','.join(SET_FORMATS)}, or all")
+    e.add_argument("--out", required=True, help="output directory (created if missing)")
+    e.add_argument("--damping-ratio", type=float, default=0.0, dest="damping_ratio",
+                   help="modal damping ratio ζ per mode for the Craig–Bampton formats (default 0)")
+
+
+def main(args) -> int:
+    """Run with parsed ``args``; the exit code of the module doc."""
+    return run_cli("modal_data export", lambda: _export(args))
+
+
+def _export(args) -> int:
+    formats = parse_formats(args.format, allowed=SET_FORMATS)
+    if not formats:
+        raise ModalDataError("--format", "is empty; name at least one format")
+    path = Path(args.set)
+    if not path.is_file():
+        raise ModalDataError("SET.json", "does not exist", file=path)
+    sets = read_json_sets(path).values()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for s in sets:
+        for fmt in formats:
+            for written in export(s, fmt, out, damping_ratio=args.damping_ratio):
+                print(written)
+    return EXIT_OK
+

@@ -1,0 +1,93 @@
+"""``python -m brm run`` (also ``python pipeline.py``), the main job: the telescopes' cantilever
+modes → modal sets → comparisons with the thesis (Figures 12–14, 17) → free-free eigenvalues over
+the gimbal angle α → the studies → report (the stages: brm.pipeline.STAGES).
+
+    python -m brm run [--out DIR] [--config FILE] [--models beam,shell,solid]
+                       [--mesh coarse|default|fine] [--n-modes N] [--attachment base|side]
+                       [--alpha-points N] [--frequency-scale S]
+                       [--export op4,dmig,mat,mbdyn,uff,vtu,exudyn|all] [--no-truth]
+                       [--skip STUDY,…] [--only STUDY,…] [--no-cache] [--quiet]
+
+Studies (``--skip``/``--only``): convergence, attachment-fit, calculix, control, truth.
+
+Exit codes (brm_kernel.cli): 0 success; 1 a self-check failed (the report is written and shows
+which); 2 bad input (one line naming the option or config key; also a second run on a locked
+--out); 74 an I/O or environment failure (one line naming the path and the reason); 70 an
+internal error (one line and the log file holding the traceback).
+
+The modal directory and the report directory are each replaced in one atomic step
+(brm_kernel.atomic.replaced_directory) under an exclusive lock on --out.
+"""
+
+import argparse
+from pathlib import Path
+
+from dataclasses import replace
+
+from brm.pipeline import STUDIES, run
+from brm.report.config import ConfigError, load_config
+from brm_kernel.cli import ArgumentParser, run_cli
+from modal_data.formats import EXPORT_FORMATS, parse_formats
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The main job's options (their ranges are checked by ``brm.report.config.load_config``)."""
+    p.add_argument("--out", default="out", help="output directory (default: out/)")
+    p.add_argument("--config", help="TOML file: bodies, meshes, attachment, layout, n_modes, alpha grid, "
+                                    "frequency scale (keys in brm/report/config.py)")
+    p.add_argument("--models", help="comma-separated element families (default: beam,shell,solid)")
+    p.add_argument("--mesh", help="mesh level coarse|default|fine (default: default)")
+    p.add_argument("--n-modes", type=int, dest="n_modes", help="cantilever modes per body, 5..50 (default 20)")
+    p.add_argument("--attachment", help="base (the z = 0 face, default) or side (a clamped patch on the wall)")
+    p.add_argument("--alpha-points", type=int, dest="alpha_points",
+                   help="gimbal angles on [0, π] for the free-free sweep (default 181)")
+    p.add_argument("--frequency-scale", type=float, dest="frequency_scale",
+                   help="multiply every modal ω fed to the dynamics by S (the thesis used 0.1); "
+                        "the modal files keep the FE values (default 1)")
+    p.add_argument("--export", default="", help=f"also write each FE set as {','.join(EXPORT_FORMATS)} "
+                                                "(comma-separated, or all) into OUT/export/ (default: none)")
+    p.add_argument("--no-truth", action="store_true", dest="no_truth",
+                   help="skip the full FE free-free model of the assembled spacecraft (the n vs 2n convergence "
+                        "estimate still runs)")
+    p.add_argument("--skip", default="", help=f"comma-separated studies to leave out, of {','.join(STUDIES)} "
+                                              "(their report sections say so)")
+    p.add_argument("--only", default=None, help="comma-separated studies to run, the others left out "
+                                                "(the modal files, the α sweep and the report always run)")
+    p.add_argument("--no-cache", action="store_true", dest="no_cache",
+                   help="recompute every study instead of reusing OUT/.cache (keyed by code, configuration, modal sets)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
+
+def parse_args(argv, prog: str = "pipeline.py"):
+    """``argv`` parsed as ``python pipeline.py`` takes it (``prog`` names the command in messages)."""
+    p = ArgumentParser(prog=prog, description=__doc__.split("\n\n")[0],
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(p)
+    return p.parse_args(argv)
+
+
+def main(args) -> int:
+    """Run the main job with parsed ``args``; the exit code of the module doc."""
+    log_dir = args.out if args.out and Path(args.out).is_dir() else None
+    prog = getattr(args, "command_prog", "pipeline.py")
+    return run_cli(prog, lambda: run(replace(load_config(args), skip=skipped_studies(args), use_cache=not args.no_cache),
+                                     parse_formats(args.export, "--export")), log_dir=log_dir)
+
+
+def _study_list(text: str, option: str) -> list:
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    bad = [n for n in names if n not in STUDIES]
+    if bad:
+        raise ConfigError(f"{option} = {text!r} is not allowed: {bad[0]!r} is not a study; allowed: a "
+                          f"comma-separated subset of {','.join(STUDIES)}")
+    return names
+
+
+def skipped_studies(args) -> tuple:
+    """The studies the run leaves out: those named by ``--skip``, and with ``--only`` every study it
+    does not name (both may be given; a study in both is skipped). In :data:`STUDIES` order."""
+    skip = set(_study_list(args.skip, "--skip"))
+    if args.only is not None:
+        skip |= set(STUDIES) - set(_study_list(args.only, "--only"))
+    return tuple(n for n in STUDIES if n in skip)

@@ -1,0 +1,280 @@
+"""The main job as declared stages: cantilever modes → modal files → comparisons with the thesis
+(Figures 12–14, 17) → free-free eigenvalues over the gimbal angle α → the studies → report.
+
+Each :class:`Stage` names what it ``needs`` and what it ``makes`` (keys of one results dict); the
+run executes :data:`STAGES` in order. The studies (:data:`STUDIES`: ``convergence``,
+``attachment-fit``, ``calculix``, ``control``, ``truth``) may be left out with ``--skip`` or
+chosen with ``--only``; a study left out makes None (its report section says it was skipped and
+how to run it) and no stage that runs may need it. Options and exit codes: ``brm.cli.run``.
+
+The modal directory and the report directory are each replaced in one atomic step
+(brm_kernel.atomic.replaced_directory) under an exclusive lock on --out.
+"""
+
+
+import json
+import sys
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Callable
+from pathlib import Path
+
+from tqdm import tqdm
+
+from brm_dyn.freefree.coupling import compare_coupling
+from brm_dyn.freefree.fe_case import fe_free_free
+from brm_dyn.freefree.eigen import default_alpha_grid
+from brm_dyn.spacecraft.inertia import rigid_body_from_mass_matrix
+from brm_dyn.spacecraft.layout import BODIES, layout_for_bodies
+from brm_dyn.plant import fe_plant
+from brm_dyn.freefree.thesis_case import thesis_free_free, thesis_sensitivity
+from brm.studies.thesis_control import control_study
+from brm.cache import StudyCache, code_version, study_key
+from brm.report import report, tables
+from brm.studies.attachment_fit import fit as fit_attachment
+from brm.report.config import ConfigError
+from brm.report.inputs import ReportInputs
+from brm.studies.truth import free_free_truth, solve_times
+from fem.attachment import SidePatch, patch_breaks, region_from_config
+from fem.calculix_check import calculix_cross_check, ccx_available
+from fem.body import HollowCylinder, preset
+from fem.modal_export import as_modal_set, fe_matrices
+from fem.model import assemble_model, build_mesh, build_model
+from fem.modes import cantilever_modes
+from fem.solver import available_methods
+from fem.scaling import cantilever_modes_shared
+from modal_data import read_collection, read_modal_set, write_collection, write_modal_set
+from brm_kernel.atomic import exclusive_lock, replaced_directory
+from modal_data.formats import export
+from brm_kernel.thesis import FIGURE12_NASTRAN_HZ
+from modal_data.thesis_sets import THESIS_DESCRIPTION, thesis_modal_sets
+
+
+class Stages:
+    """Wall time of each stage, and progress bars on stderr."""
+
+    def __init__(self, quiet: bool):
+        self.quiet, self.times = quiet, {}
+
+    @contextmanager
+    def stage(self, name: str):
+        t0 = time.perf_counter()
+        yield
+        self.times[name] = self.times.get(name, 0.0) + time.perf_counter() - t0
+
+    def bar(self, items, desc: str):
+        return tqdm(items, desc=desc, file=sys.stderr, disable=self.quiet, leave=False)
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One step of the main job.
+
+    name : the stage's name on the command line (``--skip``/``--only``) and in the report.
+    needs : the results it reads (keys made by earlier stages, or ``cfg``, ``exports``, ``timer``).
+    makes : the results it returns, in order (a tuple of that length, or one value for one key).
+    run : ``run(r) -> values`` with ``r`` the results so far (a dict).
+    label : the wall-time table's row for it ('' when it times its own parts).
+    study : True when it may be skipped (its results are then None).
+    when : ``when(cfg)``: whether the stage applies to this run at all (False: its results are None
+        and no time is recorded), e.g. the attachment fit only where the solid is among the models."""
+
+    name: str
+    needs: tuple
+    makes: tuple
+    run: Callable
+    label: str = ""
+    study: bool = False
+    when: Callable = lambda cfg: True
+
+
+def make_body(name: str, overrides: dict) -> HollowCylinder:
+    base = preset(name).as_dict()
+    return HollowCylinder(**{**base, **overrides.get(name, {})})
+
+
+def _bodies(r):
+    cfg = r["cfg"]
+    bodies = {b: make_body(b, cfg.bodies) for b in BODIES}
+    region = region_from_config(**cfg.attachment)
+    # a side patch's edges become mesh rings and meridians: the patch named is the patch computed
+    breaks = patch_breaks(region) if isinstance(region, SidePatch) else {}
+    jobs = [(b, m) for b in BODIES for m in cfg.models]
+    overrides = ", ".join(f"bodies.{b}.{k} = {v!r}" for b, p in cfg.bodies.items() for k, v in p.items())
+    layout = layout_for_bodies({b: rigid_body_from_mass_matrix(bodies[b].rigid_mass_about((0.0, 0.0, 0.0)))
+                                for b in BODIES}, cfg.layout, overrides)
+    return bodies, region, breaks, jobs, layout
+
+
+def _meshing(r):
+    cfg = r["cfg"]
+    return {j: build_mesh(r["bodies"][j[0]], j[1], cfg.mesh, **cfg.meshes.get(j[1], {}), **r["breaks"])
+            for j in r["timer"].bar(r["jobs"], "meshing")}
+
+
+def _assembly(r):
+    cfg = r["cfg"]
+    return {j: assemble_model(r["bodies"][j[0]], r["meshes"][j], j[1], None if j[1] in cfg.meshes else cfg.mesh)
+            for j in r["timer"].bar(r["jobs"], "assembly")}
+
+
+def _eigen_solves(r):
+    return cantilever_modes_shared(r["models"], r["region"], r["cfg"].n_modes)  # receiver scaled from transmitter
+
+
+def _modal_files(r):
+    cfg, jobs, results = r["cfg"], r["jobs"], r["results"]
+    with replaced_directory(cfg.out / "modal") as modal_dir:
+        names = {j: write_modal_set(modal_dir, as_modal_set(results[j])).name for j in r["timer"].bar(jobs, "modal files")}
+        write_collection(modal_dir / "thesis.json", THESIS_DESCRIPTION, thesis_modal_sets())
+    # everything downstream sees the sets as read back from disk: the file contract is what the dynamics gets
+    sets = {j: read_modal_set(cfg.out / "modal" / names[j]) for j in jobs}
+    digests = {names[j]: json.loads((cfg.out / "modal" / names[j]).read_bytes())["content_sha256"] for j in jobs}
+    thesis = read_collection(cfg.out / "modal" / "thesis.json")
+    if r["exports"]:
+        with replaced_directory(cfg.out / "export") as export_dir:
+            for j, fmt in ((j, fmt) for j in jobs for fmt in r["exports"]):
+                if fmt == "exudyn" and r["models"][j].dofs_per_node != 3:
+                    continue  # Exudyn's FEMinterface takes 3-DOF nodes: the solid only (README)
+                export(sets[j], fmt, export_dir, fe_matrices=fe_matrices(results[j]) if fmt == "exudyn" else None)
+    return sets, thesis, digests
+
+
+def _convergence(r):
+    cfg, bodies, region = r["cfg"], r["bodies"], r["region"]
+    return tables.convergence(
+        {m: r["results"][("transmitter", m)] for m in cfg.models}, cfg.mesh,
+        lambda m, level: cantilever_modes(build_model(bodies["transmitter"], m, level, **r["breaks"]), region,
+                                          cfg.n_modes))
+
+
+def _attachment_fit(r):
+    return fit_attachment(r["bodies"]["transmitter"], FIGURE12_NASTRAN_HZ["transmitter"], r["cfg"].mesh,
+                          progress=r["timer"].bar)
+
+
+def _calculix(r):
+    j = ("transmitter", "solid")
+    return calculix_cross_check(r["results"][j], r["sets"][j])
+
+
+def _alpha_sweep(r):
+    cfg, sets, layout = r["cfg"], r["sets"], r["layout"]
+    scaled = {j: sets[j].with_frequency_scale(cfg.frequency_scale) for j in r["jobs"]}
+    alpha = default_alpha_grid(cfg.alpha_points)
+    freefree = {m: fe_free_free({b: scaled[(b, m)] for b in BODIES}, layout, alpha)
+                for m in r["timer"].bar(cfg.models, "α sweep")}
+    fig17 = {"with": thesis_free_free([0.0], sets=r["thesis"]),
+             "without": thesis_free_free([0.0], with_coupling=False, sets=r["thesis"])}
+    coupling = {m: compare_coupling({b: sets[(b, m)] for b in BODIES}, layout) for m in cfg.models}
+    return scaled, alpha, freefree, fig17, thesis_sensitivity(), coupling
+
+
+def _control(r):
+    cfg = r["cfg"]
+    return control_study({f"{m} (ω × {cfg.frequency_scale:g})": fe_plant({b: r["scaled"][(b, m)] for b in BODIES},
+                                                                        r["layout"])
+                          for m in cfg.models})
+
+
+def _truth(r):
+    cfg = r["cfg"]
+    truth = {m: free_free_truth({b: r["models"][(b, m)] for b in BODIES}, r["region"], r["layout"], cfg.n_modes,
+                                r["alpha"], cfg.truth_angles_deg if m in cfg.truth_models else (), m)
+             for m in r["timer"].bar(cfg.models, "free-free truth")}
+    return truth
+
+
+def _report(r):
+    cfg = r["cfg"]
+    r["timer"].times.update(solve_times(r["truth"] or {}))
+    checks = tables.checks(r["sets"], r["freefree"], r["calculix"], r["truth"] or {})
+    with replaced_directory(cfg.out / "report") as report_dir:
+        report.write(report_dir, ReportInputs(
+            cfg=cfg, sets=r["sets"], convergence=r["convergence"], attachment=r["attachment"],
+            freefree=r["freefree"], fig17=r["fig17"], sensitivity=r["sensitivity"], coupling=r["coupling"],
+            calculix=r["calculix"], checks=checks, times=r["timer"].times, layout=r["layout"], control=r["control"],
+            truth=r["truth"] or {}, skipped=r["skipped"], cache_notes=r["cache"].notes))
+    return checks
+
+
+STAGES = (
+    Stage("bodies", ("cfg",), ("bodies", "region", "breaks", "jobs", "layout"), _bodies),
+    Stage("meshing", ("cfg", "bodies", "jobs", "breaks"), ("meshes",), _meshing, "meshing"),
+    Stage("assembly", ("cfg", "bodies", "jobs", "meshes"), ("models",), _assembly, "assembly"),
+    Stage("eigen-solves", ("cfg", "models", "region"), ("results",), _eigen_solves, "eigen solves"),
+    Stage("modal-files", ("cfg", "jobs", "results", "models", "exports"), ("sets", "thesis", "set_digests"), _modal_files,
+          "modal files"),
+    Stage("convergence", ("cfg", "bodies", "region", "breaks", "results"), ("convergence",), _convergence,
+          "comparisons", study=True),
+    Stage("attachment-fit", ("cfg", "bodies"), ("attachment",), _attachment_fit, "attachment fit", study=True,
+          when=lambda cfg: "solid" in cfg.models),
+    Stage("calculix", ("cfg", "results", "sets"), ("calculix",), _calculix, "CalculiX check", study=True,
+          when=lambda cfg: "solid" in cfg.models and ccx_available()),
+    Stage("alpha-sweep", ("cfg", "jobs", "sets", "thesis", "layout"),
+          ("scaled", "alpha", "freefree", "fig17", "sensitivity", "coupling"), _alpha_sweep, "α sweep"),
+    Stage("control", ("cfg", "scaled", "layout"), ("control",), _control, "control study", study=True),
+    Stage("truth", ("cfg", "models", "region", "layout", "alpha"), ("truth",), _truth, "free-free truth",
+          study=True),
+    Stage("report", ("cfg", "sets", "freefree", "fig17", "sensitivity", "coupling", "convergence", "attachment",
+                     "calculix", "control", "truth", "skipped", "cache"), ("checks",), _report, "report"),
+)
+STUDIES = tuple(s.name for s in STAGES if s.study)
+
+
+def run(cfg, exports=()) -> int:
+    """The main job on the validated ``cfg``, holding the lock on ``cfg.out``; ``exports``: the
+    exchange formats (modal_data.formats) each FE set is also written in. Returns the exit code."""
+    try:
+        cfg.out.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError) as e:
+        raise ConfigError(f"--out = {str(cfg.out)!r} is not allowed: {e.strerror}; allowed: a directory") from None
+    with exclusive_lock(cfg.out):
+        return _run_locked(cfg, exports)
+
+
+def run_stages(results: dict, stages=STAGES) -> dict:
+    """Run ``stages`` in order on ``results`` (which holds what the first ones need: ``cfg``,
+    ``exports``, ``timer``, ``skipped`` (studies left out) and ``cache`` (a brm.cache.StudyCache)),
+    adding what each makes; a study whose inputs are unchanged is read from the cache instead.
+    Returns ``results``."""
+    timer, cache, code = results["timer"], results["cache"], None
+    for st in stages:
+        missing = [n for n in st.needs if n not in results]
+        assert not missing, f"stage {st.name} needs {missing}, which no earlier stage makes"
+        if st.name in results["skipped"] or not st.when(results["cfg"]):
+            results.update(dict.fromkeys(st.makes))
+            continue
+        with timer.stage(st.label) if st.label else _untimed():
+            if st.study:
+                code = code or code_version()
+                key = study_key(st.name, results["cfg"], results["set_digests"], available_methods()[0], code)
+                hit, values = cache.load(st.name, key)
+                if not hit:
+                    values = st.run(results)
+                    cache.store(st.name, key, values)
+            else:
+                values = st.run(results)
+        results.update(zip(st.makes, values if len(st.makes) > 1 else (values,)))
+    return results
+
+
+@contextmanager
+def _untimed():
+    yield
+
+
+def _run_locked(cfg, exports) -> int:
+    timer = Stages(cfg.quiet)
+    r = run_stages({"cfg": cfg, "exports": tuple(exports), "timer": timer, "skipped": cfg.skip,
+                    "cache": StudyCache(cfg.out, enabled=cfg.use_cache)})
+    checks = r["checks"]
+    failed = checks[checks["status"] == "FAIL"]
+    if not cfg.quiet:
+        print(tables.timing_summary(timer.times), file=sys.stderr)
+    print(f"report: {cfg.out / 'report' / 'report.md'}  ({len(checks)} checks, {len(failed)} failed)")
+    if len(failed):
+        print("self-check failed: " + ", ".join(failed["scope"] + ":" + failed["check"]), file=sys.stderr)
+        return 1
+    return 0

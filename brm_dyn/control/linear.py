@@ -1,0 +1,338 @@
+"""The linear closed-loop model of the BRM spacecraft for control engineers.
+
+Linearized about the commanded motion with the gimbal angle α frozen and the commanded rates
+neglected (Eq 10 gives |ω_c| ≤ 2e-3 rad/s, so the gyroscopic terms ω_c × (I θ̇) are ~1e-3 of
+the PD's over the bandwidths of interest): small rotation θ (rad, t components, the error's
+rotation vector: q_E ≈ (θ/2, 1)) of the transmitter frame relative to the command, and both
+bodies' modal coordinates η (unit modal mass, transmitter first). Eq 16/22 for the whole
+spacecraft about B*:
+
+    [I_S(α)  Cᵀ] [θ̈]   [0  0      ] [θ̇]   [0  0 ] [θ]   [u]
+    [C       1 ] [η̈] + [0  2ζΩ    ] [η̇] + [0  Ω²] [η] = [0],    C = [C_τ; C_ρ(α)]
+
+with u the torque on the spacecraft (N·m, t frame: the wheels' −ḣ_W plus a disturbance d) and
+optional modal damping ζ (default 0, as the thesis). Sensor and actuator are collocated (both
+on the rigid {B}), so θ_i/u_i has zeros interlacing its poles (``clamped_axis_frequencies``).
+
+Control (Eq 8 linearized, q_iE q_4E ≈ θ_i/2, ω_E ≈ θ̇): ḣ_W,i = H_i[k_i (θ_i/2 + τ_i θ̇_i)],
+compensators H_i in series. Continuous, or sampled-data: plant ZOH-discretized at T_s (exact),
+the compensators' ZOH equivalents (the same as the nonlinear simulation's), and an optional
+loop delay 0 ≤ d ≤ T_s (the output of sample k acts from t_k + d: one extra held input).
+
+Models are :class:`LinearModel` (A, B, C, D with state, input and output names and units);
+``to_control()`` gives a python-control StateSpace (optional extra ``control``), ``save_mat``
+a MATLAB/Simulink .mat. Stability: max Re λ < 0 (continuous) or max |z| < 1 (discrete);
+``critical_gains`` bisects on it per axis.
+"""
+
+import functools
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import scipy.io
+import scipy.linalg
+
+from brm_dyn.control.laws import Controller, block_diagonal, hold_transition
+from brm_dyn.errors import ControlInputError, check
+from brm_dyn.plant import Plant
+from brm_kernel.atomic import replace_file
+
+AXES = ("t1", "t2", "t3")
+# |z| − 1 or Re λ up to this counts as marginal, not unstable: a mode the loop cannot see (zero
+# coupling) keeps its undamped poles on the stability boundary at every gain
+MARGINAL = 1e-9
+# the gain the other axes keep while one axis's critical gain is searched (N·m; stable for every
+# sample period of interest here, T_s ≤ 0.1 s with the Figure 11 inertias)
+REFERENCE_GAIN = 1.0e5
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """x' = A x + B u, y = C x + D u (x' = ẋ continuous, x_{k+1} discrete of period
+    ``sample_period_s``); ``states``, ``inputs``, ``outputs`` name each row/column with its unit."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    states: tuple
+    inputs: tuple
+    outputs: tuple
+    sample_period_s: float | None = None
+
+    @property
+    def is_discrete(self) -> bool:
+        return self.sample_period_s is not None
+
+    def poles(self) -> np.ndarray:
+        """Eigenvalues of A (1/s continuous, z discrete)."""
+        return np.linalg.eigvals(self.A)
+
+    def stability_measure(self) -> float:
+        """max Re λ (1/s) for a continuous model, max |z| − 1 for a discrete one: > 0 unstable."""
+        p = self.poles()
+        return float(np.max(np.abs(p)) - 1.0) if self.is_discrete else float(np.max(p.real))
+
+    def step_response(self, t, x0=None, u=None) -> np.ndarray:
+        """Outputs (n_t, n_y) at the times t (s, continuous models) for a constant input u
+        from t = 0 and initial state x0 (exact, by the matrix exponential of [[A, B], [0, 0]])."""
+        check(not self.is_discrete, ControlInputError, "model", "discrete", "a continuous model")
+        n, m = self.A.shape[0], self.B.shape[1]
+        x0 = np.zeros(n) if x0 is None else np.asarray(x0, float)
+        u = np.zeros(m) if u is None else np.asarray(u, float)
+        out = []
+        for ti in np.atleast_1d(t):
+            phi, gamma = hold_transition(self.A, self.B, ti)
+            out.append(self.C @ (phi @ x0 + gamma @ u) + self.D @ u)
+        return np.array(out)
+
+    def to_control(self):
+        """The python-control StateSpace (``pip install brm[control]``), names kept."""
+        try:
+            import control
+        except ImportError as exc:  # optional extra
+            raise ImportError("python-control is not installed; pip install -e '.[control]'") from exc
+        return control.ss(self.A, self.B, self.C, self.D, 0 if self.sample_period_s is None else self.sample_period_s,
+                          states=list(self.states), inputs=list(self.inputs), outputs=list(self.outputs))
+
+    def save_mat(self, path) -> Path:
+        """Write A, B, C, D, Ts (0 continuous) and the state/input/output names (cell arrays)
+        to a MATLAB .mat file (for Simulink's State-Space block), replaced whole or not at all."""
+        data = {"A": self.A, "B": self.B, "C": self.C, "D": self.D,
+                "Ts": 0.0 if self.sample_period_s is None else float(self.sample_period_s),
+                **{k: np.array(getattr(self, k), dtype=object) for k in ("states", "inputs", "outputs")}}
+        replace_file(path, writer=lambda tmp: scipy.io.savemat(tmp, data))
+        return Path(path)
+
+
+def _second_order(plant: Plant, alpha: float, zeta) -> tuple:
+    """(M, Dmp, K, C) of the module docstring at α (rad), ζ scalar or per mode."""
+    I_S = plant.inertia(alpha)[0]
+    C = np.vstack([plant.C_tau, plant.C_rho @ plant.receiver_rotation(alpha)[0]])
+    omega = np.concatenate([plant.omega_tau, plant.omega_rho])
+    z = np.broadcast_to(np.asarray(zeta, float), omega.shape)
+    check(bool(np.all(np.isfinite(z)) and np.all(z >= 0)), ControlInputError, "zeta", np.asarray(zeta).tolist(),
+          f"finite modal damping ratios ≥ 0, scalar or one per mode ({omega.size})")
+    n = 3 + omega.size
+    M = np.eye(n)
+    M[:3, :3], M[:3, 3:], M[3:, :3] = I_S, C.T, C
+    K = np.diag(np.concatenate([np.zeros(3), omega**2]))
+    Dmp = np.diag(np.concatenate([np.zeros(3), 2.0 * z * omega]))
+    return M, Dmp, K, C
+
+
+def _mode_names(plant: Plant) -> list:
+    return [f"eta_tau{i + 1}" for i in range(plant.n_tau)] + [f"eta_rho{i + 1}" for i in range(plant.n_rho)]
+
+
+def plant_model(plant: Plant, alpha: float = 0.0, zeta=0.0) -> LinearModel:
+    """Open loop: inputs u_t1..t3 (torque on the spacecraft, N·m), outputs θ (rad) and θ̇
+    (rad/s) per axis; states θ, η, θ̇, η̇ (module docstring)."""
+    M, Dmp, K, _ = _second_order(plant, alpha, zeta)
+    n = M.shape[0]
+    Minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ Dmp]])
+    B = np.vstack([np.zeros((n, 3)), Minv[:, :3]])
+    C = np.zeros((6, 2 * n))
+    C[:3, :3], C[3:, n:n + 3] = np.eye(3), np.eye(3)
+    modes = _mode_names(plant)
+    states = ([f"theta_{a} (rad)" for a in AXES] + [f"{m} (kg^0.5 m)" for m in modes]
+              + [f"omega_{a} (rad/s)" for a in AXES] + [f"{m}_rate (kg^0.5 m/s)" for m in modes])
+    return LinearModel(A, B, C, np.zeros((6, 3)), tuple(states), tuple(f"u_{a} (N m)" for a in AXES),
+                       tuple([f"theta_{a} (rad)" for a in AXES] + [f"omega_{a} (rad/s)" for a in AXES]))
+
+
+def _zoh_pair(A, B, T: float, d: float) -> tuple:
+    """(Φ, Γ0, Γ1) with x_{k+1} = Φ x_k + Γ0 u_k + Γ1 u_{k−1} for an input u_k held on
+    [t_k + d, t_{k+1} + d), 0 ≤ d ≤ T (Franklin–Powell's fractional delay)."""
+    Phi, _ = hold_transition(A, B, T)
+    Phi_a, G_a = hold_transition(A, B, T - d)  # from t_k + d to t_{k+1}, input u_k
+    _, G_d = hold_transition(A, B, d)  # from t_k to t_k + d, input u_{k−1}
+    return Phi, G_a, Phi_a @ G_d
+
+
+@functools.lru_cache(maxsize=64)
+def _discrete_plant(plant: Plant, alpha: float, zeta, T: float, d: float) -> tuple:
+    """(plant_model, Φ, Γ0, Γ1): the ZOH discretization depends on the plant and T_s, not the gains."""
+    P = plant_model(plant, alpha, zeta)
+    return (P, *_zoh_pair(P.A, P.B, T, d))
+
+
+def closed_loop(plant: Plant, controller: Controller, alpha: float = 0.0, zeta=0.0) -> LinearModel:
+    """The closed loop of ``plant`` under ``controller`` (Eq 8 + compensators; the feedforward
+    does not enter a linear model about the command). Inputs d_t1..t3 (disturbance torque,
+    N·m); outputs θ (rad), θ̇ (rad/s), ḣ_W (N·m). Continuous if the controller is, else
+    discrete at its sample period with its loop delay (≤ T_s)."""
+    T = controller.sample_period_s
+    zeta_key = tuple(np.atleast_1d(np.asarray(zeta, float)).tolist())
+    if T is None:
+        P = plant_model(plant, alpha, zeta)
+    else:
+        P, Phi, G0, G1 = _discrete_plant(plant, float(alpha), zeta_key if len(zeta_key) > 1 else zeta_key[0], float(T),
+                                         float(controller.loop_delay_s))
+    pd = controller.pd_law()
+    k, tau = pd.gain, pd.time_constant
+    filters = controller.per_axis_filters()
+    if T is not None:
+        check(controller.loop_delay_s <= T, ControlInputError, "loop_delay_s", controller.loop_delay_s,
+              f"[0, sample_period_s = {T}] s in the linear model")
+        filters = tuple(f.zero_order_hold(T) for f in filters)
+    n_p = P.A.shape[0]
+    # e = E x_p: e_i = k_i (θ_i/2 + τ_i θ̇_i)
+    E = np.diag(0.5 * k) @ P.C[:3] + np.diag(k * tau) @ P.C[3:]
+    nf = [f.n_states for f in filters]
+    n_f = sum(nf)
+    Af, Bf, Cf, Df = block_diagonal(filters)
+    # ḣ_W = Cf x_f + Df e;  x_f' = Af x_f + Bf e;  u = −ḣ_W + d
+    H_x = np.hstack([np.diag(Df) @ E, Cf])  # ḣ_W = H_x [x_p; x_f]
+    filt_rows = np.hstack([Bf @ E, Af])
+    filter_states = [f"filter_{AXES[i]}_{j + 1}" for i in range(3) for j in range(nf[i])]
+    outputs = tuple(list(P.outputs) + [f"hdot_W_{a} (N m)" for a in AXES])
+    C_out = np.vstack([np.hstack([P.C, np.zeros((6, n_f))]), H_x])
+    if T is None:
+        A = np.vstack([np.hstack([P.A, np.zeros((n_p, n_f))]), filt_rows])
+        A[:n_p] -= P.B @ H_x
+        B = np.vstack([P.B, np.zeros((n_f, 3))])
+        return LinearModel(A, B, C_out, np.zeros((9, 3)), P.states + tuple(filter_states),
+                           tuple(f"d_{a} (N m)" for a in AXES), outputs)
+    # state (x_p, x_f, u_{k−1}); u_k = −H_x [x_p; x_f] + d_k
+    n = n_p + n_f
+    A = np.zeros((n + 3, n + 3))
+    A[:n_p, :n_p] = Phi
+    A[:n_p, :n] -= G0 @ H_x
+    A[:n_p, n:] = G1
+    A[n_p:n, :n] = filt_rows
+    A[n:, :n] = -H_x
+    B = np.vstack([G0, np.zeros((n_f, 3)), np.eye(3)])
+    C_out = np.hstack([C_out, np.zeros((9, 3))])
+    states = P.states + tuple(filter_states) + tuple(f"u_prev_{a} (N m)" for a in AXES)
+    return LinearModel(A, B, C_out, np.zeros((9, 3)), states, tuple(f"d_{a} (N m)" for a in AXES), outputs, T)
+
+
+def rk4_step_model(model: LinearModel, step_s: float) -> LinearModel:
+    """One step h of classical fixed-step Runge–Kutta (a Simulink ode4 run) on a continuous
+    closed loop, as a discrete model: A_h = Σ_{j≤4} (h A)^j / j!, B_h = h Σ_{j≤4} (h A)^{j−1} B / j!
+    (input held over the step)."""
+    check(not model.is_discrete, ControlInputError, "model", "discrete", "a continuous model")
+    hA = step_s * model.A
+    term, A_h, S = np.eye(hA.shape[0]), np.eye(hA.shape[0]), np.eye(hA.shape[0])
+    for j in range(1, 5):
+        term = term @ hA / j
+        A_h = A_h + term
+        if j < 4:
+            S = S + term / (j + 1)
+    return LinearModel(A_h, step_s * S @ model.B, model.C, model.D, model.states, model.inputs, model.outputs, step_s)
+
+
+def _with_axis_gain(controller: Controller, axis: int, gain: float, other_gain: float) -> Controller:
+    g = np.full(3, other_gain, dtype=float)
+    g[axis] = gain
+    return replace(controller, gain=g)
+
+
+def critical_gains(plant: Plant, controller: Controller, alpha: float = 0.0, zeta=0.0, *, k_low: float = 1e3,
+                   k_high: float = 1e11, other_gain: float = REFERENCE_GAIN, rtol: float = 1e-6,
+                   integrator_step_s: float | None = None, axes=(0, 1, 2), n_scan: int = 60) -> np.ndarray:
+    """(3,) the lowest gain k_i (N·m) on axis i, the other axes at ``other_gain``, where the
+    closed loop (``closed_loop``; with ``integrator_step_s`` h its RK4 step model instead, the
+    fixed-step-integrator hypothesis) loses stability: a log scan of [k_low, k_high] (60 points)
+    brackets the first loss of stability above the lowest stable scanned gain (a lag filter can
+    make the lowest gains unstable), bisection refines it to ``rtol``; inf where the loop stays
+    stable up to k_high (a continuous collocated PD); nan where no scanned gain is stable and
+    for axes not in ``axes``."""
+    out = np.full(3, np.nan)
+    grid = np.geomspace(k_low, k_high, n_scan)
+    for axis in axes:
+        out[axis] = np.inf
+        def measure(kk):
+            model = closed_loop(plant, _with_axis_gain(controller, axis, kk, other_gain), alpha, zeta)
+            return (model if integrator_step_s is None else rk4_step_model(model, integrator_step_s)).stability_measure()
+        values = np.array([measure(kk) for kk in grid])
+        stable = np.nonzero(values <= MARGINAL)[0]
+        if stable.size == 0:
+            out[axis] = np.nan
+            continue
+        unstable = [i for i in range(stable[0], grid.size) if values[i] > MARGINAL]
+        if not unstable:
+            continue
+        lo, hi = grid[unstable[0] - 1], grid[unstable[0]]
+        while hi / lo - 1.0 > rtol:
+            mid = math.sqrt(lo * hi)
+            lo, hi = (mid, hi) if measure(mid) <= MARGINAL else (lo, mid)
+        out[axis] = math.sqrt(lo * hi)
+    return out
+
+
+def clamped_axis_frequencies(plant: Plant, axis: int, alpha: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(poles, zeros) in rad/s, ascending, of the collocated θ_i/u_i (undamped): the free-free
+    frequencies of the spacecraft (rigid zeros dropped) and those with θ_i held at zero (the
+    transfer zeros), from the generalized eigenproblems of (K, M) and of M, K with row and
+    column ``axis`` removed. Cauchy interlacing for the constraint gives z_1 ≤ p_1 ≤ z_2 ≤ …"""
+    M, _, K, _ = _second_order(plant, alpha, 0.0)
+    keep = [i for i in range(M.shape[0]) if i != axis]
+    free = scipy.linalg.eigh(K, M, eigvals_only=True)
+    held = scipy.linalg.eigh(K[np.ix_(keep, keep)], M[np.ix_(keep, keep)], eigvals_only=True)
+    return np.sqrt(np.clip(free[3:], 0, None)), np.sqrt(np.clip(held[2:], 0, None))
+
+
+@dataclass(frozen=True)
+class LoopCrossing:
+    """One crossing of the axis-i loop L_i(jω) broken at the plant input: gain crossover
+    (|L| = 1, phase margin φ_m = 180° + ∠L, deg) or phase crossover (∠L = −180° mod 360°,
+    gain margin 1/|L|)."""
+
+    kind: str  # "gain" or "phase"
+    omega_rad_s: float
+    margin: float
+
+
+def loop_transfer(plant: Plant, controller: Controller, axis: int, omega_rad_s, alpha: float = 0.0,
+                  zeta=0.0) -> np.ndarray:
+    """L_i(jω) of the continuous loop broken at plant input i with the other two axes closed:
+    with G(s) = K(s) P(s) (u → ḣ_W; K the PD and compensators, P θ, θ̇ from u),
+    L_i = G_ii − G_io (1 + G_oo)⁻¹ G_oi; the loop is closed by u_i = −ḣ_W,i."""
+    M, Dmp, K, _ = _second_order(plant, alpha, zeta)
+    pd = controller.pd_law()
+    filters = controller.per_axis_filters()
+    rhs = np.zeros((M.shape[0], 3))
+    rhs[:3] = np.eye(3)
+    o = [j for j in range(3) if j != axis]
+    out = []
+    for om in np.atleast_1d(np.asarray(omega_rad_s, float)):
+        s = 1j * om
+        theta = np.linalg.solve(M * s * s + Dmp * s + K, rhs)[:3]  # θ from u (3 × 3)
+        gain = np.array([filters[j].transfer(s)[0] * pd.gain[j] * (0.5 + pd.time_constant[j] * s) for j in range(3)])
+        G = gain[:, None] * theta
+        out.append(G[axis, axis] - G[axis, o] @ np.linalg.solve(np.eye(2) + G[np.ix_(o, o)], G[o, axis]))
+    return np.array(out)
+
+
+def loop_crossings(plant: Plant, controller: Controller, axis: int, alpha: float = 0.0, zeta=0.0,
+                   omega_rad_s=None) -> list:
+    """All gain crossovers (|L_i| = 1, with the phase margin) and phase crossovers (∠L_i = −180°
+    mod 360°, with the gain margin 1/|L_i|) of ``loop_transfer`` on the grid ``omega_rad_s``
+    (default 1e-3…1e4 rad/s, 20 000 log points), gain crossovers refined by bisection. With
+    undamped modes |L_i| is unbounded at every mode the axis sees, so there is a crossover on
+    both sides of each: the list is the honest answer (python-control's ``margin`` returns one
+    meaningless number here), and the eigenvalue gain margin (``critical_gains``) is the one
+    number to trust for the sampled loop."""
+    check(controller.sample_period_s is None, ControlInputError, "controller.sample_period_s",
+          controller.sample_period_s, "None (loop_crossings takes the continuous loop)")
+    w = np.geomspace(1e-3, 1e4, 20000) if omega_rad_s is None else np.asarray(omega_rad_s, float)
+    Lw = loop_transfer(plant, controller, axis, w, alpha, zeta)
+    mag, ph = np.abs(Lw), np.unwrap(np.angle(Lw))
+    out = []
+    for i in np.nonzero(np.diff(np.sign(mag - 1.0)))[0]:
+        lo, hi = w[i], w[i + 1]
+        for _ in range(50):
+            mid = math.sqrt(lo * hi)
+            above = abs(loop_transfer(plant, controller, axis, mid, alpha, zeta)[0]) > 1.0
+            lo, hi = (mid, hi) if above == (mag[i] > 1.0) else (lo, mid)
+        phase = np.angle(loop_transfer(plant, controller, axis, lo, alpha, zeta)[0])
+        out.append(LoopCrossing("gain", float(lo), float(180.0 + math.degrees(phase))))
+    turns = np.floor((ph + np.pi) / (2.0 * np.pi))
+    for i in np.nonzero(np.diff(turns))[0]:
+        out.append(LoopCrossing("phase", float(w[i]), float(1.0 / mag[i])))
+    return sorted(out, key=lambda c: c.omega_rad_s)

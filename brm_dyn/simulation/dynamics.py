@@ -1,0 +1,189 @@
+"""The equations of motion as one right-hand side y' = f(t, y): thesis Eq 1–10, 22–23.
+
+Rotation-only model about B* (the Eq 24 "3 rigid DOF" variant; B* is held fixed, so the
+angular momentum about B* is conserved exactly — a force at B* has no moment about it):
+
+    H = I_S(α) ω + J_ρ(α) α̇ t1 + C_τᵀ η̇_τ + C_ρ(α)ᵀ η̇_ρ + h_W          (Eq 2–3 + modal part)
+    dH/dt|_t + ω × H = 0   (no external torque; the wheel and gimbal torques are internal)
+
+(brm_dyn.plant for I_S, J_ρ, C_b). Expanding the derivative gives Eq 6 (with −ḣ_W as M_C) plus
+the flexibility feedback torque T_flex = −(C_τᵀ η̈_τ + C_ρᵀ η̈_ρ), i.e. Eq 23's T_reaction
+without its M_ARO Ü term (that is I_S ω̇, already on the left of Eq 6). Eq 22/23's modal rows:
+
+    η̈_τ = −C_τ ω̇ − ω_τ² η_τ,   η̈_ρ = −C̃_ρ d/dt(R ω_ρ) − ω_ρ² η_ρ,   ω_ρ = ω + α̇ t1   (Eq 7)
+
+with C_ρ = C̃_ρ R, R = ^ρC^t(α) (FE sets) or 1 (thesis set). The algebraic loop of Eq 22 (Ü
+needs η̈, η̈ needs Ü) is solved exactly: (I_S − Σ C_bᵀ C_b) ω̇ = …
+
+Gimbal: α̈(t) prescribed (Eq 10). Command: ω̇_c(t) from Eq 10, q_c and ω_c integrated with the
+same kinematics (brm_dyn.simulation.quaternion). Control (Eq 8): ḣ_W = H_i(s)[k_i (q_iE q_4E + τ_i ω_iE)]
+− M_ff with ω_E = ω − ω_c, compensators H_i in series and the optional Eq 5 feedforward M_ff;
+or, for a sampled controller, a held ḣ_W supplied from outside. The wheels torque the
+spacecraft by −ḣ_W, so the total H above is conserved even with control.
+
+``derivative`` is written in the subset of numpy that numba compiles, its small products as
+the loops below (numba's BLAS calls cost ~1 µs each at 3 × 3); brm_dyn.simulation.compiled
+compiles it and holds the integrators that call it (numba is a dependency; the plain function is
+the reference the tests compare against); this module imports no numba. The state layout is brm_dyn.simulation.state's: the rigid slots occupy
+y[0:19] in RIGID_SLOTS order, then η, η̇ and the compensator states.
+"""
+
+
+import numpy as np
+
+CONTROL_OFF, CONTROL_CONTINUOUS, CONTROL_HELD = 0, 1, 2
+FEEDFORWARD_CODES = {"none": 0, "transmitter": 1, "full": 2}
+N_RIGID = 19  # q 4, ω 3, α, α̇, h_W 3, q_c 4, ω_c 3
+
+
+def _mv(A, x):
+    """A x for A (m, n), x (n,)."""
+    m, n = A.shape
+    out = np.zeros(m)
+    for i in range(m):
+        acc = 0.0
+        for j in range(n):
+            acc += A[i, j] * x[j]
+        out[i] = acc
+    return out
+
+
+def _mtv(A, x):
+    """Aᵀ x for A (m, n), x (m,)."""
+    m, n = A.shape
+    out = np.zeros(n)
+    for i in range(m):
+        xi = x[i]
+        for j in range(n):
+            out[j] += A[i, j] * xi
+    return out
+
+
+def _mm(A, B):
+    """A B for A (m, k), B (k, n)."""
+    m, k = A.shape
+    n = B.shape[1]
+    out = np.zeros((m, n))
+    for i in range(m):
+        for p in range(k):
+            a = A[i, p]
+            for j in range(n):
+                out[i, j] += a * B[p, j]
+    return out
+
+
+def _solve3(M, b):
+    """M⁻¹ b for a 3 × 3 M by its adjugate (here the effective inertia, symmetric positive definite)."""
+    c00 = M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]
+    c01 = M[1, 2] * M[2, 0] - M[1, 0] * M[2, 2]
+    c02 = M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]
+    det = M[0, 0] * c00 + M[0, 1] * c01 + M[0, 2] * c02
+    out = np.empty(3)
+    out[0] = (c00 * b[0] + (M[0, 2] * M[2, 1] - M[0, 1] * M[2, 2]) * b[1]
+              + (M[0, 1] * M[1, 2] - M[0, 2] * M[1, 1]) * b[2]) / det
+    out[1] = (c01 * b[0] + (M[0, 0] * M[2, 2] - M[0, 2] * M[2, 0]) * b[1]
+              + (M[0, 2] * M[1, 0] - M[0, 0] * M[1, 2]) * b[2]) / det
+    out[2] = (c02 * b[0] + (M[0, 1] * M[2, 0] - M[0, 0] * M[2, 1]) * b[1]
+              + (M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]) * b[2]) / det
+    return out
+
+def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, C_tau, C_tilde_rho, rotates, profile, gain, tc,
+               Af, Bf, Cf, Df, feedforward, control, held):
+    """y' at time t (s). Plant: I_tau (3, 3) I_τ* and J_rho (3, 3) J′_ρ (kg·m²), w2_* the
+    squared cantilever ω (rad²/s²), C_tau (n_τ, 3), C_tilde_rho (n_ρ, 3) C̃_ρ, rotates (bool, R =
+    ^ρC^t(α) or 1). profile (8,) CommandProfile.as_array(). Control: gain, tc (3,) Eq 8 k
+    (N·m), τ (s); Af (n_f, n_f), Bf (n_f, 3), Cf (3, n_f), Df (3,) the three axes' compensators
+    as one block-diagonal system; feedforward 0/1/2 (FEEDFORWARD_CODES); control CONTROL_*;
+    held (3,) the ḣ_W (N·m) applied when control is CONTROL_HELD."""
+    n_t = w2_tau.shape[0]
+    n_e = n_t + w2_rho.shape[0]
+    o_ed = N_RIGID + n_e
+    o_f = N_RIGID + 2 * n_e
+    dy = np.zeros(y.shape[0])
+    q1, q2, q3, q4 = y[0], y[1], y[2], y[3]
+    w = y[4:7].copy()
+    a, a_d = y[7], y[8]
+    h = y[9:12].copy()
+    c1, c2, c3, c4 = y[12], y[13], y[14], y[15]
+    w_c = y[16:19].copy()
+    eta = y[N_RIGID:o_ed]
+    eta_d = y[o_ed:o_f].copy()
+
+    a_dd = profile[6] * np.sin(profile[7] * t)
+    w_c_dot = profile[0:3] * np.sin(profile[3:6] * t)
+    ca, sa = np.cos(a), np.sin(a)
+    Cr = np.array([[1.0, 0.0, 0.0], [0.0, ca, sa], [0.0, -sa, ca]])
+    dCr = np.array([[0.0, 0.0, 0.0], [0.0, -sa, ca], [0.0, -ca, -sa]])
+    JC = _mm(J_rho, Cr)
+    J = _mm(Cr.T, JC)
+    dJ = _mm(dCr.T, JC) + _mm(Cr.T, _mm(J_rho, dCr))
+    I_S = I_tau + J
+    if rotates:
+        R, dR = Cr, dCr * a_d
+    else:
+        R, dR = np.eye(3), np.zeros((3, 3))
+    C_rho = _mm(C_tilde_rho, R)
+    w_rho = w.copy()
+    w_rho[0] += a_d
+    J1 = J[:, 0].copy()  # J_ρ t1
+
+    h_dot = np.zeros(3)
+    if control == CONTROL_CONTINUOUS:
+        # q_E = attitude relative to the command (brm_dyn.simulation.quaternion.error_quaternion)
+        e1 = c4 * q1 + c3 * q2 - c2 * q3 - c1 * q4
+        e2 = -c3 * q1 + c4 * q2 + c1 * q3 - c2 * q4
+        e3 = c2 * q1 - c1 * q2 + c4 * q3 - c3 * q4
+        e4 = c1 * q1 + c2 * q2 + c3 * q3 + c4 * q4
+        err = gain * (np.array([e1, e2, e3]) * e4 + tc * (w - w_c))
+        xf = y[o_f:].copy()
+        h_dot = _mv(Cf, xf) + Df * err
+        dy[o_f:] = _mv(Af, xf) + _mv(Bf, err)
+        if feedforward > 0:
+            g = _mv(I_S, w_c) + h
+            m_ff = _mv(I_S, w_c_dot) + np.array([w_c[1] * g[2] - w_c[2] * g[1], w_c[2] * g[0] - w_c[0] * g[2],
+                                             w_c[0] * g[1] - w_c[1] * g[0]])
+            if feedforward == 2:
+                w_ca = w_c.copy()
+                w_ca[0] += a_d
+                g = J1 * a_d
+                m_ff += _mv(dJ * a_d, w_ca) + J1 * a_dd + np.array(
+                    [w_c[1] * g[2] - w_c[2] * g[1], w_c[2] * g[0] - w_c[0] * g[2], w_c[0] * g[1] - w_c[1] * g[0]])
+            h_dot = h_dot - m_ff
+    elif control == CONTROL_HELD:
+        h_dot = held.copy()
+
+    # H about B* (module docstring), t components
+    H = _mv(I_S, w) + J1 * a_d + _mtv(C_tau, eta_d[:n_t]) + _mtv(C_rho, eta_d[n_t:]) + h
+    wxH = np.array([w[1] * H[2] - w[2] * H[1], w[2] * H[0] - w[0] * H[2], w[0] * H[1] - w[1] * H[0]])
+    # Eq 6 right-hand side: −ḣ_W − ω × H − İ_ρ ω_ρ − J_ρ α̈ t1 − Ċ_ρᵀ η̇_ρ
+    torque = -h_dot - wxH - _mv(dJ * a_d, w_rho) - J1 * a_dd - _mtv(dR, _mtv(C_tilde_rho, eta_d[n_t:]))
+    # receiver modal forcing without ω̇: C̃_ρ (R α̈ t1 + Ṙ ω_ρ) (Eq 7 in the coupling frame)
+    g_rho = _mv(C_tilde_rho, R[:, 0] * a_dd + _mv(dR, w_rho))
+    f_tau = w2_tau * eta[:n_t]
+    f_rho = g_rho + w2_rho * eta[n_t:]
+    rhs_w = torque + _mtv(C_tau, f_tau) + _mtv(C_rho, f_rho)
+    w_dot = _solve3(I_S - _mm(C_tau.T, C_tau) - _mm(C_rho.T, C_rho), rhs_w)
+    # Eq 23 first row for each body
+    dy[o_ed:o_ed + n_t] = -_mv(C_tau, w_dot) - f_tau
+    dy[o_ed + n_t:o_f] = -_mv(C_rho, w_dot) - f_rho
+    dy[N_RIGID:o_ed] = eta_d
+    # quaternion kinematics q̇ = ½ (q4 ω − ω × q_v, −ω·q_v), for the attitude and the command
+    dy[0] = 0.5 * (q4 * w[0] - (w[1] * q3 - w[2] * q2))
+    dy[1] = 0.5 * (q4 * w[1] - (w[2] * q1 - w[0] * q3))
+    dy[2] = 0.5 * (q4 * w[2] - (w[0] * q2 - w[1] * q1))
+    dy[3] = -0.5 * (w[0] * q1 + w[1] * q2 + w[2] * q3)
+    dy[4:7] = w_dot
+    dy[7] = a_d
+    dy[8] = a_dd
+    dy[9:12] = h_dot
+    dy[12] = 0.5 * (c4 * w_c[0] - (w_c[1] * c3 - w_c[2] * c2))
+    dy[13] = 0.5 * (c4 * w_c[1] - (w_c[2] * c1 - w_c[0] * c3))
+    dy[14] = 0.5 * (c4 * w_c[2] - (w_c[0] * c2 - w_c[1] * c1))
+    dy[15] = -0.5 * (w_c[0] * c1 + w_c[1] * c2 + w_c[2] * c3)
+    dy[16:19] = w_c_dot
+    return dy
+
+
+# The small kernels ``derivative`` calls: brm_dyn.simulation.compiled registers them with numba
+# (register_jitable) before compiling ``derivative``, so this module imports no numba.
+KERNELS = (_mv, _mtv, _mm, _solve3)

@@ -1,0 +1,7 @@
+"""The shared kernel, the ground floor every package stands on: the error vocabulary
+(``errors``), the command-line exit-code contract and runner (``cli``), atomic writes, directory
+generations and the ``--out`` lock (``atomic``), readers no file can crash (``safe_read``),
+rigid-body math (``rigid_body``) and the thesis's quoted numbers (``thesis``). It imports no
+other project package, and none of pandas, matplotlib or numba."""
+
+__all__: list = []

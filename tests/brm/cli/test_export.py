@@ -1,0 +1,45 @@
+"""``python -m modal_data export``: every format written for a set and for a collection;
+bad input exits 2 with one line."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from modal_data import write_collection
+from brm.__main__ import main
+from modal_data.thesis_sets import THESIS_DESCRIPTION, thesis_modal_sets
+
+REPO = Path(__file__).resolve().parents[3]
+
+
+def test_export_all_formats_of_a_set(written_fe_set, tmp_path, capsys):
+    assert main(["export", str(written_fe_set), "--format", "all", "--out", str(tmp_path / "x"),
+                 "--damping-ratio", "0.01"]) == 0
+    names = sorted(p.name for p in (tmp_path / "x").iterdir())
+    stem = written_fe_set.stem
+    assert names == sorted(f"{stem}.{s}" for s in ("op4", "binary.op4", "dmig", "mat", "fem", "uff", "pvd", "modes"))
+    assert len(capsys.readouterr().out.splitlines()) == 4 + 1 + 1 + 1 + 4  # Craig–Bampton, fem, uff, pvd, 4 modes
+
+
+@pytest.mark.parametrize("args, text", [
+    (["--format", "stl"], "--format: 'stl' is not allowed"),
+    (["--format", ""], "--format: is empty"),
+])
+def test_bad_format_exits_2(written_fe_set, tmp_path, capsys, args, text):
+    assert main(["export", str(written_fe_set), *args, "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and text in err[0], err
+
+
+def test_thesis_set_cannot_be_a_craig_bampton_model(tmp_path, capsys):
+    coll = write_collection(tmp_path / "thesis.json", THESIS_DESCRIPTION, thesis_modal_sets())
+    assert main(["export", str(coll), "--format", "op4", "--out", str(tmp_path / "x")]) == 2
+    assert "a Craig–Bampton model needs all 6 DOF at A" in capsys.readouterr().err
+
+
+def test_subprocess_missing_file_exits_2(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "modal_data", "export", str(tmp_path / "no.json"), "--format", "mat",
+                        "--out", str(tmp_path)], cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and "does not exist" in r.stderr

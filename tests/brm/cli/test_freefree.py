@@ -1,0 +1,117 @@
+"""``python -m brm_dyn freefree`` and the file route into the dynamics: a set exported as
+OP4 / DMIG / .mat and imported again gives the same free-free roots over α; the thesis
+collection gives Figure 17's seven real roots; bad input exits 2 with one line."""
+
+import dataclasses
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from brm.__main__ import main
+from brm_dyn.freefree.fe_case import fe_free_free
+from brm_dyn.freefree.eigen import default_alpha_grid
+from brm_dyn.freefree.thesis_case import thesis_free_free
+from modal_data import effective_mass_fraction, write_collection, write_modal_set
+from modal_data.formats import export, read_set
+from modal_data.thesis_sets import THESIS_DESCRIPTION, thesis_modal_sets
+
+REPO = Path(__file__).resolve().parents[3]
+FIGURE17_REAL_RAD_S = (6.947, 8.349, 11.374, 13.737, 17.299, 17.426, 26.411)
+ALPHA = default_alpha_grid(13)
+needs_pyyeti = pytest.mark.skipif(importlib.util.find_spec("pyyeti") is None,
+                                  reason="the OP4/DMIG readers need pyyeti (extra interop)")
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory, truss_sets):
+    d = tmp_path_factory.mktemp("sets")
+    # as a writable FE set (the schema knows beam/shell/solid): same numbers, another label
+    writable = {b: dataclasses.replace(s, name=f"{b}.beam", model="beam",
+                                       effective_mass_fraction=effective_mass_fraction(s.M_AE, s.M_AR))
+                for b, s in truss_sets.items()}
+    out = {"json": {b: write_modal_set(d, s) for b, s in writable.items()}}
+    for fmt in ("op4", "dmig", "mat"):
+        paths = {b: export(s, fmt, d) for b, s in truss_sets.items()}
+        out[fmt] = {b: p[0] for b, p in paths.items()}
+        if fmt == "op4":
+            out["binary.op4"] = {b: p[1] for b, p in paths.items()}
+    return out
+
+
+@pytest.fixture(scope="module")
+def layout_file(tmp_path_factory, truss_layout):
+    t, r = truss_layout.transmitter, truss_layout.receiver
+    text = "\n".join(f"[{b}]\norigin_m = {p.origin_m.tolist()}\nattachment_m = {p.attachment_m.tolist()}"
+                     for b, p in (("transmitter", t), ("receiver", r)))
+    path = tmp_path_factory.mktemp("layout") / "truss.toml"
+    path.write_text(f"com_tolerance_m = {truss_layout.com_tolerance_m}\n" + text + "\n")
+    return path
+
+
+@needs_pyyeti
+@pytest.mark.parametrize("fmt", ["op4", "binary.op4", "dmig", "mat"])
+def test_export_import_gives_same_free_free_roots(files, truss_sets, truss_layout, fmt):
+    ours = fe_free_free(truss_sets, truss_layout, ALPHA)
+    back = {b: read_set(files[fmt][b], body=b, units="SI") for b in truss_sets}
+    theirs = fe_free_free(back, truss_layout, ALPHA)
+    np.testing.assert_allclose(theirs.omega_rad_s.real, ours.omega_rad_s.real, rtol=1e-9)
+
+
+def _cli(tmp_path, *args) -> int:
+    return main(["freefree", *map(str, args), "--out", str(tmp_path)])
+
+
+@needs_pyyeti
+@pytest.mark.parametrize("fmt", ["json", "op4", "mat"])
+def test_cli_matches_in_memory_solve(files, truss_sets, truss_layout, layout_file, tmp_path, fmt):
+    rc = _cli(tmp_path, "--transmitter", files[fmt]["transmitter"], "--receiver", files[fmt]["receiver"],
+              "--layout", layout_file, "--alpha-points", 13, "--units", "SI")
+    assert rc == 0
+    label = "beam" if fmt == "json" else "craig_bampton"
+    table = pd.read_csv(tmp_path / f"freefree_{label}.csv")
+    ours = fe_free_free(truss_sets, truss_layout, ALPHA).frequencies_hz.real
+    cols = [c for c in table.columns if c.endswith("_hz")]
+    np.testing.assert_allclose(table[cols].to_numpy(float), ours, rtol=1e-8)
+    assert (tmp_path / f"freefree_{label}.png").stat().st_size > 0
+    assert "PASS" in (tmp_path / f"freefree_{label}.md").read_text()
+
+
+def test_cli_on_thesis_collection_gives_figure17(tmp_path):
+    coll = write_collection(tmp_path / "thesis.json", THESIS_DESCRIPTION, thesis_modal_sets())
+    assert _cli(tmp_path / "out", "--transmitter", coll, "--receiver", coll, "--alpha-points", 1) == 0
+    row = pd.read_csv(tmp_path / "out" / "freefree_thesis.csv").iloc[0]
+    cells = [str(row[f"f{k}_hz"]) for k in range(1, 11)]
+    real = [2 * np.pi * float(c) for c in cells if not c.endswith("j")]
+    assert sum(c.endswith("j") for c in cells) == 3
+    np.testing.assert_allclose(real, FIGURE17_REAL_RAD_S, atol=2e-3)  # printed to 3 decimals, layout not given
+    ours = thesis_free_free([0.0]).omega_rad_s[0]  # the in-memory thesis case, to the CSV's 9 digits
+    np.testing.assert_allclose(real, ours[ours.imag == 0].real, rtol=1e-8)
+
+
+@needs_pyyeti
+def test_cli_bad_inputs_exit_2_with_one_line(files, tmp_path, capsys):
+    t = files["op4"]["transmitter"]
+    cases = [(["--transmitter", tmp_path / "none.json", "--receiver", t], "does not exist"),
+             (["--transmitter", t, "--receiver", files["op4"]["receiver"]], "units: missing"),
+             (["--transmitter", files["json"]["transmitter"], "--receiver", files["json"]["receiver"],
+               "--alpha-points", 0], "n_alpha"),
+             (["--transmitter", files["json"]["receiver"], "--receiver", files["json"]["transmitter"]],
+              "given as --transmitter holds the set 'receiver.beam'")]
+    for args, text in cases:
+        assert _cli(tmp_path, *args) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("brm_dyn freefree: error: ") and text in err[0], err
+
+
+def test_cli_subprocess_help_and_usage_error():
+    r = subprocess.run([sys.executable, "-m", "brm_dyn", "freefree", "--help"], cwd=REPO, capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0 and "--transmitter" in r.stdout and "--alpha-points" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "brm_dyn", "freefree"], cwd=REPO, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr

@@ -1,0 +1,36 @@
+"""``python -m brm_dyn simulate``: the files it writes, read back by other readers, and its exit codes."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+import scipy.io
+
+from brm.__main__ import main
+
+
+def test_simulate_writes_histories_plot_summary_and_mat(tmp_path):
+    out = tmp_path / "run"
+    assert main(["simulate", "--gain", "5.12e6", "--duration", "2", "--n-output", "201", "--sample-period", "0.02",
+                 "--filter", "lag:14,6,1,1.5", "--out", str(out)]) == 0
+    df = pd.read_csv(out / "simulation.csv")
+    assert len(df) == 201 and df["t_s"].iloc[-1] == pytest.approx(2.0)
+    q = df[["q_E1", "q_E2", "q_E3", "q_E4"]].to_numpy()
+    np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(df["angle_error_rad"], 2 * np.arctan2(np.linalg.norm(q[:, :3], axis=1), np.abs(q[:, 3])))
+    summary = json.loads((out / "figures_of_merit.json").read_text())
+    assert summary["figures_of_merit"]["angle_error_rad"] == pytest.approx(df["angle_error_rad"].iloc[-1])
+    assert summary["sample_period_s"] == 0.02 and len(summary["linear_critical_gain_N_m"]) == 3
+    mat = scipy.io.loadmat(out / "closed_loop.mat")
+    assert mat["Ts"].item() == 0.02 and mat["A"].shape[0] == mat["states"].size
+    assert (out / "simulation.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("argv, name", [(["--gain", "-1"], "--gain"), (["--gain", "1e5", "--filter", "nmp:1,2"], "--filter"),
+                                        (["--gain", "1e5", "--loop-delay", "0.01"], "loop_delay_s"),
+                                        (["--gain", "1e5", "--modal-set", "nowhere:beam"], "--modal-set")])
+def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, name):
+    assert main(["simulate", *argv, "--duration", "0.1", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and name in err[0]

@@ -1,0 +1,145 @@
+"""The linear closed-loop model (brm_dyn.control.linear) against closed forms, python-control, the
+nonlinear simulation (small-angle responses and stability thresholds), and a .mat reader."""
+
+import math
+
+import numpy as np
+import pytest
+import scipy.io
+
+from brm_dyn.control.laws import Controller, Feedforward
+from brm_dyn.control.linear import (REFERENCE_GAIN, clamped_axis_frequencies, closed_loop, critical_gains, loop_crossings,
+                            plant_model, rk4_step_model)
+from brm_dyn.plant import fe_plant, thesis_plant, thesis_preset_plant
+from brm_dyn.simulation.quaternion import rotation_vector
+from brm_dyn.simulation.scenario import HOLD, InitialState
+from brm_dyn.simulation.engagement import StopRule, simulate
+
+THETA0 = np.array([1.0e-9, -2.0e-9, 0.5e-9])
+
+
+@pytest.fixture(scope="module")
+def truss_plant(truss_sets, truss_layout):
+    return fe_plant(truss_sets, truss_layout, n_modes=3)
+
+
+@pytest.fixture(scope="module")
+def preset():
+    return thesis_preset_plant()
+
+
+def _nonlinear_theta(plant, controller, t_end, n):
+    r = simulate(plant, controller, HOLD, t_end, InitialState(attitude_error_rad=tuple(THETA0)), rtol=1e-11,
+                 atol=1e-22, n_output=n)
+    return r.t, rotation_vector(r.q_error)
+
+
+@pytest.mark.parametrize("plant_name", ["preset", "truss_plant"])
+def test_small_angle_response_matches_the_nonlinear_simulation(plant_name, request):
+    """An initial 2.3 nrad error, PD (Eq 8, no command): θ(t) of expm(A t) x0 against the
+    nonlinear simulation to 1e-6 of its peak, continuous and ZOH at 10 ms."""
+    plant = request.getfixturevalue(plant_name)
+    ctrl = Controller((2e5, 3e5, 2.5e5), 0.3, (), Feedforward.NONE)
+    t, theta = _nonlinear_theta(plant, ctrl, 3.0, 31)
+    model = closed_loop(plant, ctrl)
+    x0 = np.zeros(model.A.shape[0])
+    x0[:3] = THETA0
+    lin = model.step_response(t, x0)[:, :3]
+    assert np.abs(theta).max() > 0.3 * np.abs(THETA0).max()
+    np.testing.assert_allclose(theta, lin, rtol=0, atol=1e-6 * np.abs(theta).max())
+    # sampled: x_{k+1} = A x_k against the nonlinear ZOH loop at the sample instants
+    T = 0.01
+    ctrl_d = Controller((2e5, 3e5, 2.5e5), 0.3, (), Feedforward.NONE, sample_period_s=T)
+    t, theta = _nonlinear_theta(plant, ctrl_d, 3.0, 31)
+    disc = closed_loop(plant, ctrl_d)
+    x = np.zeros(disc.A.shape[0])
+    x[:3] = THETA0
+    lin = []
+    for k in range(301):
+        if k % 10 == 0:
+            lin.append(x[:3].copy())
+        x = disc.A @ x
+    np.testing.assert_allclose(theta, np.array(lin), rtol=0, atol=1e-6 * np.abs(theta).max())
+
+
+def test_continuous_collocated_pd_has_no_critical_gain_and_a_sampled_one_does(preset):
+    assert np.all(np.isinf(critical_gains(preset, Controller.thesis(1e5), k_high=1e10, n_scan=25)))
+    T = 0.02
+    k = critical_gains(preset, Controller.thesis(1e5, sample_period_s=T), n_scan=30)
+    estimate = 2.0 * np.diag(preset.effective_inertia(0.0)) / (0.01 * T)  # rate-loop gain 2 per sample
+    np.testing.assert_allclose(k, estimate, rtol=5e-3)
+
+
+def test_linear_and_nonlinear_sampled_thresholds_agree(preset):
+    """Axis t1 of the ZOH loop at T_s = 20 ms: stable in the nonlinear simulation at 0.95 ×
+    the linear critical gain, growing at 1.05 ×."""
+    T = 0.02
+    k_lin = critical_gains(preset, Controller.thesis(1e5, sample_period_s=T), axes=(0,), n_scan=30)[0]
+    growth = {}
+    for f in (0.95, 1.05):
+        ctrl = Controller.thesis((f * k_lin, REFERENCE_GAIN, REFERENCE_GAIN), sample_period_s=T)
+        r = simulate(preset, ctrl, HOLD, 3.0, InitialState(attitude_error_rad=(1e-8, 0.0, 0.0)), n_output=61,
+                     fixed_step_s=T / 4, stop=StopRule(rate_error_rad_s=1e-3))
+        growth[f] = np.inf if r.stop_reason else r.attitude_error_rad[r.t >= 2.0].max() / 1e-8
+    assert growth[0.95] < 10.0 and growth[1.05] > 1e3
+
+
+def test_collocated_zeros_interlace_the_poles(preset, truss_plant):
+    for plant in (preset, truss_plant):
+        for axis in range(3):
+            poles, zeros = clamped_axis_frequencies(plant, axis)
+            assert zeros.size == poles.size
+            assert np.all(zeros <= poles * (1 + 1e-9)) and np.all(poles[:-1] <= zeros[1:] * (1 + 1e-9))
+    control = pytest.importorskip("control")
+    for axis in range(3):
+        sys = plant_model(truss_plant).to_control()[axis, axis]  # θ_i / u_i
+        z = np.sort(np.abs(control.zeros(sys).imag))
+        p = np.sort(np.abs(control.poles(sys).imag))
+        poles, zeros = clamped_axis_frequencies(truss_plant, axis)
+        np.testing.assert_allclose(z[z > 1e-6][::2], zeros, rtol=1e-6)
+        np.testing.assert_allclose(p[p > 1e-6][::2], poles, rtol=1e-8)
+
+
+def test_rigid_loop_phase_margin_is_the_closed_form():
+    """Rigid axis: L = k (1/2 + τ s)/(I s²); at |L| = 1 the phase margin is atan(2 τ ω_c)."""
+    plant = thesis_plant(0.0)
+    ctrl = Controller.thesis(2e6)
+    gains = [c for c in loop_crossings(plant, ctrl, 1, omega_rad_s=np.geomspace(1.0, 1e3, 400)) if c.kind == "gain"]
+    assert len(gains) == 1
+    I, k, tau = plant.inertia(0.0)[0][1, 1], 2e6, 0.01
+    w = math.sqrt((k * k * tau * tau + math.sqrt(k**4 * tau**4 + k * k * I * I)) / (2 * I * I))  # |L| = 1
+    assert gains[0].omega_rad_s == pytest.approx(w, rel=1e-6)
+    assert gains[0].margin == pytest.approx(math.degrees(math.atan(2 * tau * w)), rel=1e-6)
+
+
+def test_rk4_step_model_is_the_rk4_polynomial():
+    plant = thesis_plant(0.0)
+    model = closed_loop(plant, Controller.thesis(1e6))
+    h = 0.013
+    lam = np.linalg.eigvals(model.A)
+    z = lam * h
+    expected = np.sort_complex(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(rk4_step_model(model, h).A)), expected, atol=1e-9)
+
+
+def test_modal_damping_moves_the_modal_poles_left(truss_plant):
+    p0 = plant_model(truss_plant).poles()
+    p1 = plant_model(truss_plant, zeta=0.02).poles()
+    flex = np.abs(p1.imag) > 1e-6
+    assert np.abs(p0.real).max() < 1e-6 and np.all(p1[flex].real < 0)
+
+
+def test_exports_keep_names_and_matrices(preset, tmp_path):
+    model = closed_loop(preset, Controller.thesis(5e6, sample_period_s=0.02, loop_delay_s=0.005))
+    assert model.A.shape[0] == len(model.states) and model.B.shape[1] == len(model.inputs) == 3
+    assert model.C.shape[0] == len(model.outputs) == 9 and model.sample_period_s == 0.02
+    path = model.save_mat(tmp_path / "loop.mat")
+    back = scipy.io.loadmat(path)
+    np.testing.assert_array_equal(back["A"], model.A)
+    assert back["Ts"].item() == 0.02
+    assert [str(s[0]) for s in back["states"].ravel()] == list(model.states)
+    control = pytest.importorskip("control")
+    sys = model.to_control()
+    assert sys.dt == 0.02 and list(sys.input_labels) == list(model.inputs)
+    np.testing.assert_array_equal(sys.A, model.A)
+    assert isinstance(sys, control.StateSpace)

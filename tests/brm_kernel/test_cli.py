@@ -1,0 +1,57 @@
+"""brm_kernel.cli.run_cli: every exception becomes its exit code and one line on stderr."""
+
+import errno
+
+import pytest
+
+from brm_kernel.cli import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_IO, describe_os_error, run_cli
+from brm_kernel.errors import ModalDataError, OutputInUseError
+
+
+class MyInputError(ValueError):
+    pass
+
+
+def _raise(e):
+    def body():
+        raise e
+    return body
+
+
+@pytest.mark.parametrize("exc, code, fragment", [
+    (MyInputError("--n-modes = 0 is not allowed; allowed: 5..50"), EXIT_BAD_INPUT, "error: --n-modes = 0"),
+    (ModalDataError("M_AR", "is not symmetric", file="x.json"), EXIT_BAD_INPUT, "error: x.json: M_AR: is not symmetric"),
+    (OutputInUseError("out", "pid 1 started 2026"), EXIT_BAD_INPUT, "out is in use by pid 1"),
+    (OSError(errno.ENOSPC, "No space left on device", "out/modal/a.npz"), EXIT_IO,
+     "I/O error: out/modal/a.npz: No space left on device (ENOSPC)"),
+    (OSError(errno.EROFS, "Read-only file system", "out"), EXIT_IO, "out: Read-only file system (EROFS)"),
+    (OSError(errno.EFBIG, "File too large", "out/report/a.png"), EXIT_IO, "File too large (EFBIG)"),
+    (PermissionError(errno.EACCES, "Permission denied", "out"), EXIT_IO, "Permission denied (EACCES)"),
+    (MemoryError(), EXIT_IO, "out of memory"),
+    (ValueError("numpy said no"), EXIT_INTERNAL, "internal error: ValueError: numpy said no"),
+    (RecursionError("deep"), EXIT_INTERNAL, "internal error: RecursionError"),
+    (KeyError("k"), EXIT_INTERNAL, "internal error: KeyError"),
+])
+def test_exception_to_exit_code_and_one_line(tmp_path, capsys, exc, code, fragment):
+    assert run_cli("prog", _raise(exc), input_errors=(MyInputError,), log_dir=tmp_path) == code
+    err = capsys.readouterr().err
+    assert fragment in err and err.count("\n") == 1 and "Traceback" not in err
+    logs = list(tmp_path.glob("prog-internal-error-*.log"))
+    assert len(logs) == (code == EXIT_INTERNAL)
+    if logs:
+        assert str(logs[0]) in err and "Traceback (most recent call last)" in logs[0].read_text()
+
+
+def test_success_and_self_check_codes_pass_through():
+    assert run_cli("prog", lambda: 0) == 0 and run_cli("prog", lambda: 1) == 1
+
+
+def test_log_falls_back_to_the_temp_directory(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr("tempfile.tempdir", str(tmp_path))
+    assert run_cli("prog", _raise(TypeError("bug")), log_dir=tmp_path / "missing") == EXIT_INTERNAL
+    assert list(tmp_path.glob("prog-internal-error-*.log"))
+
+
+def test_os_error_without_path_says_so():
+    assert describe_os_error(OSError(errno.ENOSPC, "No space left on device")) == \
+        "<no path given>: No space left on device (ENOSPC)"
