@@ -46,7 +46,7 @@ from fem.solver import available_methods
 from fem.scaling import cantilever_modes_shared
 from modal_data import read_collection, read_modal_set, write_collection, write_modal_set
 from brm_kernel.atomic import exclusive_lock, replaced_directory
-from modal_data.formats import export
+from modal_data.formats import FORMATS, export
 from brm_kernel.thesis import FIGURE12_NASTRAN_HZ
 from modal_data.thesis_sets import THESIS_DESCRIPTION, thesis_modal_sets
 
@@ -134,10 +134,10 @@ def _modal_files(r):
     thesis = read_collection(cfg.out / "modal" / "thesis.json")
     if r["exports"]:
         with replaced_directory(cfg.out / "export") as export_dir:
-            for j, fmt in ((j, fmt) for j in jobs for fmt in r["exports"]):
-                if fmt == "exudyn" and r["models"][j].dofs_per_node != 3:
-                    continue  # Exudyn's FEMinterface takes 3-DOF nodes: the solid only (README)
-                export(sets[j], fmt, export_dir, fe_matrices=fe_matrices(results[j]) if fmt == "exudyn" else None)
+            for j, fmt in ((j, FORMATS[f]) for j in jobs for f in r["exports"]):
+                if r["models"][j].dofs_per_node not in fmt.dofs_per_node:
+                    continue  # e.g. Exudyn's FEMinterface takes 3-DOF nodes: the solid only (README)
+                export(sets[j], fmt.name, export_dir, fe_matrices=fe_matrices(results[j]) if fmt.needs_fe_model else None)
     return sets, thesis, digests
 
 

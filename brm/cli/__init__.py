@@ -8,7 +8,7 @@ COMMANDS = {
     "freefree": ("brm.cli.freefree", "free-free roots over α from two modal files (Eq 24–25)"),
     "simulate": ("brm.cli.simulate", "one 20 s engagement and the linear closed loop (Eq 1–10, 19–23)"),
     "sweep": ("brm.cli.sweep", "thesis Figures 18–20 rerun on a process pool or a Dask cluster"),
-    "export": ("brm.cli.export", "a modal set in exchange formats (OP4, DMIG, .mat, MBDyn, UFF, VTU)"),
+    "export": ("brm.cli.export", "a modal set in the exchange formats of modal_data.formats (OP4, DMIG, …)"),
 }
 
 __all__ = ["COMMANDS"]

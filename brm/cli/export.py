@@ -1,10 +1,10 @@
 """``python -m modal_data export SET.json --format F[,G…|all] --out DIR [--damping-ratio Z]``
 
 Writes the modal set ``SET.json`` (or every member of a collection such as ``thesis.json``)
-in the exchange formats of ``modal_data.formats`` that a set alone can give (op4: ASCII + binary
-OUTPUT4, dmig: NASTRAN bulk data, mat: MATLAB, mbdyn: modal .fem, uff: Universal File, vtu: a
-ParaView series; exudyn needs the FE model's K and M: ``pipeline.py --export exudyn``) into DIR, one ``<name>.<suffix>`` per set and format. ``Z`` is the
-modal damping ratio ζ written into the Craig–Bampton damping matrix (default 0).
+in the exchange formats of ``modal_data.formats`` that a set alone can give (listed below; a
+format that needs the FE model's K and M is written by ``python -m brm run --export``) into DIR,
+one ``<name>.<suffix>`` per set and format. ``Z`` is the modal damping ratio ζ written into the
+Craig–Bampton damping matrix (default 0).
 
 Exit codes (``brm_kernel.cli``): 0 written; 2 bad input (one line naming the option, file or
 key); 74 a file could not be read or written; 70 an internal error (traceback in a log file).
@@ -15,13 +15,16 @@ from pathlib import Path
 
 from brm_kernel.cli import EXIT_OK, run_cli
 from brm_kernel.errors import ModalDataError
-from modal_data.formats import SET_FORMATS, export, parse_formats, read_json_sets
+from modal_data.formats import export, format_names, formats_help, parse_formats, read_json_sets
 
 
 def add_arguments(e: argparse.ArgumentParser) -> None:
-    """The export command's options."""
+    """The export command's options; the formats (their help lines too) are those registered in
+    ``modal_data.formats`` that a set alone gives."""
+    names = format_names(needs_fe_model=False)
+    e.epilog = "formats:\n" + formats_help(names)
     e.add_argument("set", metavar="SET.json", help="a modal-set or collection JSON")
-    e.add_argument("--format", required=True, help=f"comma-separated subset of {','.join(SET_FORMATS)}, or all")
+    e.add_argument("--format", required=True, help=f"comma-separated subset of {','.join(names)}, or all")
     e.add_argument("--out", required=True, help="output directory (created if missing)")
     e.add_argument("--damping-ratio", type=float, default=0.0, dest="damping_ratio",
                    help="modal damping ratio ζ per mode for the Craig–Bampton formats (default 0)")
@@ -33,7 +36,7 @@ def main(args) -> int:
 
 
 def _export(args) -> int:
-    formats = parse_formats(args.format, allowed=SET_FORMATS)
+    formats = parse_formats(args.format, allowed=format_names(needs_fe_model=False))
     if not formats:
         raise ModalDataError("--format", "is empty; name at least one format")
     path = Path(args.set)

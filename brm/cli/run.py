@@ -5,10 +5,11 @@ the gimbal angle α → the studies → report (the stages: brm.pipeline.STAGES)
     python -m brm run [--out DIR] [--config FILE] [--models beam,shell,solid]
                        [--mesh coarse|default|fine] [--n-modes N] [--attachment base|side]
                        [--alpha-points N] [--frequency-scale S]
-                       [--export op4,dmig,mat,mbdyn,uff,vtu,exudyn|all] [--no-truth]
+                       [--export FORMAT,…|all] [--no-truth]
                        [--skip STUDY,…] [--only STUDY,…] [--no-cache] [--quiet]
 
 Studies (``--skip``/``--only``): convergence, attachment-fit, calculix, control, truth.
+Formats (``--export``): those of ``modal_data.formats``, listed at the end of ``--help``.
 
 Exit codes (brm_kernel.cli): 0 success; 1 a self-check failed (the report is written and shows
 which); 2 bad input (one line naming the option or config key; also a second run on a locked
@@ -27,11 +28,13 @@ from dataclasses import replace
 from brm.pipeline import STUDIES, run
 from brm.report.config import ConfigError, load_config
 from brm_kernel.cli import ArgumentParser, run_cli
-from modal_data.formats import EXPORT_FORMATS, parse_formats
+from modal_data.formats import format_names, formats_help, parse_formats
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    """The main job's options (their ranges are checked by ``brm.report.config.load_config``)."""
+    """The main job's options (their ranges are checked by ``brm.report.config.load_config``);
+    the export formats are those registered in ``modal_data.formats``."""
+    p.epilog = "export formats (--export):\n" + formats_help(format_names())
     p.add_argument("--out", default="out", help="output directory (default: out/)")
     p.add_argument("--config", help="TOML file: bodies, meshes, attachment, layout, n_modes, alpha grid, "
                                     "frequency scale (keys in brm/report/config.py)")
@@ -44,7 +47,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--frequency-scale", type=float, dest="frequency_scale",
                    help="multiply every modal ω fed to the dynamics by S (the thesis used 0.1); "
                         "the modal files keep the FE values (default 1)")
-    p.add_argument("--export", default="", help=f"also write each FE set as {','.join(EXPORT_FORMATS)} "
+    p.add_argument("--export", default="", help=f"also write each FE set as {','.join(format_names())} "
                                                 "(comma-separated, or all) into OUT/export/ (default: none)")
     p.add_argument("--no-truth", action="store_true", dest="no_truth",
                    help="skip the full FE free-free model of the assembled spacecraft (the n vs 2n convergence "

@@ -1,44 +1,110 @@
 """Exchange formats of a modal set: one module per format, each stating its source document,
-units, DOF conventions and what it cannot carry.
+units, DOF conventions and what it cannot carry (``craig_bampton``: the Craig–Bampton model at A
+that op4, dmig and mat write and read; ``calculix``: the cross-check deck, not an exchange format).
 
-- ``craig_bampton``: the Craig–Bampton model at A (mass, stiffness, damping, DOF table) and
-  the import of such a pair into a :class:`~modal_data.ModalSet`;
-- ``op4`` (NASTRAN OUTPUT4, ASCII and binary), ``dmig`` (NASTRAN DMIG bulk data), ``matlab``
-  (``.mat``): that model written, and read back (OP4/DMIG through pyyeti, extra ``interop``);
-- ``mbdyn``: the MBDyn modal element ``.fem`` (record groups 1–10 and 12, synthetic node A);
-- ``uff``: Universal File datasets 164, 2411, 2412, 55 (mode shapes for test correlation);
-- ``vtu``: a ParaView series (``.pvd`` + one VTU per mode, stable field names);
-- ``exudyn``: the solid's sparse K, M, nodes and interface node set for Exudyn's FEMinterface;
-- ``calculix``: the C3D20 cross-check deck and the ``.dat`` reader.
-
+The formats are records (:class:`Format`: name, suffixes, writer, reader or None, whether it
+needs the FE model, one line of help) in the registry :data:`FORMATS`, in registration order;
+:func:`export`, :func:`read_set`, :func:`parse_formats` and the ``--format`` / ``--export`` help
+of ``python -m brm export`` and ``python -m brm run`` all read it. A new format is a module
+with a writer (and reader) of the signatures below plus one :func:`register_format` call here.
 :func:`export` writes one format of a set into a directory; :func:`read_set` reads a set from
-any file ``brm`` understands (our JSON, a collection member, or an imported Craig–Bampton file).
+any file ``brm`` understands (our JSON, a collection member, or an imported format's file).
 """
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
-from modal_data.collection import COLLECTION_SCHEMA, read_collection
 from brm_kernel.errors import ModalDataError
-from modal_data.formats.craig_bampton import craig_bampton
-from modal_data.formats.dmig import read_dmig, write_dmig
-from modal_data.formats.matlab import read_mat, write_mat
-from modal_data.formats.exudyn import write_fe_matrices
-from modal_data.formats.mbdyn import write_mbdyn
-from modal_data.formats.op4 import read_op4, write_op4
-from modal_data.formats.uff import write_uff
-from modal_data.formats.vtu import write_mode_series
-from modal_data.io import read_modal_set
 from brm_kernel.safe_read import SafeReadError, parse_json
-
-CRAIG_BAMPTON_FORMATS = ("op4", "dmig", "mat")
-SET_FORMATS = (*CRAIG_BAMPTON_FORMATS, "mbdyn", "uff", "vtu")  # written from a modal set alone
-EXPORT_FORMATS = (*SET_FORMATS, "exudyn")  # exudyn also needs the FE model's K and M
-IMPORT_SUFFIXES = {".op4": "op4", ".dmig": "dmig", ".bdf": "dmig", ".pch": "dmig", ".mat": "mat"}
+from modal_data.collection import COLLECTION_SCHEMA, read_collection
+from modal_data.formats import dmig, exudyn, matlab, mbdyn, op4, uff, vtu
+from modal_data.io import read_modal_set
 
 
-def parse_formats(text: str | None, option: str = "--format", allowed: tuple = EXPORT_FORMATS) -> tuple:
+@dataclass(frozen=True)
+class Format:
+    """One exchange format of a modal set.
+
+    name : what ``--format`` / ``--export`` and :func:`export` take (no comma, not ``all``).
+    suffixes : the lower-case endings of its files; :func:`read_set` picks ``read`` by them.
+    write : ``write(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None) -> [Path]``
+        writes the set's files, ``<set name><suffix>``, into the existing directory ``out_dir``;
+        ``damping_ratio`` ζ per mode (None = 0), ``fe_matrices`` as ``fem.modal_export.fe_matrices``.
+    read : ``read(path, *, body, units=None, point_a=None) -> ModalSet``, or None (written only).
+    needs_fe_model : ``write`` needs ``fe_matrices`` (K and M, which a modal set does not hold):
+        only the main job's ``--export`` can write it.
+    description : one line for the commands' help.
+    dofs_per_node : the DOF per node of the sets it can write (the main job skips other sets)."""
+
+    name: str
+    suffixes: tuple
+    write: Callable
+    read: Callable | None
+    needs_fe_model: bool
+    description: str
+    dofs_per_node: tuple = (3, 6)
+
+
+FORMATS: dict[str, Format] = {}
+
+
+def register_format(fmt: Format) -> Format:
+    """Add ``fmt`` to :data:`FORMATS` (after those before it: the order of ``all`` and of the help).
+    Raises ValueError for a taken or unusable name, or a reader suffix another reader has."""
+    if not fmt.name or "," in fmt.name or fmt.name == "all" or fmt.name in FORMATS:
+        raise ValueError(f"format name {fmt.name!r} is taken or unusable (empty, 'all', or with a comma)")
+    taken = set(import_suffixes()) & set(fmt.suffixes) if fmt.read is not None else set()
+    if taken:
+        raise ValueError(f"format {fmt.name!r}: suffix {sorted(taken)[0]!r} is read by {import_suffixes()[sorted(taken)[0]]!r}")
+    FORMATS[fmt.name] = fmt
+    return fmt
+
+
+def unregister_format(name: str) -> None:
+    """Remove the format ``name`` from :data:`FORMATS` (a test's cleanup)."""
+    del FORMATS[name]
+
+
+def format_names(*, needs_fe_model: bool | None = None) -> tuple:
+    """The registered formats' names in order; ``needs_fe_model=False``: those a set alone gives."""
+    return tuple(n for n, f in FORMATS.items() if needs_fe_model is None or f.needs_fe_model == needs_fe_model)
+
+
+def import_suffixes() -> dict:
+    """{suffix: format name} of the formats :func:`read_set` reads."""
+    return {s: f.name for f in FORMATS.values() if f.read is not None for s in f.suffixes}
+
+
+def formats_help(names) -> str:
+    """The help lines of the formats ``names``: name, the endings of its files, its description."""
+    width = max(len(n) for n in names)
+    return "\n".join(f"  {n:<{width}}  {FORMATS[n].description} ({', '.join(FORMATS[n].suffixes)})" for n in names)
+
+
+for _fmt in (
+    Format("op4", (".op4",), op4.write_set, op4.read_op4, False,
+           "NASTRAN OUTPUT4 of the Craig–Bampton model at A, ASCII and binary"),
+    Format("dmig", (".dmig", ".bdf", ".pch"), dmig.write_set, dmig.read_dmig, False,
+           "NASTRAN DMIG bulk data of the Craig–Bampton model at A"),
+    Format("mat", (".mat",), matlab.write_set, matlab.read_mat, False,
+           "MATLAB / Simulink .mat of the Craig–Bampton model at A"),
+    Format("mbdyn", (".fem",), mbdyn.write_set, None, False, "MBDyn modal element data"),
+    Format("uff", (".uff",), uff.write_set, None, False, "Universal File datasets 164, 2411, 2412, 55: the mode shapes"),
+    Format("vtu", (".pvd", ".vtu"), vtu.write_set, None, False,
+           "ParaView series: one .pvd and one VTU per mode"),
+    Format("exudyn", (".exudyn.npz",), exudyn.write_set, None, True,
+           "the FE model's sparse K, M, nodes and interface nodes for Exudyn's FEMinterface",
+           (exudyn.DOFS_PER_NODE,)),
+):
+    register_format(_fmt)
+
+
+def parse_formats(text: str | None, option: str = "--format", allowed: tuple | None = None) -> tuple:
     """The formats named in ``text`` (comma-separated, ``all``, or empty = none), in ``allowed``
-    order; a name not in ``allowed`` raises :class:`ModalDataError` naming ``option``."""
+    order (default: every registered format); a name not in ``allowed`` raises
+    :class:`ModalDataError` naming ``option``."""
+    allowed = format_names() if allowed is None else allowed
     names = [t.strip() for t in (text or "").split(",") if t.strip()]
     if names == ["all"]:
         return allowed
@@ -50,54 +116,36 @@ def parse_formats(text: str | None, option: str = "--format", allowed: tuple = E
 
 
 def export(modal_set, fmt: str, out_dir, *, damping_ratio=None, fe_matrices: dict | None = None) -> list[Path]:
-    """Write ``modal_set`` in format ``fmt`` (one of :data:`EXPORT_FORMATS`) into the existing
+    """Write ``modal_set`` in format ``fmt`` (a name in :data:`FORMATS`) into the existing
     directory ``out_dir`` as ``<name>.<suffix>``; ``damping_ratio`` ζ per mode for the
     Craig–Bampton formats and UFF (default 0); ``fe_matrices`` the FE model's K, M, points,
-    interface_nodes, point_a, dofs_per_node (``fem.modal_export.fe_matrices``) for ``exudyn``.
-    Returns the paths written."""
-    if fmt not in EXPORT_FORMATS:
-        raise ModalDataError("format", f"{fmt!r} is not allowed; allowed: {', '.join(EXPORT_FORMATS)}")
+    interface_nodes, point_a, dofs_per_node (``fem.modal_export.fe_matrices``) for a format that
+    needs the FE model (``exudyn``). Returns the paths written."""
+    if fmt not in FORMATS:
+        raise ModalDataError("format", f"{fmt!r} is not allowed; allowed: {', '.join(FORMATS)}")
     out_dir = Path(out_dir)
     if not out_dir.is_dir():
         raise ModalDataError("out", f"{str(out_dir)!r} is not an existing directory")
-    if fmt == "vtu":
-        return write_mode_series(out_dir, modal_set)
-    if fmt == "exudyn":
-        if fe_matrices is None:
-            raise ModalDataError("format", "exudyn needs the FE model's K and M, which a modal set does not hold; "
-                                           "pipeline.py --export exudyn writes it")
-        return [write_fe_matrices(out_dir / f"{modal_set.name}.exudyn.npz", name=modal_set.name, **fe_matrices)]
-    if fmt == "mbdyn":
-        return [write_mbdyn(out_dir / f"{modal_set.name}.fem", modal_set)]
-    if fmt == "uff":
-        return [write_uff(out_dir / f"{modal_set.name}.uff", modal_set, damping_ratio)]
-    stem = out_dir / modal_set.name
-    cb = craig_bampton(modal_set, damping_ratio)
-    if fmt == "op4":
-        return [write_op4(stem.with_name(f"{stem.name}.op4"), cb),
-                write_op4(stem.with_name(f"{stem.name}.binary.op4"), cb, binary=True)]
-    if fmt == "dmig":
-        return [write_dmig(stem.with_name(f"{stem.name}.dmig"), cb)]
-    return [write_mat(stem.with_name(f"{stem.name}.mat"), cb)]
+    if FORMATS[fmt].needs_fe_model and fe_matrices is None:
+        raise ModalDataError("format", f"{fmt} needs the FE model's K and M, which a modal set does not hold; "
+                                       f"pipeline.py --export {fmt} writes it")
+    return FORMATS[fmt].write(modal_set, out_dir, damping_ratio=damping_ratio, fe_matrices=fe_matrices)
 
 
 def read_set(path, *, body: str, units=None, point_a=None):
     """The modal set of ``body`` in ``path``: a modal-set JSON, a collection JSON (its member
-    labelled ``body``), or an OP4 / DMIG / ``.mat`` Craig–Bampton file (suffixes
-    :data:`IMPORT_SUFFIXES`; ``units`` and ``point_a`` for what the file does not state)."""
+    labelled ``body``), or a file of a format with a reader (OP4 / DMIG / ``.mat`` Craig–Bampton
+    files; suffixes :func:`import_suffixes`; ``units`` and ``point_a`` for what the file does not state)."""
     path = Path(path)
     if not path.is_file():
         raise ModalDataError("path", "does not exist", file=path)
-    fmt = IMPORT_SUFFIXES.get(path.suffix.lower())
-    if fmt == "op4":
-        return read_op4(path, body=body, units=units, point_a=point_a)
-    if fmt == "dmig":
-        return read_dmig(path, body=body, units=units, point_a=point_a)
-    if fmt == "mat":
-        return read_mat(path, body=body, units=units, point_a=point_a)
+    suffixes = import_suffixes()
+    fmt = next((suffixes[s] for s in sorted(suffixes, key=len, reverse=True) if path.name.lower().endswith(s)), None)
+    if fmt is not None:
+        return FORMATS[fmt].read(path, body=body, units=units, point_a=point_a)
     if path.suffix.lower() != ".json":
         raise ModalDataError("path", f"suffix {path.suffix!r} is not allowed; allowed: .json, "
-                                     f"{', '.join(sorted(IMPORT_SUFFIXES))}", file=path)
+                                     f"{', '.join(sorted(suffixes))}", file=path)
     members = read_json_sets(path)
     if len(members) == 1:
         return next(iter(members.values()))

@@ -30,7 +30,7 @@ import numpy as np
 
 from brm_kernel.atomic import replace_file
 from modal_data.formats._pyyeti import pyyeti_module
-from modal_data.formats.craig_bampton import A_GRID_ID, CraigBampton, from_craig_bampton, refuse
+from modal_data.formats.craig_bampton import A_GRID_ID, CraigBampton, craig_bampton, from_craig_bampton, refuse
 
 MATRIX_NAMES = {"mass": "MAAX", "stiffness": "KAAX", "damping": "BAAX"}
 IFO_SYMMETRIC, TIN_REAL_DOUBLE, TOUT_DEFAULT = 6, 2, 0
@@ -95,6 +95,12 @@ def dmig_text(cb: CraigBampton) -> str:
 def write_dmig(path, cb: CraigBampton) -> Path:
     """Write :func:`dmig_text` of ``cb`` to ``path`` (replaced whole); returns the path."""
     return replace_file(path, dmig_text(cb).encode("ascii"))
+
+
+def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None) -> list[Path]:
+    """The format registry's writer (modal_data.formats.Format.write): ``<name>.dmig`` of the
+    set's Craig–Bampton model with modal damping ζ ``damping_ratio``."""
+    return [write_dmig(Path(out_dir) / f"{modal_set.name}.dmig", craig_bampton(modal_set, damping_ratio))]
 
 
 def _comment(lines, prefix: str):

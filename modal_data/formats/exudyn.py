@@ -48,6 +48,12 @@ def write_fe_matrices(path, *, name: str, K, M, points, interface_nodes, point_a
     return replace_file(path, npz_bytes(arrays))
 
 
+def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None) -> list[Path]:
+    """The format registry's writer (modal_data.formats.Format.write): ``<name>.exudyn.npz`` of
+    the FE model ``fe_matrices`` (``fem.modal_export.fe_matrices``) behind ``modal_set``."""
+    return [write_fe_matrices(Path(out_dir) / f"{modal_set.name}.exudyn.npz", name=modal_set.name, **fe_matrices)]
+
+
 def read_fe_matrices(path) -> dict:
     """The arrays of a file written by :func:`write_fe_matrices`, with ``K`` and ``M`` as CSR."""
     try:

@@ -17,7 +17,7 @@ import numpy as np
 import scipy.io
 
 from brm_kernel.atomic import replace_file
-from modal_data.formats.craig_bampton import CraigBampton, from_craig_bampton, refuse
+from modal_data.formats.craig_bampton import CraigBampton, craig_bampton, from_craig_bampton, refuse
 from modal_data.modal_set import DOF_NAMES
 
 DESCRIPTION = ("Craig-Bampton model at A: MAA = [[M_AR, M_AE'], [M_AE, I]], KAA = diag(0_6, omega^2), "
@@ -37,6 +37,12 @@ def write_mat(path, cb: CraigBampton) -> Path:
     """Write :func:`mat_variables` of ``cb`` to ``path`` (replaced whole); returns the path."""
     return replace_file(path, writer=lambda tmp: scipy.io.savemat(tmp, mat_variables(cb), do_compression=False,
                                                                    oned_as="row"))
+
+
+def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None) -> list[Path]:
+    """The format registry's writer (modal_data.formats.Format.write): ``<name>.mat`` of the
+    set's Craig–Bampton model with modal damping ζ ``damping_ratio``."""
+    return [write_mat(Path(out_dir) / f"{modal_set.name}.mat", craig_bampton(modal_set, damping_ratio))]
 
 
 def _text(found: dict, key: str):

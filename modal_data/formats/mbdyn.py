@@ -90,3 +90,8 @@ def mbdyn_text(modal_set: ModalSet) -> str:
 def write_mbdyn(path, modal_set: ModalSet) -> Path:
     """Write :func:`mbdyn_text` to ``path`` (replaced whole); returns the path."""
     return replace_file(path, mbdyn_text(modal_set).encode("ascii", errors="replace"))
+
+
+def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None) -> list[Path]:
+    """The format registry's writer (modal_data.formats.Format.write): ``<name>.fem``."""
+    return [write_mbdyn(Path(out_dir) / f"{modal_set.name}.fem", modal_set)]

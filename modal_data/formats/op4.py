@@ -28,7 +28,7 @@ import numpy as np
 
 from brm_kernel.atomic import replace_file
 from modal_data.formats._pyyeti import pyyeti_module
-from modal_data.formats.craig_bampton import CraigBampton, from_craig_bampton, refuse
+from modal_data.formats.craig_bampton import CraigBampton, craig_bampton, from_craig_bampton, refuse
 
 FORM_SYMMETRIC, FORM_RECTANGULAR, TYPE_REAL_DOUBLE = 6, 2, 2
 _ASCII_NUMBER = "{:23.16E}"
@@ -89,6 +89,14 @@ def write_op4(path, cb: CraigBampton, binary: bool = False) -> Path:
     """Write ``cb`` as MAA, KAA, BAA, DOFTAB, POINTA to ``path`` (ASCII, or binary when
     ``binary``), replacing the file whole; returns the path."""
     return replace_file(path, (binary_op4 if binary else ascii_op4)(_matrices(cb)))
+
+
+def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None) -> list[Path]:
+    """The format registry's writer (modal_data.formats.Format.write): ``<name>.op4`` (ASCII) and
+    ``<name>.binary.op4`` of the set's Craig–Bampton model with modal damping ζ ``damping_ratio``."""
+    cb = craig_bampton(modal_set, damping_ratio)
+    return [write_op4(Path(out_dir) / f"{modal_set.name}.op4", cb),
+            write_op4(Path(out_dir) / f"{modal_set.name}.binary.op4", cb, binary=True)]
 
 
 def read_op4(path, *, body: str, units=None, point_a=None, dof_table=None, normalize: bool = False):

@@ -94,3 +94,9 @@ def uff_text(modal_set: ModalSet, damping_ratio=None) -> str:
 def write_uff(path, modal_set: ModalSet, damping_ratio=None) -> Path:
     """Write :func:`uff_text` to ``path`` (replaced whole); returns the path."""
     return replace_file(path, uff_text(modal_set, damping_ratio).encode("ascii"))
+
+
+def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None) -> list[Path]:
+    """The format registry's writer (modal_data.formats.Format.write): ``<name>.uff`` with modal
+    damping ζ ``damping_ratio``."""
+    return [write_uff(Path(out_dir) / f"{modal_set.name}.uff", modal_set, damping_ratio)]

@@ -63,3 +63,8 @@ def write_mode_series(out_dir, modal_set: ModalSet) -> list[Path]:
     with staged_files(out_dir) as stage:
         stage(pvd.name, pvd_text([f"{sub.name}/{n}" for n in names]).encode())
     return [pvd] + [sub / n for n in names]
+
+
+def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None) -> list[Path]:
+    """The format registry's writer (modal_data.formats.Format.write): :func:`write_mode_series`."""
+    return write_mode_series(out_dir, modal_set)
