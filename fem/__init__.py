@@ -9,11 +9,13 @@ from fem.attachment import BaseRegion, SidePatch, region_from_config
 from fem.body import HollowCylinder, preset, receiver, transmitter
 from fem.errors import CalculiXError, FEInputError, SolverError
 from fem.modal_export import as_modal_set
-from fem.model import FAMILIES, ElementFamily, FEModel, assemble_model, build_mesh, build_model
+from fem.model import (FAMILIES, ElementFamily, FEModel, assemble_model, build_mesh, build_model, family_names,
+                       register_family, unregister_family)
 from fem.modes import CantileverModes, cantilever_modes
 
 __all__ = [
     "FAMILIES", "BaseRegion", "CalculiXError", "CantileverModes", "ElementFamily", "FEInputError", "FEModel",
     "HollowCylinder", "SidePatch", "SolverError", "as_modal_set", "assemble_model", "build_mesh", "build_model",
-    "cantilever_modes", "preset", "receiver", "region_from_config", "transmitter",
+    "cantilever_modes", "family_names", "preset", "receiver", "region_from_config", "register_family",
+    "transmitter", "unregister_family",
 ]

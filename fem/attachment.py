@@ -29,12 +29,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from fem.element.hex20 import shape_functions as hex20_shapes
-from fem.element.mindlin_shell import shape_functions as quad9_shapes
 from fem.errors import FEInputError, require
 from fem.mesh import Mesh
-from fem.mesh.node_order import HEX20_NATURAL_COORDS
-from fem.model import FEModel, rigid_body_field
+from fem.model import FAMILIES, FEModel, element_family, rigid_body_field
 
 
 @dataclass(frozen=True)
@@ -135,44 +132,19 @@ class ElasticPatch:
         return {"kind": "elastic", **asdict(self.patch), "stiffness": float(self.stiffness)}
 
 
-# The hex20's outer face: its local nodes at ξ = +1, which is r = ro (ξ → r, η → θ, ζ → z).
-_HEX20_FACE = np.flatnonzero(HEX20_NATURAL_COORDS[:, 0] == 1)
-
-
-def _hex20_face_shapes(u, v):
-    """Shape functions (q, 8) of the outer face at face coordinates u = η (θ), v = ζ (z)."""
-    return hex20_shapes(np.column_stack([np.ones_like(u), u, v]))[0][:, _HEX20_FACE]
-
-
-def _quad9_shapes(u, v):
-    """Shape functions (q, 9) of the shell's quad9 at u = ξ (θ), v = η (z)."""
-    return quad9_shapes(u, v)[0]
-
-
-def _wall_faces(model: FEModel):
-    """(face nodes (n_e × n_f, global), their shape functions of (u → θ, v → z) ∈ [−1, 1]², the
-    columns of the face nodes at (u, v) = (−1, −1), (+1, −1), (−1, +1), and the wall radius m) of
-    the elements forming the outer wall: the hex20 faces at r = ro, every quad9 of the shell."""
-    mesh = model.mesh
-    if model.family == "solid":
-        faces = mesh.cells[:, _HEX20_FACE]
-        r = np.hypot(*mesh.points[faces[:, 0], :2].T)
-        faces = faces[r >= r.max() - 1e-6 * r.max()]
-        corners = [int(np.flatnonzero(_HEX20_FACE == k)[0]) for k in (1, 2, 5)]
-        return faces, _hex20_face_shapes, corners, model.body.ro
-    if model.family == "shell":
-        return mesh.cells, _quad9_shapes, [0, 1, 3], model.body.mid_radius
-    raise FEInputError(f"attachment = elastic is not allowed on the {model.family} model; allowed: "
-                       "a model with a wall (solid, shell)")
-
-
 def wall_springs(model: FEModel, region: ElasticPatch) -> sp.csr_matrix:
     """K_s (n_dof × n_dof, N/m): ∫ k Nᵀ N dA over the outer wall inside the patch rectangle, on
     each translation DOF, with dA = R dθ dz on the cylinder of the wall's radius R. Each wall
     face is integrated over its part inside the rectangle (3 × 3 Gauss points on each of at most
     two angular pieces, exact for the quadratic faces), so K_s is continuous in the patch's
-    edges. Raises FEInputError on the beam (no wall) or for a patch off the wall."""
-    faces, shapes, (c00, c10, c01), radius = _wall_faces(model)
+    edges. Raises FEInputError on a family without a wall (the beam) or for a patch off the wall."""
+    wall_faces = element_family(model.family).wall_faces
+    if wall_faces is None:
+        walled = [f.name for f in FAMILIES.values() if f.wall_faces is not None]
+        raise FEInputError(f"attachment = elastic is not allowed on the {model.family} model; allowed: "
+                           f"a model with a wall ({', '.join(walled)})")
+    wall = wall_faces(model.mesh, model.body)
+    faces, shapes, (c00, c10, c01), radius = wall.nodes, wall.shapes, wall.corners, wall.radius
     pts = model.mesh.points
     patch = region.patch
     th = np.degrees(np.arctan2(pts[:, 1], pts[:, 0]))

@@ -1,7 +1,11 @@
 """An assembled FE model of one body: mesh + element family → global K and M.
 
-Element families (:class:`ElementFamily` records in :data:`FAMILIES`) and their modules (each
-documents DOF order, signs and integration rule); a new family is one more record:
+Element families (:class:`ElementFamily` records in the registry :data:`FAMILIES`, added by
+:func:`register_family`) and their modules (each documents DOF order, signs and integration
+rule). A record carries everything other modules need of a family: its mesh levels, element
+matrices, DOF per node (the shapes' components, which the modal set records as
+``mesh.dofs_per_node``), the rigid-mass tolerance of its self-check and its outer wall (for the
+elastic attachment); a new family is its mesh and element modules plus one record:
 
 =======  ============================  ==========================  =============
 family   mesh module                   element module              DOF per node
@@ -26,6 +30,7 @@ from fem.mesh import Mesh
 from fem.mesh import beam as beam_mesh
 from fem.mesh import shell as shell_mesh
 from fem.mesh import solid as solid_mesh
+from fem.wall import WallFaces, shell_wall, solid_wall
 
 
 @dataclass(frozen=True)
@@ -36,7 +41,10 @@ class ElementFamily:
     division counts; ``element_matrices(mesh, body, **options)`` → batched (Ke, Me), node-major
     element DOF; ``dofs_per_node``: 6 (tx, ty, tz, rx, ry, rz) or 3 (tx, ty, tz);
     ``node_count(**counts)``: the mesh's node count without building it; ``row_nonzeros``: the
-    nonzeros of a K row at an interior node (nodes sharing an element × DOF per node)."""
+    nonzeros of a K row at an interior node (nodes sharing an element × DOF per node);
+    ``rigid_mass_rtol``: the relative error allowed on M_AR against the exact geometry
+    (:func:`fem.checks.self_checks`); ``wall_faces(mesh, body)`` → :class:`fem.wall.WallFaces`,
+    the outer wall the elastic attachment acts on, or None for a family without a wall."""
 
     name: str
     make_mesh: Callable[..., Mesh]
@@ -45,17 +53,49 @@ class ElementFamily:
     dofs_per_node: int
     node_count: Callable[..., int]
     row_nonzeros: int
+    rigid_mass_rtol: float
+    wall_faces: Callable[[Mesh, HollowCylinder], WallFaces] | None
 
 
-FAMILIES = {f.name: f for f in (
-    ElementFamily("beam", beam_mesh.make_mesh, beam_mesh.LEVELS, timoshenko_beam.element_matrices,
-                  timoshenko_beam.DOFS_PER_NODE, beam_mesh.node_count, 3 * 6),
-    ElementFamily("shell", shell_mesh.make_mesh, shell_mesh.LEVELS, mindlin_shell.element_matrices,
-                  mindlin_shell.DOFS_PER_NODE, shell_mesh.node_count, 25 * 6),
-    ElementFamily("solid", solid_mesh.make_mesh, solid_mesh.LEVELS, hex20.element_matrices, hex20.DOFS_PER_NODE,
-                  solid_mesh.node_count, 81 * 3),
-)}
+FAMILIES: dict[str, ElementFamily] = {}
 LEVEL_NAMES = ("coarse", "default", "fine")
+
+
+def register_family(family: ElementFamily) -> ElementFamily:
+    """Add ``family`` to :data:`FAMILIES` (after those before it). Raises ValueError for a taken
+    or unusable name (it names files ``<body>.<family>`` and is listed comma-separated), DOF per
+    node other than 3 (tx, ty, tz) or 6 (and rx, ry, rz), or levels other than :data:`LEVEL_NAMES`."""
+    if not family.name or any(c in family.name for c in ".,/ ") or family.name in FAMILIES:
+        raise ValueError(f"element family name {family.name!r} is taken or unusable (empty, or with . , / or space)")
+    if family.dofs_per_node not in (3, 6) or set(family.levels) != set(LEVEL_NAMES):
+        raise ValueError(f"element family {family.name!r}: dofs_per_node {family.dofs_per_node!r} (allowed: 3 or 6) "
+                         f"or levels {sorted(family.levels)} (allowed: {list(LEVEL_NAMES)})")
+    FAMILIES[family.name] = family
+    return family
+
+
+def unregister_family(name: str) -> None:
+    """Remove the family ``name`` from :data:`FAMILIES` (a test's cleanup)."""
+    del FAMILIES[name]
+
+
+def family_names() -> tuple:
+    """The registered element families' names, in registration order."""
+    return tuple(FAMILIES)
+
+
+# rigid_mass_rtol: the beam integrates rigid motion exactly; quadratic shells and solids with
+# nodes on the arcs differ from the exact annulus by the arc-approximation error.
+for _family in (
+    ElementFamily("beam", beam_mesh.make_mesh, beam_mesh.LEVELS, timoshenko_beam.element_matrices,
+                  timoshenko_beam.DOFS_PER_NODE, beam_mesh.node_count, 3 * 6, rigid_mass_rtol=1e-9, wall_faces=None),
+    ElementFamily("shell", shell_mesh.make_mesh, shell_mesh.LEVELS, mindlin_shell.element_matrices,
+                  mindlin_shell.DOFS_PER_NODE, shell_mesh.node_count, 25 * 6, rigid_mass_rtol=1e-3,
+                  wall_faces=shell_wall),
+    ElementFamily("solid", solid_mesh.make_mesh, solid_mesh.LEVELS, hex20.element_matrices, hex20.DOFS_PER_NODE,
+                  solid_mesh.node_count, 81 * 3, rigid_mass_rtol=1e-3, wall_faces=solid_wall),
+):
+    register_family(_family)
 
 
 @dataclass(frozen=True)
@@ -77,7 +117,7 @@ class FEModel:
 
 
 def element_family(family: str) -> ElementFamily:
-    """The :class:`ElementFamily` named ``family`` (beam, shell or solid)."""
+    """The :class:`ElementFamily` named ``family`` (one registered in :data:`FAMILIES`)."""
     require(family in FAMILIES, "model", family, f"one of {sorted(FAMILIES)}")
     return FAMILIES[family]
 
@@ -137,7 +177,7 @@ def build_model(body: HollowCylinder, family: str, level: str = "default", **cou
     Parameters
     ----------
     body : the hollow cylinder (SI units, body frame of :mod:`fem.body`).
-    family : "beam", "shell" or "solid" (:data:`FAMILIES`).
+    family : a registered element family, "beam", "shell" or "solid" (:data:`FAMILIES`).
     level : named mesh level, "coarse", "default" or "fine".
     **counts : division counts overriding the level's one by one (e.g. ``n_theta=24``).
 

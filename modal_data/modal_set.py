@@ -43,7 +43,8 @@ class ModeShapes:
     phi_E: (n_modes, n_nodes, n_comp) — cantilever modes at every node, zero at fixed DOF;
     phi_R: (6, n_nodes, n_comp) — the constraint modes Φ_R = −K_II⁻¹ K_IA expanded to nodes
     (a rigid attachment makes them the rigid-body motions about A);
-    n_comp = 6 (tx ty tz rx ry rz) for beam/shell, 3 (tx ty tz) for the solid."""
+    n_comp = the element family's DOF per node, recorded as ``mesh.dofs_per_node``: 6 (tx ty tz
+    rx ry rz) for the beam and the shell, 3 (tx ty tz) for the solid."""
 
     points: np.ndarray  # (n_nodes, 3), m, body frame
     cells: np.ndarray  # (n_elements, nodes_per_element), meshio order
@@ -58,7 +59,7 @@ class ModalSet:
 
     name: str  # "<body>.<model>", e.g. "transmitter.solid"
     body: str
-    model: str  # "beam" | "shell" | "solid" | "thesis"
+    model: str  # the element family ("beam", "shell", "solid", …; = mesh["family"]), "thesis" or "craig_bampton"
     source: str  # "fem" | "thesis"
     frequencies_hz: np.ndarray  # (n,)
     generalized_mass: np.ndarray  # (n,)
@@ -70,7 +71,7 @@ class ModalSet:
     effective_mass_fraction: dict = field(default_factory=dict)  # {"per_mode": (n,6), "cumulative": (n,6)}
     geometry: dict = field(default_factory=dict)
     material: dict = field(default_factory=dict)
-    mesh: dict = field(default_factory=dict)  # family, level, counts, n_nodes, n_elements, n_dof
+    mesh: dict = field(default_factory=dict)  # family, level, counts, n_nodes, n_elements, n_dof, dofs_per_node
     attachment: dict = field(default_factory=dict)  # region definition, point A, interface DOF table
     checks: dict = field(default_factory=dict)  # name -> {"value", "limit", "passed"}
     provenance: dict = field(default_factory=dict)

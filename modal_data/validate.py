@@ -29,10 +29,11 @@ from modal_data.modal_set import DOF_NAMES, SCHEMA_NAME, SCHEMA_VERSION
 from brm_kernel.safe_read import MAX_JSON_BYTES, MAX_NPZ_BYTES, SafeReadError, npz_arrays, parse_json
 
 SOURCES = ("fem", "thesis", "op4", "dmig", "mat")  # the last three: imported Craig–Bampton models
-MODELS = {"fem": ("beam", "shell", "solid"), "thesis": ("thesis",),
-          **{s: ("craig_bampton",) for s in ("op4", "dmig", "mat")}}
+# The model of a source other than "fem"; an FE set's model is its element family (fem's
+# registry, which this contract does not know): checked against the set's own mesh.family.
+MODELS = {"thesis": ("thesis",), **{s: ("craig_bampton",) for s in ("op4", "dmig", "mat")}}
 FRAMES = ("body", "B")  # the body frame of the set; the system body frame {B} of the thesis
-N_COMP = {"beam": 6, "shell": 6, "solid": 3}  # components per node of the shapes
+N_COMP = (3, 6)  # components per node of the shapes: tx ty tz, or tx ty tz rx ry rz (= mesh.dofs_per_node)
 NODES_PER_CELL = {"line": 2, "line3": 3, "quad": 4, "quad8": 8, "quad9": 9,
                   "hexahedron": 8, "hexahedron20": 20, "hexahedron27": 27}
 ARRAY_NAMES = ("cells", "phi_E", "phi_R", "points")
@@ -204,12 +205,23 @@ def _check_schema(rep, doc) -> bool:
     return True
 
 
+def _mesh(doc) -> dict:
+    """The set's ``mesh`` block, or {} when it is not an object (reported by _check_checks)."""
+    return doc["mesh"] if isinstance(doc.get("mesh"), dict) else {}
+
+
 def _check_identity(rep, doc, json_file: Path):
-    source, model = doc.get("source"), doc.get("model")
+    source, model, mesh = doc.get("source"), doc.get("model"), _mesh(doc)
     if "source" in doc and source not in SOURCES:
         rep.add("source", f"is {source!r}; allowed: {list(SOURCES)}")
-    elif "model" in doc and model not in MODELS.get(source, ()):
+    elif "model" in doc and source != "fem" and model not in MODELS[source]:
         rep.add("model", f"is {model!r}; allowed for source {source!r}: {list(MODELS[source])}")
+    elif "model" in doc and source == "fem" and not (isinstance(model, str) and model):
+        rep.add("model", f"is {model!r}; expected the element family's name, a non-empty string")
+    elif "model" in doc and source == "fem" and "family" in mesh and mesh["family"] != model:
+        rep.add("model", f"is {model!r} but mesh.family is {mesh['family']!r}; an FE set's model is its element family")
+    if "dofs_per_node" in mesh and mesh["dofs_per_node"] not in N_COMP:
+        rep.add("mesh.dofs_per_node", f"is {mesh['dofs_per_node']!r}; allowed: {list(N_COMP)}")
     for key in ("name", "body"):
         if key in doc and not (isinstance(doc[key], str) and doc[key]):
             rep.add(key, f"is {doc[key]!r}; expected a non-empty string")
@@ -452,13 +464,18 @@ def _check_arrays(rep, doc, arrays, n):
                          f"(n_elements, {NODES_PER_CELL[cell_type]}) for {cell_type}", file=fa)
     elif cells.size and (cells.min() < 0 or cells.max() >= n_nodes):
         rep.add("cells", f"node indices span [{cells.min()}, {cells.max()}]; expected [0, {n_nodes - 1}]", file=fa)
-    n_comp = N_COMP.get(model)
+    # components per node: the set's own mesh.dofs_per_node (every FE set writes it); a file
+    # without it may have either layout of N_COMP, the same in phi_E and phi_R
+    n_comp = _mesh(doc).get("dofs_per_node")
+    if n_comp is None and phi_E.ndim == 3 and phi_E.shape[2] in N_COMP:
+        n_comp = phi_E.shape[2]
     for k, rows in (("phi_E", n), ("phi_R", 6)):
         a = arrays[k]
         want = (rows, n_nodes, n_comp)
-        if a.ndim != 3 or any(w is not None and w != s for w, s in zip(want, a.shape)):
+        if a.ndim != 3 or any(w is not None and w != s for w, s in zip(want, a.shape)) or a.shape[2] not in N_COMP:
             shown = tuple("?" if w is None else w for w in want)
-            rep.add(k, f"has shape {a.shape}; expected {shown} (modes, points, components for model {model!r})", file=fa)
+            rep.add(k, f"has shape {a.shape}; expected {shown} (modes, points, components: mesh.dofs_per_node "
+                       f"{n_comp!r} of model {model!r})", file=fa)
             return
     signs = mode_signs(phi_E)
     if np.any(signs < 0):

@@ -6,6 +6,7 @@ S tests use three small runs (beam + shell, 11 angles); the exit-1 test one beam
 Frequencies in Hz unless a column says rad/s.
 """
 
+import dataclasses
 import math
 import re
 import subprocess
@@ -17,7 +18,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import fem.checks
+import fem.model
 import pipeline
 from brm.cli import run as run_command
 from brm.__main__ import main as brm_dyn_main
@@ -377,7 +378,7 @@ def test_help_lists_every_option():
 
 def test_failed_self_check_exits_1_and_still_reports(tmp_path, monkeypatch, capsys):
     # The beam's M_AR is exact to ~2e-14; a zero tolerance must fail that check for both bodies.
-    monkeypatch.setitem(fem.checks.RIGID_MASS_RTOL, "beam", 0.0)
+    monkeypatch.setitem(fem.model.FAMILIES, "beam", dataclasses.replace(fem.model.FAMILIES["beam"], rigid_mass_rtol=0.0))
     assert _run(tmp_path, "--models", "beam", "--mesh", "coarse", "--alpha-points", "3", "--quiet",
                 "--skip", "convergence,control,truth") == 1
     err = capsys.readouterr().err

@@ -28,6 +28,7 @@ from dataclasses import replace
 from brm.pipeline import STUDIES, run
 from brm.report.config import ConfigError, load_config
 from brm_kernel.cli import ArgumentParser, run_cli
+from fem.model import family_names
 from modal_data.formats import format_names, formats_help, parse_formats
 
 
@@ -38,7 +39,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="out", help="output directory (default: out/)")
     p.add_argument("--config", help="TOML file: bodies, meshes, attachment, layout, n_modes, alpha grid, "
                                     "frequency scale (keys in brm/report/config.py)")
-    p.add_argument("--models", help="comma-separated element families (default: beam,shell,solid)")
+    p.add_argument("--models", help=f"comma-separated element families, of {','.join(family_names())} "
+                                    "(default: all)")
     p.add_argument("--mesh", help="mesh level coarse|default|fine (default: default)")
     p.add_argument("--n-modes", type=int, dest="n_modes", help="cantilever modes per body, 5..50 (default 20)")
     p.add_argument("--attachment", help="base (the z = 0 face, default) or side (a clamped patch on the wall)")

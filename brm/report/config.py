@@ -6,7 +6,7 @@ pipeline turns it into exit code 2 and a one-line message.
 
 TOML keys (all optional)::
 
-    models = ["beam", "shell", "solid"]
+    models = ["beam", "shell", "solid"]  # element families of fem.model.FAMILIES (default: all of them)
     mesh = "default"                 # coarse | default | fine
     n_modes = 20                     # 5..50 (Figure 14 / 17 compare five modes); 20 puts the first
                                      # 12 free-free roots of the default solid within 0.5 % (truth.py)
@@ -36,10 +36,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from fem.body import preset
-from fem.model import mesh_counts, model_size
+from fem.model import family_names, mesh_counts, model_size
 from brm_kernel.errors import InputError, not_allowed
 
-MODELS = ("beam", "shell", "solid")
 MESH_LEVELS = ("coarse", "default", "fine")
 BODY_KEYS = ("inner_diameter", "outer_diameter", "length", "youngs_modulus", "poisson_ratio", "density")
 SIDE_KEYS = ("z_centre", "z_length", "angular_width_deg", "azimuth_deg")
@@ -80,7 +79,7 @@ class RunConfig:
     """Everything the main job needs; SI units."""
 
     out: Path = Path("out")
-    models: tuple = MODELS
+    models: tuple = field(default_factory=family_names)  # element families, registration order
     mesh: str = "default"
     n_modes: int = 20
     attachment: dict = field(default_factory=lambda: {"kind": "base"})
@@ -105,11 +104,14 @@ def _is_number(v) -> bool:
 
 
 def parse_models(value, key: str = "--models") -> tuple:
-    _require(isinstance(value, (str, list)), key, value, f"a list of models from {list(MODELS)}")
+    """The element families named in ``value`` (comma-separated text or a TOML list), in
+    registration order (fem.model.FAMILIES); anything else raises ConfigError naming ``key``."""
+    models = family_names()
+    _require(isinstance(value, (str, list)), key, value, f"a list of models from {list(models)}")
     names = [m.strip() for m in value.split(",")] if isinstance(value, str) else value
-    _require(len(names) > 0 and all(m in MODELS for m in names) and len(set(names)) == len(names),
-             key, value, f"a non-empty list of distinct models from {list(MODELS)}")
-    return tuple(m for m in MODELS if m in names)
+    _require(len(names) > 0 and all(m in models for m in names) and len(set(names)) == len(names),
+             key, value, f"a non-empty list of distinct models from {list(models)}")
+    return tuple(m for m in models if m in names)
 
 
 def _attachment(value, key: str) -> dict:
@@ -163,10 +165,10 @@ def _from_toml(path: Path) -> dict:
     if "attachment" in data:
         out["attachment"] = _attachment(data["attachment"], f"{path.name}: attachment")
     if "truth_models" in data:
-        v = data["truth_models"]
-        _require(isinstance(v, list) and all(m in MODELS for m in v), f"{path.name}: truth_models", v,
-                 f"a list of models from {list(MODELS)}")
-        out["truth_models"] = tuple(m for m in MODELS if m in v)
+        v, models = data["truth_models"], family_names()
+        _require(isinstance(v, list) and all(m in models for m in v), f"{path.name}: truth_models", v,
+                 f"a list of models from {list(models)}")
+        out["truth_models"] = tuple(m for m in models if m in v)
     if "truth_angles_deg" in data:
         v = data["truth_angles_deg"]
         _require(isinstance(v, list) and len(v) >= 1 and all(_is_number(a) and 0.0 <= a <= 180.0 for a in v),
@@ -177,7 +179,7 @@ def _from_toml(path: Path) -> dict:
             continue
         t = data[table]
         _require(isinstance(t, dict), f"{path.name}: {table}", t, "a table")
-        names = ("transmitter", "receiver") if table == "bodies" else MODELS
+        names = ("transmitter", "receiver") if table == "bodies" else family_names()
         for name, params in t.items():
             _require(name in names and isinstance(params, dict), f"{path.name}: {table}.{name}", params,
                      f"a table named one of {list(names)}")
