@@ -18,6 +18,7 @@ import numpy as np
 from brm_dyn.freefree.coupling import bound_ratio, thesis_bounds
 from brm_dyn.errors import SimulationInputError, check
 from brm_dyn.freefree.fe_case import fe_system
+from brm_dyn.spacecraft.frames import rotation_rho_from_B_and_derivative
 from brm_dyn.spacecraft.layout import Layout
 from brm_dyn.freefree.thesis_case import figure11_about_b_star
 from modal_data.thesis_sets import thesis_modal_sets
@@ -26,13 +27,6 @@ CHECK_ANGLES = np.linspace(0.0, 2.0 * np.pi, 37)
 # The thesis-faithful preset's coupling: Figure 14's pattern at this fraction of its largest
 # physical scale (Figure 14 itself is ~1e2 × too large; CSI-NOTES "bench plant").
 THESIS_PRESET_COUPLING_FRACTION = 0.5
-
-
-def _rotation_and_derivative(alpha: float) -> tuple[np.ndarray, np.ndarray]:
-    """(^ρC^t(α), d ^ρC^t/dα) of Eq 18 for one angle (scalar fast path of brm_dyn.spacecraft.frames)."""
-    c, s = np.cos(alpha), np.sin(alpha)
-    return (np.array([[1.0, 0.0, 0.0], [0.0, c, s], [0.0, -s, c]]),
-            np.array([[0.0, 0.0, 0.0], [0.0, -s, c], [0.0, -c, -s]]))
 
 
 @dataclass(frozen=True, eq=False)  # arrays: identity equality and hash (linear model caches)
@@ -81,12 +75,12 @@ class Plant:
     def receiver_rotation(self, alpha: float) -> tuple[np.ndarray, np.ndarray]:
         """(R, dR/dα): the map of t components onto the frame the receiver coupling is fixed in."""
         if self.receiver_coupling_rotates:
-            return _rotation_and_derivative(alpha)
+            return rotation_rho_from_B_and_derivative(alpha)
         return np.eye(3), np.zeros((3, 3))
 
     def inertia(self, alpha: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(I_S(α), J_ρ(α), dJ_ρ/dα) in t components about B* (kg·m²)."""
-        C, dC = _rotation_and_derivative(alpha)
+        C, dC = rotation_rho_from_B_and_derivative(alpha)
         J = C.T @ self.J_rho @ C
         return self.I_tau_B + J, J, dC.T @ self.J_rho @ C + C.T @ self.J_rho @ dC
 

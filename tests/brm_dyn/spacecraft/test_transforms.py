@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from brm_dyn.errors import FreeFreeInputError
-from brm_dyn.spacecraft.frames import rotation_rho_from_B
+from brm_dyn.spacecraft.frames import rotation_rho_from_B, rotation_rho_from_B_and_derivative
 from brm_dyn.spacecraft.inertia import RigidBody
 from brm_dyn.spacecraft.layout import side_by_side_layout
 from brm_dyn.spacecraft.transforms import body_transformation, offset_matrix, transform_to_body
@@ -94,6 +94,20 @@ def test_T_rho_is_eq18_as_printed(alpha):
                         [0, -s, c, y * c + z * s, -x * c, -x * s], [0, 0, 0, 1, 0, 0],
                         [0, 0, 0, 0, c, s], [0, 0, 0, 0, -s, c]])
     np.testing.assert_allclose(T, printed, atol=1e-14)
+
+
+def test_eq18_and_its_derivative_for_one_angle_and_for_many():
+    """The derivative against a central difference (error O(h²) ≈ 1e-10), one angle against the
+    vectorized call, and ^ρC^B orthogonal with det 1."""
+    alpha, h = np.linspace(-4.0, 4.0, 9), 1e-5
+    C, dC = rotation_rho_from_B_and_derivative(alpha)
+    np.testing.assert_array_equal(C, rotation_rho_from_B(alpha))
+    fd = (rotation_rho_from_B(alpha + h) - rotation_rho_from_B(alpha - h)) / (2 * h)
+    np.testing.assert_allclose(dC, fd, atol=1e-9)
+    c1, d1 = rotation_rho_from_B_and_derivative(float(alpha[3]))
+    assert c1.shape == (3, 3) and np.array_equal(c1, C[3]) and np.array_equal(d1, dC[3])
+    np.testing.assert_allclose(C @ np.swapaxes(C, -1, -2), np.broadcast_to(np.eye(3), C.shape), atol=1e-15)
+    np.testing.assert_allclose(np.linalg.det(C), 1.0, rtol=1e-15)
 
 
 def test_bad_shapes_name_the_matrix():
