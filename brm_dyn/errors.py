@@ -4,7 +4,7 @@ parameter, the value and the allowed range; a failed integration of accepted inp
 :class:`IntegrationError`, a wall-clock limit :class:`SimulationTimeout` (both
 ``ComputationError``, a ``RuntimeError``)."""
 
-from brm_kernel.errors import ComputationError, InputError, not_allowed
+from brm_kernel.errors import ComputationError, InputError, check  # check: raise a BrmDynError unless ok
 
 
 class BrmDynError(InputError):
@@ -39,8 +39,5 @@ class SimulationTimeout(ComputationError, TimeoutError):
     """A simulation reached its wall-clock limit (brm_dyn.simulation.engagement.StopRule); not bad input."""
 
 
-def check(ok: bool, error: type, name: str, value, allowed: str) -> None:
-    """Raise ``error`` (a :class:`BrmDynError`) naming ``name``, ``value`` and the ``allowed``
-    range unless ``ok``."""
-    if not ok:
-        raise error(not_allowed(name, value, allowed))
+__all__ = ["BrmDynError", "ControlInputError", "FreeFreeInputError", "InertiaError", "IntegrationError",
+           "LayoutError", "SimulationInputError", "SimulationTimeout", "check"]

@@ -5,10 +5,13 @@ Two families, told apart by what went wrong:
 
 - :class:`InputError` (a ``ValueError``): the input is wrong. Its message is one line naming the
   field, the value and the allowed range in the one form of :func:`not_allowed`; a command line
-  exits 2. Each package has one subclass and one check helper over that form:
+  exits 2. Every subclass checks and builds that form the same way, ``E.require(ok, name, value,
+  allowed)`` and ``E.bad_value(name, value, allowed)``, or :func:`check` with the class as an
+  argument. Each package has one subclass and its helper is that one check:
   ``modal_data`` :class:`ModalDataError` / :func:`require`, ``fem`` ``FEInputError`` /
   ``fem.errors.require``, ``brm_dyn`` ``BrmDynError`` (one subclass per topic) /
-  ``brm_dyn.errors.check``, ``brm.report`` ``ConfigError`` (options and TOML keys).
+  ``brm_dyn.errors.check`` (= :func:`check`), ``brm.report`` ``ConfigError`` (options and TOML
+  keys), ``brm.cli`` ``BadInput`` (command-line values).
 - :class:`ComputationError` (a ``RuntimeError``): the input was accepted, but a computation or an
   external program failed: ``fem.errors.SolverError`` (a factorization or eigen-solve, e.g.
   PARDISO), ``fem.errors.CalculiXError`` (``ccx``), ``brm_dyn.errors.IntegrationError``
@@ -18,6 +21,17 @@ Two families, told apart by what went wrong:
 
 class InputError(ValueError):
     """Base of every bad-input error of the project (the message names field, value, range)."""
+
+    @classmethod
+    def bad_value(cls, name: str, value, allowed: str) -> "InputError":
+        """The error for ``name = value``, worded by :func:`not_allowed`."""
+        return cls(not_allowed(name, value, allowed))
+
+    @classmethod
+    def require(cls, ok: bool, name: str, value, allowed: str) -> None:
+        """Raise :meth:`bad_value` unless ``ok``; ``allowed`` describes the valid range in words."""
+        if not ok:
+            raise cls.bad_value(name, value, allowed)
 
 
 class ComputationError(RuntimeError):
@@ -48,13 +62,21 @@ class ModalDataError(InputError):
         super().__init__(f"{where}{key}: {reason}")
 
 
-def require(ok: bool, name: str, value, allowed: str) -> None:
-    """Raise :class:`ModalDataError` (key ``name``) unless ``ok``; ``allowed`` describes the valid
-    range in words."""
-    if not ok:
-        err = ModalDataError(name, f"{value!r} is not allowed; allowed: {allowed}")
+    @classmethod
+    def bad_value(cls, name: str, value, allowed: str) -> "ModalDataError":
+        """Key ``name``, reason ``value is not allowed; allowed: …``, message :func:`not_allowed`."""
+        err = cls(name, f"{value!r} is not allowed; allowed: {allowed}")
         err.args = (not_allowed(name, value, allowed),)
-        raise err
+        return err
+
+
+require = ModalDataError.require  # modal_data's check: raises ModalDataError (key ``name``) unless ok
+
+
+def check(ok: bool, error: type, name: str, value, allowed: str) -> None:
+    """Raise ``error`` (an :class:`InputError` subclass) naming ``name``, ``value`` and the
+    ``allowed`` range unless ``ok``."""
+    error.require(ok, name, value, allowed)
 
 
 class OutputInUseError(InputError):

@@ -9,7 +9,7 @@ factorization or eigen-solve) or :class:`CalculiXError` (the external ``ccx``), 
 
 import numpy as np
 
-from brm_kernel.errors import ComputationError, InputError, not_allowed
+from brm_kernel.errors import ComputationError, InputError
 
 
 class FEInputError(InputError):
@@ -24,10 +24,7 @@ class CalculiXError(ComputationError):
     """CalculiX's ``ccx`` failed or ran out of time on a deck we wrote."""
 
 
-def require(ok: bool, name: str, value, allowed: str) -> None:
-    """Raise :class:`FEInputError` unless ``ok``; ``allowed`` describes the valid range in words."""
-    if not ok:
-        raise FEInputError(not_allowed(name, value, allowed))
+require = FEInputError.require  # raise FEInputError naming name, value and the allowed range unless ok
 
 
 def require_count(name: str, value, minimum: int) -> int:

@@ -44,7 +44,6 @@ from threadpoolctl import threadpool_limits
 
 from fem import pardiso
 from fem.errors import FEInputError, SolverError
-from brm_kernel.errors import not_allowed
 
 # ARPACK tolerance (SuperLU path) on the Ritz residual relative to the Ritz value: machine
 # precision, since a looser one let ARPACK skip the partner of a degenerate pair.
@@ -206,7 +205,7 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
     elif method == "superlu-colamd":
         lu = spla.splu(a)
     else:
-        raise FEInputError(not_allowed("factorization method", method, f"auto, {', '.join(METHODS)}"))
+        raise FEInputError.bad_value("factorization method", method, f"auto, {', '.join(METHODS)}")
     return Factor(method, lu.solve)
 
 

@@ -5,7 +5,7 @@ error and the --modal-set pair that ``simulate`` and ``sweep`` both read."""
 
 from pathlib import Path
 
-from brm_kernel.errors import InputError, not_allowed
+from brm_kernel.errors import InputError
 
 
 def run_in_directory(prog: str, out, work) -> int:
@@ -42,9 +42,7 @@ class BadInput(InputError):
     """A command-line value outside its allowed range (the project's InputError: exit 2)."""
 
 
-def bad_option(name: str, value, allowed: str) -> BadInput:
-    """The BadInput for option ``name`` = ``value`` (allowed: ``allowed``)."""
-    return BadInput(not_allowed(name, value, allowed))
+bad_option = BadInput.bad_value  # the BadInput for option name = value (allowed: allowed)
 
 
 def fe_pair(spec: str) -> tuple[str, str]:

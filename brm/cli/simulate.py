@@ -26,8 +26,7 @@ import json
 import math
 from pathlib import Path
 
-from brm.cli.common import BadInput, add_formulation_options, fe_pair
-from brm_kernel.errors import not_allowed
+from brm.cli.common import add_formulation_options, bad_option, fe_pair
 
 import numpy as np
 
@@ -68,7 +67,7 @@ def parse_filter(spec: str):
         numbers = []
     sizes = {"lead": (3, 4), "lag": (3, 4), "notch": (3,), "nmp": (3,)}
     if kind not in sizes or len(numbers) not in sizes[kind]:
-        raise BadInput(not_allowed("--filter", spec, "lead|lag:WZ,WP,ZETA[,ZETA_P] or notch|nmp:WC,ZZ,ZP"))
+        raise bad_option("--filter", spec, "lead|lag:WZ,WP,ZETA[,ZETA_P] or notch|nmp:WC,ZZ,ZP")
     return {"lead": lead_lag, "lag": lead_lag, "notch": notch, "nmp": nmp_notch}[kind](*numbers)
 
 
@@ -81,11 +80,11 @@ def _configuration(args):
     for name, value in (("--duration", args.duration), ("--gain", args.gain), ("--tau", args.tau),
                         ("--frequency-scale", args.frequency_scale)):
         if not 0 < value < math.inf:
-            raise BadInput(not_allowed(name, value, "a finite number > 0"))
+            raise bad_option(name, value, "a finite number > 0")
     if not (math.isfinite(args.initial_error) and abs(args.initial_error) < 0.1):
-        raise BadInput(not_allowed("--initial-error", args.initial_error, "|value| < 0.1 rad"))
+        raise bad_option("--initial-error", args.initial_error, "|value| < 0.1 rad")
     if args.layout is not None and not Path(args.layout).is_file():
-        raise BadInput(not_allowed("--layout", args.layout, "an existing layout TOML file"))
+        raise bad_option("--layout", args.layout, "an existing layout TOML file")
     pair = fe_pair(args.modal_set) if args.modal_set else (None, None)
     plant = build_plant(ModalSetRef(*pair, frequency_scale=args.frequency_scale, n_modes=args.n_modes,
                                     layout=args.layout))

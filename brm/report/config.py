@@ -37,7 +37,7 @@ from pathlib import Path
 
 from fem.body import preset
 from fem.model import family_names, mesh_counts, model_size
-from brm_kernel.errors import InputError, not_allowed
+from brm_kernel.errors import InputError
 
 MESH_LEVELS = ("coarse", "default", "fine")
 BODY_KEYS = ("inner_diameter", "outer_diameter", "length", "youngs_modulus", "poisson_ratio", "density")
@@ -69,9 +69,7 @@ class ConfigError(InputError):
     """Bad option or config key: the message names it, the value and the allowed range."""
 
 
-def _require(ok: bool, key: str, value, allowed: str) -> None:
-    if not ok:
-        raise ConfigError(not_allowed(key, value, allowed))
+_require = ConfigError.require  # raise ConfigError naming key, value and the allowed range unless ok
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,12 @@ from brm.report.config import ConfigError, parse_models
 from fem.body import preset
 from fem.errors import CalculiXError, FEInputError
 from fem.model import build_mesh
-from brm_kernel.errors import ComputationError, InputError, ModalDataError
+from brm.cli.common import BadInput, bad_option
+from brm_dyn.errors import ControlInputError, check
+import brm.report.config
+import fem.errors
+import brm_kernel.errors
+from brm_kernel.errors import ComputationError, InputError, ModalDataError, not_allowed
 from modal_data.thesis_sets import thesis_modal_set
 
 
@@ -36,6 +41,27 @@ def test_every_input_error_is_one_family_and_one_form(call, error, head):
     assert msg.startswith(head) and "\n" not in msg
     if " = " in head:
         assert " is not allowed; allowed: " in msg
+
+
+def _raise(error):
+    raise error
+
+
+@pytest.mark.parametrize("raise_it, error", [
+    (lambda *a: fem.errors.require(False, *a), FEInputError),
+    (lambda *a: brm.report.config._require(False, *a), ConfigError),
+    (lambda *a: check(False, ControlInputError, *a), ControlInputError),
+    (lambda *a: brm_kernel.errors.require(False, *a), ModalDataError),
+    (lambda *a: _raise(bad_option(*a)), BadInput),
+])
+def test_every_package_check_is_the_one_check(raise_it, error):
+    with pytest.raises(error) as e:
+        raise_it("n_modes", 3, "an integer 5 <= N <= 50")
+    assert str(e.value) == not_allowed("n_modes", 3, "an integer 5 <= N <= 50")
+    if error is ModalDataError:  # and keeps its key, reason and file
+        assert (e.value.key, e.value.reason, e.value.file) == ("n_modes", "3 is not allowed; allowed: an integer "
+                                                                           "5 <= N <= 50", None)
+    fem.errors.require(True, "n_modes", 3, "anything")  # no raise when ok
 
 
 def test_failed_integration_is_a_computation_error(monkeypatch):
