@@ -223,7 +223,9 @@ CONTRADICTIONS = [
     ("coupling_point", lambda d: d["coupling"].__setitem__("coordinates", [0.0, 0.0, 0.5]), "coupling.coordinates",
      "attachment.point_A"),
     ("body_vs_name", lambda d: d.__setitem__("body", "receiver"), "name", "body and model say 'receiver.beam'"),
-    ("model_vs_name", lambda d: d.__setitem__("model", "shell"), "name", "body and model say"),
+    ("model_vs_mesh", lambda d: d.__setitem__("model", "shell"), "model", "but mesh.family is 'beam'"),
+    ("model_vs_name", lambda d: (d.__setitem__("model", "shell"), d["mesh"].__setitem__("family", "shell")), "name",
+     "body and model say"),
     ("mode_types_swapped", _swap_types, "mode_types", "its M_AE and M_AR make it"),
     ("mode_type_renamed", lambda d: d["mode_types"].__setitem__(2, "axial"), "mode_types", "stored as 'axial'"),
 ]
