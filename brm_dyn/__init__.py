@@ -10,7 +10,9 @@ Modules (SI units throughout; frames {B} = t frame at B*, ρ = t rotated by α a
 - ``coupling``: FE M_AEO beside Figure 14 and the bound Σ M_AEOᵀM_AEO ≤ M_ARO;
 - ``errors``: BrmDynError and subclasses (input), IntegrationError and SimulationTimeout (run time);
 - ``control``: Eq 8 PD law, Eq 19 second-order filters (lead/lag, notch, NMP notch), Eq 20–21,
-  Eq 5 feedforward and the ``Controller`` (continuous or sampled, with a loop delay);
+  Eq 5 feedforward and the ``Controller`` (continuous or sampled, with a loop delay), which is
+  one LTI block on the attitude error (``ControlBlock``) built by a law registered by name
+  (``register_law``);
 - ``quaternion``: scalar-last quaternions and attitude-error angles robust at nanoradians;
 - ``plant``: the two flexible bodies about B* (``thesis_plant``, ``thesis_preset_plant``, ``fe_plant``);
 - ``scenario``: the Eq 10 command and Eq 9 initial state (``THESIS_INITIAL``: 10 nrad);

@@ -28,7 +28,9 @@ def add_formulation_options(p) -> None:
     """The loop-formulation options shared by ``simulate`` and ``sweep``: --feedforward,
     --sample-period, --loop-delay, --fixed-step (dest feedforward, sample_period, loop_delay,
     fixed_step)."""
-    p.add_argument("--feedforward", default="none", choices=("none", "transmitter", "full"),
+    from brm_dyn.control.laws import Feedforward
+
+    p.add_argument("--feedforward", default=Feedforward.NONE.value, choices=[f.value for f in Feedforward],
                    help="Eq 5 feedforward (default none, as the thesis ran)")
     p.add_argument("--sample-period", type=float, dest="sample_period", metavar="T_s",
                    help="zero-order-hold controller at this sample period, s (default: continuous)")

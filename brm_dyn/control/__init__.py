@@ -1,1 +1,1 @@
-"""Control: the laws (Eq 8 PD, Eq 19–21 compensators, Eq 5 feedforward, ``Controller``) and the linear closed loop (A, B, C, D, critical gains, margins)."""
+"""Control: the laws (the controller as one LTI block on the attitude error, ``ControlBlock``, built by a law registered by name: the built-in Eq 8 PD with the Eq 19–21 compensators, a user's own by ``register_law``; Eq 5 feedforward; ``Controller``) and the linear closed loop (A, B, C, D, critical gains, margins)."""

@@ -24,11 +24,19 @@ stationary at 2x/(1−x²) = 1/√(ζ_zζ_p), so (ω_{1,2}/ω_c)² = (2ζ_zζ_p 
 — the outer square root covers the whole expression (then ω_1 ω_2 = ω_c², the symmetry in
 log ω that the printed form lacks). ``notch_phase_extrema`` uses the corrected form;
 tests/brm_dyn/control/test_laws.py checks both against the numeric extrema.
+
+The controller as one LTI block (``ControlBlock``): from the attitude-error measurement m
+(``MEASUREMENT``: Eq 8's q_iE q_4E and ω_iE per axis) to the wheel torque ḣ_W, built by a law
+factory registered by name (``register_law``; the built-in ``"pd"`` is Eq 8, the ``Controller``'s
+Eq 19–21 compensators go in series after any law). The nonlinear simulation (its compiled
+right-hand side gets the block's matrices), the linear closed loop and the sweeps all take the
+block from ``Controller.block()``. The Eq 5 feedforward (``Feedforward``) is a separate term
+added to the block's output, not part of it.
 """
 
 import enum
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg
@@ -291,14 +299,141 @@ def critical_gain(loop, k_low, k_high, rtol=1e-6) -> float:
     return float(scipy.optimize.brentq(lambda k: max_real_pole(loop(k)), lo, hi, rtol=rtol))
 
 
+# What the controller block sees, in order (t frame; q_E the attitude relative to the command,
+# scalar last; ω_E = ω − ω_c in rad/s): brm_dyn.simulation.dynamics.attitude_measurement computes
+# it in the nonlinear run, brm_dyn.control.linear linearizes it (q_iE q_4E ≈ θ_i/2, ω_E ≈ θ̇).
+MEASUREMENT = ("q1E*q4E", "q2E*q4E", "q3E*q4E", "omega1E (rad/s)", "omega2E (rad/s)", "omega3E (rad/s)")
+
+
+def _matrix(value, name: str, shape) -> np.ndarray:
+    """``value`` as a finite float (rows, cols) array of ``shape`` (None: any size; an empty
+    value takes the shape with None as 0)."""
+    a = np.asarray(value, dtype=float)
+    if a.size == 0:
+        a = a.reshape(tuple(0 if want is None else want for want in shape))
+    ok = a.ndim == 2 and all(want is None or got == want for got, want in zip(a.shape, shape))
+    check(ok and bool(np.all(np.isfinite(a))), ControlInputError, f"ControlBlock.{name} (shape)", a.shape,
+          f"finite, {' x '.join('n' if w is None else str(w) for w in shape)}")
+    return np.ascontiguousarray(a)
+
+
+@dataclass(frozen=True)
+class ControlBlock:
+    """The attitude controller as one LTI block from the measurement m (MEASUREMENT, 6) to the
+    wheel torque ḣ_W (3, N·m, t frame), the Eq 5 feedforward aside:
+
+        e = W m,   x' = A x + B e,   ḣ_W = C x + D e
+
+    x' = ẋ (continuous, ``sample_period_s`` None) or x_{k+1} (discrete: m sampled every T_s, ḣ_W
+    held). A (n, n), B (n, n_e), C (3, n), D (3, n_e); W (n_e, 6) a static blend of the
+    measurement applied first, the identity if None (the built-in PD's per-axis (1, τ_i): the
+    kernel then forms q_iE q_4E + τ_i ω_iE before the gain, as Eq 8 writes it). ``states``: a
+    name per state (default controller_1 …). As one (A, B, C, D) on m: (A, B W, C, D W)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    W: np.ndarray | None = None
+    sample_period_s: float | None = None
+    states: tuple = ()
+
+    def __post_init__(self):
+        W = _matrix(np.eye(len(MEASUREMENT)) if self.W is None else self.W, "W", (None, len(MEASUREMENT)))
+        A = _matrix(self.A, "A", (None, None))
+        n, n_e = A.shape[0], W.shape[0]
+        check(A.shape == (n, n), ControlInputError, "ControlBlock.A (shape)", A.shape, "square")
+        for key, value in (("A", A), ("W", W), ("B", _matrix(self.B, "B", (n, n_e))),
+                           ("C", _matrix(self.C, "C", (3, n))), ("D", _matrix(self.D, "D", (3, n_e)))):
+            object.__setattr__(self, key, value)
+        if self.sample_period_s is not None:
+            _positive(self.sample_period_s, "sample_period_s", "s")
+        names = tuple(self.states) or tuple(f"controller_{j + 1}" for j in range(n))
+        check(len(names) == n, ControlInputError, "ControlBlock.states", len(names), f"{n} names, one per state")
+        object.__setattr__(self, "states", names)
+
+    @property
+    def n_states(self) -> int:
+        return self.A.shape[0]
+
+    @property
+    def is_discrete(self) -> bool:
+        return self.sample_period_s is not None
+
+    def followed_by(self, A2, B2, C2, D2, states=()) -> "ControlBlock":
+        """This block with the 3-in 3-out system (A2, B2, C2, D2) (same time base) after its output."""
+        n1, n2 = self.n_states, A2.shape[0]
+        A = np.zeros((n1 + n2, n1 + n2))
+        A[:n1, :n1], A[n1:, :n1], A[n1:, n1:] = self.A, B2 @ self.C, A2
+        return ControlBlock(A, np.vstack([self.B, B2 @ self.D]), np.hstack([D2 @ self.C, C2]), D2 @ self.D, self.W,
+                            self.sample_period_s, self.states + tuple(states))
+
+    def zero_order_hold(self, sample_period_s: float) -> "ControlBlock":
+        """The ZOH-equivalent discrete block of sample period T_s (s) of a continuous one."""
+        check(not self.is_discrete, ControlInputError, "ControlBlock.sample_period_s", self.sample_period_s,
+              "None (only a continuous block is discretized)")
+        phi, gamma = hold_transition(self.A, self.B, sample_period_s)
+        return replace(self, A=phi, B=gamma, sample_period_s=sample_period_s)
+
+    def transfer(self, s) -> np.ndarray:
+        """(3, 6) complex: (C (s1 − A)⁻¹ B + D) W at one complex s (or z for a discrete block)."""
+        K = self.D.astype(complex)
+        if self.n_states:
+            K = K + self.C @ np.linalg.solve(s * np.eye(self.n_states) - self.A, self.B)
+        return K @ self.W
+
+
+LAWS = {}
+PD_LAW = "pd"
+
+
+def register_law(name: str, factory) -> None:
+    """Register the control law ``name``: ``factory(gain, **parameters) -> ControlBlock``, with
+    ``gain`` (3,) the per-axis loop gain k_i (N·m; what critical_gains scans) and the law's own
+    keyword ``parameters`` (Controller.parameters, Case.law_parameters). A name registered again
+    is replaced."""
+    check(isinstance(name, str) and name != "" and callable(factory), ControlInputError, "law", name,
+          "a non-empty name and a callable factory(gain, **parameters) -> ControlBlock")
+    LAWS[name] = factory
+
+
+def law_block(name: str, gain, **parameters) -> ControlBlock:
+    """The registered law ``name``'s block at ``gain`` (N·m, scalar or per axis, > 0)."""
+    check(name in LAWS, ControlInputError, "law", name, f"one of {sorted(LAWS)} (register_law)")
+    g = np.asarray(gain, dtype=float)
+    ok = g.shape in ((), (3,)) and bool(np.all(np.isfinite(g)) and np.all(g > 0))
+    check(ok, ControlInputError, "gain", g.tolist(), "finite numbers > 0 (N·m), scalar or one per axis")
+    block = LAWS[name](np.broadcast_to(g, (3,)).copy(), **parameters)
+    check(isinstance(block, ControlBlock), ControlInputError, f"law {name!r} factory result", type(block).__name__,
+          "a ControlBlock")
+    return block
+
+
+def pd_block(gain, time_constant) -> ControlBlock:
+    """Eq 8 as a static block: W = (1, τ_i) per axis, D = diag(k_i), so ḣ_W,i = k_i (q_iE q_4E
+    + τ_i ω_iE); gain (N·m) and time_constant (s) scalar or per axis, > 0."""
+    pd = PDLaw(gain, time_constant)
+    return ControlBlock(np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((3, 0)), np.diag(pd.gain),
+                        np.hstack([np.eye(3), np.diag(pd.time_constant)]))
+
+
+register_law(PD_LAW, pd_block)
+
+
 class Feedforward(enum.Enum):
     """Eq 5 open-loop torque at the commanded motion, applied through the wheels.
     NONE: PD only (the thesis's runs, CSI-NOTES). TRANSMITTER: I_S ω̇_c + ω_c × (I_S ω_c + h_W)
-    (the commanded transmitter slew, the gimbal reaction left to the PD). FULL: all of Eq 5."""
+    (the commanded transmitter slew, the gimbal reaction left to the PD). FULL: all of Eq 5.
+    The values are the CLIs' and the sweeps' spelling; ``code`` the compiled right-hand side's."""
 
     NONE = "none"
     TRANSMITTER = "transmitter"
     FULL = "full"
+
+    @property
+    def code(self) -> int:
+        """0, 1, 2 in member order (brm_dyn.simulation.dynamics.derivative's ``feedforward``)."""
+        return list(Feedforward).index(self)
 
 
 # The thesis's Figure 18–32 runs: τ = 0.01 s for every axis, Eq 8 without the Eq 5 feedforward.
@@ -312,7 +447,10 @@ class Controller:
     for every axis, in series after the PD; ``feedforward`` (Eq 5). Sampled-data options:
     ``sample_period_s`` T_s (None: continuous) samples the state and holds ḣ_W over each period
     (zero-order hold; the compensators are then their ZOH equivalents), ``loop_delay_s`` applies
-    each sample's output that much later (needs a sample period)."""
+    each sample's output that much later (needs a sample period). ``law``: a registered law
+    (register_law; the built-in "pd" is Eq 8 with ``time_constant``), given ``gain`` and the
+    ``parameters`` ((name, value) pairs or a dict) as keywords; ``block()`` is what every model
+    of the loop uses."""
 
     gain: object = 5000.0
     time_constant: object = 0.3
@@ -320,6 +458,8 @@ class Controller:
     feedforward: Feedforward = Feedforward.TRANSMITTER
     sample_period_s: float | None = None
     loop_delay_s: float = 0.0
+    law: str = PD_LAW
+    parameters: tuple = ()
 
     def __post_init__(self):
         check(isinstance(self.feedforward, Feedforward), ControlInputError, "feedforward",
@@ -330,7 +470,8 @@ class Controller:
         check(isinstance(d, (int, float)) and math.isfinite(d) and d >= 0
               and (d == 0 or self.sample_period_s is not None), ControlInputError, "loop_delay_s", d,
               "a finite number ≥ 0 (s), > 0 only with a sample_period_s")
-        self.pd_law()
+        object.__setattr__(self, "parameters", tuple(dict(self.parameters).items()))
+        self.block()
 
     @classmethod
     def thesis(cls, gain, compensators=(), **options) -> "Controller":
@@ -339,6 +480,25 @@ class Controller:
 
     def pd_law(self) -> PDLaw:
         return PDLaw(self.gain, self.time_constant)
+
+    def block(self) -> ControlBlock:
+        """The controller as one LTI block: the law's block, the compensators in series (their
+        states named filter_t<axis>_<j>), ZOH-discretized at ``sample_period_s`` if the loop is
+        sampled (a law may return a discrete block itself, at the controller's sample period)."""
+        params = dict(self.parameters)
+        if self.law == PD_LAW:
+            params.setdefault("time_constant", self.time_constant)
+        law = law_block(self.law, self.gain, **params)
+        T = self.sample_period_s
+        check(not law.is_discrete or law.sample_period_s == T, ControlInputError,
+              f"law {self.law!r} sample_period_s", law.sample_period_s, f"the controller's ({T} s)")
+        filters = self.per_axis_filters()
+        if law.is_discrete:
+            filters = tuple(f.zero_order_hold(T) for f in filters)
+        names = tuple(f"filter_t{i + 1}_{j + 1}" for i, f in enumerate(filters) for j in range(f.n_states))
+        A2, B2, C2, D2 = block_diagonal(filters)
+        out = law.followed_by(A2, B2, C2, np.diag(D2), names)
+        return out if T is None or out.is_discrete else out.zero_order_hold(T)
 
     def per_axis_filters(self) -> tuple:
         """(H_1, H_2, H_3): each axis's compensators in series (IDENTITY where there are none)."""

@@ -14,10 +14,12 @@ with u the torque on the spacecraft (N·m, t frame: the wheels' −ḣ_W plus a 
 optional modal damping ζ (default 0, as the thesis). Sensor and actuator are collocated (both
 on the rigid {B}), so θ_i/u_i has zeros interlacing its poles (``clamped_axis_frequencies``).
 
-Control (Eq 8 linearized, q_iE q_4E ≈ θ_i/2, ω_E ≈ θ̇): ḣ_W,i = H_i[k_i (θ_i/2 + τ_i θ̇_i)],
-compensators H_i in series. Continuous, or sampled-data: plant ZOH-discretized at T_s (exact),
-the compensators' ZOH equivalents (the same as the nonlinear simulation's), and an optional
-loop delay 0 ≤ d ≤ T_s (the output of sample k acts from t_k + d: one extra held input).
+Control: the controller block of ``Controller.block()`` (brm_dyn.control.laws.ControlBlock, any
+registered law; the built-in is Eq 8, ḣ_W,i = H_i[k_i (θ_i/2 + τ_i θ̇_i)] with compensators H_i
+in series) on the linearized measurement m = (θ/2, θ̇) (q_iE q_4E ≈ θ_i/2, ω_E ≈ θ̇), the same
+block the nonlinear simulation integrates. Continuous, or sampled-data: plant ZOH-discretized
+at T_s (exact), the block's ZOH equivalent (the same as the nonlinear simulation's), and an
+optional loop delay 0 ≤ d ≤ T_s (the output of sample k acts from t_k + d: one extra held input).
 
 Models are :class:`LinearModel` (A, B, C, D with state, input and output names and units);
 ``to_control()`` gives a python-control StateSpace (optional extra ``control``), ``save_mat``
@@ -34,7 +36,7 @@ import numpy as np
 import scipy.io
 import scipy.linalg
 
-from brm_dyn.control.laws import Controller, block_diagonal, hold_transition
+from brm_dyn.control.laws import Controller, hold_transition
 from brm_dyn.errors import ControlInputError, check
 from brm_dyn.plant import Plant
 from brm_kernel.atomic import replace_file
@@ -160,10 +162,16 @@ def _discrete_plant(plant: Plant, alpha: float, zeta, T: float, d: float) -> tup
     return (P, *_zoh_pair(P.A, P.B, T, d))
 
 
+def _measurement_rows(P: LinearModel) -> np.ndarray:
+    """(6, n_x) the linearized controller measurement m = (θ/2, θ̇) (brm_dyn.control.laws.MEASUREMENT:
+    q_iE q_4E ≈ θ_i/2, ω_iE ≈ θ̇_i) from plant_model's outputs (θ, θ̇)."""
+    return np.vstack([0.5 * P.C[:3], P.C[3:]])
+
+
 def closed_loop(plant: Plant, controller: Controller, alpha: float = 0.0, zeta=0.0) -> LinearModel:
-    """The closed loop of ``plant`` under ``controller`` (Eq 8 + compensators; the feedforward
-    does not enter a linear model about the command). Inputs d_t1..t3 (disturbance torque,
-    N·m); outputs θ (rad), θ̇ (rad/s), ḣ_W (N·m). Continuous if the controller is, else
+    """The closed loop of ``plant`` under ``controller`` (``Controller.block()``: any registered
+    law with the compensators in series; the feedforward does not enter a linear model about the
+    command). Inputs d_t1..t3 (disturbance torque, N·m); outputs θ (rad), θ̇ (rad/s), ḣ_W (N·m). Continuous if the controller is, else
     discrete at its sample period with its loop delay (≤ T_s)."""
     T = controller.sample_period_s
     zeta_key = tuple(np.atleast_1d(np.asarray(zeta, float)).tolist())
@@ -172,23 +180,16 @@ def closed_loop(plant: Plant, controller: Controller, alpha: float = 0.0, zeta=0
     else:
         P, Phi, G0, G1 = _discrete_plant(plant, float(alpha), zeta_key if len(zeta_key) > 1 else zeta_key[0], float(T),
                                          float(controller.loop_delay_s))
-    pd = controller.pd_law()
-    k, tau = pd.gain, pd.time_constant
-    filters = controller.per_axis_filters()
-    if T is not None:
         check(controller.loop_delay_s <= T, ControlInputError, "loop_delay_s", controller.loop_delay_s,
               f"[0, sample_period_s = {T}] s in the linear model")
-        filters = tuple(f.zero_order_hold(T) for f in filters)
+    block = controller.block()
     n_p = P.A.shape[0]
-    # e = E x_p: e_i = k_i (θ_i/2 + τ_i θ̇_i)
-    E = np.diag(0.5 * k) @ P.C[:3] + np.diag(k * tau) @ P.C[3:]
-    nf = [f.n_states for f in filters]
-    n_f = sum(nf)
-    Af, Bf, Cf, Df = block_diagonal(filters)
-    # ḣ_W = Cf x_f + Df e;  x_f' = Af x_f + Bf e;  u = −ḣ_W + d
-    H_x = np.hstack([np.diag(Df) @ E, Cf])  # ḣ_W = H_x [x_p; x_f]
-    filt_rows = np.hstack([Bf @ E, Af])
-    filter_states = [f"filter_{AXES[i]}_{j + 1}" for i in range(3) for j in range(nf[i])]
+    E = block.W @ _measurement_rows(P)  # e = E x_p, the block's blended measurement
+    n_f = block.n_states
+    # ḣ_W = C x_f + D e;  x_f' = A x_f + B e;  u = −ḣ_W + d
+    H_x = np.hstack([block.D @ E, block.C])  # ḣ_W = H_x [x_p; x_f]
+    filt_rows = np.hstack([block.B @ E, block.A])
+    filter_states = list(block.states)
     outputs = tuple(list(P.outputs) + [f"hdot_W_{a} (N m)" for a in AXES])
     C_out = np.vstack([np.hstack([P.C, np.zeros((6, n_f))]), H_x])
     if T is None:
@@ -294,8 +295,9 @@ def loop_transfer(plant: Plant, controller: Controller, axis: int, omega_rad_s, 
     with G(s) = K(s) P(s) (u → ḣ_W; K the PD and compensators, P θ, θ̇ from u),
     L_i = G_ii − G_io (1 + G_oo)⁻¹ G_oi; the loop is closed by u_i = −ḣ_W,i."""
     M, Dmp, K, _ = _second_order(plant, alpha, zeta)
-    pd = controller.pd_law()
-    filters = controller.per_axis_filters()
+    check(controller.sample_period_s is None, ControlInputError, "controller.sample_period_s",
+          controller.sample_period_s, "None (loop_transfer takes the continuous loop)")
+    block = controller.block()
     rhs = np.zeros((M.shape[0], 3))
     rhs[:3] = np.eye(3)
     o = [j for j in range(3) if j != axis]
@@ -303,8 +305,7 @@ def loop_transfer(plant: Plant, controller: Controller, axis: int, omega_rad_s, 
     for om in np.atleast_1d(np.asarray(omega_rad_s, float)):
         s = 1j * om
         theta = np.linalg.solve(M * s * s + Dmp * s + K, rhs)[:3]  # θ from u (3 × 3)
-        gain = np.array([filters[j].transfer(s)[0] * pd.gain[j] * (0.5 + pd.time_constant[j] * s) for j in range(3)])
-        G = gain[:, None] * theta
+        G = block.transfer(s) @ np.vstack([0.5 * theta, s * theta])  # ḣ_W from u, through m = (θ/2, θ̇)
         out.append(G[axis, axis] - G[axis, o] @ np.linalg.solve(np.eye(2) + G[np.ix_(o, o)], G[o, axis]))
     return np.array(out)
 

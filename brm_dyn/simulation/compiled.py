@@ -19,6 +19,7 @@ import numpy as np
 from numba.extending import register_jitable
 
 from brm_dyn.simulation import dynamics
+from brm_dyn.simulation.state import OMEGA, OMEGA_C
 
 for _kernel in dynamics.KERNELS:
     register_jitable(_kernel)
@@ -41,12 +42,12 @@ _E1, _E3, _E4, _E5, _E6, _E7 = (-71.0 / 57600.0, 71.0 / 16695.0, -71.0 / 1920.0,
 @numba.njit(cache=True)
 def _f(t, y, a):
     return derivative(t, y, a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12],
-                      a[13], a[14], a[15], a[16])
+                      a[13], a[14], a[15])
 
 
 @numba.njit(cache=True)
 def _rate_error(y):
-    return max(abs(y[16] - y[4]), abs(y[17] - y[5]), abs(y[18] - y[6]))
+    return max(abs(y[OMEGA_C] - y[OMEGA]), abs(y[OMEGA_C + 1] - y[OMEGA + 1]), abs(y[OMEGA_C + 2] - y[OMEGA + 2]))
 
 
 @numba.njit(cache=True)

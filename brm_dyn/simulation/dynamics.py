@@ -16,24 +16,31 @@ with C_ρ = C̃_ρ R, R = ^ρC^t(α) (FE sets) or 1 (thesis set). The algebraic 
 needs η̈, η̈ needs Ü) is solved exactly: (I_S − Σ C_bᵀ C_b) ω̇ = …
 
 Gimbal: α̈(t) prescribed (Eq 10). Command: ω̇_c(t) from Eq 10, q_c and ω_c integrated with the
-same kinematics (brm_dyn.simulation.quaternion). Control (Eq 8): ḣ_W = H_i(s)[k_i (q_iE q_4E + τ_i ω_iE)]
-− M_ff with ω_E = ω − ω_c, compensators H_i in series and the optional Eq 5 feedforward M_ff;
-or, for a sampled controller, a held ḣ_W supplied from outside. The wheels torque the
-spacecraft by −ḣ_W, so the total H above is conserved even with control.
+same kinematics (brm_dyn.simulation.quaternion). Control: ḣ_W = K[m] − M_ff, with K the
+controller as one LTI block (brm_dyn.control.laws.ControlBlock: e = W m, ẋ_K = A x_K + B e,
+K[m] = C x_K + D e; for the built-in law Eq 8's PD with the Eq 19 compensators in series) on
+the attitude-error measurement m = (q_iE q_4E, ω_iE = ω_i − ω_c,i) (``attitude_measurement``),
+and the optional Eq 5 feedforward M_ff, a separate term (brm_dyn.control.laws.Feedforward); or,
+for a sampled controller, a held ḣ_W supplied from outside. The wheels torque the spacecraft
+by −ḣ_W, so the total H above is conserved even with control.
 
 ``derivative`` is written in the subset of numpy that numba compiles, its small products as
 the loops below (numba's BLAS calls cost ~1 µs each at 3 × 3); brm_dyn.simulation.compiled
 compiles it and holds the integrators that call it (numba is a dependency; the plain function is
-the reference the tests compare against); this module imports no numba. The state layout is brm_dyn.simulation.state's: the rigid slots occupy
-y[0:19] in RIGID_SLOTS order, then η, η̇ and the compensator states.
+the reference the tests compare against); this module imports no numba. The state layout is
+brm_dyn.simulation.state's: the rigid slots at the offsets Q … OMEGA_C derived from RIGID_SLOTS,
+then η, η̇ and the controller block's states.
 """
 
 
 import numpy as np
 
+from brm_dyn.control.laws import MEASUREMENT, Feedforward
+from brm_dyn.simulation.state import ALPHA, ALPHA_RATE, N_RIGID, OMEGA, OMEGA_C, Q, Q_C, WHEEL
+
 CONTROL_OFF, CONTROL_CONTINUOUS, CONTROL_HELD = 0, 1, 2
-FEEDFORWARD_CODES = {"none": 0, "transmitter": 1, "full": 2}
-N_RIGID = 19  # q 4, ω 3, α, α̇, h_W 3, q_c 4, ω_c 3
+N_MEASUREMENT = len(MEASUREMENT)
+_FF_NONE, _FF_FULL = Feedforward.NONE.code, Feedforward.FULL.code
 
 
 def _mv(A, x):
@@ -87,27 +94,61 @@ def _solve3(M, b):
               + (M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]) * b[2]) / det
     return out
 
-def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, C_tau, C_tilde_rho, rotates, profile, gain, tc,
-               Af, Bf, Cf, Df, feedforward, control, held):
+def _cross(a, b):
+    """a × b for 3-vectors."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _quaternion_rate(q, w):
+    """q̇ = ½ (q4 ω − ω × q_v, −ω·q_v) of the scalar-last q (4,) at the body rate ω (3,) rad/s."""
+    out = np.empty(4)
+    out[:3] = 0.5 * (q[3] * w - _cross(w, q[:3]))
+    out[3] = -0.5 * (w[0] * q[0] + w[1] * q[1] + w[2] * q[2])
+    return out
+
+
+def attitude_measurement(y):
+    """m (N_MEASUREMENT,): what the controller block sees (brm_dyn.control.laws.MEASUREMENT):
+    q_iE q_4E (i = 1..3; q_E the attitude relative to the command, as
+    brm_dyn.simulation.quaternion.error_quaternion) and ω_iE = ω_i − ω_c,i (rad/s), t frame."""
+    q1, q2, q3, q4 = y[Q], y[Q + 1], y[Q + 2], y[Q + 3]
+    c1, c2, c3, c4 = y[Q_C], y[Q_C + 1], y[Q_C + 2], y[Q_C + 3]
+    e1 = c4 * q1 + c3 * q2 - c2 * q3 - c1 * q4
+    e2 = -c3 * q1 + c4 * q2 + c1 * q3 - c2 * q4
+    e3 = c2 * q1 - c1 * q2 + c4 * q3 - c3 * q4
+    e4 = c1 * q1 + c2 * q2 + c3 * q3 + c4 * q4
+    m = np.empty(N_MEASUREMENT)
+    m[0], m[1], m[2] = e1 * e4, e2 * e4, e3 * e4
+    m[3:] = y[OMEGA:OMEGA + 3] - y[OMEGA_C:OMEGA_C + 3]
+    return m
+
+
+def angular_momentum(I_S, w, J1, alpha_rate, C_tau, C_rho, eta_rate, h):
+    """H about B* (module docstring), t components (N·m·s): I_S ω + J_ρ t1 α̇ + C_τᵀ η̇_τ +
+    C_ρᵀ η̇_ρ + h_W, with ``J1`` = J_ρ t1 and η̇ transmitter first (C_tau's rows)."""
+    n_t = C_tau.shape[0]
+    return _mv(I_S, w) + J1 * alpha_rate + _mtv(C_tau, eta_rate[:n_t]) + _mtv(C_rho, eta_rate[n_t:]) + h
+
+
+def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, C_tau, C_tilde_rho, rotates, profile, Wk, Ak, Bk, Ck, Dk,
+               feedforward, control, held):
     """y' at time t (s). Plant: I_tau (3, 3) I_τ* and J_rho (3, 3) J′_ρ (kg·m²), w2_* the
     squared cantilever ω (rad²/s²), C_tau (n_τ, 3), C_tilde_rho (n_ρ, 3) C̃_ρ, rotates (bool, R =
-    ^ρC^t(α) or 1). profile (8,) CommandProfile.as_array(). Control: gain, tc (3,) Eq 8 k
-    (N·m), τ (s); Af (n_f, n_f), Bf (n_f, 3), Cf (3, n_f), Df (3,) the three axes' compensators
-    as one block-diagonal system; feedforward 0/1/2 (FEEDFORWARD_CODES); control CONTROL_*;
-    held (3,) the ḣ_W (N·m) applied when control is CONTROL_HELD."""
+    ^ρC^t(α) or 1). profile (8,) CommandProfile.as_array(). Control: the continuous controller
+    block (brm_dyn.control.laws.ControlBlock) Wk (n_e, N_MEASUREMENT), Ak (n_K, n_K), Bk (n_K,
+    n_e), Ck (3, n_K), Dk (3, n_e); feedforward the Eq 5 term's Feedforward.code; control
+    CONTROL_*; held (3,) the ḣ_W (N·m) applied when control is CONTROL_HELD."""
     n_t = w2_tau.shape[0]
     n_e = n_t + w2_rho.shape[0]
     o_ed = N_RIGID + n_e
-    o_f = N_RIGID + 2 * n_e
+    o_k = N_RIGID + 2 * n_e
     dy = np.zeros(y.shape[0])
-    q1, q2, q3, q4 = y[0], y[1], y[2], y[3]
-    w = y[4:7].copy()
-    a, a_d = y[7], y[8]
-    h = y[9:12].copy()
-    c1, c2, c3, c4 = y[12], y[13], y[14], y[15]
-    w_c = y[16:19].copy()
+    w = y[OMEGA:OMEGA + 3].copy()
+    a, a_d = y[ALPHA], y[ALPHA_RATE]
+    h = y[WHEEL:WHEEL + 3].copy()
+    w_c = y[OMEGA_C:OMEGA_C + 3].copy()
     eta = y[N_RIGID:o_ed]
-    eta_d = y[o_ed:o_f].copy()
+    eta_d = y[o_ed:o_k].copy()
 
     a_dd = profile[6] * np.sin(profile[7] * t)
     w_c_dot = profile[0:3] * np.sin(profile[3:6] * t)
@@ -129,34 +170,23 @@ def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, C_tau, C_tilde_rho, rotates, 
 
     h_dot = np.zeros(3)
     if control == CONTROL_CONTINUOUS:
-        # q_E = attitude relative to the command (brm_dyn.simulation.quaternion.error_quaternion)
-        e1 = c4 * q1 + c3 * q2 - c2 * q3 - c1 * q4
-        e2 = -c3 * q1 + c4 * q2 + c1 * q3 - c2 * q4
-        e3 = c2 * q1 - c1 * q2 + c4 * q3 - c3 * q4
-        e4 = c1 * q1 + c2 * q2 + c3 * q3 + c4 * q4
-        err = gain * (np.array([e1, e2, e3]) * e4 + tc * (w - w_c))
-        xf = y[o_f:].copy()
-        h_dot = _mv(Cf, xf) + Df * err
-        dy[o_f:] = _mv(Af, xf) + _mv(Bf, err)
-        if feedforward > 0:
-            g = _mv(I_S, w_c) + h
-            m_ff = _mv(I_S, w_c_dot) + np.array([w_c[1] * g[2] - w_c[2] * g[1], w_c[2] * g[0] - w_c[0] * g[2],
-                                             w_c[0] * g[1] - w_c[1] * g[0]])
-            if feedforward == 2:
+        e = _mv(Wk, attitude_measurement(y))
+        xk = y[o_k:].copy()
+        h_dot = _mv(Ck, xk) + _mv(Dk, e)
+        dy[o_k:] = _mv(Ak, xk) + _mv(Bk, e)
+        if feedforward != _FF_NONE:
+            m_ff = _mv(I_S, w_c_dot) + _cross(w_c, _mv(I_S, w_c) + h)
+            if feedforward == _FF_FULL:
                 w_ca = w_c.copy()
                 w_ca[0] += a_d
-                g = J1 * a_d
-                m_ff += _mv(dJ * a_d, w_ca) + J1 * a_dd + np.array(
-                    [w_c[1] * g[2] - w_c[2] * g[1], w_c[2] * g[0] - w_c[0] * g[2], w_c[0] * g[1] - w_c[1] * g[0]])
+                m_ff += _mv(dJ * a_d, w_ca) + J1 * a_dd + _cross(w_c, J1 * a_d)
             h_dot = h_dot - m_ff
     elif control == CONTROL_HELD:
         h_dot = held.copy()
 
-    # H about B* (module docstring), t components
-    H = _mv(I_S, w) + J1 * a_d + _mtv(C_tau, eta_d[:n_t]) + _mtv(C_rho, eta_d[n_t:]) + h
-    wxH = np.array([w[1] * H[2] - w[2] * H[1], w[2] * H[0] - w[0] * H[2], w[0] * H[1] - w[1] * H[0]])
+    H = angular_momentum(I_S, w, J1, a_d, C_tau, C_rho, eta_d, h)
     # Eq 6 right-hand side: −ḣ_W − ω × H − İ_ρ ω_ρ − J_ρ α̈ t1 − Ċ_ρᵀ η̇_ρ
-    torque = -h_dot - wxH - _mv(dJ * a_d, w_rho) - J1 * a_dd - _mtv(dR, _mtv(C_tilde_rho, eta_d[n_t:]))
+    torque = -h_dot - _cross(w, H) - _mv(dJ * a_d, w_rho) - J1 * a_dd - _mtv(dR, _mtv(C_tilde_rho, eta_d[n_t:]))
     # receiver modal forcing without ω̇: C̃_ρ (R α̈ t1 + Ṙ ω_ρ) (Eq 7 in the coupling frame)
     g_rho = _mv(C_tilde_rho, R[:, 0] * a_dd + _mv(dR, w_rho))
     f_tau = w2_tau * eta[:n_t]
@@ -165,25 +195,19 @@ def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, C_tau, C_tilde_rho, rotates, 
     w_dot = _solve3(I_S - _mm(C_tau.T, C_tau) - _mm(C_rho.T, C_rho), rhs_w)
     # Eq 23 first row for each body
     dy[o_ed:o_ed + n_t] = -_mv(C_tau, w_dot) - f_tau
-    dy[o_ed + n_t:o_f] = -_mv(C_rho, w_dot) - f_rho
+    dy[o_ed + n_t:o_k] = -_mv(C_rho, w_dot) - f_rho
     dy[N_RIGID:o_ed] = eta_d
-    # quaternion kinematics q̇ = ½ (q4 ω − ω × q_v, −ω·q_v), for the attitude and the command
-    dy[0] = 0.5 * (q4 * w[0] - (w[1] * q3 - w[2] * q2))
-    dy[1] = 0.5 * (q4 * w[1] - (w[2] * q1 - w[0] * q3))
-    dy[2] = 0.5 * (q4 * w[2] - (w[0] * q2 - w[1] * q1))
-    dy[3] = -0.5 * (w[0] * q1 + w[1] * q2 + w[2] * q3)
-    dy[4:7] = w_dot
-    dy[7] = a_d
-    dy[8] = a_dd
-    dy[9:12] = h_dot
-    dy[12] = 0.5 * (c4 * w_c[0] - (w_c[1] * c3 - w_c[2] * c2))
-    dy[13] = 0.5 * (c4 * w_c[1] - (w_c[2] * c1 - w_c[0] * c3))
-    dy[14] = 0.5 * (c4 * w_c[2] - (w_c[0] * c2 - w_c[1] * c1))
-    dy[15] = -0.5 * (w_c[0] * c1 + w_c[1] * c2 + w_c[2] * c3)
-    dy[16:19] = w_c_dot
+    # quaternion kinematics, for the attitude and the command
+    dy[Q:Q + 4] = _quaternion_rate(y[Q:Q + 4], w)
+    dy[OMEGA:OMEGA + 3] = w_dot
+    dy[ALPHA] = a_d
+    dy[ALPHA_RATE] = a_dd
+    dy[WHEEL:WHEEL + 3] = h_dot
+    dy[Q_C:Q_C + 4] = _quaternion_rate(y[Q_C:Q_C + 4], w_c)
+    dy[OMEGA_C:OMEGA_C + 3] = w_c_dot
     return dy
 
 
 # The small kernels ``derivative`` calls: brm_dyn.simulation.compiled registers them with numba
 # (register_jitable) before compiling ``derivative``, so this module imports no numba.
-KERNELS = (_mv, _mtv, _mm, _solve3)
+KERNELS = (_mv, _mtv, _mm, _solve3, _cross, _quaternion_rate, attitude_measurement, angular_momentum)

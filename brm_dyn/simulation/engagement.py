@@ -11,9 +11,11 @@ feedforward, sample period and delay: ``Controller``), ``brm_dyn.simulation.stat
 Integrators: a compiled Dormand–Prince 5(4) (``method="dopri5"``, the default; brm_dyn.simulation.compiled),
 scipy's (DOP853, RK45, Radau, LSODA, BDF), or a fixed-step classical Runge–Kutta of step h
 (``fixed_step_s``; what a fixed-step Simulink ode4 run does, also compiled).
-Controllers: continuous (the PD and its compensators are part of the ODE) or sampled: the
-state is sampled every T_s, ḣ_W is computed from the sample (compensators as ZOH-discretized
-state space) and held for one period, optionally after a loop delay.
+Controllers: one LTI block on the attitude-error measurement (``Controller.block()``, any
+registered law), continuous (its states are part of the ODE; the compiled right-hand side gets
+its matrices) or sampled: the state is sampled every T_s, ḣ_W is computed from the sample by
+the ZOH-discretized block and held for one period, optionally after a loop delay. The Eq 5
+feedforward is added to the block's output in both.
 
 Units SI; vectors in t components; quaternions scalar last.
 """
@@ -24,14 +26,14 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.integrate
 
-from brm_dyn.control.laws import Controller, block_diagonal
-from brm_dyn.simulation.dynamics import (CONTROL_CONTINUOUS, CONTROL_HELD, CONTROL_OFF, FEEDFORWARD_CODES, N_RIGID,
-                              derivative)
+from brm_dyn.control.laws import MEASUREMENT, ControlBlock, Controller, Feedforward
+from brm_dyn.simulation.dynamics import (CONTROL_CONTINUOUS, CONTROL_HELD, CONTROL_OFF, angular_momentum,
+                                         attitude_measurement, derivative)
 from brm_dyn.errors import IntegrationError, SimulationInputError, SimulationTimeout, check
 from brm_dyn.plant import Plant
 from brm_dyn.simulation.quaternion import axis_pointing_angle, error_angle, error_quaternion, quaternion_dcm, rotation_vector
 from brm_dyn.simulation.scenario import THESIS_PROFILE, CommandProfile, InitialState
-from brm_dyn.simulation.state import StateLayout, initial_vector
+from brm_dyn.simulation.state import N_RIGID, WHEEL, StateLayout, initial_vector
 
 # "dopri5": the compiled Dormand–Prince 5(4) of brm_dyn.simulation.compiled (the default); the others are
 # scipy.integrate's, stepping the (compiled or plain) right-hand side from Python.
@@ -120,9 +122,7 @@ class SimulationResult:
             a = y[L.alpha]
             I_S, J, _ = p.inertia(a)
             c_rho = p.C_rho @ p.receiver_rotation(a)[0]
-            eta_d = y[L.eta_rate]
-            H = (I_S @ y[L.omega] + J[:, 0] * y[L.alpha_rate] + p.C_tau.T @ eta_d[:p.n_tau]
-                 + c_rho.T @ eta_d[p.n_tau:] + y[L.wheel])
+            H = angular_momentum(I_S, y[L.omega], J[:, 0], y[L.alpha_rate], p.C_tau, c_rho, y[L.eta_rate], y[L.wheel])
             out[i] = quaternion_dcm(y[L.q]).T @ H
         return out
 
@@ -132,70 +132,65 @@ class SimulationResult:
         return np.array([0.5 * y[L.omega] @ self.plant.inertia(y[L.alpha])[0] @ y[L.omega] for y in self.y])
 
 
+# a block that outputs nothing: the right-hand side's control arguments when the block is not
+# integrated with the ODE (no controller, a sampled one, the feedforward alone)
+_NO_BLOCK = ControlBlock(np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((3, 0)), np.zeros((3, 3)),
+                         np.zeros((3, len(MEASUREMENT))))
+
+
+def _block_args(block: ControlBlock) -> tuple:
+    """The right-hand side's (Wk, Ak, Bk, Ck, Dk) of a continuous block."""
+    return tuple(np.ascontiguousarray(m, dtype=float) for m in (block.W, block.A, block.B, block.C, block.D))
+
+
 class _Equations:
     """The right-hand side with its constant arrays bound (brm_dyn.simulation.dynamics.derivative)."""
 
     def __init__(self, plant: Plant, controller: Controller | None, profile: CommandProfile, compiled: bool):
         self.f = _compiled().derivative if compiled else derivative
         self.n_calls = 0
-        if controller is None:
-            self.gain = self.tc = np.zeros(3)
-            self.ff = 0
-            filters = ()
-        else:
-            pd = controller.pd_law()
-            self.gain, self.tc = pd.gain.astype(float), pd.time_constant.astype(float)
-            self.ff = FEEDFORWARD_CODES[controller.feedforward.value]
-            filters = controller.per_axis_filters()
-        self.filters = filters
+        self.block = _NO_BLOCK if controller is None else controller.block()
+        self.ff = Feedforward.NONE.code if controller is None else controller.feedforward.code
         self.plant_args = (np.ascontiguousarray(plant.I_tau_B, float), np.ascontiguousarray(plant.J_rho, float),
                            np.ascontiguousarray(plant.omega_tau**2, float), np.ascontiguousarray(plant.omega_rho**2, float),
                            np.ascontiguousarray(plant.C_tau, float), np.ascontiguousarray(plant.C_rho, float),
                            bool(plant.receiver_coupling_rotates), profile.as_array())
-        self.continuous_filters = block_diagonal(filters) if filters else (np.zeros((0, 0)), np.zeros((0, 3)),
-                                                                           np.zeros((3, 0)), np.ones(3))
-        self.no_filter = (np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((3, 0)))
+        self.no_block_args = _block_args(_NO_BLOCK)
+        self.block_args = self.no_block_args if self.block.is_discrete else _block_args(self.block)
         self.held = np.zeros(3)
 
     def args(self, control, held) -> tuple:
         """The right-hand side's arguments after (t, y), as one tuple (brm_dyn.simulation.compiled)."""
-        return (*self.plant_args, self.gain, self.tc, *self.continuous_filters, self.ff, control,
-                np.ascontiguousarray(held, dtype=float))
+        return (*self.plant_args, *self.block_args, self.ff, control, np.ascontiguousarray(held, dtype=float))
 
     def __call__(self, t, y, control, held=None):
         self.n_calls += 1
-        return self.f(float(t), y, *self.plant_args, self.gain, self.tc, *self.continuous_filters, self.ff,
-                      control, self.held if held is None else held)
+        return self.f(float(t), y, *self.plant_args, *self.block_args, self.ff, control,
+                      self.held if held is None else held)
 
     def law_parts(self, t, y_rigid_modal):
-        """(e, −M_ff) at one sample: the Eq 8 PD output before the compensators and the Eq 5
-        feedforward, from the same right-hand side with the compensators taken out."""
-        pd = self.f(float(t), y_rigid_modal, *self.plant_args, self.gain, self.tc, *self.no_filter, np.ones(3), 0,
-                    CONTROL_CONTINUOUS, self.held)[9:12]
-        ff = self.f(float(t), y_rigid_modal, *self.plant_args, self.gain, self.tc, *self.no_filter, np.zeros(3),
-                    self.ff, CONTROL_CONTINUOUS, self.held)[9:12]
-        return pd, ff
+        """(e, −M_ff) at one sample: the block's blended measurement e = W m and the Eq 5
+        feedforward, the latter from the same right-hand side with the block taken out."""
+        ff = self.f(float(t), y_rigid_modal, *self.plant_args, *self.no_block_args, self.ff, CONTROL_CONTINUOUS,
+                    self.held)[WHEEL:WHEEL + 3]
+        return self.block.W @ attitude_measurement(y_rigid_modal), ff
 
 
 class _SampledController:
-    """A zero-order-hold controller: sample y at t_k = k T_s, ḣ_W,k = H_d[e_k] − M_ff(t_k),
-    applied on [t_k + d, t_{k+1} + d) (d the loop delay); H_d the ZOH equivalents of the
-    compensators (their states are y's filter slots, updated at each sample)."""
+    """A zero-order-hold controller: sample y at t_k = k T_s, ḣ_W,k = K_d[m_k] − M_ff(t_k),
+    applied on [t_k + d, t_{k+1} + d) (d the loop delay); K_d the discrete controller block
+    (its states are y's controller slots, updated at each sample)."""
 
     def __init__(self, eq: _Equations, controller: Controller, layout: StateLayout):
         self.eq, self.L = eq, layout
         self.T, self.d = float(controller.sample_period_s), float(controller.loop_delay_s)
-        self.discrete = [f.zero_order_hold(self.T) for f in eq.filters]
 
     def output(self, t, y) -> np.ndarray:
-        """ḣ_W,k from the sample y(t_k); advances the compensator states inside y."""
-        e, m = self.eq.law_parts(t, np.ascontiguousarray(y[:self.L.filters[0].start]))
-        u = np.empty(3)
-        for i, f in enumerate(self.discrete):
-            x = y[self.L.filters[i]].copy()
-            u[i] = f.C @ x + f.D * e[i]
-            y[self.L.filters[i]] = f.A @ x + f.B * e[i]
-        return u + m
+        """ḣ_W,k from the sample y(t_k); advances the controller block's states inside y."""
+        e, m = self.eq.law_parts(t, np.ascontiguousarray(y[:self.L.controller.start]))
+        K, x = self.eq.block, y[self.L.controller].copy()
+        y[self.L.controller] = K.A @ x + K.B @ e
+        return K.C @ x + K.D @ e + m
 
     def breakpoints(self, duration_s) -> np.ndarray:
         n = int(np.floor(duration_s / self.T + 1e-9))
@@ -361,7 +356,7 @@ def simulate(plant: Plant, controller: Controller | None = None, profile: Comman
         check(np.isfinite(fixed_step_s) and 0 < fixed_step_s <= duration_s, SimulationInputError, "fixed_step_s",
               fixed_step_s, f"(0, duration_s = {duration_s}] s")
     eq = _Equations(plant, controller, profile, compiled)
-    L = StateLayout.build(plant.n_tau, plant.n_rho, tuple(f.n_states for f in eq.filters) or (0, 0, 0))
+    L = StateLayout.build(plant.n_tau, plant.n_rho, eq.block.n_states)
     assert L.eta.start == N_RIGID  # the right-hand side's fixed rigid slots
     y = initial_vector(L, initial)
     t_out = np.linspace(0.0, duration_s, n_output)

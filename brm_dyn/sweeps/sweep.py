@@ -40,7 +40,7 @@ import pandas as pd
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
-from brm_dyn.control.laws import THESIS_TIME_CONSTANT_S, Controller, Feedforward, SecondOrderFilter
+from brm_dyn.control.laws import PD_LAW, THESIS_TIME_CONSTANT_S, Controller, Feedforward, SecondOrderFilter
 from brm_dyn.errors import ControlInputError, SimulationInputError, SimulationTimeout, check
 from brm_dyn.spacecraft.layout import load_layout
 from brm_dyn.control.linear import MARGINAL, REFERENCE_GAIN, closed_loop, critical_gains, rk4_step_model
@@ -138,6 +138,9 @@ class Case:
     ``rtol``/``atol``). The run lasts ``duration_s`` from the thesis's 10 nrad
     (brm_dyn.simulation.scenario.THESIS_INITIAL) under the Eq 10 command; it stops as unstable when
     |ω_c − ω| exceeds ``divergence_rad_s`` and fails after ``timeout_s`` of wall clock.
+    ``law`` / ``law_parameters``: the registered control law (brm_dyn.control.laws.register_law;
+    default the built-in Eq 8 "pd" with ``time_constant_s``) and its keyword parameters as
+    (name, value) pairs, ``gain_N_m`` its gain; the compensators go in series after it.
     ``thesis``: the printed row."""
 
     table: str
@@ -156,6 +159,8 @@ class Case:
     divergence_rad_s: float = 1e-2
     timeout_s: float = 300.0
     thesis: ThesisRow | None = None
+    law: str = PD_LAW
+    law_parameters: tuple = ()
 
     def __post_init__(self):
         for key in ("gain_N_m", "time_constant_s", "duration_s", "divergence_rad_s", "timeout_s",
@@ -168,6 +173,12 @@ class Case:
               "compensators", self.compensators, "a tuple of SecondOrderFilter")
         check(self.feedforward in {f.value for f in Feedforward}, SimulationInputError, "feedforward",
               self.feedforward, f"one of {[f.value for f in Feedforward]}")
+        object.__setattr__(self, "law_parameters", tuple(dict(self.law_parameters).items()))
+
+    def controller(self) -> Controller:
+        """The case's Controller (brm_dyn.control.laws)."""
+        return Controller(self.gain_N_m, self.time_constant_s, self.compensators, Feedforward(self.feedforward),
+                          self.sample_period_s, self.loop_delay_s, self.law, self.law_parameters)
 
     def filter_columns(self) -> dict:
         """ω_z, ω_p (rad/s), ζ_z, ζ_p of the compensators, '/'-joined in series order."""
@@ -205,8 +216,7 @@ def _run_case(case: Case) -> dict:
            "linear_stability": np.nan, "linear_critical_gain_N_m": np.nan, "t_end_s": np.nan, "n_rhs": 0}
     try:
         plant = build_plant(case.modal_set)
-        controller = Controller(case.gain_N_m, case.time_constant_s, case.compensators,
-                                Feedforward(case.feedforward), case.sample_period_s, case.loop_delay_s)
+        controller = case.controller()
         linear_note = _linear_columns(case, plant, controller, out)
         n_output = int(round(case.duration_s * 100)) + 1  # 10 ms: the windows above are resolved
         r = simulate(plant, controller, THESIS_PROFILE, case.duration_s, THESIS_INITIAL, rtol=case.rtol,
@@ -242,26 +252,32 @@ def _linear_columns(case: Case, plant: Plant, controller: Controller, out: dict)
         if case.fixed_step_s is not None and not model.is_discrete:
             model = rk4_step_model(model, case.fixed_step_s)
         out["linear_stability"] = model.stability_measure()
-        out["linear_critical_gain_N_m"] = linear_critical_gain(case.modal_set, case.time_constant_s, case.compensators,
-                                                               case.sample_period_s, case.loop_delay_s,
-                                                               case.fixed_step_s)
+        out["linear_critical_gain_N_m"] = linear_critical_gain(case)
         return ""
     except Exception as e:  # noqa: BLE001 — the nonlinear run still decides
         return f"linear model: {type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}"
 
 
-@functools.lru_cache(maxsize=64)
-def linear_critical_gain(ref: ModalSetRef, time_constant_s: float, compensators: tuple,
-                         sample_period_s: float | None, loop_delay_s: float, fixed_step_s: float | None) -> float:
+def linear_critical_gain(case: Case) -> float:
     """The lowest of the three per-axis critical gains (N·m) of the linear closed loop at α = 0
     (brm_dyn.control.linear.critical_gains: one axis scanned to 1e11, the others at REFERENCE_GAIN) in
     this formulation (a fixed RK4 step counts only without a sample period); inf if every axis
-    stays stable, nan if the loop is unstable already at the scan's lowest gain. Cached per process."""
-    controller = Controller(REFERENCE_GAIN, time_constant_s, compensators, Feedforward.NONE, sample_period_s,
-                            loop_delay_s)
-    step = fixed_step_s if sample_period_s is None else None
+    stays stable, nan if the loop is unstable already at the scan's lowest gain. Cached per process
+    on the formulation (the case with the gain and the feedforward taken out)."""
+    formulation = dataclasses.replace(case, gain_N_m=REFERENCE_GAIN, feedforward=Feedforward.NONE.value, table="",
+                                      thesis=None)
     try:
-        return float(np.min(critical_gains(build_plant(ref), controller, integrator_step_s=step)))
+        hash(formulation)
+    except TypeError:  # a law parameter that is not hashable (an array): computed, not cached
+        return _formulation_critical_gain.__wrapped__(formulation)
+    return _formulation_critical_gain(formulation)
+
+
+@functools.lru_cache(maxsize=64)
+def _formulation_critical_gain(case: Case) -> float:
+    step = case.fixed_step_s if case.sample_period_s is None else None
+    try:
+        return float(np.min(critical_gains(build_plant(case.modal_set), case.controller(), integrator_step_s=step)))
     except ControlInputError:  # unstable at k_low: no threshold to draw
         return float("nan")
 
@@ -277,7 +293,8 @@ def case_columns(case: Case) -> dict:
             "fixed_step_s": np.nan if case.fixed_step_s is None else case.fixed_step_s,
             "thesis_status": th.status if th else "",
             "thesis_rate_error_rad_s": th.rate_error_rad_s if th and th.rate_error_rad_s is not None else np.nan,
-            "thesis_angle_error_rad": th.angle_error_rad if th and th.angle_error_rad is not None else np.nan}
+            "thesis_angle_error_rad": th.angle_error_rad if th and th.angle_error_rad is not None else np.nan,
+            **({} if case.law == PD_LAW else {"law": case.law, "law_parameters": repr(dict(case.law_parameters))})}
 
 
 TIMING_COLUMNS = ("wall_s",)
