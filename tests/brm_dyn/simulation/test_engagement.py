@@ -12,6 +12,7 @@ from brm_dyn.plant import Plant, fe_plant, max_thesis_coupling_scale, thesis_pla
 from brm_dyn.simulation.quaternion import error_quaternion, quaternion_dcm, rotation_quaternion
 from brm_dyn.simulation.scenario import HOLD, THESIS_PROFILE, CommandProfile, InitialState
 from brm_dyn.simulation.engagement import StopRule, simulate
+from brm_dyn.simulation.state import N_RIGID, OMEGA, Q, WHEEL, StateLayout
 
 TUMBLE = InitialState(body_rate_rad_s=(0.02, -0.01, 0.03), alpha_rate_rad_s=0.1)
 SLEW = CommandProfile((1e-3, 2e-3, -1e-3), (0.5, 0.7, 0.3), 0.05, 1.0)
@@ -140,10 +141,12 @@ def test_compiled_right_hand_side_is_the_reference_one(truss_plant):
     ctrl = Controller(3e4, 0.2, ((lead_lag(2.0, 5.0, 0.5),), (), (lead_lag(3.0, 1.0, 0.7),)), Feedforward.FULL)
     rng = np.random.default_rng(3)
     ref, fast = (_Equations(truss_plant, ctrl, SLEW, c) for c in (False, True))
-    n_y = 19 + 2 * (truss_plant.n_tau + truss_plant.n_rho) + 4
+    n_y = N_RIGID + 2 * (truss_plant.n_tau + truss_plant.n_rho) + ref.block.n_states
+    L = StateLayout.build(truss_plant.n_tau, truss_plant.n_rho, ref.block.n_states)
+    assert (L.size, L.omega.start, L.wheel.start, L.omega_c.stop, L.controller.stop) == (n_y, OMEGA, WHEEL, N_RIGID, n_y)
     for _ in range(20):
         y = rng.normal(size=n_y)
-        y[0:4] /= np.linalg.norm(y[0:4])
+        y[Q:Q + 4] /= np.linalg.norm(y[Q:Q + 4])
         for mode in (0, 1, 2):
             np.testing.assert_allclose(fast(0.7, y, mode, rng.normal(size=3)) if mode != 2 else fast(0.7, y, 2, y[:3]),
                                        ref(0.7, y, mode, rng.normal(size=3)) if mode != 2 else ref(0.7, y, 2, y[:3]),
