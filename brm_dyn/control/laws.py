@@ -57,6 +57,14 @@ def _finite(value, name: str) -> float:
     return float(value)
 
 
+def _per_axis_positive(value, name: str, unit: str) -> np.ndarray:
+    """(3,) from a scalar or one value per axis, each finite and > 0."""
+    v = np.asarray(value, dtype=float)
+    ok = v.shape in ((), (3,)) and bool(np.all(np.isfinite(v)) and np.all(v > 0))
+    check(ok, ControlInputError, name, v.tolist(), f"finite numbers > 0 ({unit}), scalar or one per axis")
+    return np.broadcast_to(v, (3,)).copy()
+
+
 @dataclass(frozen=True)
 class PDLaw:
     """Eq 8 with gains k_i (N·m) and time constants τ_i (s), scalars or one per axis (> 0)."""
@@ -66,10 +74,7 @@ class PDLaw:
 
     def __post_init__(self):
         for key, unit in (("gain", "N·m"), ("time_constant", "s")):
-            v = np.asarray(getattr(self, key), dtype=float)
-            ok = v.shape in ((), (3,)) and bool(np.all(np.isfinite(v)) and np.all(v > 0))
-            check(ok, ControlInputError, key, v.tolist(), f"finite numbers > 0 ({unit}), scalar or one per axis")
-            object.__setattr__(self, key, np.broadcast_to(v, (3,)).copy())
+            object.__setattr__(self, key, _per_axis_positive(getattr(self, key), key, unit))
 
     def wheel_rate(self, q_error, omega_error) -> np.ndarray:
         """ḣ_W = k (q_E,vec q_4E + τ ω_E) (N·m); q_error (4,) scalar last, omega_error = ω − ω_c
@@ -400,10 +405,7 @@ def register_law(name: str, factory) -> None:
 def law_block(name: str, gain, **parameters) -> ControlBlock:
     """The registered law ``name``'s block at ``gain`` (N·m, scalar or per axis, > 0)."""
     check(name in LAWS, ControlInputError, "law", name, f"one of {sorted(LAWS)} (register_law)")
-    g = np.asarray(gain, dtype=float)
-    ok = g.shape in ((), (3,)) and bool(np.all(np.isfinite(g)) and np.all(g > 0))
-    check(ok, ControlInputError, "gain", g.tolist(), "finite numbers > 0 (N·m), scalar or one per axis")
-    block = LAWS[name](np.broadcast_to(g, (3,)).copy(), **parameters)
+    block = LAWS[name](_per_axis_positive(gain, "gain", "N·m"), **parameters)
     check(isinstance(block, ControlBlock), ControlInputError, f"law {name!r} factory result", type(block).__name__,
           "a ControlBlock")
     return block

@@ -72,3 +72,15 @@ def test_a_registered_law_runs_as_a_sweep_case(registered):
 def test_an_unknown_law_is_named_with_the_registered_ones():
     with pytest.raises(ControlInputError, match="law = .absent.*pd"):
         Controller(1e4, law="absent")
+
+
+def test_a_factory_result_is_checked():
+    """A factory must return a ControlBlock of consistent shapes, named in the one-line error."""
+    register_law("test_not_a_block", lambda gain: np.diag(gain))
+    try:
+        with pytest.raises(ControlInputError, match="factory result = 'ndarray'"):
+            Controller(1e4, law="test_not_a_block")
+    finally:
+        LAWS.pop("test_not_a_block")
+    with pytest.raises(ControlInputError, match=r"ControlBlock.B \(shape\) = \(1, 5\).*1 x 6"):
+        ControlBlock([[-1.0]], [[1.0] * 5], [[1.0]] * 3, np.zeros((3, 6)))
