@@ -44,6 +44,7 @@ class CantileverModes:
     M_AR: np.ndarray  # (6, 6)
     mode_types: tuple
     factor_method: str
+    factor: object = None  # the fem.solver.Factor of K_II when asked for (keep_factor), else None
 
     @property
     def n_modes(self) -> int:
@@ -84,7 +85,7 @@ def rigid_elastic_coupling(part: Partition, phi_E: np.ndarray, phi_R: np.ndarray
     return m_ae, 0.5 * (m_ar + m_ar.T)
 
 
-def _orient_pairs(omega2: np.ndarray, phi: np.ndarray, m_ae: np.ndarray):
+def orient_pairs(omega2: np.ndarray, phi: np.ndarray, m_ae: np.ndarray):
     """Rotate each degenerate pair to a deterministic orientation: the pair's coupling row is
     made to vanish in the first direction where the pair couples at all (so a bending pair
     splits into bending about t1 and about t2); uncoupled pairs by their largest DOF."""
@@ -121,7 +122,8 @@ def _fix_signs(phi: np.ndarray, m_ae: np.ndarray):
 
 
 def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0, 0.0, 0.0),
-                     dense: bool = False, factor_method: str = "auto", ordering=None) -> CantileverModes:
+                     dense: bool = False, factor_method: str = "auto", ordering=None,
+                     keep_factor: bool = False) -> CantileverModes:
     """Fixed-interface normal modes of ``model`` clamped at A (Eq 11–13).
 
     Parameters
@@ -136,6 +138,7 @@ def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0,
     factor_method : :func:`fem.solver.factorize` method (``auto``: the fastest installed).
     ordering : a :func:`fem.solver.fill_ordering` of K_II's pattern to reuse (the same region
         kind on the same mesh).
+    keep_factor : return the factorization of K_II with the modes (for further solves with it).
 
     Returns
     -------
@@ -157,8 +160,8 @@ def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0,
                                group_rtol=(1.0 + PAIR_RTOL) ** 2 - 1.0)
     phi_r = -factor.solve(np.asarray(part.K_IA))
     m_ae, m_ar = rigid_elastic_coupling(part, phi, phi_r)
-    phi, m_ae = _orient_pairs(omega2, phi, m_ae)
+    phi, m_ae = orient_pairs(omega2, phi, m_ae)
     phi, m_ae = _fix_signs(phi[:, :n_modes], m_ae[:n_modes])
     omega2 = omega2[:n_modes]
     return CantileverModes(model, region, np.asarray(point, float), part, omega2, phi, phi_r,
-                           m_ae, m_ar, classify_modes(m_ae, m_ar), factor.method)
+                           m_ae, m_ar, classify_modes(m_ae, m_ar), factor.method, factor if keep_factor else None)
