@@ -25,6 +25,7 @@ import sys
 import time
 
 import numpy as np
+import pandas as pd
 
 from brm.studies import attachment_fit as af
 from fem.body import transmitter
@@ -49,20 +50,51 @@ def per_evaluation(level: str, method: str) -> None:
     for x in xs:
         cantilever_modes(model, af.patch_of(x), af.N_SOLVED, factor_method=method, ordering=ordering)
     reuse = (time.perf_counter() - t0) / N_EVAL
+    red = af.ReducedEvaluator.on(af.Evaluator(model, np.ones(af.N_TARGET), level, ordering=ordering))
+    red.check(xs[0])
+    t0 = time.perf_counter()
+    for x in xs[1:]:
+        red.modes(x)
+    reduced = (time.perf_counter() - t0) / (N_EVAL - 1)
     print(f"{level} ({model.n_dof} DOF, {method}): per evaluation {reuse:.3f} s reusing K, M and the ordering; "
-          f"{naive:.3f} s rebuilding them (ratio {naive / reuse:.2f})")
+          f"{naive:.3f} s rebuilding them (ratio {naive / reuse:.2f}); {reduced:.4f} s on the reduced model "
+          f"({red.basis.size} vectors; ratio {reuse / reduced:.0f})")
 
 
 def whole_fit(level: str, log10_stiffness: float | None = None) -> None:
-    t0 = time.perf_counter()
-    out = af.fit(transmitter(), FIGURE12_NASTRAN_HZ["transmitter"], level, log10_stiffness=log10_stiffness)
-    total = time.perf_counter() - t0
-    for label, ev in out["evaluators"].items():
-        print(f"  {label:8s} {ev.n_evaluations:4d} evaluations {ev.seconds:7.1f} s")
-    print(f"  fit at {level}: {total:.1f} s in all; x = {np.round(out['x'], 4)}")
-    print(out["starts"].to_string(index=False))
-    print(out["modes"].to_string(index=False))
-    print(out["sensitivity"].to_string(index=False))
+    """The whole fit twice in this run: every evaluation a full solve (old), then the reduced
+    objective (new); the full solves and time per mesh, and how far the results differ."""
+    out = {}
+    for name, reduced in (("old (full solves)", False), ("new (reduced model)", True)):
+        t0 = time.perf_counter()
+        res = af.fit(transmitter(), FIGURE12_NASTRAN_HZ["transmitter"], level, log10_stiffness=log10_stiffness,
+                     reduced=reduced)
+        total = time.perf_counter() - t0
+        out[name] = (res, total)
+        print(f"{name}: fit at {level} {total:.1f} s in all; x = {np.round(res['x'], 4)}")
+        for label, ev in res["evaluators"].items():
+            print(f"  {label:8s} {ev.n_evaluations:4d} objective full solves {ev.seconds:7.1f} s")
+        for label, ev in res["reduced"].items():
+            print(f"  {label:8s} {ev.n_evaluations:4d} reduced evaluations {ev.seconds:7.1f} s, basis {ev.basis.size} "
+                  f"vectors from {ev.basis.full_solves} full solves (incl. the springs-free one); error at the optimum "
+                  f"{ev.error_at(res['x']) if label == level else np.nan:.1e}")
+            print(pd.DataFrame(ev.checks).to_string(index=False))
+        print(res["starts"].to_string(index=False))
+        print(res["modes"].to_string(index=False))
+        print(res["sensitivity"].to_string(index=False))
+    (old, t_old), (new, t_new) = out.values()
+    lo = {k: max(0.0, r["x"][0] - 0.5 * r["x"][1]) for k, (r, _) in out.items()}
+    hi = {k: min(r["body"].length, r["x"][0] + 0.5 * r["x"][1]) for k, (r, _) in out.items()}
+    for k, (r, _) in out.items():
+        m = r["modes"]
+        rms = m.groupby("mesh", sort=False)["rms_pct"].first().round(3).to_dict()
+        print(f"{k}: wall z {lo[k]:.3f}-{hi[k]:.3f} m, w {r['x'][2]:.2f} deg, k {10 ** r['x'][3]:.4g} N/m3, RMS {rms}")
+    df = (new["modes"]["our_hz"] / old["modes"]["our_hz"] - 1).abs().max()
+    n_old = sum(ev.n_evaluations for ev in old["evaluators"].values())
+    n_new = sum(ev.n_evaluations for ev in new["evaluators"].values()) + len(new["reduced"])
+    print(f"old {t_old:.1f} s, {n_old} objective full solves; new {t_new:.1f} s, {n_new} full solves "
+          f"(incl. {len(new['reduced'])} springs-free); ratio {t_old / t_new:.2f}; largest frequency difference of the "
+          f"two optima's mode tables {100 * df:.3f} %")
 
 
 if __name__ == "__main__":

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from brm.studies.attachment_fit import TYPE_WEIGHT, bounds, patch_of
+from brm.studies.attachment_fit import N_SPRINGS_FREE, RESIDUAL_TOL, TYPE_WEIGHT, bounds, patch_of
 from brm.report.inputs import ReportInputs
 from brm.report.markdown import md_table, write_table_csv
 
@@ -20,6 +20,29 @@ TITLE = "### Which attachment reproduces Figure 12? Model updating of a side pat
 
 def _hz(values) -> str:
     return " / ".join(f"{v:.2f}" for v in values)
+
+
+def _reduced_model(fit: dict, level: str) -> str:
+    """The paragraph on the reduced objective and its error at the optimum ('' on the full path)."""
+    reduced = fit.get("reduced") or {}
+    if level not in reduced:
+        return ""
+    work = "; ".join(f"{label}: {ev.n_evaluations} reduced evaluations, {ev.seconds:.1f} s, basis of {ev.basis.size} "
+                     f"vectors from {ev.basis.full_solves} full solves" for label, ev in reduced.items())
+    error = reduced[level].error_at(fit["x"])
+    if not np.isfinite(error):
+        verdict = "not checked"
+    else:
+        verdict = f"{error:.1e}, {'within' if error <= RESIDUAL_TOL else '**above**'} the bound {RESIDUAL_TOL:g}"
+    return ("\nThe objective was evaluated on a **reduced model**: Rayleigh–Ritz (`fem.reduced`) on a basis of each "
+            f"mesh holding the rigid motions, {N_SPRINGS_FREE} springs-free modes and, from each full solve, its "
+            "modes and their static responses to a step of each parameter. Each least-squares run starts from a full "
+            "solve and is checked by one where it stops, and is resumed on the enriched basis until every residual "
+            f"component agrees with the full solve's to {RESIDUAL_TOL:g} ({work}). The reduced frequencies are upper "
+            f"bounds of the full solve's. **The reduced model's error at the optimum** on `{level}` (the largest "
+            f"residual component, reduced − full solve; frequencies as a fraction of Figure 12's): {verdict}. The "
+            "frequencies, types and RMS reported here are the full solves'; the sensitivity's ends are the reduced "
+            "model's.\n")
 
 
 def attachment_fit_section(inp: ReportInputs, d: Path) -> str:
@@ -46,7 +69,8 @@ def attachment_fit_section(inp: ReportInputs, d: Path) -> str:
     mesh_error = 100.0 * np.max(np.abs(at_finer["our_hz"] / at_fit["our_hz"] - 1.0))
     base = fit["base"]
     evs = fit["evaluators"]
-    work = "; ".join(f"{label}: {ev.n_evaluations} evaluations, {ev.seconds:.1f} s" for label, ev in evs.items())
+    work = "; ".join(f"{label}: {ev.n_evaluations} full solves, {ev.seconds:.1f} s"
+                     for label, ev in evs.items())
     lo, hi = bounds(body)
     out = [TITLE,
            "Figure 12's model is undocumented; the thesis's text names its mode types (modes 1 and 2 bending about "
@@ -59,7 +83,7 @@ def attachment_fit_section(inp: ReportInputs, d: Path) -> str:
            f"least squares (scipy `least_squares`, trf) from {len(fit['starts'])} starts on the coarse mesh, "
            + (f"the best polished on the `{level}` mesh" if level != "coarse" else "the fit mesh")
            + f", the optimum re-solved on the `{finer}` mesh. K and M are assembled once per mesh, only the springs "
-           f"change ({work}; {fit['seconds']:.0f} s in all).\n",
+           f"change ({work}; {fit['seconds']:.0f} s in all).\n" + _reduced_model(fit, level),
            f"**Fitted (mesh `{level}`):** wall z = {z_lo:.3f}–{z_hi:.3f} m (z_c = {x[0]:.3f} m, ℓ = {x[1]:.3f} m, "
            f"clipped to the tube), w = {x[2]:.1f}°, k = {patch.stiffness:.3g} N/m³ (the wall's own E/t is "
            f"{wall:.3g} N/m³, {wall / patch.stiffness:.0f}× stiffer). Frequencies {_hz(at_fit['our_hz'])} Hz against "

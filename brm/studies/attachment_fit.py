@@ -25,6 +25,18 @@ the best polished on the fit mesh, then the optimum re-solved one level finer (t
 Sensitivity: how far each parameter alone can move (both ways) before the frequency RMS rises by
 one percentage point, from the Gauss–Newton model of the residuals at the optimum, each end then
 evaluated.
+
+Reduced objective: K and M are fixed on a mesh, so the objective is evaluated by Rayleigh–Ritz
+(:mod:`fem.reduced`) on a basis built once per mesh and grown by each full solve: the rigid
+motions, N_SPRINGS_FREE springs-free modes, and at every checked patch its modes and their static
+responses to a step of each parameter. Each least-squares run starts from a full solve and is
+checked by one where it stops (:meth:`ReducedEvaluator.check`); it is resumed from there on the
+enriched basis until every residual component agrees with the full solve's to RESIDUAL_TOL. The
+reduced frequencies are upper bounds of the full solve's (Courant–Fischer), exact at the checked
+patches. The starts' end points, the optimum on each mesh and the finer mesh are full solves;
+the sensitivity is evaluated on the reduced model of the fit mesh (its ends within RESIDUAL_TOL of
+the full solve's on the coarse mesh: tests/brm_report/test_attachment_fit.py). ``fit(...,
+reduced=False)`` runs every evaluation as a full solve (the baseline of bench/attachment_fit.py).
 """
 
 import time
@@ -38,6 +50,7 @@ from fem.attachment import BaseRegion, ElasticPatch, SidePatch, patch_breaks, re
 from fem.body import HollowCylinder
 from fem.model import assemble_model, build_mesh, build_model
 from fem.modes import cantilever_modes
+from fem.reduced import RitzBasis, spring_step_responses, springs_free_modes
 from fem.solver import fill_ordering
 from modal_data.mode_types import MODE_TYPE_GROUPS, type_fractions
 
@@ -52,6 +65,14 @@ MODEL = "solid"
 # the next finer mesh of each level, for the mesh error at the optimum (64×4×24: bench/refinement_study.py)
 FINER = {"coarse": ("default", {}), "default": ("fine", {}), "fine": ("fine", {"n_theta": 64, "n_r": 4, "n_z": 24})}
 RMS_STEP = 0.01  # sensitivity: +1 percentage point of RMS
+# The reduced objective (fem.reduced) is checked by a full solve where each least-squares run
+# stops, and resumed on the enriched basis until every residual component agrees with the full
+# solve's to RESIDUAL_TOL: the frequencies to 1e-4 of Figure 12's (0.01 %, against a mesh error
+# of 0.1–0.3 %), the type shares to RESIDUAL_TOL / TYPE_WEIGHT = 1e-3.
+RESIDUAL_TOL = 1e-4
+MAX_ROUNDS = 8
+STEP = 1e-3  # the parameter steps of a check's static responses, as a fraction of each bound range
+N_SPRINGS_FREE = 20  # springs-free elastic modes in each basis (32–95 Hz on the coarse transmitter)
 
 
 def bounds(body: HollowCylinder) -> tuple:
@@ -78,34 +99,8 @@ def type_share(scores: np.ndarray) -> np.ndarray:
     return np.array(out)
 
 
-@dataclass
-class Evaluator:
-    """Modes of the patch on one assembled model (K, M assembled once; the fill ordering of
-    K + K_s computed once, as every patch has K's pattern), counting evaluations and time."""
-
-    model: object
-    target: np.ndarray
-    label: str
-    n_evaluations: int = 0
-    seconds: float = 0.0
-    type_weight: float = TYPE_WEIGHT
-    ordering: object = None
-    cache: dict = field(default_factory=dict)
-
-    def modes(self, x):
-        """(frequencies Hz, mode types, type shares) of the first N_SOLVED modes for patch x."""
-        key = tuple(np.round(x, 12))
-        if key not in self.cache:
-            t0 = time.perf_counter()
-            patch = patch_of(x)
-            if self.ordering is None:  # K's pattern holds every spring's (node pairs of one wall face)
-                self.ordering = fill_ordering(self.model.K, "auto", self.model.dofs_per_node)
-            res = cantilever_modes(self.model, patch, N_SOLVED, ordering=self.ordering)
-            shares = type_share(type_fractions(res.M_AE, res.M_AR)[1])
-            self.cache[key] = (res.frequencies_hz[:N_TARGET], res.mode_types[:N_TARGET], shares)
-            self.n_evaluations += 1
-            self.seconds += time.perf_counter() - t0
-        return self.cache[key]
+class _Residuals:
+    """The objective's residual vectors from ``modes(x)`` (frequencies Hz, types, type shares)."""
 
     def frequency_residuals(self, x) -> np.ndarray:
         """f_ours,k/f_target,k − 1, k = 1..5 in order."""
@@ -116,11 +111,130 @@ class Evaluator:
         return np.r_[self.frequency_residuals(x), self.type_weight * (1.0 - self.modes(x)[2])]
 
 
+def _key(x) -> tuple:
+    return tuple(np.round(x, 12))
+
+
+def _summary(res) -> tuple:
+    """(frequencies Hz, mode types, type shares) of the first N_TARGET modes of a
+    :class:`fem.modes.CantileverModes` or :class:`fem.reduced.RitzModes`."""
+    return res.frequencies_hz[:N_TARGET], res.mode_types[:N_TARGET], type_share(type_fractions(res.M_AE, res.M_AR)[1])
+
+
+@dataclass
+class Evaluator(_Residuals):
+    """Modes of the patch on one assembled model by a full eigen solve (K, M assembled once; the
+    fill ordering of K + K_s computed once, as every patch has K's pattern), counting evaluations
+    and time."""
+
+    model: object
+    target: np.ndarray
+    label: str
+    n_evaluations: int = 0
+    seconds: float = 0.0
+    type_weight: float = TYPE_WEIGHT
+    ordering: object = None
+    cache: dict = field(default_factory=dict)
+
+    def solve(self, x, keep_factor: bool = False):
+        """The full solve of patch x (:func:`fem.modes.cantilever_modes`, N_SOLVED modes), cached
+        as :meth:`modes` returns it."""
+        t0 = time.perf_counter()
+        if self.ordering is None:  # K's pattern holds every spring's (node pairs of one wall face)
+            self.ordering = fill_ordering(self.model.K, "auto", self.model.dofs_per_node)
+        res = cantilever_modes(self.model, patch_of(x), N_SOLVED, ordering=self.ordering, keep_factor=keep_factor)
+        self.cache[_key(x)] = _summary(res)
+        self.n_evaluations += 1
+        self.seconds += time.perf_counter() - t0
+        return res
+
+    def modes(self, x):
+        """(frequencies Hz, mode types, type shares) of the first N_SOLVED modes for patch x."""
+        key = _key(x)
+        if key not in self.cache:
+            self.solve(x)
+        return self.cache[key]
+
+
+@dataclass
+class ReducedEvaluator(_Residuals):
+    """The same objective by Rayleigh–Ritz (:mod:`fem.reduced`) on a basis of ``full``'s mesh:
+    the rigid motions, N_SPRINGS_FREE springs-free modes and the modes of every full solve
+    :meth:`check` made. ``checks``: per check, the patch and the largest difference of the
+    residual vectors, reduced − full, before the basis gained that solve's modes."""
+
+    full: Evaluator
+    basis: RitzBasis
+    n_evaluations: int = 0
+    seconds: float = 0.0
+    checks: list = field(default_factory=list)
+    cache: dict = field(default_factory=dict)
+    checked: set = field(default_factory=set)
+
+    @classmethod
+    def on(cls, full: Evaluator) -> "ReducedEvaluator":
+        """The reduced objective on ``full``'s model (one springs-free solve)."""
+        return cls(full, RitzBasis.build(full.model, [springs_free_modes(full.model, N_SPRINGS_FREE)],
+                                         full_solves=1))
+
+    @property
+    def target(self):
+        return self.full.target
+
+    @property
+    def label(self):
+        return self.full.label
+
+    @property
+    def type_weight(self):
+        return self.full.type_weight
+
+    def modes(self, x):
+        """(frequencies Hz, mode types, type shares) of the first N_SOLVED Ritz pairs for patch x."""
+        key = _key(x)
+        if key not in self.cache:
+            t0 = time.perf_counter()
+            self.cache[key] = _summary(self.basis.modes(patch_of(x), N_SOLVED))
+            self.n_evaluations += 1
+            self.seconds += time.perf_counter() - t0
+        return self.cache[key]
+
+    def check(self, x) -> float:
+        """Solve patch x in full: the largest |reduced − full| residual component there (0 if
+        it was checked before: the basis holds it); the basis then gains that solve's modes and
+        their static responses to a step of each parameter (:func:`fem.reduced.spring_step_responses`,
+        steps of STEP × the bound range, within the bounds)."""
+        if _key(x) in self.checked:
+            return 0.0
+        self.checked.add(_key(x))
+        reduced = self.residuals(x)
+        res = self.full.solve(x, keep_factor=True)
+        error = float(np.max(np.abs(reduced - self.full.residuals(x))))
+        t0 = time.perf_counter()
+        lo, hi = bounds(self.full.model.body)
+        steps = []
+        for i, h in enumerate(STEP * (hi - lo)):
+            a, b = x.copy(), x.copy()
+            a[i], b[i] = max(x[i] - h, lo[i]), min(x[i] + h, hi[i])
+            steps.append((patch_of(a), patch_of(b)))
+        self.basis = self.basis.enriched(np.hstack([res.phi_E, spring_step_responses(res, steps)]))
+        self.cache.clear()
+        self.seconds += time.perf_counter() - t0
+        self.checks.append({"mesh": self.label, **dict(zip(PARAMS, x)), "max_residual_error": error,
+                            "basis_size": self.basis.size})
+        return error
+
+    def error_at(self, x) -> float:
+        """The check's max |reduced − full| residual component at patch x (NaN if not checked)."""
+        return next((c["max_residual_error"] for c in reversed(self.checks)
+                     if _key([c[p] for p in PARAMS]) == _key(x)), np.nan)
+
+
 def rms(r) -> float:
     return float(np.sqrt(np.mean(np.square(r))))
 
 
-def _solve(ev: Evaluator, x0, lo, hi, free, max_nfev: int):
+def _least_squares(ev, x0, lo, hi, free, max_nfev: int):
     """Bounded least squares over the ``free`` parameters (the others held at x0)."""
     x0 = np.asarray(x0, dtype=float)
 
@@ -134,15 +248,43 @@ def _solve(ev: Evaluator, x0, lo, hi, free, max_nfev: int):
     return full(r.x), r
 
 
-def fit_starts(ev: Evaluator, starts, lo, hi, free, max_nfev: int) -> pd.DataFrame:
-    """One bounded least-squares solve per start on ``ev``'s mesh: a row per start with the start,
-    the end point, the objective (½‖r‖²), the frequency RMS (%) and the evaluations it took."""
-    rows = []
+def _solve(ev, x0, lo, hi, free, max_nfev: int):
+    """(end point, residual evaluations besides the Jacobians' (nfev), Jacobian evaluations):
+    bounded least squares from x0; on a ReducedEvaluator, checked by a full solve where it
+    stops and resumed from there on the enriched basis until the check agrees to RESIDUAL_TOL
+    (at most MAX_ROUNDS runs, ``max_nfev`` in all; x0 is solved in full first)."""
+    if isinstance(ev, ReducedEvaluator):
+        ev.check(x0)
+    x, r = _least_squares(ev, x0, lo, hi, free, max_nfev)
+    nfev, njev = r.nfev, r.njev
+    if isinstance(ev, ReducedEvaluator):
+        for _ in range(MAX_ROUNDS - 1):
+            if ev.check(x) <= RESIDUAL_TOL or nfev >= max_nfev:
+                break
+            x, r = _least_squares(ev, x, lo, hi, free, max_nfev - nfev)
+            nfev, njev = nfev + r.nfev, njev + r.njev
+        ev.check(x)
+    return x, nfev, njev
+
+
+def full_solver(ev) -> Evaluator:
+    """The full-solve Evaluator behind ``ev`` (``ev`` itself, or a ReducedEvaluator's ``full``)."""
+    return ev.full if isinstance(ev, ReducedEvaluator) else ev
+
+
+def fit_starts(ev, starts, lo, hi, free, max_nfev: int) -> pd.DataFrame:
+    """One bounded least-squares solve per start on ``ev``'s mesh (an Evaluator or a
+    ReducedEvaluator): a row per start with the start, the end point, the objective (½‖r‖²) and
+    the frequency RMS (%) of the full solve there, the objective evaluations it took and the
+    full solves among them (all of them on an Evaluator)."""
+    rows, full = [], full_solver(ev)
     for s in starts:
-        x, r = _solve(ev, s, lo, hi, free, max_nfev)
+        solves = full.n_evaluations
+        x, nfev, njev = _solve(ev, s, lo, hi, free, max_nfev)
         rows.append({**{f"start_{p}": v for p, v in zip(PARAMS, s)}, **dict(zip(PARAMS, x)),
-                     "objective": float(r.cost), "rms_pct": 100.0 * rms(ev.frequency_residuals(x)),
-                     "evaluations": int(r.nfev + free.sum() * r.njev)})
+                     "objective": 0.5 * float(np.sum(full.residuals(x) ** 2)),
+                     "rms_pct": 100.0 * rms(full.frequency_residuals(x)),
+                     "evaluations": int(nfev + free.sum() * njev), "full_solves": full.n_evaluations - solves})
     return pd.DataFrame(rows)
 
 
@@ -151,14 +293,18 @@ DEFAULT_STARTS = ((2.0, 1.0, 90.0, 9.0), (0.5, 1.0, 180.0, 8.0), (1.0, 2.0, 90.0
 
 def fit(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_STARTS,
         log10_stiffness: float | None = None, max_nfev: int = 25, polish_nfev: int = 3,
-        progress=lambda items, desc: items) -> dict:
+        progress=lambda items, desc: items, reduced: bool = True) -> dict:
     """Fit the elastic patch to the first five ``target_hz`` (Hz) on the ``level`` solid.
 
     Each of ``starts`` ((z_c m, ℓ m, w deg, log10 k) vectors) is solved on the coarse mesh (at
-    most ``max_nfev`` residual evaluations besides the Jacobians), the best (least objective)
-    polished on ``level`` (``polish_nfev``) and re-solved on the next finer mesh (FINER).
+    most ``max_nfev`` residual evaluations besides the Jacobians), the best (least objective;
+    its mirror image z_c → L − z_c if that is nearer A, which the symmetric tube cannot tell
+    apart) polished on ``level`` (``polish_nfev``) and re-solved on the next finer mesh (FINER).
+    ``reduced``: evaluate the objective on the reduced model (see the module's docstring), else
+    by a full solve each.
     ``log10_stiffness``: hold k at 10**value N/m³ instead of fitting it (e.g. 12, a clamp).
-    Returns a dict: ``x`` (the optimum), ``evaluators`` {mesh label: Evaluator}, ``starts``
+    Returns a dict: ``x`` (the optimum), ``evaluators`` {mesh label: Evaluator, its full solves},
+    ``reduced`` {mesh label: ReducedEvaluator} (empty on the full path), ``starts``
     (DataFrame), ``modes`` (per-mode table on both meshes), ``sensitivity``, ``rigid`` and
     ``extent`` (the clamped patch of the same rectangle, its selected nodes), ``base`` (the base
     clamp on ``level``), ``prediction`` (all of ``target_hz``'s modes at the optimum on ``level``,
@@ -172,18 +318,21 @@ def fit(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_
         for s in starts:
             s[3] = log10_stiffness
     t0 = time.perf_counter()
-    coarse = Evaluator(build_model(body, MODEL, "coarse"), target, "coarse")
+    objective = ReducedEvaluator.on if reduced else (lambda full: full)
+    coarse = objective(Evaluator(build_model(body, MODEL, "coarse"), target, "coarse"))
     start_df = fit_starts(coarse, progress(starts, "attachment fit"), lo, hi, free, max_nfev)
     x = start_df.loc[start_df["objective"].idxmin(), list(PARAMS)].to_numpy(dtype=float)
+    if x[0] > 0.5 * body.length:  # the tube and its mesh are symmetric in z: the mirror image, nearer A
+        x[0] = body.length - x[0]
     evs = {"coarse": coarse}
     if level != "coarse":
-        evs[level] = Evaluator(build_model(body, MODEL, level), target, level)
+        evs[level] = objective(Evaluator(build_model(body, MODEL, level), target, level))
         x = _solve(evs[level], x, lo, hi, free, polish_nfev)[0]
-    fit_ev = evs[level]
+    fit_ev = full_solver(evs[level])
     finer_level, finer_counts = FINER[level]
     finer_label = finer_level if not finer_counts else "x".join(str(v) for v in finer_counts.values())
     finer = Evaluator(build_model(body, MODEL, finer_level, **finer_counts), target, finer_label)
-    sens = sensitivity(fit_ev, x, lo, hi, free)
+    sens = sensitivity(evs[level], x, lo, hi, free)
     modes = pd.concat([mode_table(ev.label, target, *ev.modes(x)) for ev in (fit_ev, finer)], ignore_index=True)
     rigid, extent = rigid_patch(body, x, ((level, level, {}), (finer_label, finer_level, finer_counts)), target)
     base = cantilever_modes(fit_ev.model, BaseRegion(), N_SOLVED)
@@ -192,10 +341,11 @@ def fit(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_
                                         "figure12_hz": np.asarray(target_hz, float), "our_hz": all_ten.frequencies_hz,
                                         "our_type": all_ten.mode_types,
                                         "residual_pct": 100.0 * (all_ten.frequencies_hz / np.asarray(target_hz) - 1)}),
-            "x": x, "evaluators": {**evs, finer_label: finer}, "starts": start_df, "modes": modes,
+            "x": x, "evaluators": {**{k: full_solver(ev) for k, ev in evs.items()}, finer_label: finer},
+            "reduced": {k: ev for k, ev in evs.items() if isinstance(ev, ReducedEvaluator)},
+            "starts": start_df, "modes": modes,
             "sensitivity": sens, "levels": (level, finer_label), "rigid": rigid, "extent": extent,
-            "base": mode_table(level, target, base.frequencies_hz[:N_TARGET], base.mode_types[:N_TARGET],
-                               type_share(type_fractions(base.M_AE, base.M_AR)[1])),
+            "base": mode_table(level, target, *_summary(base)),
             "body": body, "seconds": time.perf_counter() - t0}
 
 
@@ -259,8 +409,7 @@ def rigid_patch(body, x, meshes, target) -> tuple:
     for label, level, counts in meshes:
         mesh = build_mesh(body, MODEL, level, **counts, **patch_breaks(patch))
         res = cantilever_modes(assemble_model(body, mesh, MODEL, level), patch, N_SOLVED)
-        shares = type_share(type_fractions(res.M_AE, res.M_AR)[1])
-        tables.append(mode_table(label, target, res.frequencies_hz[:N_TARGET], res.mode_types[:N_TARGET], shares))
+        tables.append(mode_table(label, target, *_summary(res)))
         extents.append({"mesh": label, **region_extent(mesh, res.part.region_nodes, patch.azimuth_deg),
                         **element_edges(mesh)})
     return pd.concat(tables, ignore_index=True), pd.DataFrame(extents)

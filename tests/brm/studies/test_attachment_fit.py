@@ -1,6 +1,8 @@
 """The attachment fit (brm.studies.attachment_fit): on a synthetic target — the first five
 frequencies of a known elastic patch on the coarse solid — bounded least squares from a start
-away from it recovers the patch; the mode matching and the sensitivity's Gauss–Newton ends."""
+away from it recovers the patch, on the full solves and on the reduced model; the reduced
+objective equals the full solve's to RESIDUAL_TOL near a checked patch, and bounds its
+frequencies from above everywhere; the mode matching and the sensitivity's Gauss–Newton ends."""
 
 import numpy as np
 import pytest
@@ -55,3 +57,42 @@ def test_type_share_names_the_groups_of_figure12():
     scores = np.array([[0.6, 0.2, 0.0, 0.2], [0.0, 1.0, 0.0, 0.0], [0.1, 0.0, 0.0, 0.3],
                        [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]])
     np.testing.assert_allclose(af.type_share(scores), [0.8, 1.0, 0.75])
+
+
+@pytest.fixture(scope="module")
+def reduced(synthetic):
+    """The reduced objective on the synthetic target, checked at the start and wherever a run stops."""
+    ev, _, lo, hi, free = synthetic
+    full = af.Evaluator(ev.model, ev.target, "coarse", type_weight=0.0, ordering=ev.ordering)
+    red = af.ReducedEvaluator.on(full)
+    starts = af.fit_starts(red, [START], lo, hi, free, max_nfev=40)
+    return red, starts
+
+
+def test_reduced_fit_recovers_the_patch_with_a_few_full_solves(synthetic, reduced):
+    ev, full_starts, lo, hi, _ = synthetic
+    red, starts = reduced
+    x = starts.loc[0, list(af.PARAMS)].to_numpy(dtype=float)
+    assert np.all(np.abs(x - TRUE_X) <= TOLERANCE * (hi - lo)), (x, TRUE_X)
+    assert starts.loc[0, "rms_pct"] < 1e-3  # of the full solve at the end point
+    assert red.checks[-1]["max_residual_error"] <= af.RESIDUAL_TOL  # where it stopped, before enrichment
+    # the full solves: the springs-free one, the start and each stop (all of the runs on the full path)
+    assert starts.loc[0, "full_solves"] == red.full.n_evaluations == len(red.checks) <= 4
+    assert full_starts.loc[0, "full_solves"] == full_starts.loc[0, "evaluations"] >= 8 * red.full.n_evaluations
+
+
+def test_reduced_objective_equals_the_full_solves_to_its_bound_at_sampled_patches(synthetic, reduced):
+    """Within a few % of each bound range of the checked end point (the sensitivity's steps are
+    2–3 %), every residual component within RESIDUAL_TOL of the full solve's; anywhere in the
+    bounds the reduced frequencies at or above the full solve's (Rayleigh–Ritz: upper bounds)."""
+    _, _, lo, hi, _ = synthetic
+    red, starts = reduced
+    x = starts.loc[0, list(af.PARAMS)].to_numpy(dtype=float)
+    full = red.full
+    rng = np.random.default_rng(7)
+    near = [np.clip(x + 0.03 * (hi - lo) * rng.uniform(-1, 1, x.size), lo, hi) for _ in range(4)]
+    far = [lo + (hi - lo) * rng.uniform(0.1, 0.9, x.size) for _ in range(3)]
+    for p in near:
+        assert np.max(np.abs(red.residuals(p) - full.residuals(p))) <= af.RESIDUAL_TOL, p
+    for p in near + far:
+        assert np.all(red.modes(p)[0] >= full.modes(p)[0] * (1.0 - 1e-12)), p
