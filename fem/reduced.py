@@ -47,8 +47,10 @@ SPRINGS_FREE_SHIFT = (2.0 * np.pi) ** 2
 def _m_orthonormal(x: np.ndarray, m: sp.spmatrix, v: np.ndarray | None = None) -> np.ndarray:
     """The columns of ``x`` made M-orthonormal and M-orthogonal to the M-orthonormal ``v`` (two
     passes of block Gram–Schmidt in the M inner product), dropping directions whose M-norm falls
-    below RANK_RTOL of their own once span ``v`` and the other columns are removed."""
-    x = x / np.sqrt(np.einsum("ik,ik->k", x, m @ x))
+    below RANK_RTOL of their own once span ``v`` and the other columns are removed (and zero
+    columns: e.g. the response to a step that moves no spring)."""
+    norms = np.sqrt(np.einsum("ik,ik->k", x, m @ x))
+    x = x[:, norms > 0.0] / norms[norms > 0.0]
     for _ in range(2):
         if v is not None:
             x = x - v @ (v.T @ (m @ x))

@@ -43,8 +43,9 @@ def test_basis_is_m_orthonormal_and_adds_only_what_it_lacks(model, basis, held):
     np.testing.assert_allclose(v.T @ (model.M @ v), np.eye(basis.size), atol=1e-10)
     np.testing.assert_allclose(basis.K_r, v.T @ (model.K @ v), rtol=1e-10, atol=1e-6 * np.abs(basis.K_r).max())
     assert basis.size == 6 + 10 + N
-    same = basis.enriched(np.hstack([held.phi_E, basis.G]))  # already held: nothing added, the solve counted
-    assert same.size == basis.size and same.full_solves == basis.full_solves + 1
+    # already held (or zero, as the response to a step that moves no spring): nothing added, the solve counted
+    same = basis.enriched(np.hstack([held.phi_E, basis.G, np.zeros((model.n_dof, 1))]))
+    assert same.size == basis.size and same.full_solves == basis.full_solves + 1 and np.isfinite(same.V).all()
 
 
 def test_springs_free_modes_are_the_free_bodys_elastic_modes(model, free_modes):
