@@ -1,24 +1,38 @@
 """Speed of the attachment fit (brm.studies.attachment_fit) on the hex20 transmitter.
 
-1. Per evaluation, against a baseline in the same script: the fit's evaluation (K and M
+1. Per evaluation, against a baseline in the same script: the fit's full evaluation (K and M
    assembled once, the fill ordering of K + K_s reused, only the springs re-integrated) vs a
-   naive one (mesh, assembly and ordering redone for every patch), on the ``level`` mesh.
+   naive one (mesh, assembly and ordering redone for every patch), and one evaluation of the
+   reduced model (fem.reduced, a basis of the springs-free modes and one checked patch), on the
+   ``level`` mesh.
 2. The whole fit at ``level`` (starts on coarse, polish on ``level``, the finer re-solve, the
-   sensitivity, the clamped rectangle): evaluations and time per mesh, and the result.
+   sensitivity, the clamped rectangle) twice in one run: every objective evaluation a full solve
+   (old, ``fit(reduced=False)``), then on the reduced model (new): time, full solves and
+   reduced evaluations per mesh, the reduced model's checks, both results and their difference.
 
-Measured 2026-12-15 on the shared 2-core machine under load (load average 7–9, six other
-sessions running), PARDISO: per evaluation on the default mesh (13 440 DOF) 1.99 s reusing K, M
-and the ordering against 2.82 s rebuilding them (1.42×); the whole default fit 156 s (coarse
-starts 148 evaluations 43.6 s, default 31 evaluations 59.6 s, fine 1 evaluation 6.8 s), inside the
-pipeline 126 s. With MKL at one thread the same default evaluation took 0.63 s against 1.41 s at
-two (MKL_NUM_THREADS=1, same load): PARDISO's threads lose on a contended machine. The clamp
+Measured 2026-12-21 on the shared 2-core machine under heavy load (load average 11–15, other
+sessions running), SuperLU (no MKL, no CHOLMOD):
+- ``coarse``: old 119.7 s with 165 objective full solves, new 52.5 s with 11 (9 checks on coarse,
+  the springs-free solve, 1 on default): 2.28×; the objective's own work 98.8 s → 22.2 s (285
+  reduced evaluations, 0.02–0.06 s each as the basis grows to 241 vectors). Optimum wall z
+  0.000–2.216 m both, w 206.17° → 206.14°, k 4.167e6 → 4.168e6 N/m³, RMS coarse 4.362 % both,
+  default 4.374 → 4.373 %; mode tables within 0.008 %; reduced error at the optimum 2.8e-7.
+- ``default``: old 522.5 s with 180 objective full solves (148 coarse, 31 default, 1 fine), new
+  233.4 s with 14 (9 coarse, 2 default, 1 fine, 2 springs-free): 2.24×; the objective's work
+  385 s → 53 s plus the two springs-free solves; the rest of the new fit is the fixed full solves (the fine re-solve 58 s, the
+  clamped rectangle on default and fine, the base clamp, the ten modes at the optimum). Optimum
+  wall z 0.000–2.214 m both, w 206.65° → 206.63°, k 4.172e6 N/m³ both, RMS default 4.376 %, fine
+  4.377 % both; mode tables within 0.006 %; reduced error at the optimum on default 1.2e-6.
+  Per default evaluation: full 9.8 s, rebuilt 14.4 s, reduced 0.046 s.
+Earlier (2026-12-15, PARDISO, load 7–9): per default evaluation 1.99 s reusing K, M and the
+ordering against 2.82 s rebuilding them; MKL at one thread 0.63 s against 1.41 s at two. The clamp
 limit (``coarse auto 12``, k = 1e12 N/m³ held): best RMS 13.3 % on coarse with mode 3 a bending
 mode (torsion share 0.0005), 21.3 % when re-solved on default: no clamped patch found reproduces
 Figure 12, and a narrow clamped strip is not mesh-converged.
 
 Prints; asserts nothing. Usage: python bench/attachment_fit.py [default|coarse|fine] [method] [log10 k]
-(method: a fem.solver factorization method, default ``auto``; log10 k: hold the springs at that
-stiffness instead of fitting it, e.g. 12 for the clamp limit).
+(method: a fem.solver factorization method for the per-evaluation timing, default ``auto``;
+log10 k: hold the springs at that stiffness instead of fitting it, e.g. 12 for the clamp limit).
 """
 
 import sys
@@ -76,8 +90,8 @@ def whole_fit(level: str, log10_stiffness: float | None = None) -> None:
             print(f"  {label:8s} {ev.n_evaluations:4d} objective full solves {ev.seconds:7.1f} s")
         for label, ev in res["reduced"].items():
             print(f"  {label:8s} {ev.n_evaluations:4d} reduced evaluations {ev.seconds:7.1f} s, basis {ev.basis.size} "
-                  f"vectors from {ev.basis.full_solves} full solves (incl. the springs-free one); error at the optimum "
-                  f"{ev.error_at(res['x']) if label == level else np.nan:.1e}")
+                  f"vectors from {ev.basis.full_solves} full solves (incl. the springs-free one)"
+                  + (f"; error at the optimum {ev.error_at(res['x']):.1e}" if label == level else ""))
             print(pd.DataFrame(ev.checks).to_string(index=False))
         print(res["starts"].to_string(index=False))
         print(res["modes"].to_string(index=False))

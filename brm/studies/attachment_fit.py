@@ -328,6 +328,8 @@ def fit(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_
     if level != "coarse":
         evs[level] = objective(Evaluator(build_model(body, MODEL, level), target, level))
         x = _solve(evs[level], x, lo, hi, free, polish_nfev)[0]
+    if isinstance(evs[level], ReducedEvaluator):
+        evs[level].check(x)  # a no-op where a run stopped; a mirrored coarse optimum is solved here
     fit_ev = full_solver(evs[level])
     finer_level, finer_counts = FINER[level]
     finer_label = finer_level if not finer_counts else "x".join(str(v) for v in finer_counts.values())
