@@ -188,6 +188,10 @@ def test_attachment_fit_numbers_come_from_the_mesh_they_name(coarse):
     printed = float(text.split("`coarse` → `default`) is ")[1].split(" %")[0])
     assert 100 * np.max(np.abs(f["default"] / f["coarse"] - 1)) <= printed + 5e-4
     assert "**Fitted (mesh `coarse`):**" in text
+    # the reduced objective's error at the optimum, against a full solve there, within its bound
+    stated = text.split("**The reduced model's error at the optimum** on `coarse`")[1]
+    error = float(stated.split("): ")[1].split(",")[0])
+    assert 0.0 <= error <= af.RESIDUAL_TOL
     rigid = _csv(coarse, "attachment_rigid_patch")
     ext = rigid.drop_duplicates("mesh").set_index("mesh")
     for col in ("z_min_m", "z_max_m", "angle_min_deg", "angle_max_deg"):

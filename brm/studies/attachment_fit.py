@@ -35,8 +35,9 @@ enriched basis until every residual component agrees with the full solve's to RE
 reduced frequencies are upper bounds of the full solve's (Courant–Fischer), exact at the checked
 patches. The starts' end points, the optimum on each mesh and the finer mesh are full solves;
 the sensitivity is evaluated on the reduced model of the fit mesh (its ends within RESIDUAL_TOL of
-the full solve's on the coarse mesh: tests/brm_report/test_attachment_fit.py). ``fit(...,
-reduced=False)`` runs every evaluation as a full solve (the baseline of bench/attachment_fit.py).
+the full solve's: this module's tests on the coarse mesh, and 4e-7 at the fit's own ends there).
+``fit(..., reduced=False)`` runs every evaluation as a full solve (the baseline of
+bench/attachment_fit.py).
 """
 
 import time

@@ -3,6 +3,8 @@ patch whose modes the basis holds, an upper bound of every full solve's frequenc
 near a held patch with the static responses to its parameter steps; the springs-free modes solve
 the free body."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -85,11 +87,10 @@ def test_step_responses_make_a_nearby_patch_much_closer(model, basis, held):
     assert richer.max() < 0.05 * plain.max(), (plain, richer)  # measured 0.007
 
 
-def test_bad_inputs_name_the_field(model, basis, held):
+def test_bad_inputs_name_the_field(basis, held):
     with pytest.raises(FEInputError, match="region"):
         basis.modes(BaseRegion(), N)
     with pytest.raises(FEInputError, match="n_modes"):
         basis.modes(HELD, basis.size + 1)
-    without = cantilever_modes(model, HELD, N)
     with pytest.raises(FEInputError, match="keep_factor"):
-        spring_step_responses(without, [(HELD, NEAR)])
+        spring_step_responses(dataclasses.replace(held, factor=None), [(HELD, NEAR)])

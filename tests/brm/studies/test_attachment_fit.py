@@ -82,15 +82,20 @@ def test_reduced_fit_recovers_the_patch_with_a_few_full_solves(synthetic, reduce
 
 
 def test_reduced_objective_equals_the_full_solves_to_its_bound_at_sampled_patches(synthetic, reduced):
-    """Within a few % of each bound range of the checked end point (the sensitivity's steps are
-    2–3 %), every residual component within RESIDUAL_TOL of the full solve's; anywhere in the
-    bounds the reduced frequencies at or above the full solve's (Rayleigh–Ritz: upper bounds)."""
-    _, _, lo, hi, _ = synthetic
+    """At the sensitivity's ends and within 3 % of each bound range of the checked end point (the
+    fit's sensitivity steps are 0.5–4 %), every residual component within RESIDUAL_TOL of the full
+    solve's (measured: 4.3e-5 at most); anywhere in the bounds the reduced frequencies at or
+    above the full solve's (Rayleigh–Ritz: upper bounds)."""
+    _, _, lo, hi, free = synthetic
     red, starts = reduced
     x = starts.loc[0, list(af.PARAMS)].to_numpy(dtype=float)
     full = red.full
     rng = np.random.default_rng(7)
     near = [np.clip(x + 0.03 * (hi - lo) * rng.uniform(-1, 1, x.size), lo, hi) for _ in range(4)]
+    for i, row in af.sensitivity(red, x, lo, hi, free).iterrows():
+        for side in ("down", "up"):
+            near.append(x.copy())
+            near[-1][i] = row[f"{side}_to"]
     far = [lo + (hi - lo) * rng.uniform(0.1, 0.9, x.size) for _ in range(3)]
     for p in near:
         assert np.max(np.abs(red.residuals(p) - full.residuals(p))) <= af.RESIDUAL_TOL, p
