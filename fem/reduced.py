@@ -32,7 +32,7 @@ import scipy.sparse as sp
 from threadpoolctl import ThreadpoolController
 
 from fem.attachment import ElasticPatch, wall_springs
-from fem.errors import require
+from fem.errors import require, require_count
 from fem.model import FEModel, rigid_body_field
 from fem.modes import orient_pairs
 from fem.solver import factorize, lowest_modes
@@ -49,7 +49,7 @@ SPRINGS_FREE_SHIFT = (2.0 * np.pi) ** 2
 def _one_blas_thread():
     """A context limiting the BLAS pools to one thread (the dense m × m work is small, and two
     pools on two shared cores oversubscribe), from threadpoolctl's scan of the loaded libraries
-    made once: threadpool_limits rescans them on every call (about 10 ms, a fifth of an evaluation)."""
+    made once (threadpool_limits rescans them on every call, a measurable part of an evaluation)."""
     return functools.partial(ThreadpoolController().limit, limits=1, user_api="blas")
 
 
@@ -74,6 +74,7 @@ def springs_free_modes(model: FEModel, n_modes: int, factor_method: str = "auto"
     """The lowest ``n_modes`` elastic modes of the free body (K φ = λ M φ, the six rigid motions
     excluded), M-orthonormal, (n_dof × n_modes): one factorization of K + σ M (σ =
     SPRINGS_FREE_SHIFT) and a Lanczos solve."""
+    n_modes = require_count("n_modes", n_modes, 1)
     shifted = (model.K + SPRINGS_FREE_SHIFT * model.M).tocsr()
     factor = factorize(shifted, factor_method, model.dofs_per_node)
     _, phi = lowest_modes(shifted, model.M, n_modes + 6, factor=factor)
@@ -86,8 +87,9 @@ def spring_step_responses(modes, steps) -> np.ndarray:
     K_II that ``modes`` (:func:`fem.modes.cantilever_modes` of an ElasticPatch, ``keep_factor``)
     kept: the static part of the modes' first-order change from patch a to patch b, which the
     modes themselves and the springs-free modes do not hold (the wall's local deformation at
-    the patch's edges). Added to a basis with the modes, it makes the Ritz values' error at
-    nearby patches third order in the step instead of second."""
+    the patch's edges). Added to a basis with the modes, it removes most of the Ritz values'
+    error at nearby patches (the rest is the inertia part of the change, (K_II − λ M)⁻¹ against
+    K_II⁻¹)."""
     require(modes.factor is not None, "modes.factor", None, "cantilever_modes(..., keep_factor=True)")
     require(isinstance(modes.region, ElasticPatch), "modes.region", modes.region, "an ElasticPatch")
     loads = [(wall_springs(modes.model, b) - wall_springs(modes.model, a)) @ modes.phi_E for a, b in steps]
