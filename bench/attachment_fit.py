@@ -85,17 +85,17 @@ def whole_fit(level: str, log10_stiffness: float | None = None) -> None:
                      reduced=reduced)
         total = time.perf_counter() - t0
         out[name] = (res, total)
-        print(f"{name}: fit at {level} {total:.1f} s in all; x = {np.round(res['x'], 4)}")
-        for label, ev in res["evaluators"].items():
+        print(f"{name}: fit at {level} {total:.1f} s in all; x = {np.round(res.x, 4)}")
+        for label, ev in res.evaluators.items():
             print(f"  {label:8s} {ev.n_evaluations:4d} objective full solves {ev.seconds:7.1f} s")
-        for label, ev in res["reduced"].items():
+        for label, ev in res.reduced.items():
             print(f"  {label:8s} {ev.n_evaluations:4d} reduced evaluations {ev.seconds:7.1f} s, basis {ev.basis.size} "
                   f"vectors from {ev.basis.full_solves} full solves (incl. the springs-free one)"
-                  + (f"; error at the optimum {ev.error_at(res['x']):.1e}" if label == level else ""))
+                  + (f"; error at the optimum {ev.error_at(res.x):.1e}" if label == level else ""))
             print(pd.DataFrame(ev.checks).to_string(index=False))
-        print(res["starts"].to_string(index=False))
-        print(res["modes"].to_string(index=False))
-        print(res["sensitivity"].to_string(index=False))
+        print(res.starts.to_string(index=False))
+        print(res.modes.to_string(index=False))
+        print(res.sensitivity.to_string(index=False))
     (old, t_old), (new, t_new) = out.values()
     lo = {k: max(0.0, r["x"][0] - 0.5 * r["x"][1]) for k, (r, _) in out.items()}
     hi = {k: min(r["body"].length, r["x"][0] + 0.5 * r["x"][1]) for k, (r, _) in out.items()}
@@ -103,11 +103,11 @@ def whole_fit(level: str, log10_stiffness: float | None = None) -> None:
         m = r["modes"]
         rms = m.groupby("mesh", sort=False)["rms_pct"].first().round(3).to_dict()
         print(f"{k}: wall z {lo[k]:.3f}-{hi[k]:.3f} m, w {r['x'][2]:.2f} deg, k {10 ** r['x'][3]:.4g} N/m3, RMS {rms}")
-    df = (new["modes"]["our_hz"] / old["modes"]["our_hz"] - 1).abs().max()
-    n_old = sum(ev.n_evaluations for ev in old["evaluators"].values())
-    n_new = sum(ev.n_evaluations for ev in new["evaluators"].values()) + len(new["reduced"])
+    df = (new.modes["our_hz"] / old.modes["our_hz"] - 1).abs().max()
+    n_old = sum(ev.n_evaluations for ev in old.evaluators.values())
+    n_new = sum(ev.n_evaluations for ev in new.evaluators.values()) + len(new.reduced)
     print(f"old {t_old:.1f} s, {n_old} objective full solves; new {t_new:.1f} s, {n_new} full solves "
-          f"(incl. {len(new['reduced'])} springs-free); ratio {t_old / t_new:.2f}; largest frequency difference of the "
+          f"(incl. {len(new.reduced)} springs-free); ratio {t_old / t_new:.2f}; largest frequency difference of the "
           f"two optima's mode tables {100 * df:.3f} %")
 
 

@@ -11,7 +11,9 @@ One entry per study, ``OUT/.cache/<study>.npz``, replaced whole (brm_kernel.atom
 manifest of the result's structure, its arrays, the key it was computed under and a SHA-256 of
 manifest and arrays together. It is read with ``allow_pickle=False`` and rebuilt only from plain
 data: numbers, strings, arrays, tuples, lists, dicts, pandas tables, and dataclasses and enums
-defined in the project's own packages (no other class is ever imported or called). An entry
+defined in the project's own packages (no other class is ever imported or called); a dataclass
+field marked ``metadata={"transient": True}`` (live solver objects) is not stored and comes back
+as its default. An entry
 under another key (foreign), whose digest does not match (edited) or that cannot be read
 (truncated, not an archive) is recomputed, never trusted, and the report says which.
 A result holding anything else (e.g. a function) is not cached: the study then runs every time.
@@ -114,7 +116,8 @@ class _Encoder:
                     "data": [self(v[c].to_numpy()) for c in v.columns]}
         if dataclasses.is_dataclass(v) and not isinstance(v, type) and type(v).__module__.startswith(PROJECT_MODULES):
             return {"t": "dataclass", "cls": _class_path(type(v)),
-                    "v": {f.name: self(getattr(v, f.name)) for f in dataclasses.fields(v) if f.init}}
+                    "v": {f.name: self(getattr(v, f.name)) for f in dataclasses.fields(v)
+                          if f.init and not f.metadata.get("transient")}}
         raise Uncacheable(f"a {type(v).__name__} is not stored by the study cache")
 
 

@@ -13,8 +13,10 @@ The modal directory and the report directory are each replaced in one atomic ste
 
 
 import json
+import multiprocessing
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Callable
@@ -42,10 +44,11 @@ from fem.body import HollowCylinder, preset
 from fem.modal_export import as_modal_set, fe_matrices
 from fem.model import assemble_model, build_mesh, build_model
 from fem.modes import cantilever_modes
-from fem.solver import available_methods
+from fem.solver import default_method
 from fem.scaling import cantilever_modes_shared
 from modal_data import read_collection, read_modal_set, write_collection, write_modal_set
 from brm_kernel.atomic import exclusive_lock, replaced_directory
+from brm_kernel.process import die_with_parent
 from modal_data.formats import FORMATS, export
 from brm_kernel.thesis import FIGURE12_NASTRAN_HZ
 from modal_data.thesis_sets import THESIS_DESCRIPTION, thesis_modal_sets
@@ -76,7 +79,10 @@ class Stage:
     makes : the results it returns, in order (a tuple of that length, or one value for one key).
     run : ``run(r) -> values`` with ``r`` the results so far (a dict).
     label : the wall-time table's row for it ('' when it times its own parts).
-    study : True when it may be skipped (its results are then None).
+    study : True when it may be skipped (its results are then None) and its result cached.
+    background : True to run it in a worker process (it needs only picklable inputs and does not
+        write files), so that it overlaps the stages after it; its results are collected when a
+        later stage needs them.
     when : ``when(cfg)``: whether the stage applies to this run at all (False: its results are None
         and no time is recorded), e.g. the attachment fit only where the solid is among the models."""
 
@@ -87,6 +93,7 @@ class Stage:
     label: str = ""
     study: bool = False
     when: Callable = lambda cfg: True
+    background: bool = False
 
 
 def make_body(name: str, overrides: dict) -> HollowCylinder:
@@ -201,6 +208,8 @@ def _report(r):
 
 STAGES = (
     Stage("bodies", ("cfg",), ("bodies", "region", "breaks", "jobs", "layout"), _bodies),
+    Stage("attachment-fit", ("cfg", "bodies"), ("attachment",), _attachment_fit, "attachment fit", study=True,
+          when=lambda cfg: "solid" in cfg.models, background=True),
     Stage("meshing", ("cfg", "bodies", "jobs", "breaks"), ("meshes",), _meshing, "meshing"),
     Stage("assembly", ("cfg", "bodies", "jobs", "meshes"), ("models",), _assembly, "assembly"),
     Stage("eigen-solves", ("cfg", "models", "region"), ("results",), _eigen_solves, "eigen solves"),
@@ -208,13 +217,12 @@ STAGES = (
           "modal files"),
     Stage("convergence", ("cfg", "bodies", "region", "breaks", "results"), ("convergence",), _convergence,
           "comparisons", study=True),
-    Stage("attachment-fit", ("cfg", "bodies"), ("attachment",), _attachment_fit, "attachment fit", study=True,
-          when=lambda cfg: "solid" in cfg.models),
     Stage("calculix", ("cfg", "results", "sets"), ("calculix",), _calculix, "CalculiX check", study=True,
           when=lambda cfg: "solid" in cfg.models and ccx_available()),
     Stage("alpha-sweep", ("cfg", "jobs", "sets", "thesis", "layout"),
           ("scaled", "alpha", "freefree", "fig17", "sensitivity", "coupling"), _alpha_sweep, "α sweep"),
-    Stage("control", ("cfg", "scaled", "layout"), ("control",), _control, "control study", study=True),
+    Stage("control", ("cfg", "scaled", "layout"), ("control",), _control, "control study", study=True,
+          background=True),
     Stage("truth", ("cfg", "models", "region", "layout", "alpha"), ("truth",), _truth, "free-free truth",
           study=True),
     Stage("report", ("cfg", "sets", "freefree", "fig17", "sensitivity", "coupling", "convergence", "attachment",
@@ -237,27 +245,82 @@ def run(cfg, exports=()) -> int:
 def run_stages(results: dict, stages=STAGES) -> dict:
     """Run ``stages`` in order on ``results`` (which holds what the first ones need: ``cfg``,
     ``exports``, ``timer``, ``skipped`` (studies left out) and ``cache`` (a brm.cache.StudyCache)),
-    adding what each makes; a study whose inputs are unchanged is read from the cache instead.
+    adding what each makes; a study whose inputs are unchanged is read from the cache instead, a
+    background stage runs in a worker process while the stages after it run here.
     Returns ``results``."""
-    timer, cache, code = results["timer"], results["cache"], None
-    for st in stages:
-        missing = [n for n in st.needs if n not in results]
-        assert not missing, f"stage {st.name} needs {missing}, which no earlier stage makes"
-        if st.name in results["skipped"] or not st.when(results["cfg"]):
-            results.update(dict.fromkeys(st.makes))
-            continue
-        with timer.stage(st.label) if st.label else _untimed():
+    timer, cache, code, pending = results["timer"], results["cache"], None, {}
+    with _Workers() as workers:
+        for st in stages:
+            for bg in [bg for bg in pending if set(bg.makes) & set(st.needs)]:
+                _collect(bg, pending.pop(bg), results)
+            missing = [n for n in st.needs if n not in results]
+            assert not missing, f"stage {st.name} needs {missing}, which no earlier stage makes"
+            if st.name in results["skipped"] or not st.when(results["cfg"]):
+                results.update(dict.fromkeys(st.makes))
+                continue
+            key = None
             if st.study:
                 code = code or code_version()
-                key = study_key(st.name, results["cfg"], results["set_digests"], available_methods()[0], code)
+                key = study_key(st.name, results["cfg"], results.get("set_digests", {}), default_method(), code)
                 hit, values = cache.load(st.name, key)
-                if not hit:
-                    values = st.run(results)
-                    cache.store(st.name, key, values)
-            else:
+                if hit:
+                    _store(st, values, results)
+                    timer.times[st.label] = 0.0
+                    continue
+            if st.background:
+                pending[st] = (workers.submit(_in_worker, st.run, {n: results[n] for n in st.needs}), key)
+                continue
+            with timer.stage(st.label) if st.label else _untimed():
                 values = st.run(results)
-        results.update(zip(st.makes, values if len(st.makes) > 1 else (values,)))
+            if key is not None:
+                cache.store(st.name, key, values)
+            _store(st, values, results)
+        for bg in list(pending):
+            _collect(bg, pending.pop(bg), results)
     return results
+
+
+def _store(st: Stage, values, results: dict) -> None:
+    results.update(zip(st.makes, values if len(st.makes) > 1 else (values,)))
+
+
+def _collect(st: Stage, job, results: dict) -> None:
+    future, key = job
+    values, seconds = future.result()
+    results["timer"].times[st.label] = seconds
+    if key is not None:
+        results["cache"].store(st.name, key, values)
+    _store(st, values, results)
+
+
+def _in_worker(run: Callable, needs: dict):
+    """A background stage in a worker process: (its values, its wall time in s)."""
+    t0 = time.perf_counter()
+    values = run({**needs, "timer": Stages(quiet=True)})
+    return values, time.perf_counter() - t0
+
+
+class _Workers:
+    """The worker processes of the background stages, started on first use and stopped (their
+    queued work cancelled) when the run leaves, however it leaves; on Linux each worker is also
+    killed when this process dies."""
+
+    def __init__(self):
+        self.pool = None
+
+    def submit(self, fn, *args):
+        if self.pool is None:
+            self.pool = ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("forkserver"),
+                                            initializer=die_with_parent)
+        return self.pool.submit(fn, *args)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self.pool is not None:
+            self.pool.shutdown(wait=exc[0] is None, cancel_futures=True)
+        return False
 
 
 @contextmanager

@@ -4,7 +4,8 @@ K_II φ = λ M_II φ, the lowest ``n`` modes by Lanczos (K_II is positive defini
 clamped). The factorization of K_II sets the cost; the measurements behind each choice below
 are in ``docs/MEASUREMENTS.md`` (re-measured by ``bench/solver_speed.py``).
 
-:func:`factorize` (``auto``: the first of :func:`available_methods`, fastest first):
+:func:`factorize` (``auto``: :func:`default_method`, the first of :func:`available_methods`, fastest
+first, unless the environment's ``BRM_FACTORIZATION`` names one):
 
 - a Cholesky factorization P K Pᵀ = L Lᵀ where one is installed: MKL's PARDISO
   (:mod:`fem.pardiso`), else CHOLMOD (scikit-sparse, supernodal). The fill-reducing ordering is
@@ -43,6 +44,7 @@ import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
 from fem import pardiso
+from brm_kernel.errors import not_allowed
 from fem.errors import FEInputError, SolverError
 
 # ARPACK tolerance (SuperLU path) on the Ritz residual relative to the Ritz value: machine
@@ -139,7 +141,7 @@ def _symmetric_permutation(a: sp.csr_matrix, p: np.ndarray) -> sp.csc_matrix:
 
 def _resolve(method: str) -> str:
     if method == "auto":
-        method = available_methods()[0]
+        method = default_method()
     if method in OPTIONAL and method not in available_methods():
         raise FEInputError(f"factorization method = {method!r} needs {OPTIONAL[method]}, which is not importable "
                            f"here; allowed here: auto, {', '.join(available_methods())}")
@@ -207,6 +209,17 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
     else:
         raise FEInputError.bad_value("factorization method", method, f"auto, {', '.join(METHODS)}")
     return Factor(method, lu.solve)
+
+
+def default_method() -> str:
+    """What ``auto`` picks: the environment's ``BRM_FACTORIZATION`` when set (one of METHODS, e.g.
+    ``superlu-mmd`` to time the fallback on a machine that has MKL), else the fastest available."""
+    chosen = os.environ.get("BRM_FACTORIZATION")
+    if chosen is None:
+        return available_methods()[0]
+    if chosen not in METHODS:
+        raise FEInputError(not_allowed("BRM_FACTORIZATION", chosen, f"one of {', '.join(METHODS)}"))
+    return chosen
 
 
 def available_methods() -> list:

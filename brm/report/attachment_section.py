@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from brm.studies.attachment_fit import N_SPRINGS_FREE, RESIDUAL_TOL, TYPE_WEIGHT, bounds, patch_of
+from brm.studies.attachment_fit import AttachmentFit, N_SPRINGS_FREE, RESIDUAL_TOL, TYPE_WEIGHT, bounds, patch_of
 from brm.report.inputs import ReportInputs
 from brm.report.markdown import md_table, write_table_csv
 
@@ -22,14 +22,13 @@ def _hz(values) -> str:
     return " / ".join(f"{v:.2f}" for v in values)
 
 
-def _reduced_model(fit: dict, level: str) -> str:
+def _reduced_model(fit: AttachmentFit, level: str) -> str:
     """The paragraph on the reduced objective and its error at the optimum ('' on the full path)."""
-    reduced = fit.get("reduced") or {}
-    if level not in reduced:
+    if level not in fit.reduced_work:
         return ""
-    work = "; ".join(f"{label}: {ev.n_evaluations} reduced evaluations, {ev.seconds:.1f} s, basis of {ev.basis.size} "
-                     f"vectors from {ev.basis.full_solves} full solves" for label, ev in reduced.items())
-    error = reduced[level].error_at(fit["x"])
+    work = "; ".join(f"{label}: {n} reduced evaluations, {seconds:.1f} s, basis of {size} vectors from {solves} full "
+                     f"solves" for label, (n, seconds, size, solves) in fit.reduced_work.items())
+    error = fit.reduced_error
     if not np.isfinite(error):
         verdict = "not checked"
     else:
@@ -52,25 +51,24 @@ def attachment_fit_section(inp: ReportInputs, d: Path) -> str:
     if fit is None:
         return "\n".join([TITLE, "Not run: the fit uses the hex20 solid, which is not among this run's models "
                                  "(`--models` with `solid`).\n"])
-    level, finer = fit["levels"]
-    modes, sens, rigid, extent = fit["modes"], fit["sensitivity"], fit["rigid"], fit["extent"]
+    level, finer = fit.levels
+    modes, sens, rigid, extent = fit.modes, fit.sensitivity, fit.rigid, fit.extent
     rigid_table = rigid.merge(extent, on="mesh")
     for name, df in (("attachment_fit_modes", modes), ("attachment_fit_sensitivity", sens),
-                     ("attachment_fit_starts", fit["starts"]), ("attachment_fit_prediction", fit["prediction"]),
+                     ("attachment_fit_starts", fit.starts), ("attachment_fit_prediction", fit.prediction),
                      ("attachment_rigid_patch", rigid_table)):
         write_table_csv(df, d / f"{name}.csv")
-    body = fit["body"]
+    body = fit.body
     length, wall = body.length, body.youngs_modulus / body.thickness
-    x = fit["x"]
+    x = fit.x
     patch = patch_of(x)
     z_lo, z_hi = max(0.0, x[0] - 0.5 * x[1]), min(length, x[0] + 0.5 * x[1])
     at_fit, at_finer = (modes[modes["mesh"] == m].reset_index(drop=True) for m in (level, finer))
     rms_fit, rms_finer = at_fit["rms_pct"].iloc[0], at_finer["rms_pct"].iloc[0]
     mesh_error = 100.0 * np.max(np.abs(at_finer["our_hz"] / at_fit["our_hz"] - 1.0))
-    base = fit["base"]
-    evs = fit["evaluators"]
-    work = "; ".join(f"{label}: {ev.n_evaluations} full solves, {ev.seconds:.1f} s"
-                     for label, ev in evs.items())
+    base = fit.base
+    work = "; ".join(f"{label}: {n} full solves, {seconds:.1f} s"
+                     for label, (n, seconds) in fit.full_solves.items())
     lo, hi = bounds(body)
     out = [TITLE,
            "Figure 12's model is undocumented; the thesis's text names its mode types (modes 1 and 2 bending about "
@@ -80,10 +78,10 @@ def attachment_fit_section(inp: ReportInputs, d: Path) -> str:
            f"(z_c, ℓ, w, log10 k) within [{', '.join(f'{a:g}' for a in lo)}] … [{', '.join(f'{b:g}' for b in hi)}]; "
            "objective: the first five frequency residuals f/f_Fig12 − 1 in order, plus "
            f"{TYPE_WEIGHT:g} × (1 − share of the named type in the effective mass) for modes 1–3; bounded "
-           f"least squares (scipy `least_squares`, trf) from {len(fit['starts'])} starts on the coarse mesh, "
+           f"least squares (scipy `least_squares`, trf) from {len(fit.starts)} starts on the coarse mesh, "
            + (f"the best polished on the `{level}` mesh" if level != "coarse" else "the fit mesh")
            + f", the optimum re-solved on the `{finer}` mesh. K and M are assembled once per mesh, only the springs "
-           f"change ({work}; {fit['seconds']:.0f} s in all).\n" + _reduced_model(fit, level),
+           f"change ({work}; {fit.seconds:.0f} s in all).\n" + _reduced_model(fit, level),
            f"**Fitted (mesh `{level}`):** wall z = {z_lo:.3f}–{z_hi:.3f} m (z_c = {x[0]:.3f} m, ℓ = {x[1]:.3f} m, "
            f"clipped to the tube), w = {x[2]:.1f}°, k = {patch.stiffness:.3g} N/m³ (the wall's own E/t is "
            f"{wall:.3g} N/m³, {wall / patch.stiffness:.0f}× stiffer). Frequencies {_hz(at_fit['our_hz'])} Hz against "
@@ -102,13 +100,13 @@ def attachment_fit_section(inp: ReportInputs, d: Path) -> str:
     s = sens[["parameter", "value", "down_to", "up_to", "rms_at_down_pct", "rms_at_up_pct",
               "down_at_bound", "up_at_bound"]]
     out.append(md_table(s, ".4g") + "\n")
-    starts = fit["starts"]
+    starts = fit.starts
     out.append("Starts on the coarse mesh (`attachment_fit_starts.csv`): "
                + "; ".join(f"({r.start_z_centre_m:g} m, {r.start_z_length_m:g} m, {r.start_angular_width_deg:g}°, "
                            f"{r.start_log10_stiffness:g}) → ({r.z_centre_m:.2f} m, {r.z_length_m:.2f} m, "
                            f"{r.angular_width_deg:.0f}°, {r.log10_stiffness:.2f}), RMS {r.rms_pct:.2f} %"
                            for r in starts.itertuples()) + ".\n")
-    pred = fit["prediction"]
+    pred = fit.prediction
     later = pred[pred["mode"] > len(at_fit)]
     out.append(f"Modes 6–{int(pred['mode'].max())} at the optimum (`{level}`, not fitted): {_hz(later['our_hz'])} Hz "
                f"against Figure 12's {_hz(later['figure12_hz'])} Hz (RMS "

@@ -294,7 +294,7 @@ DEFAULT_STARTS = ((2.0, 1.0, 90.0, 9.0), (0.5, 1.0, 180.0, 8.0), (1.0, 2.0, 90.0
 
 def fit(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_STARTS,
         log10_stiffness: float | None = None, max_nfev: int = 25, polish_nfev: int = 3,
-        progress=lambda items, desc: items, reduced: bool = True) -> dict:
+        progress=lambda items, desc: items, reduced: bool = True) -> "AttachmentFit":
     """Fit the elastic patch to the first five ``target_hz`` (Hz) on the ``level`` solid.
 
     Each of ``starts`` ((z_c m, ℓ m, w deg, log10 k) vectors) is solved on the coarse mesh (at
@@ -304,12 +304,7 @@ def fit(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_
     ``reduced``: evaluate the objective on the reduced model (see the module's docstring), else
     by a full solve each.
     ``log10_stiffness``: hold k at 10**value N/m³ instead of fitting it (e.g. 12, a clamp).
-    Returns a dict: ``x`` (the optimum), ``evaluators`` {mesh label: Evaluator, its full solves},
-    ``reduced`` {mesh label: ReducedEvaluator} (empty on the full path), ``starts``
-    (DataFrame), ``modes`` (per-mode table on both meshes), ``sensitivity``, ``rigid`` and
-    ``extent`` (the clamped patch of the same rectangle, its selected nodes), ``base`` (the base
-    clamp on ``level``), ``prediction`` (all of ``target_hz``'s modes at the optimum on ``level``,
-    the ones beyond the fifth not fitted), ``levels`` (fit mesh, finer mesh), ``body`` and ``seconds``."""
+    Returns an :class:`AttachmentFit`."""
     target = np.asarray(target_hz, dtype=float)[:N_TARGET]
     lo, hi = bounds(body)
     free = np.ones(len(PARAMS), bool)
@@ -340,16 +335,60 @@ def fit(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_
     rigid, extent = rigid_patch(body, x, ((level, level, {}), (finer_label, finer_level, finer_counts)), target)
     base = cantilever_modes(fit_ev.model, BaseRegion(), N_SOLVED)
     all_ten = cantilever_modes(fit_ev.model, patch_of(x), len(target_hz), ordering=fit_ev.ordering)
-    return {"prediction": pd.DataFrame({"mesh": level, "mode": np.arange(1, len(target_hz) + 1),
-                                        "figure12_hz": np.asarray(target_hz, float), "our_hz": all_ten.frequencies_hz,
-                                        "our_type": all_ten.mode_types,
-                                        "residual_pct": 100.0 * (all_ten.frequencies_hz / np.asarray(target_hz) - 1)}),
-            "x": x, "evaluators": {**{k: full_solver(ev) for k, ev in evs.items()}, finer_label: finer},
-            "reduced": {k: ev for k, ev in evs.items() if isinstance(ev, ReducedEvaluator)},
-            "starts": start_df, "modes": modes,
-            "sensitivity": sens, "levels": (level, finer_label), "rigid": rigid, "extent": extent,
-            "base": mode_table(level, target, *_summary(base)),
-            "body": body, "seconds": time.perf_counter() - t0}
+    full = {**{k: full_solver(ev) for k, ev in evs.items()}, finer_label: finer}
+    reduced_evs = {k: ev for k, ev in evs.items() if isinstance(ev, ReducedEvaluator)}
+    return AttachmentFit(
+        x=x, starts=start_df, modes=modes, sensitivity=sens, levels=(level, finer_label), rigid=rigid, extent=extent,
+        base=mode_table(level, target, *_summary(base)),
+        prediction=pd.DataFrame({"mesh": level, "mode": np.arange(1, len(target_hz) + 1),
+                                 "figure12_hz": np.asarray(target_hz, float), "our_hz": all_ten.frequencies_hz,
+                                 "our_type": all_ten.mode_types,
+                                 "residual_pct": 100.0 * (all_ten.frequencies_hz / np.asarray(target_hz) - 1)}),
+        body=body, seconds=time.perf_counter() - t0,
+        full_solves={k: (ev.n_evaluations, ev.seconds) for k, ev in full.items()},
+        reduced_work={k: (ev.n_evaluations, ev.seconds, ev.basis.size, ev.basis.full_solves)
+                      for k, ev in reduced_evs.items()},
+        reduced_error=reduced_evs[level].error_at(x) if level in reduced_evs else None,
+        evaluators=full, reduced=reduced_evs)
+
+
+@dataclass(frozen=True)
+class AttachmentFit:
+    """The fitted elastic side patch (:func:`fit`).
+
+    x : the optimum (z_c m, ℓ m, w deg, log10 k with k in N/m³).
+    starts : one row per start (its end point, objective, RMS, full solves).
+    modes : per-mode table of the optimum on the fit mesh and the finer mesh.
+    sensitivity : the objective at each parameter's ends of its range around x.
+    levels : (fit mesh, finer mesh) labels.
+    rigid, extent : the clamped (RBE2) patch of the same rectangle on both meshes, and its
+        selected nodes' extent and element size.
+    base : the base clamp on the fit mesh, per mode.
+    prediction : all of the target's modes at the optimum on the fit mesh (beyond the fifth: not fitted).
+    body : the fitted HollowCylinder; seconds : the fit's wall time (s).
+    full_solves : {mesh label: (full solves, s)}; reduced_work : {mesh label: (reduced evaluations,
+        s, basis vectors, full solves behind the basis)} (empty on the full path).
+    reduced_error : the reduced model's largest residual error at x on the fit mesh (None: full path).
+    evaluators, reduced : the live solver objects of this run (Evaluator / ReducedEvaluator by mesh
+        label), for callers that evaluate further; not results, so absent (empty) from a fit
+        reused from the study cache."""
+
+    x: np.ndarray
+    starts: pd.DataFrame
+    modes: pd.DataFrame
+    sensitivity: pd.DataFrame
+    levels: tuple
+    rigid: pd.DataFrame
+    extent: pd.DataFrame
+    base: pd.DataFrame
+    prediction: pd.DataFrame
+    body: HollowCylinder
+    seconds: float
+    full_solves: dict
+    reduced_work: dict
+    reduced_error: float | None
+    evaluators: dict = field(default_factory=dict, metadata={"transient": True})
+    reduced: dict = field(default_factory=dict, metadata={"transient": True})
 
 
 def _type_label(groups) -> str:
