@@ -122,10 +122,10 @@ def plot_histories(result, title: str, path) -> None:
     for ax, label in zip(axes, ("quaternion error", "ω_c − ω (rad/s)", "pointing error (rad)")):
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8, loc="best")
+        ax.legend(fontsize=8, loc="upper right")  # "best" scans every point of every line
     axes[2].set_xlabel("t (s)")
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.13, right=0.97, bottom=0.06, top=0.95, hspace=0.12)  # tight_layout measures text
     fig.savefig(path, format="png", dpi=110, metadata={"Software": None})
 
 
