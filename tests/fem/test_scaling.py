@@ -8,7 +8,8 @@ import pytest
 from fem.body import receiver, transmitter
 from fem.model import build_model
 from fem.modes import cantilever_modes
-from fem.scaling import cantilever_modes_shared, density_scaled, differs_only_in_density
+from fem.scaling import (MATERIAL_SCALARS, cantilever_modes_shared, density_scaled, differs_only_in,
+                         differs_only_in_density, material_scaled)
 
 COUNTS = {"n_theta": 8, "n_r": 1, "n_z": 3}
 # Tolerance of the scaled result against a direct solve: frequencies to 1e-10 relative, shapes
@@ -44,3 +45,21 @@ def test_shared_solve_only_where_density_is_the_only_difference(models):
         density_scaled(res["transmitter"], other)
     direct = cantilever_modes_shared({"t": models["transmitter"], "s": other}, None, 6)
     np.testing.assert_allclose(direct["s"].omega2 / res["receiver"].omega2, 2.0 * 100.01 / 100.01, rtol=1e-9)
+
+
+@pytest.mark.parametrize("family, counts", [("beam", {"n_elements": 6}), ("shell", {"n_theta": 8, "n_z": 3}),
+                                            ("solid", COUNTS)])
+def test_material_scaled_equals_direct_solve(family, counts):
+    """E × 1.3 and ρ × 0.8 on the same mesh: ω² × 1.3 / 0.8, M_AE × √0.8, M_AR × 0.8, exactly
+    as a direct solve of the changed body (the E half of the module docstring, every family)."""
+    base = transmitter()
+    changed = dataclasses.replace(base, youngs_modulus=1.3 * base.youngs_modulus, density=0.8 * base.density)
+    direct = cantilever_modes(build_model(changed, family, **counts), n_modes=8)
+    scaled = material_scaled(cantilever_modes(build_model(base, family, **counts), n_modes=8), direct.model)
+    np.testing.assert_allclose(scaled.omega2, direct.omega2, rtol=FREQ_RTOL)
+    for name in ("phi_E", "M_AE", "M_AR", "phi_R"):
+        a, b = getattr(scaled, name), getattr(direct, name)
+        assert np.abs(a - b).max() <= SHAPE_RTOL * np.abs(b).max(), name
+    assert scaled.mode_types == direct.mode_types
+    assert not differs_only_in(scaled.model, build_model(dataclasses.replace(changed, poisson_ratio=0.2), family,
+                                                         **counts), MATERIAL_SCALARS)
