@@ -106,6 +106,16 @@ class ModelTruth:
         return float(self.hz[inside, first_out[inside]].min()) if inside.any() else float("inf")
 
 
+def convergence_estimate(hz_n: np.ndarray, hz_2n: np.ndarray) -> tuple:
+    """The n vs 2n rule (module docstring) on roots in sort order: ``hz_n`` (n_α, k) of the
+    n-mode synthesis, ``hz_2n`` (n_α, ≥ k) of the 2n-mode one (Hz, any common scale). Returns
+    (estimate_pct = 100 (f(n) / f(2n) − 1), stated_error_pct = max(ERROR_FACTOR × estimate,
+    ROUND_OFF_PCT), converged = the leading band with stated error ≤ TOLERANCE_PCT), each (n_α, k)."""
+    estimate = 100 * (hz_n / hz_2n[:, :hz_n.shape[1]] - 1)
+    stated = np.maximum(ERROR_FACTOR * estimate, ROUND_OFF_PCT)
+    return estimate, stated, _leading_band(stated)
+
+
 def _leading_band(stated: np.ndarray) -> np.ndarray:
     """(n_α, n) bool: root k is converged at angle i when it and every root below it there
     have stated error ≤ TOLERANCE_PCT (a mode the synthesis places too high shifts the order of
@@ -171,13 +181,11 @@ def free_free_truth(models: dict, region, layout, n_modes: int, alpha_rad, truth
     cms_2n = free_free_eigen(m24, k24, N_RIGID, system.alpha_rad, modes=False)
     hz = cms_n.frequencies_hz.real
     n_roots = hz.shape[1]
-    estimate = 100 * (hz / cms_2n.frequencies_hz.real[:, :n_roots] - 1)
+    estimate, stated, claimed = convergence_estimate(hz, cms_2n.frequencies_hz.real)
     q = cms_n.modes[:, :n_roots, :]
     ids = track_modes(q, hz)
     types = {b: sets[b].mode_types[:n_modes] for b in BODIES}
     labels = labels_by_id(ids, [mode_labels(q[i], n_modes, types) for i in range(alpha.size)])
-    stated = np.maximum(ERROR_FACTOR * estimate, ROUND_OFF_PCT)
-    claimed = _leading_band(stated)
     rows, truth_sorted, solve_s, checks, n_dof = [], {}, {}, {}, 0
     for a_deg in truth_angles_deg:
         r, err, t, n_dof, c = _truth_at(layout, models, res, sets, n_modes, float(a_deg), region, (alpha, q, hz),
