@@ -310,45 +310,56 @@ def default_executor() -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=os.cpu_count())
 
 
-def _isolated(case: Case) -> dict:
-    """run_case in a process of its own: the one case that kills its worker is named."""
+def _isolated(fn, item) -> object:
+    """``fn(item)`` in a process of its own: the one item that kills its worker is named."""
     with ProcessPoolExecutor(max_workers=1) as pool:
         try:
-            return pool.submit(run_case, case).result()
+            return pool.submit(fn, item).result()
         except BrokenExecutor as e:
             return {"status": "failed", "reason": f"worker process died ({type(e).__name__}: {e})"}
 
 
-def run_sweep(cases, executor: Executor | None = None, *, progress: bool = True) -> pd.DataFrame:
-    """Run ``cases`` on ``executor`` (default: :func:`default_executor`, shut down afterwards)
-    and return :func:`sweep_table` in case order. A progress bar on stderr counts finished
-    cases. A case whose future fails is recorded as failed with the reason and the others
-    still return; when a worker process dies (a process pool breaks: every pending future
-    fails with it), the cases it took down are rerun each in a process of its own, so only
-    the one that kills its worker stays failed."""
-    cases = list(cases)
+def run_tasks(fn, items, executor: Executor | None = None, *, progress: bool = True, desc: str = "tasks",
+              unit: str = "task") -> list:
+    """``[fn(item) for item in items]`` on ``executor`` (default: :func:`default_executor`, shut
+    down afterwards), in item order; ``fn`` and the items must pickle (a module-level function).
+    A progress bar on stderr (``desc``, ``unit``) counts finished items. An item whose future
+    fails gets ``{"status": "failed", "reason": ...}`` in its place and the others still return;
+    when a worker process dies (a process pool breaks: every pending future fails with it), the
+    items it took down are rerun each in a process of its own, so only the one that kills its
+    worker stays failed."""
+    items = list(items)
     own = executor is None
     executor = default_executor() if own else executor
-    results, broken = [None] * len(cases), []
+    results, broken = [None] * len(items), []
     try:
-        futures = {executor.submit(run_case, c): i for i, c in enumerate(cases)}
-        bar = tqdm(as_completed(futures), total=len(futures), desc="sweep cases", unit="case",
-                   file=sys.stderr, disable=not progress)
+        futures = {executor.submit(fn, item): i for i, item in enumerate(items)}
+        bar = tqdm(as_completed(futures), total=len(futures), desc=desc, unit=unit, file=sys.stderr,
+                   disable=not progress)
         for f in bar:
             i = futures[f]
             try:
                 results[i] = f.result()
             except BrokenExecutor:
                 broken.append(i)
-            except Exception as e:  # noqa: BLE001 — recorded, the sweep goes on
+            except Exception as e:  # noqa: BLE001 — recorded, the others go on
                 results[i] = {"status": "failed", "reason": f"executor: {type(e).__name__}: {e}"}
     finally:
         if own:
             executor.shutdown()
     with ThreadPoolExecutor(max_workers=os.cpu_count()) as threads:
-        for i, r in zip(sorted(broken), threads.map(_isolated, [cases[i] for i in sorted(broken)])):
+        rerun = sorted(broken)
+        for i, r in zip(rerun, threads.map(functools.partial(_isolated, fn), [items[i] for i in rerun])):
             results[i] = r
-    return sweep_table(cases, results)
+    return results
+
+
+def run_sweep(cases, executor: Executor | None = None, *, progress: bool = True) -> pd.DataFrame:
+    """Run ``cases`` with :func:`run_case` through :func:`run_tasks` (a failed or killed case is
+    recorded as failed with the reason) and return :func:`sweep_table` in case order."""
+    cases = list(cases)
+    return sweep_table(cases, run_tasks(run_case, cases, executor, progress=progress, desc="sweep cases",
+                                        unit="case"))
 
 
 @contextmanager
