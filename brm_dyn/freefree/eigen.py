@@ -35,10 +35,11 @@ verified by its residual ‖K x − λ M x‖ / ((‖K‖ + |λ| ‖M‖) ‖x�
 FreeFreeInputError names the matrix and the reason.
 """
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from brm_dyn.errors import FreeFreeInputError, check
 
@@ -47,6 +48,13 @@ RIGID_TOL = 1e-8
 SYMMETRY_RTOL = 1e-12  # Eq 24's M is symmetric by construction; eigh would read one triangle only
 OMEGA_MAX = 1e100  # rad/s; ω² must stay finite (any structure is below 1e7)
 METHODS = ("condensed", "cholesky")
+
+
+@functools.lru_cache(maxsize=1)
+def _blas_controller() -> ThreadpoolController:
+    """The process's BLAS libraries, found once (threadpool_limits scans /proc/self/maps at every
+    call: 2–20 ms, more than a small batched solve)."""
+    return ThreadpoolController()
 
 
 def default_alpha_grid(n: int = DEFAULT_N_ALPHA) -> np.ndarray:
@@ -256,7 +264,7 @@ def free_free_eigen(M, K, n_rigid: int, alpha, *, method: str = "condensed", mod
           f"M[:, :{n_e}, :{n_e}]", "not the identity", "identity (unit modal mass, Eq 12)")
     # Batched LAPACK on small matrices runs fastest on one BLAS thread: eigh of 181 angles of
     # 80 × 80, 0.44 s against 5.8 s on two threads of a busy 2-core machine (numpy's OpenBLAS).
-    with threadpool_limits(limits=1, user_api="blas"):
+    with _blas_controller().limit(limits=1, user_api="blas"):
         m_eig = _m_spectrum(M[:, :n_e, n_e:], M[:, n_e:, n_e:])
         spd = m_eig[:, 0] > N * np.finfo(float).eps * np.max(np.abs(m_eig), axis=1)
         if method == "cholesky":
