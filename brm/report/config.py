@@ -134,14 +134,20 @@ def _attachment(value, key: str) -> dict:
     return out
 
 
-def _from_toml(path: Path) -> dict:
-    _require(path.is_file(), "--config", str(path), "an existing TOML file")
+def read_toml(path: Path, option: str = "--config") -> dict:
+    """The TOML file ``path`` as a dict; ConfigError naming ``option`` if it is missing, not
+    UTF-8 or not TOML."""
+    _require(path.is_file(), option, str(path), "an existing TOML file")
     try:
-        data = tomllib.loads(path.read_bytes().decode("utf-8"))
+        return tomllib.loads(path.read_bytes().decode("utf-8"))
     except UnicodeDecodeError as e:
-        raise ConfigError(f"--config {path}: not UTF-8 text ({e}); allowed: a UTF-8 TOML file") from None
+        raise ConfigError(f"{option} {path}: not UTF-8 text ({e}); allowed: a UTF-8 TOML file") from None
     except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"--config {path}: not valid TOML ({e})") from None
+        raise ConfigError(f"{option} {path}: not valid TOML ({e})") from None
+
+
+def _from_toml(path: Path) -> dict:
+    data = read_toml(path)
     unknown = sorted(set(data) - set(TOP_KEYS))
     bad = unknown[0] if unknown else ""
     _require(not unknown, f"{path.name}: {bad}", data.get(bad), f"keys {', '.join(TOP_KEYS)}")
