@@ -17,8 +17,12 @@ n-mode synthesis, with the stated error of brm_report.truth.convergence_estimate
 modes; NaN where the root is outside the converged leading band), × ``frequency_scale``. With a
 controller: the per-axis critical gain of the sampled-data linear closed loop at α = 0 on the
 first model (brm_dyn.linear.critical_gains: each axis in turn, the others at its reference
-gain; scanned in ``KCRIT_SCAN`` log steps over [1e3, 1e11] N·m and bisected to ``KCRIT_RTOL``),
-and the gain margin k_crit / k.
+gain), and the gain margin k_crit / k. The nominal plant's k₀ is scanned in ``KCRIT_SCAN`` log
+steps over [1e3, 1e11] N·m and bisected to ``KCRIT_RTOL``; a sample's is bisected to the same
+tolerance inside [k₀ / KCRIT_BRACKET, KCRIT_BRACKET k₀] when its loop is stable at the lower end
+and unstable at the upper one, else scanned like k₀ (without a compensator the stable gains
+of these loops are one interval from 0, so both searches find the same crossing; a test
+compares them).
 
 Samples run as tasks on any ``concurrent.futures`` executor (brm_dyn.sweep.run_tasks): chunks
 of ``CHUNK`` scaled samples sharing one nominal solve, or one FE sample per task. A sample that
@@ -53,6 +57,7 @@ from fem.scaling import cantilever_modes_shared, scaled_modal_quantities
 
 CHUNK = 25  # scaled samples per task
 KCRIT_SCAN, KCRIT_RTOL = 17, 1e-5  # half-decade scan of [1e3, 1e11] N·m, then bisection
+KCRIT_BRACKET = 1.5  # a sample's search: [k₀ / 1.5, 1.5 k₀] about the nominal plant's k₀
 
 
 def sample_values(cfg: UQConfig, row: dict | None = None) -> dict:
@@ -143,10 +148,26 @@ def _free_free(sets: dict, layout, alpha_rad: np.ndarray, n: int, n_roots: int) 
     return np.where(keep, hz[n][:, :n_roots], np.nan), np.where(keep, stated[:, :n_roots], np.nan), max(bound)
 
 
-def evaluate(cfg: UQConfig, sets: dict, values: dict) -> dict:
+def sample_critical_gains(plant, controller, k_nominal=None) -> np.ndarray:
+    """(3,) per-axis critical gains (N·m) of ``plant`` under ``controller`` at α = 0: the full
+    scan without ``k_nominal``, else the bracket about it (module docstring)."""
+    if k_nominal is None:
+        return critical_gains(plant, controller, 0.0, n_scan=KCRIT_SCAN, rtol=KCRIT_RTOL)
+    out = np.full(3, np.nan)
+    for axis, k0 in enumerate(k_nominal):
+        if np.isfinite(k0):
+            out[axis] = critical_gains(plant, controller, 0.0, k_low=k0 / KCRIT_BRACKET, k_high=k0 * KCRIT_BRACKET,
+                                       n_scan=2, rtol=KCRIT_RTOL, axes=(axis,))[axis]
+        if not np.isfinite(out[axis]):  # the crossing is outside the bracket, or there is none
+            out[axis] = critical_gains(plant, controller, 0.0, n_scan=KCRIT_SCAN, rtol=KCRIT_RTOL,
+                                       axes=(axis,))[axis]
+    return out
+
+
+def evaluate(cfg: UQConfig, sets: dict, values: dict, k_nominal=None) -> dict:
     """The outputs (:func:`output_columns`) of one sample: ``sets`` from :func:`solve_sets` (for
     the sample, or the nominal solve when only scaled inputs vary), ``values`` from
-    :func:`sample_values`."""
+    :func:`sample_values`, ``k_nominal`` the nominal critical gains (:func:`sample_critical_gains`)."""
     out = {}
     alpha = np.radians(cfg.alpha_deg)
     n = cfg.n_modes
@@ -168,8 +189,7 @@ def evaluate(cfg: UQConfig, sets: dict, values: dict) -> dict:
         if j == 0 and cfg.controller is not None:
             c = cfg.controller
             controller = Controller(values["gain"], values["tau"], (), Feedforward.NONE, c["sample_period"])
-            k_crit = critical_gains(fe_plant(scaled, layout, c["control_modes"]), controller, 0.0,
-                                    n_scan=KCRIT_SCAN, rtol=KCRIT_RTOL)
+            k_crit = sample_critical_gains(fe_plant(scaled, layout, c["control_modes"]), controller, k_nominal)
             for axis, k in zip(AXES, k_crit):
                 out[f"kcrit_{axis}_N_m"] = float(k)
                 out[f"gain_margin_{axis}"] = float(k) / values["gain"]
@@ -178,12 +198,13 @@ def evaluate(cfg: UQConfig, sets: dict, values: dict) -> dict:
 
 @dataclass(frozen=True)
 class Task:
-    """Samples ((index, values), …) of one task and the sets they share (None: each sample is
-    solved, :func:`solve_sets`)."""
+    """Samples ((index, values), …) of one task, the sets they share (None: each sample is
+    solved, :func:`solve_sets`) and the nominal critical gains (None: no controller)."""
 
     cfg: UQConfig
     samples: tuple
     sets: dict | None = None
+    k_nominal: tuple | None = None
 
 
 def run_task(task: Task) -> list:
@@ -194,7 +215,8 @@ def run_task(task: Task) -> list:
         for i, values in task.samples:
             try:
                 sets = task.sets if task.sets is not None else solve_sets(task.cfg, values)
-                rows.append({"sample": i, "status": "ok", "reason": "", **evaluate(task.cfg, sets, values)})
+                rows.append({"sample": i, "status": "ok", "reason": "",
+                             **evaluate(task.cfg, sets, values, task.k_nominal)})
             except Exception as e:  # noqa: BLE001 — recorded with its reason, the study goes on
                 rows.append({"sample": i, "status": "failed", "reason": f"{type(e).__name__}: {e}"})
     return rows
@@ -202,12 +224,16 @@ def run_task(task: Task) -> list:
 
 def tasks(cfg: UQConfig, table: pd.DataFrame) -> list:
     """The tasks of the design ``table`` (brm.uq.sampling.design): one FE sample each when the
-    study needs FE solves, else chunks of CHUNK sharing the nominal solve (solved here)."""
+    study needs FE solves, else chunks of CHUNK sharing the nominal solve; the nominal solve and
+    its critical gains are computed here."""
     samples = [(int(r["sample"]), sample_values(cfg, r)) for r in table.to_dict("records")]
-    if cfg.needs_fe:
-        return [Task(cfg, (s,)) for s in samples]
     nominal = solve_sets(cfg, sample_values(cfg))
-    return [Task(cfg, tuple(samples[i:i + CHUNK]), nominal) for i in range(0, len(samples), CHUNK)]
+    k0 = None
+    if cfg.controller is not None:
+        k0 = tuple(evaluate(cfg, nominal, sample_values(cfg))[f"kcrit_{a}_N_m"] for a in AXES)
+    if cfg.needs_fe:
+        return [Task(cfg, (s,), None, k0) for s in samples]
+    return [Task(cfg, tuple(samples[i:i + CHUNK]), nominal, k0) for i in range(0, len(samples), CHUNK)]
 
 
 def run_study(cfg: UQConfig, executor=None, *, progress: bool = True) -> pd.DataFrame:

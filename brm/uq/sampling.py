@@ -14,6 +14,18 @@ import numpy as np
 import pandas as pd
 
 
+def salib(part: str):
+    """SALib's ``sample`` or ``analyze`` Sobol module (the optional extra ``uq``, imported only
+    for method = "sobol")."""
+    import importlib
+
+    try:
+        return importlib.import_module(f"SALib.{part}.sobol")
+    except ImportError:
+        raise ModuleNotFoundError("method = 'sobol' needs the optional extra 'uq' (pip install -e \".[uq]\"): "
+                                  "the package SALib is not installed") from None
+
+
 def salib_problem(names) -> dict:
     """SALib's problem dict on the unit hypercube (the inverse CDFs do the rest)."""
     return {"num_vars": len(names), "names": list(names), "bounds": [[0.0, 1.0]] * len(names)}
@@ -22,8 +34,7 @@ def salib_problem(names) -> dict:
 def unit_design(n_inputs: int, samples: int, method: str, seed: int) -> np.ndarray:
     """(n_evaluations, n_inputs) points in [0, 1] (module docstring)."""
     if method == "sobol":
-        from SALib.sample import sobol
-
+        sobol = salib("sample")
         return sobol.sample(salib_problem([f"x{i}" for i in range(n_inputs)]), samples, calc_second_order=False,
                             scramble=True, seed=seed)
     return np.random.default_rng(seed).random((samples, n_inputs))

@@ -19,7 +19,7 @@ estimator needs every row) or where it does not vary.
 import numpy as np
 import pandas as pd
 
-from brm.uq.sampling import salib_problem
+from brm.uq.sampling import salib, salib_problem
 
 QUANTILES = (0.05, 0.5, 0.95)
 CONFIDENCE = 0.95
@@ -81,8 +81,7 @@ def convergence(table: pd.DataFrame, outputs, block: int = 1) -> pd.DataFrame:
 def sobol_indices(table: pd.DataFrame, outputs, inputs, seed: int) -> tuple[pd.DataFrame, dict]:
     """(SOBOL_COLUMNS table, {output: why it was left out}) of a Sobol design's table (module
     docstring); ``inputs`` the input columns in design order."""
-    from SALib.analyze import sobol
-
+    sobol = salib("analyze")
     problem = salib_problem(inputs)
     ok = (table["status"] == "ok").to_numpy() if "status" in table else np.ones(len(table), bool)
     rows, skipped = [], {}

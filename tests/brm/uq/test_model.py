@@ -26,6 +26,7 @@ def _frequency_columns(table):
     return [c for c in table.columns if c.endswith("_hz")]
 
 
+@pytest.mark.slow  # N = 2000 evaluations: 15–45 s on the 2 shared cores; the second tier
 def test_only_E_lognormal_gives_lognormal_frequencies_with_half_the_spread(write_study):
     """ω² ∝ E on the same mesh: ln f = ln f₀ + (ln E − ln E₀)/2 for every cantilever and free-free
     root, so each is lognormal with σ_lnE/2 and median f₀ √(e^μ / E₀) (KS test, N = 2000)."""
@@ -55,6 +56,7 @@ def test_only_E_lognormal_gives_lognormal_frequencies_with_half_the_spread(write
 
 
 def test_densities_only_each_body_blind_to_the_other_density(write_study):
+    pytest.importorskip("SALib", reason="the optional extra 'uq' is not installed")
     cfg = load_uq_config(write_study({**BEAM, "alpha_deg": [0.0], "method": "sobol", "samples": 128, "seed": 2,
                                       "inputs": {"rho_transmitter": {"distribution": "normal", "mean": 233.23,
                                                                      "std": 20.0},
@@ -114,3 +116,17 @@ def test_a_failed_sample_is_recorded_with_its_reason_and_the_others_return(write
     assert table.loc[long, "reason"].str.startswith("ValueError: forced failure at L = ").all()
     assert table.loc[long, "transmitter_beam_f1_hz"].isna().all()
     assert list(table["sample"]) == list(range(6))
+
+
+def test_bracketed_critical_gains_equal_the_full_scan(write_study):
+    """A sample's k_crit searched about the nominal k₀ equals critical_gains' full scan to its
+    bisection tolerance (brm.uq.model docstring), for samples near and far from nominal."""
+    cfg = load_uq_config(write_study({**BEAM, "frequency_scale": 0.1, "controller": {}, "samples": 3, "seed": 0,
+                                      "inputs": {"E": {"distribution": "lognormal", "median": 1e8,
+                                                       "sigma_ln": 0.5}}}))
+    task = uq_model.tasks(cfg, uq_model.design(cfg.inputs, 3, cfg.method, cfg.seed))[0]
+    for _, values in task.samples:
+        bracketed = evaluate(cfg, task.sets, values, task.k_nominal)
+        full = evaluate(cfg, task.sets, values)
+        for axis in ("t1", "t2", "t3"):
+            assert bracketed[f"kcrit_{axis}_N_m"] == pytest.approx(full[f"kcrit_{axis}_N_m"], rel=2 * uq_model.KCRIT_RTOL)

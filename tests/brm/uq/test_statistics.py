@@ -24,6 +24,7 @@ def ishigami_indices():
 
 
 def test_sobol_indices_of_the_ishigami_function_to_0_02():
+    pytest.importorskip("SALib", reason="the optional extra 'uq' is not installed")
     dists = {f"x{i}": distribution_from_table({"distribution": "uniform", "low": -math.pi, "high": math.pi}, "x")
              for i in (1, 2, 3)}
     table = design(dists, 2**13, "sobol", seed=11)

@@ -1,4 +1,4 @@
-"""Shared helpers of the uncertainty-study tests: a study TOML written from a dict."""
+"""Shared helpers of the brm tests: a study TOML written from a dict."""
 
 import pytest
 
