@@ -224,10 +224,10 @@ def run_task(task: Task) -> list:
 
 def tasks(cfg: UQConfig, table: pd.DataFrame) -> list:
     """The tasks of the design ``table`` (brm.uq.sampling.design): one FE sample each when the
-    study needs FE solves, else chunks of CHUNK sharing the nominal solve; the nominal solve and
-    its critical gains are computed here."""
+    study needs FE solves, else chunks of CHUNK sharing the nominal solve; the nominal solve
+    (where a task shares it or a controller needs k₀) and its critical gains are computed here."""
     samples = [(int(r["sample"]), sample_values(cfg, r)) for r in table.to_dict("records")]
-    nominal = solve_sets(cfg, sample_values(cfg))
+    nominal = solve_sets(cfg, sample_values(cfg)) if not cfg.needs_fe or cfg.controller is not None else None
     k0 = None
     if cfg.controller is not None:
         k0 = tuple(evaluate(cfg, nominal, sample_values(cfg))[f"kcrit_{a}_N_m"] for a in AXES)

@@ -82,6 +82,8 @@ def _band(summary: pd.DataFrame, cfg: UQConfig, model: str, path) -> None:
     for k in range(1, cfg.n_roots + 1):
         names = [f"freefree_{model}_a{x:g}_r{k}_hz" for x in a[order]]
         lo, med, hi = (s.loc[names, c].to_numpy(float) for c in ("q05", "q50", "q95"))
+        if np.isnan(med).all():  # not converged at any angle: not drawn
+            continue
         colour = f"C{(k - 1) % 10}"
         ax.fill_between(a[order], lo, hi, color=colour, alpha=0.25, lw=0)
         ax.plot(a[order], med, color=colour, lw=1.2, marker="o", ms=3, label=f"root {k}")
