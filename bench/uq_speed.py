@@ -26,7 +26,7 @@ from brm.uq.config import UQConfig
 from brm.uq.distributions import distribution_from_table
 from brm.uq.model import run_study, run_task, tasks
 from brm.uq.sampling import design
-from brm_dyn.sweep import dask_executor
+from brm_dyn.sweeps.sweep import dask_executor
 
 N_BASELINE = 4
 

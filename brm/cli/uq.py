@@ -38,7 +38,7 @@ def add_arguments(p) -> None:
 def _executor(args, stack):
     from concurrent.futures import ProcessPoolExecutor
 
-    from brm_dyn.sweep import dask_executor
+    from brm_dyn.sweeps.sweep import dask_executor
 
     if args.dask:
         return stack.enter_context(dask_executor(args.dask))
@@ -68,10 +68,10 @@ def _run(cfg, args, out: Path) -> int:
 
 
 def main(args) -> int:
-    """Run the uq command (module docstring); returns the exit code (modal_data.cli)."""
+    """Run the uq command (module docstring); returns the exit code (brm_kernel.cli)."""
     from brm.uq.config import load_uq_config
-    from brm_dyn.cli_common import bad_option, run_in_directory
-    from modal_data.cli import EXIT_IO, run_cli
+    from brm.cli.common import bad_option, run_in_directory
+    from brm_kernel.cli import EXIT_IO, run_cli
 
     def body() -> int:
         cfg = load_uq_config(args.config, args.samples, args.seed)  # whole, before any work

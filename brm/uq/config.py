@@ -12,14 +12,14 @@ range. Keys (all optional but ``[inputs]``)::
     models = ["solid"]             # element families: beam, shell, solid
     mesh = "coarse"                # coarse | default | fine
     n_modes = 10                   # cantilever modes per body kept (5..50); 2n are solved for the
-                                   # free-free convergence estimate (brm_report.truth)
+                                   # free-free convergence estimate (brm.studies.truth)
     n_roots = 10                   # free-free roots reported per angle (1..2 n_modes)
     alpha_deg = [0, 45, 90, 135, 180]   # gimbal angles of the free-free roots, 0..180 deg
     frequency_scale = 1.0          # × every ω fed to the dynamics (free-free, control), as pipeline.py
     [attachment]                   # kind = "base" (the base face clamped to A, default) or
     kind = "elastic"               # "elastic": the wall inside a side patch on springs to A
     stiffness = 1e9                # N/m³ (fem.attachment.ElasticPatch); the patch fields as
-    z_centre = 2.0                 # pipeline.py's side patch (brm_report.config.SIDE_KEYS)
+    z_centre = 2.0                 # pipeline.py's side patch (brm.report.config.SIDE_KEYS)
     [controller]                   # present (or gain / tau uncertain): per-axis critical gains
     gain = 1e6                     # Eq 8 k, N·m (nominal)
     tau = 0.01                     # Eq 8 τ, s (nominal)
@@ -34,7 +34,7 @@ Input names (:data:`INPUTS`): ``E`` (both bodies; or ``E_transmitter`` / ``E_rec
 together with ``E``), ``nu`` (both), ``rho_transmitter``, ``rho_receiver``, ``inner_radius``,
 ``outer_radius``, ``length`` (both tubes: Figure 11 gives them one geometry),
 ``attachment_stiffness`` (needs ``attachment.kind = "elastic"``), ``spacing`` (the CM distance
-along t1, brm_dyn.layout.side_by_side_layout), ``gain``, ``tau``. An input not listed keeps its
+along t1, brm_dyn.spacecraft.layout.side_by_side_layout), ``gain``, ``tau``. An input not listed keeps its
 nominal value: Figure 11 (fem.body.preset), the attachment table, the 3.0 m spacing, the
 controller table.
 """
@@ -44,14 +44,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from brm.uq.distributions import Distribution, distribution_from_table
-from brm_dyn.control import THESIS_TIME_CONSTANT_S
-from brm_dyn.layout import BODIES, DEFAULT_CM_SPACING_M
-from brm_report.config import (BODY_RANGES, DEFAULT_SIDE_PATCH, FREQUENCY_SCALE_RANGE, MESH_LEVELS, MODELS,
+from brm_dyn.control.laws import THESIS_TIME_CONSTANT_S
+from brm_dyn.spacecraft.layout import BODIES, DEFAULT_CM_SPACING_M
+from brm.report.config import (BODY_RANGES, DEFAULT_SIDE_PATCH, FREQUENCY_SCALE_RANGE, MESH_LEVELS,
                                N_MODES_RANGE, SIDE_KEYS, SIDE_RANGES, ConfigError, _is_int, _is_number,
                                parse_models, read_toml)
 from fem.body import preset
 from fem.modes import MAX_MODES
-from modal_data.errors import not_allowed
 
 METHODS = ("montecarlo", "sobol")
 DEFAULT_ALPHA_DEG = (0.0, 45.0, 90.0, 135.0, 180.0)
@@ -98,9 +97,7 @@ CONTROLLER_KEYS = {"gain": (1e-3, 1e12), "tau": (1e-6, 1e2), "sample_period": (1
 NOMINAL_CONTROLLER = {"gain": 1e6, "tau": THESIS_TIME_CONSTANT_S, "sample_period": 0.02, "control_modes": 5}
 
 
-def _require(ok: bool, key: str, value, allowed: str) -> None:
-    if not ok:
-        raise ConfigError(not_allowed(key, value, allowed))
+_require = ConfigError.require  # ConfigError naming key, value and the allowed range unless ok
 
 
 @dataclass(frozen=True)

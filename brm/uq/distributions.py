@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import ndtr, ndtri
 
-from modal_data.errors import InputError, not_allowed
+from brm_kernel.errors import InputError
 
 PARAMETERS = {"normal": ("mean", "std"), "lognormal": ("median", "sigma_ln"), "uniform": ("low", "high")}
 TRUNCATION = ("low", "high")
@@ -37,7 +37,7 @@ class DistributionError(InputError):
 def _number(table: dict, key: str, where: str) -> float:
     v = table.get(key)
     if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)):
-        raise DistributionError(not_allowed(f"{where}.{key}", v, "a finite number (SI)"))
+        raise DistributionError.bad_value(f"{where}.{key}", v, "a finite number (SI)")
     return float(v)
 
 
@@ -86,33 +86,33 @@ def distribution_from_table(table, where: str) -> Distribution:
     """The Distribution of one ``[inputs.NAME]`` table (module docstring); ``where`` names it in
     messages (e.g. ``inputs.E``)."""
     if not isinstance(table, dict):
-        raise DistributionError(not_allowed(where, table, "a table with distribution and its parameters"))
+        raise DistributionError.bad_value(where, table, "a table with distribution and its parameters")
     kind = table.get("distribution")
     if kind not in PARAMETERS:
-        raise DistributionError(not_allowed(f"{where}.distribution", kind, f"one of {list(PARAMETERS)}"))
+        raise DistributionError.bad_value(f"{where}.distribution", kind, f"one of {list(PARAMETERS)}")
     allowed = {"distribution", *PARAMETERS[kind], *(TRUNCATION if kind != "uniform" else ())}
     unknown = sorted(set(table) - allowed)
     if unknown:
-        raise DistributionError(not_allowed(f"{where}.{unknown[0]}", table[unknown[0]],
-                                            f"the keys of a {kind} distribution: {', '.join(sorted(allowed))}"))
+        raise DistributionError.bad_value(f"{where}.{unknown[0]}", table[unknown[0]],
+                                            f"the keys of a {kind} distribution: {', '.join(sorted(allowed))}")
     a, b = (_number(table, k, where) for k in PARAMETERS[kind])
     low, high = (_number(table, k, where) if k in table else d for k, d in (("low", -math.inf), ("high", math.inf)))
     if kind == "uniform" and not a < b:
-        raise DistributionError(not_allowed(f"{where}.high", b, f"a number > low = {a:g}"))
+        raise DistributionError.bad_value(f"{where}.high", b, f"a number > low = {a:g}")
     if kind == "normal" and not b > 0:
-        raise DistributionError(not_allowed(f"{where}.std", b, "a number > 0"))
+        raise DistributionError.bad_value(f"{where}.std", b, "a number > 0")
     if kind == "lognormal":
         if not a > 0:
-            raise DistributionError(not_allowed(f"{where}.median", a, "a number > 0"))
+            raise DistributionError.bad_value(f"{where}.median", a, "a number > 0")
         if not b > 0:
-            raise DistributionError(not_allowed(f"{where}.sigma_ln", b, "a number > 0"))
+            raise DistributionError.bad_value(f"{where}.sigma_ln", b, "a number > 0")
     if not low < high:
-        raise DistributionError(not_allowed(f"{where}.high", high, f"a number > low = {low:g}"))
+        raise DistributionError.bad_value(f"{where}.high", high, f"a number > low = {low:g}")
     d = Distribution(kind, a, b, low, high)
     if kind != "uniform":
         centre, scale, _, inverse = d._standard()
         mass = ndtr((inverse(high) - centre) / scale) - ndtr((inverse(low) - centre) / scale)
         if not mass > 1e-12:
-            raise DistributionError(not_allowed(f"{where}.low", low, f"a truncation [low, high] holding probability "
-                                                                     f"> 1e-12 of {d.describe()} (it holds {mass:.3g})"))
+            raise DistributionError.bad_value(f"{where}.low", low, f"a truncation [low, high] holding probability "
+                                                                     f"> 1e-12 of {d.describe()} (it holds {mass:.3g})")
     return d

@@ -4,7 +4,7 @@ bound, free-free roots at the chosen α with their stated errors, per-axis criti
 Exact shortcuts (no FE solve): E and ρ enter through :func:`fem.scaling.scaled_modal_quantities`
 (ω² × e/s, M_AE × √s, M_AR × s on the same mesh; fem.scaling states why this is exact), the
 spacing and the masses through the layout rule (both CMs on t1 ``spacing`` apart, B* at the
-origin: brm_dyn.layout.side_by_side_layout from each scaled M_AR), the gain and τ through the
+origin: brm_dyn.spacecraft.layout.side_by_side_layout from each scaled M_AR), the gain and τ through the
 linear model. A sample of the geometry (R_i, R_o, L: both tubes), ν or the elastic patch's
 stiffness is solved: both bodies meshed at the study's level with that geometry, one
 cantilever solve per model (the receiver scaled from the transmitter by density,
@@ -12,11 +12,11 @@ fem.scaling.cantilever_modes_shared), then the same scaling for its E and ρ.
 
 Per model and sample: the first ``n_modes`` cantilever frequencies (Hz, FE values) and mode
 types of each body; the spacecraft coupling bound ratio of the n modes (largest over the
-study's angles, brm_dyn.coupling.bound_ratio: < 1 physical); the free-free roots at each angle, from the
-n-mode synthesis, with the stated error of brm_report.truth.convergence_estimate (n vs 2n
+study's angles, brm_dyn.freefree.coupling.bound_ratio: < 1 physical); the free-free roots at each angle, from the
+n-mode synthesis, with the stated error of brm.studies.truth.convergence_estimate (n vs 2n
 modes; NaN where the root is outside the converged leading band), × ``frequency_scale``. With a
 controller: the per-axis critical gain of the sampled-data linear closed loop at α = 0 on the
-first model (brm_dyn.linear.critical_gains: each axis in turn, the others at its reference
+first model (brm_dyn.control.linear.critical_gains: each axis in turn, the others at its reference
 gain), and the gain margin k_crit / k. The nominal plant's k₀ is scanned in ``KCRIT_SCAN`` log
 steps over [1e3, 1e11] N·m and bisected to ``KCRIT_RTOL``; a sample's is bisected to the same
 tolerance inside [k₀ / KCRIT_BRACKET, KCRIT_BRACKET k₀] when its loop is stable at the lower end
@@ -24,7 +24,7 @@ and unstable at the upper one, else scanned like k₀ (without a compensator the
 of these loops are one interval from 0, so both searches find the same crossing; a test
 compares them).
 
-Samples run as tasks on any ``concurrent.futures`` executor (brm_dyn.sweep.run_tasks): chunks
+Samples run as tasks on any ``concurrent.futures`` executor (brm_dyn.sweeps.sweep.run_tasks): chunks
 of ``CHUNK`` scaled samples sharing one nominal solve, or one FE sample per task. A sample that
 fails (a mesh the geometry cannot have, an indefinite Eq 24 mass, a solver failure) is recorded
 ``failed`` with the reason; a task whose worker dies is rerun in a process of its own.
@@ -39,16 +39,16 @@ from threadpoolctl import threadpool_limits
 
 from brm.uq.config import INPUTS, UQConfig
 from brm.uq.sampling import design
-from brm_dyn.control import Controller, Feedforward
-from brm_dyn.coupling import bound_ratio
-from brm_dyn.fe_case import N_RIGID, fe_system
-from brm_dyn.freefree import free_free_eigen
-from brm_dyn.inertia import rigid_body_from_mass_matrix
-from brm_dyn.layout import BODIES, side_by_side_layout
-from brm_dyn.linear import AXES, critical_gains
+from brm_dyn.control.laws import Controller, Feedforward
+from brm_dyn.freefree.coupling import bound_ratio
+from brm_dyn.freefree.fe_case import N_RIGID, fe_system
+from brm_dyn.freefree.eigen import free_free_eigen
+from brm_dyn.spacecraft.inertia import rigid_body_from_mass_matrix
+from brm_dyn.spacecraft.layout import BODIES, side_by_side_layout
+from brm_dyn.control.linear import AXES, critical_gains
 from brm_dyn.plant import fe_plant
-from brm_dyn.sweep import run_tasks
-from brm_report.truth import convergence_estimate
+from brm_dyn.sweeps.sweep import run_tasks
+from brm.studies.truth import convergence_estimate
 from fem.attachment import BaseRegion, ElasticPatch, SidePatch
 from fem.body import HollowCylinder, preset
 from fem.modal_export import as_modal_set
@@ -132,7 +132,7 @@ def output_columns(cfg: UQConfig) -> dict:
 
 def _free_free(sets: dict, layout, alpha_rad: np.ndarray, n: int, n_roots: int) -> tuple:
     """(hz, stated error %) (n_α, n_roots) of the n-mode synthesis, NaN outside the converged
-    band, and the spacecraft bound ratio of its n modes at each angle (brm_dyn.coupling)."""
+    band, and the spacecraft bound ratio of its n modes at each angle (brm_dyn.freefree.coupling)."""
     hz = {}
     for k in (2 * n, n):
         system, M, K, _ = fe_system(sets, layout, alpha_rad, n_modes=k)

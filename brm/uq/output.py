@@ -1,5 +1,5 @@
 """The files of an uncertainty study, written into DIR together (each replaced whole, the
-Markdown summary last; modal_data.atomic.staged_files):
+Markdown summary last; brm_kernel.atomic.staged_files):
 
 - ``uq_samples.csv``: one row per evaluation — ``sample``, one column per uncertain input (its
   NAME, SI), ``status`` (ok / failed), ``reason``, then ``<body>_<model>_f<k>_hz`` (cantilever
@@ -24,9 +24,9 @@ from matplotlib.figure import Figure
 
 from brm.uq.config import INPUTS, UQConfig
 from brm.uq.model import output_columns
-from brm_dyn.layout import BODIES
-from brm_report.markdown import md_table
-from modal_data.atomic import staged_files
+from brm_dyn.spacecraft.layout import BODIES
+from brm.report.markdown import md_table
+from brm_kernel.atomic import staged_files
 
 SAVE = {"dpi": 110, "metadata": {"Software": None}}
 N_SHOWN_MODES = 3  # leading cantilever modes and free-free roots in the histograms and uq.md

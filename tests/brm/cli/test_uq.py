@@ -13,7 +13,7 @@ import pytest
 from brm.__main__ import main
 from brm.uq.config import MAX_EVALUATIONS, MAX_FE_EVALUATIONS, load_uq_config
 from brm.uq.model import run_study
-from brm_dyn.sweep import dask_executor
+from brm_dyn.sweeps.sweep import dask_executor
 
 E = {"distribution": "lognormal", "median": 1e8, "sigma_ln": 0.1}
 BEAM = {"models": ["beam"], "mesh": "coarse", "n_modes": 5, "alpha_deg": [0.0, 90.0]}

@@ -13,7 +13,7 @@ from brm.uq import model as uq_model
 from brm.uq.config import load_uq_config
 from brm.uq.model import evaluate, run_study, sample_values, scaled_set, solve_sets
 from brm.uq.statistics import sobol_indices
-from brm_dyn.layout import BODIES
+from brm_dyn.spacecraft.layout import BODIES
 from fem.body import HollowCylinder, preset
 from fem.model import build_model
 from fem.modes import cantilever_modes
