@@ -208,7 +208,17 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
         lu = spla.splu(a)
     else:
         raise FEInputError.bad_value("factorization method", method, f"auto, {', '.join(METHODS)}")
-    return Factor(method, lu.solve)
+
+    def solve_lu(b):  # column by column: SuperLU's multi-column solve is slower (docs/MEASUREMENTS.md)
+        b = np.asarray(b, dtype=float)
+        if b.ndim == 1:
+            return lu.solve(b)
+        x = np.empty_like(b)
+        for j in range(b.shape[1]):
+            x[:, j] = lu.solve(b[:, j])
+        return x
+
+    return Factor(method, solve_lu)
 
 
 def default_method() -> str:
