@@ -20,19 +20,36 @@ Free-free solve: with σ = −(2π f_σ)² < 0, K − σM is positive definite (
 (K − σM) φ = (λ − σ) M φ has the eigenvectors of K φ = λ M φ, so the Cholesky-based Lanczos of
 :mod:`fem.solver` applies unchanged and λ = (λ − σ) + σ. The six rigid roots come back at
 λ ≈ 0 (to the solver tolerance times |σ|) and are checked (:data:`RIGID_ROOT_TOL_HZ`).
+
+Solve through the reference node (:class:`InteriorFactors`): ordered (interiors b, reference
+DOF A), A = K − σM = [[A_b, C], [Cᵀ, A_AA]] with A_b = diag(T_i A_II,i T_iᵀ), C_i = T_i A_IA,i
+R_iᵀ (T_i the nodal turn, R_i = diag(R_i, R_i) on the six reference DOF; A_II,i, A_IA,i, A_AA,i
+body components). The interior A_II,i = K_II,i − σ M_II,i depends on neither the placement nor
+the reference point, so it is factored once per body and reused at every placement; what the
+placement changes is the 6 × 6 Schur complement S = A_AA − Σ R_i A_IA,iᵀ A_II,i⁻¹ A_IA,i R_iᵀ
+and the turns, built from six interior solves per body. A x = f is then solved exactly by block
+elimination (x_A = S⁻¹ (f_A − Σ Cᵢᵀ A_b,i⁻¹ f_i), x_i = A_b,i⁻¹ (f_i − C_i x_A)) and, on the
+Cholesky paths, A = F Fᵀ with F = [[T P_iᵀ L_i, 0], [Wᵀ, L_S]], W_i = L_i⁻¹ P_i A_IA,i R_iᵀ,
+L_S L_Sᵀ = S: the same eigenproblem for the same Lanczos (:mod:`fem.solver`), so the same roots
+to its tolerance. Two bodies share one interior factor only where their shifted interiors are
+equal: a receiver that is the transmitter at another density has K_II,r = K_II,t but
+M_II,r = s M_II,t, and K − σ s M is no multiple of K − σ M for σ ≠ 0, so it is factored apart.
 """
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse as sp
 
 from fem.attachment import BaseRegion, Partition, partition
 from fem.checks import check_record
 from fem.errors import require
 from fem.model import FEModel, rigid_body_field
-from fem.solver import factorize, lowest_modes
+from fem.scaling import differs_only_in_density
+from fem.solver import Factor, factorize, lowest_modes
 from modal_data.mac import PAIR_RTOL
 
 N_RIGID = 6
@@ -167,6 +184,108 @@ def assemble_bodies(placements, reference_point=(0.0, 0.0, 0.0)) -> AssembledMod
     return AssembledModel(placements, point, tuple(parts), offsets, joined("K"), joined("M"))
 
 
+def _same_interior(a: FEModel, b: FEModel) -> bool:
+    """True when ``a`` and ``b`` have equal K_II and M_II on a region: the same model, or models
+    differing only in name (same mesh, material and density). A density change alone does not
+    qualify under a shift (module docstring)."""
+    return a is b or (differs_only_in_density(a, b) and a.body.density == b.body.density)
+
+
+class InteriorFactors:
+    """The placement-independent part of :func:`free_free_modes`: each body's shifted interior
+    A_II = K_II − σ M_II (body frame, its attachment region eliminated; DOF order of its
+    ``Partition.interior``, node-major (tx, ty, tz[, rx, ry, rz])) factored on first use and
+    reused for every later placement of that body, region, shift and method (module docstring).
+
+    Attributes: ``n_factorizations`` (how many interior factorizations ran) and ``factor_s``
+    (their wall time in all, s)."""
+
+    def __init__(self):
+        self._entries = []  # (model, region, σ, method, Factor)
+        self.n_factorizations = 0
+        self.factor_s = 0.0
+
+    def body_factor(self, model: FEModel, region, part: Partition, sigma: float, method: str = "auto") -> Factor:
+        """The factor of one body's shifted interior, factored now or reused from a body with
+        equal interior matrices.
+
+        Parameters
+        ----------
+        model, region : the body and its attachment region (body frame).
+        part : ``partition(model, region, point)`` for any point (the interior blocks do not
+            depend on it): K_II (N/m, N, N·m) and M_II (kg, kg·m, kg·m²).
+        sigma : the shift σ (1/s²).
+        method : :func:`fem.solver.factorize` method.
+
+        Returns
+        -------
+        fem.solver.Factor of K_II − σ M_II."""
+        for m, r, s, meth, f in self._entries:
+            if r == region and s == sigma and meth == method and _same_interior(m, model):
+                return f
+        t0 = time.perf_counter()
+        f = factorize((part.K_II - sigma * part.M_II).tocsr(), method, model.dofs_per_node)
+        self.factor_s += time.perf_counter() - t0
+        self.n_factorizations += 1
+        self._entries.append((model, region, sigma, method, f))
+        return f
+
+
+def _eliminated_factor(assembled: AssembledModel, sigma: float, interiors: InteriorFactors, method: str) -> Factor:
+    """The Factor of ``assembled``'s K − σM by elimination of every body interior onto the six
+    reference DOF (module docstring), the interiors' factors from ``interiors``. Its half
+    solves exist where the bodies' factors are Cholesky factors."""
+    n, ref = assembled.n_dof, assembled.reference_dofs
+    bodies, schur = [], np.zeros((N_RIGID, N_RIGID))
+    for i, (pl, part) in enumerate(zip(assembled.placements, assembled.parts)):
+        f = interiors.body_factor(pl.model, pl.region, part, sigma, method)
+        a_ia = np.asarray(part.K_IA - sigma * part.M_IA)  # body components, about the reference point
+        w = f.forward(a_ia) if f.forward is not None else f.solve(a_ia)  # L⁻¹ P A_IA, or A_II⁻¹ A_IA
+        coupled = w.T @ w if f.forward is not None else a_ia.T @ w
+        r6 = sp.block_diag([pl.rotation] * 2).toarray()
+        schur += r6 @ (part.K_AA - sigma * part.M_AA - coupled) @ r6.T
+        turn = pl.nodal_rotation(part.interior.size // pl.model.dofs_per_node)
+        bodies.append((assembled.body_dofs(i), turn, turn.T.tocsr(), r6, f, a_ia, w))
+    l_s = np.linalg.cholesky(0.5 * (schur + schur.T))
+    cholesky = all(b[4].forward is not None for b in bodies)
+
+    def columns(b):
+        return np.asarray(b, dtype=float).reshape(n, -1)
+
+    def forward(b):  # F⁻¹ b
+        b2 = columns(b)
+        y, rhs = np.empty_like(b2), b2[ref].copy()
+        for sl, _, turn_t, r6, f, _, w in bodies:
+            y[sl] = f.forward(turn_t @ b2[sl])
+            rhs -= r6 @ (w.T @ y[sl])
+        y[ref] = sla.solve_triangular(l_s, rhs, lower=True)
+        return y.reshape(np.shape(b))
+
+    def backward(y):  # F⁻ᵀ y
+        y2 = columns(y)
+        x = np.empty_like(y2)
+        x[ref] = sla.solve_triangular(l_s, y2[ref], lower=True, trans="T")
+        for sl, turn, _, r6, f, _, w in bodies:
+            x[sl] = turn @ f.backward(y2[sl] - w @ (r6.T @ x[ref]))
+        return x.reshape(np.shape(y))
+
+    def solve(b):  # A⁻¹ b by block elimination (LU interiors)
+        b2 = columns(b)
+        x, rhs = np.empty_like(b2), b2[ref].copy()
+        inner = [f.solve(turn_t @ b2[sl]) for sl, _, turn_t, _, f, _, _ in bodies]
+        for (_, _, _, r6, _, a_ia, _), u in zip(bodies, inner):
+            rhs -= r6 @ (a_ia.T @ u)
+        x[ref] = sla.cho_solve((l_s, True), rhs)
+        for (sl, turn, _, r6, _, _, w), u in zip(bodies, inner):
+            x[sl] = turn @ (u - w @ (r6.T @ x[ref]))
+        return x.reshape(np.shape(b))
+
+    name = f"{bodies[0][4].method} per body"
+    if cholesky:
+        return Factor(name, lambda b: backward(forward(b)), forward, backward)
+    return Factor(name, solve)
+
+
 @dataclass(frozen=True)
 class FreeFreeModes:
     """The lowest roots of the assembled model, rigid ones included: ``eigenvalues`` λ = ω²
@@ -207,11 +326,26 @@ class FreeFreeModes:
 
 
 def free_free_modes(assembled: AssembledModel, n_elastic: int, shift_hz: float = SHIFT_HZ,
-                    dense: bool = False, factor_method: str = "auto") -> FreeFreeModes:
+                    dense: bool = False, factor_method: str = "auto",
+                    interiors: InteriorFactors | None = None) -> FreeFreeModes:
     """The 6 rigid and the lowest ``n_elastic`` elastic roots of ``assembled`` (a degenerate
     group cut by n_elastic is returned whole), by the shifted factorization of the module
-    docstring (``shift_hz`` = f_σ > 0). ``dense=True`` uses LAPACK (small models; allows every
-    root)."""
+    docstring.
+
+    Parameters
+    ----------
+    assembled : the placed bodies (:func:`assemble_bodies`).
+    n_elastic : elastic roots wanted (beyond the six rigid ones).
+    shift_hz : f_σ > 0 (Hz), σ = −(2π f_σ)².
+    dense : LAPACK on the full matrices (small models; allows every root).
+    factor_method : :func:`fem.solver.factorize` method of K − σM, or of each body's interior.
+    interiors : solve through the reference node, each body's interior factor taken from (or
+        added to) this cache (module docstring); None factorizes the whole K − σM.
+
+    Returns
+    -------
+    FreeFreeModes: λ (1/s²) ascending with the six rigid roots first; modes M-orthonormal,
+    assembled DOF order, global components."""
     n_dof = assembled.n_dof
     require(isinstance(n_elastic, (int, np.integer)) and not isinstance(n_elastic, bool)
             and 1 <= n_elastic <= n_dof - N_RIGID - (0 if dense else 1), "n_elastic", n_elastic,
@@ -221,7 +355,12 @@ def free_free_modes(assembled: AssembledModel, n_elastic: int, shift_hz: float =
     sigma = -(2.0 * np.pi * shift_hz) ** 2
     shifted = (assembled.K - sigma * assembled.M).tocsr()
     dpn = math.gcd(*(pl.model.dofs_per_node for pl in assembled.placements), N_RIGID)
-    factor = None if dense else factorize(shifted, factor_method, dpn)
+    if dense:
+        factor = None
+    elif interiors is not None:
+        factor = _eliminated_factor(assembled, sigma, interiors, factor_method)
+    else:
+        factor = factorize(shifted, factor_method, dpn)
     lam, phi = lowest_modes(shifted, assembled.M, N_RIGID + n_elastic, factor=factor, dense=dense,
                             group_rtol=(1.0 + PAIR_RTOL) ** 2 - 1.0)
     return FreeFreeModes(assembled, lam + sigma, phi, sigma, "lapack" if dense else factor.method)

@@ -3,18 +3,23 @@
 Identities that could fail: the six rigid motions of the placed assembly (global components)
 carry no strain energy (wrong turns of K or of the rotation DOF break it), exactly six roots
 at ≈ 0 Hz, invariance of the roots under a rotation of the whole spacecraft, the rigid mass
-by the parallel-axis theorem, and the embedded cantilever modes' mass normalization.
+by the parallel-axis theorem, and the embedded cantilever modes' mass normalization. The solve
+through the reference node (InteriorFactors) against the whole-model factorization: the same
+roots and mode spaces at every gimbal angle from one interior factor per body, and its block
+factor against K − σM itself.
 """
 
 import numpy as np
 import pytest
 
-from fem.assembled import (N_RIGID, RIGID_ROOT_TOL_HZ, Placement, assemble_bodies,
-                           free_free_modes)
+from fem.assembled import (N_RIGID, RIGID_ROOT_TOL_HZ, InteriorFactors, Placement, _eliminated_factor,
+                           assemble_bodies, free_free_modes)
 from fem.body import receiver, transmitter
 from fem.errors import FEInputError
 from fem.model import build_model
 from fem.modes import cantilever_modes
+from fem.solver import available_methods
+from modal_data import degenerate_groups
 from brm_kernel.rigid_body import skew
 
 
@@ -94,3 +99,59 @@ def test_embedded_cantilever_modes_keep_unit_modal_mass(pair):
 def test_bad_placement_names_the_field(pair, rotation, translation, name):
     with pytest.raises(FEInputError, match=name):
         Placement(pair[0].model, rotation, translation)
+
+
+GIMBAL_DEG = (0.0, 45.0, 90.0, 135.0, 180.0)
+
+
+def _gimbal(models, alpha_deg):
+    """Transmitter fixed, receiver turned by R_x(α) about t1 through B* = 0 (the study's layout)."""
+    turn = _rot([1.0, 0.0, 0.0], np.radians(alpha_deg))
+    return [Placement(models[0], np.eye(3), [-0.9, 0.0, -2.0]), Placement(models[1], turn, turn @ [2.1, 0.0, -2.0])]
+
+
+@pytest.fixture(scope="module", params=[("solid", 8), ("beam", 8)], ids=["solid", "beam"])
+def coarse(request):
+    """The two bodies on the coarse mesh (solid: 4 038 assembled DOF) and the roots wanted."""
+    family, n = request.param
+    return [build_model(transmitter(), family, "coarse"), build_model(receiver(), family, "coarse")], n
+
+
+@pytest.mark.parametrize("method", [m for m in available_methods() if m != "superlu-colamd"])
+def test_solve_through_the_reference_node_is_the_full_model(coarse, method):
+    """At 0/45/90/135/180°, one interior factor per body (two in all, for five angles): the same
+    count of roots, the elastic roots to 1e-8 relative, the same mode spaces (each of today's
+    modes lies in the span of the new modes of its degenerate group: group MAC = 1), six rigid
+    roots."""
+    models, n = coarse
+    interiors = InteriorFactors()
+    for a in GIMBAL_DEG:
+        am = assemble_bodies(_gimbal(models, a))
+        full = free_free_modes(am, n, factor_method=method)
+        new = free_free_modes(am, n, factor_method=method, interiors=interiors)
+        assert new.eigenvalues.size == full.eigenvalues.size
+        np.testing.assert_allclose(new.elastic_frequencies_hz, full.elastic_frequencies_hz, rtol=1e-8, atol=0)
+        assert np.abs(new.rigid_frequencies_hz).max() < RIGID_ROOT_TOL_HZ
+        cross = (full.elastic_modes.T @ (am.M @ new.elastic_modes)) ** 2
+        group_mac = [cross[np.ix_(g, g)].sum(axis=1) for g in degenerate_groups(full.elastic_frequencies_hz)]
+        np.testing.assert_allclose(np.concatenate(group_mac), 1.0, atol=1e-8)
+    assert interiors.n_factorizations == 2
+
+
+def test_eliminated_factor_is_a_factor_of_the_shifted_matrix(pair):
+    """A x = b by the block elimination, and A = F Fᵀ where the half solves exist (the
+    Cholesky paths), with A = K − σM of the tilted pair; a body placed twice is factored once."""
+    sigma = -(2 * np.pi) ** 2
+    twice = [pair[0], Placement(pair[0].model, TILT, [1.5, 0.2, -2.0])]
+    for placed, n_factors in ((pair, 2), (twice, 1)):
+        am = assemble_bodies(placed)
+        a = (am.K - sigma * am.M).toarray()
+        b = np.random.default_rng(1).standard_normal((am.n_dof, 3))
+        for method in [m for m in available_methods() if m != "superlu-colamd"]:
+            interiors = InteriorFactors()
+            f = _eliminated_factor(am, sigma, interiors, method)
+            assert interiors.n_factorizations == n_factors
+            np.testing.assert_allclose(a @ f.solve(b), b, atol=1e-9 * np.abs(b).max())
+            np.testing.assert_allclose(a @ f.solve(b[:, 0]), b[:, 0], atol=1e-9 * np.abs(b).max())
+            if f.forward is not None:
+                np.testing.assert_allclose(f.forward(a @ f.backward(b)), b, atol=1e-9 * np.abs(b).max())
