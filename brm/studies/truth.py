@@ -43,7 +43,7 @@ from brm_dyn.freefree.eigen import free_free_eigen
 from brm_dyn.spacecraft.frames import rotation_rho_from_B
 from brm_dyn.spacecraft.layout import BODIES
 from brm_dyn.freefree.tracking import labels_by_id, mode_labels, track_modes
-from fem.assembled import Placement, assemble_bodies, free_free_modes
+from fem.assembled import InteriorFactors, Placement, assemble_bodies, free_free_modes
 from fem.checks import check_record
 from fem.modal_export import as_modal_set
 from fem.modes import MAX_MODES
@@ -57,6 +57,7 @@ BOUND_TOL_PCT = 1e-7  # Rayleigh–Ritz: CMS ≥ full to round-off (percent)
 # the uncoupled ovalling pairs, agree between CMS and full model to ~1e-10 %).
 ROUND_OFF_PCT = 1e-6
 BASIS_RTOL = 1e-9  # Ψᵀ M Ψ against Eq 24's M, relative (Frobenius)
+MAC_DECIMALS = 9  # the pairing's MAC is compared to this many decimals (ties: _truth_at)
 
 
 def placements(layout, models: dict, alpha_rad: float, region=None) -> list:
@@ -74,7 +75,8 @@ class ModelTruth:
     elastic roots of the n-mode CMS): ``hz`` (n modes, unscaled), ``estimate_pct``,
     ``stated_error_pct``, ``trusted`` (the leading band with stated ≤ TOLERANCE_PCT), ``ids`` (tracked mode ids);
     ``labels`` {id: "<body> <type>"}; ``truth`` the MAC-paired table at the sampled angles
-    (empty when none); ``truth_sorted_pct`` {α deg: (2n,) e_k in sort order}; ``solve_s`` {α deg: full-model solve wall time, s}; ``checks``."""
+    (empty when none); ``truth_sorted_pct`` {α deg: (2n,) e_k in sort order}; ``solve_s`` {α deg: full-model solve wall time, s,
+    through B* on the bodies' interior factors}; ``factor_s`` the wall time of those factorizations (once for all angles, s); ``checks``."""
 
     model: str
     n_modes: int
@@ -89,6 +91,7 @@ class ModelTruth:
     truth: pd.DataFrame
     truth_sorted_pct: dict
     solve_s: dict
+    factor_s: float
     n_dof: int
     checks: dict
 
@@ -134,13 +137,15 @@ def _mac_pairs(full, x, m_psi, psi, groups):
     return grouped
 
 
-def _truth_at(layout, models, res, sets, n, alpha_deg, region, q_grid, ids_grid, labels):
-    """Rows of the truth table at one angle, the sorted-index truth errors and the checks."""
+def _truth_at(layout, models, res, sets, n, alpha_deg, region, q_grid, ids_grid, labels, interiors):
+    """Rows of the truth table at one angle, the sorted-index truth errors, the solve time
+    (s, without the interior factorizations) and the checks; the full model is solved through
+    B* on the bodies' interior factors in ``interiors`` (fem.assembled.InteriorFactors)."""
     a = np.radians(alpha_deg)
     am = assemble_bodies(placements(layout, models, a, region))
-    t0 = time.perf_counter()
-    full = free_free_modes(am, 2 * n)
-    solve_s = time.perf_counter() - t0
+    t0, factor_s = time.perf_counter(), interiors.factor_s
+    full = free_free_modes(am, 2 * n, interiors=interiors)
+    solve_s = time.perf_counter() - t0 - (interiors.factor_s - factor_s)
     system, m_eq24, k_eq24, _ = fe_system(sets, layout, [a], n_modes=n)
     cms = free_free_eigen(m_eq24, k_eq24, N_RIGID, system.alpha_rad)  # fe_free_free on the system built once
     psi = np.hstack([am.embed(i, res[b].phi_E[:, :n]) for i, b in enumerate(BODIES)] + [am.rigid_modes()])
@@ -150,7 +155,9 @@ def _truth_at(layout, models, res, sets, n, alpha_deg, region, q_grid, ids_grid,
     x = cms.modes[0]
     with threadpool_limits(limits=1, user_api="blas"):  # small dense products: one thread is fastest
         mac = _mac_pairs(full, x, m_psi, psi, degenerate_groups(f_full))[:f_full.size]
-    rows_k, cols_j = linear_sum_assignment(-mac)
+    # rounded: the members of a degenerate pair share one group MAC and modes without a counterpart all
+    # have MAC ≈ 0; such ties are broken by root order, not by the solver's round-off
+    rows_k, cols_j = linear_sum_assignment(-np.round(mac, MAC_DECIMALS))
     # ids at this angle: one tracking step from the nearest sweep angle
     i = int(np.argmin(np.abs(q_grid[0] - a)))
     step = track_modes(np.stack([q_grid[1][i], x[:2 * n]]), np.stack([q_grid[2][i], f_cms]))[1]
@@ -170,8 +177,10 @@ def free_free_truth(models: dict, region, layout, n_modes: int, alpha_rad, truth
                     model: str = "") -> ModelTruth:
     """The convergence study of one model (module docstring): cantilever modes with 2n per body
     (one solve, the other body scaled where only the density differs: :mod:`fem.scaling`), the
-    n- and 2n-mode CMS over ``alpha_rad``, tracking, and the full model at ``truth_angles_deg``.
-    ``models``: {body: FEModel}; ``region``: the attachment region."""
+    n- and 2n-mode CMS over ``alpha_rad``, tracking, and the full model at ``truth_angles_deg``
+    (each body's interior factored once for all angles, each angle solved through B*:
+    :class:`fem.assembled.InteriorFactors`). ``models``: {body: FEModel}; ``region``: the
+    attachment region."""
     n2 = min(2 * n_modes, MAX_MODES, *(m.n_dof - 7 for m in models.values()))
     res = cantilever_modes_shared(models, region, n2)
     sets = {b: as_modal_set(res[b], checks={}) for b in BODIES}
@@ -187,9 +196,10 @@ def free_free_truth(models: dict, region, layout, n_modes: int, alpha_rad, truth
     types = {b: sets[b].mode_types[:n_modes] for b in BODIES}
     labels = labels_by_id(ids, [mode_labels(q[i], n_modes, types) for i in range(alpha.size)])
     rows, truth_sorted, solve_s, checks, n_dof = [], {}, {}, {}, 0
+    interiors = InteriorFactors()
     for a_deg in truth_angles_deg:
         r, err, t, n_dof, c = _truth_at(layout, models, res, sets, n_modes, float(a_deg), region, (alpha, q, hz),
-                                        ids, labels)
+                                        ids, labels, interiors)
         rows += r
         solve_s[float(a_deg)] = t
         truth_sorted[float(a_deg)] = err[:n_roots]
@@ -203,7 +213,7 @@ def free_free_truth(models: dict, region, layout, n_modes: int, alpha_rad, truth
         stated[on_grid] = np.maximum(stated[on_grid], err[:n_roots])
     checks["estimate_below_zero_max_pct"] = check_record(max(0.0, -estimate.min()), BOUND_TOL_PCT)
     return ModelTruth(model, n_modes, n2, alpha, hz, estimate, stated, _leading_band(stated), ids, labels,
-                      pd.DataFrame(rows), truth_sorted, solve_s, n_dof, checks)
+                      pd.DataFrame(rows), truth_sorted, solve_s, interiors.factor_s, n_dof, checks)
 
 
 def tracked_table(t: ModelTruth, frequency_scale: float = 1.0) -> pd.DataFrame:
@@ -272,8 +282,10 @@ def free_free_truth_section(inp, d) -> str:
         shown = t.truth[t.truth["cms_root"].isin(t.converged_roots + 1)]
         out.append(f"Full FE model ({t.n_dof} DOF) at α = {', '.join(f'{a:g}' for a in t.solve_s)}°: every CMS "
                    f"root lies at or above the full model's root of the same order (Rayleigh–Ritz; largest gap "
-                   f"over all {n_roots} roots {worst:.3g} %). Its free-free solve time per angle ({2 * t.n_modes} "
-                   f"elastic + 6 rigid roots) is in the wall-time section. MAC-paired roots (mass-weighted MAC; a degenerate pair "
+                   f"over all {n_roots} roots {worst:.3g} %). It is solved through the six DOF at B* (each body's "
+                   f"interior factored once for all angles, the same roots as factoring the whole model at each "
+                   f"angle to 1e-8); its solve time per angle ({2 * t.n_modes} elastic + 6 rigid roots) and the "
+                   f"factorizations are in the wall-time section. MAC-paired roots (mass-weighted MAC; a degenerate pair "
                    f"counted as a plane), converged ones only; all in `freefree_truth_{m}.csv`:\n")
         show = shown.assign(full_hz=shown["full_hz"] * scale, cms_hz=shown["cms_hz"] * scale)
         out.append(md_table(show[["alpha_deg", "full_root", "full_hz", "cms_hz", "diff_pct", "mac", "mode_id",
@@ -282,5 +294,11 @@ def free_free_truth_section(inp, d) -> str:
 
 
 def solve_times(truth: dict) -> dict:
-    """{label: s} of every full-model free-free solve, for the run's wall-time table."""
-    return {f"  full FE free-free, {m}, α = {a:g}°": s for m, t in truth.items() for a, s in t.solve_s.items()}
+    """{label: s} of every full-model free-free solve and of each model's interior
+    factorizations (once for all angles), for the run's wall-time table."""
+    out = {}
+    for m, t in truth.items():
+        if t.solve_s:
+            out[f"  full FE free-free, {m}, body interior factorizations (once)"] = t.factor_s
+        out.update({f"  full FE free-free, {m}, α = {a:g}°": s for a, s in t.solve_s.items()})
+    return out
