@@ -149,6 +149,20 @@ class AssembledModel:
         out[self.body_dofs(i)] = pl.nodal_rotation(p.interior.size // pl.model.dofs_per_node) @ vectors
         return out
 
+    def body_field(self, i: int, vectors: np.ndarray) -> np.ndarray:
+        """Assembled vectors (n_dof × k, global components) as body ``i``'s nodal field
+        (k, n_nodes, dofs_per_node), body components, every node of its mesh: the interior DOF
+        turned back, the attachment region's nodes by their RBE2 slaving to the reference DOF."""
+        p, pl = self.parts[i], self.placements[i]
+        require(vectors.ndim == 2 and vectors.shape[0] == self.n_dof, "vectors (shape)", vectors.shape,
+                f"({self.n_dof}, k)")
+        dpn = pl.model.dofs_per_node
+        out = np.zeros((pl.model.n_dof, vectors.shape[1]))
+        out[p.interior] = pl.nodal_rotation(p.interior.size // dpn).T @ vectors[self.body_dofs(i)]
+        turn6 = np.kron(np.eye(2), pl.rotation)
+        out[p.region_dofs] = p.G_region @ (turn6.T @ vectors[self.reference_dofs])
+        return out.T.reshape(vectors.shape[1], -1, dpn)
+
 
 def assemble_bodies(placements, reference_point=(0.0, 0.0, 0.0)) -> AssembledModel:
     """Join the placed bodies' attachment regions to one free 6-DOF node at
