@@ -31,16 +31,16 @@ The estimates are scale-free: they hold unchanged for the ω-scaled sweep (S ≠
 """
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 from scipy.optimize import linear_sum_assignment
 from threadpoolctl import threadpool_limits
 
+from brm_dyn.expansion import body_placement
 from brm_dyn.freefree.fe_case import N_RIGID, fe_free_free, fe_system
 from brm_dyn.freefree.eigen import free_free_eigen
-from brm_dyn.spacecraft.frames import rotation_rho_from_B
 from brm_dyn.spacecraft.layout import BODIES
 from brm_dyn.freefree.tracking import labels_by_id, mode_labels, track_modes
 from fem.assembled import InteriorFactors, Placement, assemble_bodies, free_free_modes
@@ -63,10 +63,8 @@ MAC_DECIMALS = 9  # the pairing's MAC is compared to this many decimals (ties: _
 def placements(layout, models: dict, alpha_rad: float, region=None) -> list:
     """[transmitter, receiver] fem Placements at gimbal angle ``alpha_rad`` (module docstring);
     ``models``: {body: FEModel}; ``region``: the attachment region of both (default base)."""
-    turn = rotation_rho_from_B(alpha_rad).T  # ᵗC^ρ(α)
     extra = {} if region is None else {"region": region}
-    return [Placement(models["transmitter"], np.eye(3), layout.transmitter.origin_m, **extra),
-            Placement(models["receiver"], turn, turn @ layout.receiver.origin_m, **extra)]
+    return [Placement(models[b], *body_placement(layout, b, alpha_rad), **extra) for b in BODIES]
 
 
 @dataclass(frozen=True)
@@ -76,7 +74,9 @@ class ModelTruth:
     ``stated_error_pct``, ``trusted`` (the leading band with stated ≤ TOLERANCE_PCT), ``ids`` (tracked mode ids);
     ``labels`` {id: "<body> <type>"}; ``truth`` the MAC-paired table at the sampled angles
     (empty when none); ``truth_sorted_pct`` {α deg: (2n,) e_k in sort order}; ``solve_s`` {α deg: full-model solve wall time, s,
-    through B* on the bodies' interior factors}; ``factor_s`` the wall time of those factorizations (once for all angles, s); ``checks``."""
+    through B* on the bodies' interior factors}; ``factor_s`` the wall time of those factorizations (once for all angles, s); ``checks``;
+    ``full_shapes`` {α deg: {body: (2n, n_nodes, n_comp)}}: the full model's mode paired with each CMS
+    root (sort order), on every node of the body's mesh, body frame (:func:`_full_shapes`)."""
 
     model: str
     n_modes: int
@@ -94,6 +94,7 @@ class ModelTruth:
     factor_s: float
     n_dof: int
     checks: dict
+    full_shapes: dict = field(default_factory=dict)
 
     @property
     def converged_roots(self) -> np.ndarray:
@@ -127,14 +128,28 @@ def _leading_band(stated: np.ndarray) -> np.ndarray:
 
 
 def _mac_pairs(full, x, m_psi, psi, groups):
-    """Group MAC (n_full × n_cms) of the full modes against the CMS modes Ψ x, mass-weighted."""
+    """Group MAC (n_full × n_cms) of the full modes against the CMS modes Ψ x, mass-weighted,
+    and the products P = φᵀ M Ψ x (n_full × n_cms)."""
     p = full.elastic_modes.T @ m_psi @ x  # φᵀ M Ψ x; φ M-orthonormal
     norm = np.einsum("ij,ij->j", x, psi.T @ m_psi @ x)
     single = p**2 / norm
     grouped = np.empty_like(single)
     for g in groups:
         grouped[g] = single[g].sum(axis=0)
-    return grouped
+    return grouped, p
+
+
+def _full_shapes(am, full, p, groups, pairs) -> dict:
+    """{body: (n_cms, n_nodes, n_comp) float32}: for each CMS mode j paired with full root k, the
+    full model's mode in the plane of k's degenerate group nearest Ψ x_j, Σ_{i∈g} P_ij φ_i
+    scaled to unit modal mass (a single root: ±φ_k, the sign of Ψ x_j), as each body's nodal
+    field in its body frame (m, rad per unit modal amplitude; ModeShapes' components)."""
+    group_of = {int(k): g for g in groups for k in g}
+    v = np.zeros((full.elastic_modes.shape[0], p.shape[1]))
+    for k, j in pairs:
+        g = group_of[int(k)]
+        v[:, j] = full.elastic_modes[:, g] @ p[g, j] / np.linalg.norm(p[g, j])
+    return {b: am.body_field(i, v).astype(np.float32) for i, b in enumerate(BODIES)}
 
 
 def _truth_at(layout, models, res, sets, n, alpha_deg, region, q_grid, ids_grid, labels, interiors):
@@ -154,10 +169,13 @@ def _truth_at(layout, models, res, sets, n, alpha_deg, region, q_grid, ids_grid,
     f_full, f_cms = full.elastic_frequencies_hz[:2 * n], cms.frequencies_hz[0].real
     x = cms.modes[0]
     with threadpool_limits(limits=1, user_api="blas"):  # small dense products: one thread is fastest
-        mac = _mac_pairs(full, x, m_psi, psi, degenerate_groups(f_full))[:f_full.size]
+        groups = degenerate_groups(f_full)
+        mac, p = _mac_pairs(full, x, m_psi, psi, groups)
+        mac = mac[:f_full.size]
     # rounded: the members of a degenerate pair share one group MAC and modes without a counterpart all
     # have MAC ≈ 0; such ties are broken by root order, not by the solver's round-off
     rows_k, cols_j = linear_sum_assignment(-np.round(mac, MAC_DECIMALS))
+    shapes = _full_shapes(am, full, p, groups, zip(rows_k, cols_j))
     # ids at this angle: one tracking step from the nearest sweep angle
     i = int(np.argmin(np.abs(q_grid[0] - a)))
     step = track_modes(np.stack([q_grid[1][i], x[:2 * n]]), np.stack([q_grid[2][i], f_cms]))[1]
@@ -170,7 +188,7 @@ def _truth_at(layout, models, res, sets, n, alpha_deg, region, q_grid, ids_grid,
               f"synthesis_basis_vs_eq24_rel@{alpha_deg:g}": check_record(basis_err, BASIS_RTOL),
               # how far any CMS root lies below the full model's root of the same order
               f"rayleigh_ritz_violation_max_pct@{alpha_deg:g}": check_record(max(0.0, -sorted_err.min()), BOUND_TOL_PCT)}
-    return rows, sorted_err, solve_s, am.n_dof, checks
+    return rows, sorted_err, solve_s, am.n_dof, checks, shapes
 
 
 def free_free_truth(models: dict, region, layout, n_modes: int, alpha_rad, truth_angles_deg=(),
@@ -195,11 +213,11 @@ def free_free_truth(models: dict, region, layout, n_modes: int, alpha_rad, truth
     ids = track_modes(q, hz)
     types = {b: sets[b].mode_types[:n_modes] for b in BODIES}
     labels = labels_by_id(ids, [mode_labels(q[i], n_modes, types) for i in range(alpha.size)])
-    rows, truth_sorted, solve_s, checks, n_dof = [], {}, {}, {}, 0
+    rows, truth_sorted, solve_s, checks, n_dof, full_shapes = [], {}, {}, {}, 0, {}
     interiors = InteriorFactors()
     for a_deg in truth_angles_deg:
-        r, err, t, n_dof, c = _truth_at(layout, models, res, sets, n_modes, float(a_deg), region, (alpha, q, hz),
-                                        ids, labels, interiors)
+        r, err, t, n_dof, c, full_shapes[float(a_deg)] = _truth_at(
+            layout, models, res, sets, n_modes, float(a_deg), region, (alpha, q, hz), ids, labels, interiors)
         rows += r
         solve_s[float(a_deg)] = t
         truth_sorted[float(a_deg)] = err[:n_roots]
@@ -213,7 +231,7 @@ def free_free_truth(models: dict, region, layout, n_modes: int, alpha_rad, truth
         stated[on_grid] = np.maximum(stated[on_grid], err[:n_roots])
     checks["estimate_below_zero_max_pct"] = check_record(max(0.0, -estimate.min()), BOUND_TOL_PCT)
     return ModelTruth(model, n_modes, n2, alpha, hz, estimate, stated, _leading_band(stated), ids, labels,
-                      pd.DataFrame(rows), truth_sorted, solve_s, interiors.factor_s, n_dof, checks)
+                      pd.DataFrame(rows), truth_sorted, solve_s, interiors.factor_s, n_dof, checks, full_shapes)
 
 
 def tracked_table(t: ModelTruth, frequency_scale: float = 1.0) -> pd.DataFrame:
