@@ -14,14 +14,14 @@ from brm.report.markdown import md_table, write_table_csv
 from brm_kernel.thesis import THESIS_AXIS_INSTABILITY_GAINS
 
 
-def _figure18_table(study: ControlStudy) -> pd.DataFrame:
+def figure18_table(study: ControlStudy) -> pd.DataFrame:
     return pd.DataFrame([{"gain_N_m": r.gain, "thesis_rate_rad_s": r.thesis_rate_rad_s, "rate_rad_s": r.rate_rad_s,
                           "rate_within_rounding": r.rate_within_rounding, "thesis_angle_rad": r.thesis_angle_rad,
                           "t2_pointing_rad": r.t2_pointing_rad, "angle_within_rounding": r.angle_within_rounding,
                           "full_angle_rad": r.angle_rad} for r in study.figure18])
 
 
-def _threshold_table(study: ControlStudy) -> pd.DataFrame:
+def threshold_table(study: ControlStudy) -> pd.DataFrame:
     rows = []
     for name, h in study.hypotheses.items():
         label = {"zoh": "ZOH PD at T_s", "rk4": "continuous PD, RK4 step h"}[name]
@@ -42,7 +42,7 @@ def control_structure_interaction(inp: ReportInputs, d: Path) -> str:
         return "\n".join(["## Control–structure interaction\n", inp.skipped_note("control")])
     if study is None:
         return ""
-    f18, thr = _figure18_table(study), _threshold_table(study)
+    f18, thr = figure18_table(study), threshold_table(study)
     write_table_csv(f18, d / "csi_figure18.csv")
     write_table_csv(thr, d / "csi_thresholds.csv")
     well = f18[f18["gain_N_m"] >= 1.28e6]

@@ -46,21 +46,36 @@ def mode_shapes(modal_set, path, n: int = 6) -> Path:
     return Path(path)
 
 
+def coupling_series(comparisons: dict) -> dict:
+    """{label: row norms ‖M_AEO,k,rot‖ (kg^½·m) of the first five modes}: Figure 14 (shared by
+    both bodies) first, then each FE model per body ({model: CouplingComparison})."""
+    first = next(iter(comparisons.values()))
+    series = {"Figure 14 (both bodies)": np.linalg.norm(first.thesis_M_AEO, axis=1)}
+    for model, c in comparisons.items():
+        for body, fe in c.fe_M_AEO.items():
+            series[f"{body} {model}"] = np.linalg.norm(fe, axis=1)
+    return series
+
+
+def tracked_curves(hz, ids, trusted):
+    """Per tracked mode id k (ascending): (k, columns, f, ok) with ``columns`` (n_α,) its sort
+    index at each angle, ``f`` its frequency and ``ok`` whether converged there (arrays as
+    :func:`tracked_frequencies` takes them)."""
+    rows = np.arange(hz.shape[0])
+    for k in np.unique(ids):
+        col = np.argmax(ids == k, axis=1)  # each id appears once per angle
+        yield int(k), col, hz[rows, col], trusted[rows, col]
+
+
 def coupling_bars(comparisons: dict, path) -> Path:
     """Row norms ‖M_AEO,k,rot‖ (rx ry rz at B*, α = 0) of the first five modes: each FE model
     per body beside Figure 14, log scale (kg^½·m; the thesis prints kg·m²)."""
     fig = Figure(figsize=(8, 4.5))
     ax = fig.subplots()
     modes = np.arange(1, 6)
-    labels, series = ["Figure 14 (both bodies)"], []
-    first = next(iter(comparisons.values()))
-    series.append(np.linalg.norm(first.thesis_M_AEO, axis=1))
-    for model, c in comparisons.items():
-        for body, fe in c.fe_M_AEO.items():
-            labels.append(f"{body} {model}")
-            series.append(np.linalg.norm(fe, axis=1))
+    series = coupling_series(comparisons)
     width = 0.8 / len(series)
-    for i, (lab, v) in enumerate(zip(labels, series)):
+    for i, (lab, v) in enumerate(series.items()):
         ax.bar(modes + (i - (len(series) - 1) / 2) * width, v, width, label=lab)
     ax.set_yscale("log")
     ax.set(xlabel="mode", ylabel="‖M_AEO row (rx, ry, rz)‖ at B* (kg^½·m)",
@@ -81,10 +96,7 @@ def tracked_frequencies(alpha_deg, hz, ids, labels: dict, trusted, path, title: 
     fig = Figure(figsize=(9, 5.5))
     ax = fig.subplots()
     colours = cycle(np.vstack([colormaps[c].colors for c in ("tab20", "tab20b", "tab20c")]))
-    for k in np.unique(ids):
-        col = np.argmax(ids == k, axis=1)  # each id appears once per angle
-        f = hz[np.arange(hz.shape[0]), col]
-        ok = trusted[np.arange(hz.shape[0]), col]
+    for k, _, f, ok in tracked_curves(hz, ids, trusted):
         ax.plot(alpha_deg, np.where(ok, np.nan, f), ls=":", lw=0.8, color="0.6")
         if ok.any():
             ax.plot(alpha_deg, np.where(ok, f, np.nan), lw=1.5, color=next(colours), label=f"{k}: {labels[int(k)]}")
