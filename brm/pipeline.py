@@ -33,7 +33,7 @@ from brm_dyn.plant import fe_plant
 from brm_dyn.freefree.thesis_case import thesis_free_free, thesis_sensitivity
 from brm.studies.thesis_control import control_study
 from brm.cache import StudyCache, code_version, study_key
-from brm.report import report, tables
+from brm.report import report, tables, web
 from brm.studies.attachment_fit import fit as fit_attachment
 from brm.report.config import ConfigError
 from brm.report.inputs import ReportInputs
@@ -197,12 +197,14 @@ def _report(r):
     cfg = r["cfg"]
     r["timer"].times.update(solve_times(r["truth"] or {}))
     checks = tables.checks(r["sets"], r["freefree"], r["calculix"], r["truth"] or {})
+    inputs = ReportInputs(
+        cfg=cfg, sets=r["sets"], convergence=r["convergence"], attachment=r["attachment"],
+        freefree=r["freefree"], fig17=r["fig17"], sensitivity=r["sensitivity"], coupling=r["coupling"],
+        calculix=r["calculix"], checks=checks, times=r["timer"].times, layout=r["layout"], control=r["control"],
+        truth=r["truth"] or {}, skipped=r["skipped"], cache_notes=r["cache"].notes)
     with replaced_directory(cfg.out / "report") as report_dir:
-        report.write(report_dir, ReportInputs(
-            cfg=cfg, sets=r["sets"], convergence=r["convergence"], attachment=r["attachment"],
-            freefree=r["freefree"], fig17=r["fig17"], sensitivity=r["sensitivity"], coupling=r["coupling"],
-            calculix=r["calculix"], checks=checks, times=r["timer"].times, layout=r["layout"], control=r["control"],
-            truth=r["truth"] or {}, skipped=r["skipped"], cache_notes=r["cache"].notes))
+        report.write(report_dir, inputs)
+        web.write(report_dir, inputs)  # index.html beside report.md, from it and the same inputs
     return checks
 
 

@@ -101,6 +101,7 @@ def test_every_report_file_is_written(coarse):
     text = (rep / "report.md").read_text()
     for name in pngs:
         assert f"({name}.png)" in text, f"report.md does not embed {name}.png"
+    assert (rep / "index.html").read_text().count('class="brm-figure"') >= len(pngs)  # tests/brm_report/test_web.py
 
 
 # ---------------------------------------------------------------------- modal sets, physics
@@ -415,6 +416,10 @@ def test_two_runs_are_byte_identical(small_runs):
     assert "freefree_beam.csv" in report_a and "checks.csv" in report_a
     for name, data in report_a.items():
         assert data == (b / "report" / name).read_bytes(), name
+    # the web page too, but for its wall-time section (as report.md's)
+    page = [re.sub(rb'<h2 id="[^"]*wall-time">.*?</pre>', b"", (r / "report" / "index.html").read_bytes(), flags=re.S)
+            for r in (a, b)]
+    assert page[0] == page[1] and len(page[0]) > 1e6
 
 
 def test_frequency_scale_leaves_modal_files_and_scales_freefree(small_runs):
