@@ -7,6 +7,7 @@ Frequencies in Hz unless a column says rad/s.
 """
 
 import dataclasses
+import html
 import math
 import re
 import subprocess
@@ -101,7 +102,20 @@ def test_every_report_file_is_written(coarse):
     text = (rep / "report.md").read_text()
     for name in pngs:
         assert f"({name}.png)" in text, f"report.md does not embed {name}.png"
-    assert (rep / "index.html").read_text().count('class="brm-figure"') >= len(pngs)  # tests/brm_report/test_web.py
+
+
+def test_web_page_has_every_section_and_table(coarse):
+    """report/index.html beside report.md (in a browser: tests/brm_report/test_web.py)."""
+    md = (coarse / "report" / "report.md").read_text()
+    page = (coarse / "report" / "index.html").read_text()
+    headings = re.findall(r"^##+ (.+)$", md, flags=re.M)
+    at = [page.index(f">{html.escape(h, quote=False)}</h") for h in headings]
+    assert at == sorted(at)  # every section, in report.md's order
+    assert page.count('class="sortable"') == len(re.findall(r"^\|(?:---\|)+$", md, flags=re.M))
+    figures = re.findall(r'class="brm-figure[^"]*" data-source="([^"]+)"', page)
+    assert [f for f in figures if f != "page"] == re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)  # + page-only ones
+    assert page.count('id="cantilever-viewer"') == 1 and page.count('id="assembled-viewer"') == 1
+    assert len(page.encode()) <= 20e6
 
 
 # ---------------------------------------------------------------------- modal sets, physics

@@ -1,5 +1,6 @@
 """brm_report.web: report/index.html, checked in a real browser (headless Chromium through
-Playwright) on the page of one coarse shell run (built once per session), and without one.
+Playwright) on the page of one coarse shell run (built once, only when a browser is there; the
+page of the full coarse run is checked without one in tests/test_pipeline.py).
 
 What could fail: a console error or any network request; a figure of report.md not drawn;
 the viewers not following their controls or not animating; the page's numbers not the CSV's;
@@ -11,6 +12,7 @@ the test's tmp_path for a person to look at.
 import re
 import shutil
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
@@ -18,22 +20,15 @@ import pytest
 
 import pipeline
 from brm.report import web
+from fem.attachment import BaseRegion
 from fem.body import transmitter
-from fem.model import build_model
-from fem.modal_export import as_modal_set
-from fem.modes import cantilever_modes
+from fem.model import build_mesh
 from modal_data import read_modal_set
 
-RUN = ["--models", "shell", "--mesh", "coarse", "--alpha-points", "5", "--quiet"]  # truth angles on the grid
+RUN = ["--models", "shell", "--mesh", "coarse", "--alpha-points", "5", "--only", "truth,control", "--no-cache",
+       "--quiet"]  # truth angles on the grid
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 TIMEOUT_MS = 180_000  # a shared 2-core machine renders software WebGL slowly
-
-
-@pytest.fixture(scope="session")
-def run_dir(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("web_run")
-    assert pipeline.main(["--out", str(out), *RUN]) == 0
-    return out
 
 
 # --- without a browser ---------------------------------------------------------------------
@@ -49,24 +44,18 @@ def test_markdown_subset():
 
 def test_solid_surface_is_the_tubes_boundary():
     counts = {"n_theta": 8, "n_r": 2, "n_z": 3}
-    model = build_model(transmitter(), "solid", **counts)
-    mesh = web.display_mesh(as_modal_set(cantilever_modes(model, n_modes=6, dense=True), checks={}))
+    body = transmitter()
+    mesh = build_mesh(body, "solid", **counts)
+    region = BaseRegion().select(mesh)
+    drawn = web.display_mesh(SimpleNamespace(shapes=mesh, attachment={"region_nodes": region.tolist()}))
     quads = 2 * counts["n_theta"] * counts["n_z"] + 2 * counts["n_theta"] * counts["n_r"]  # walls + end faces
-    assert mesh.triangles.shape == (2 * quads, 3)
-    r = np.hypot(mesh.points[:, 0], mesh.points[:, 1])
-    inner, outer = 0.5 * transmitter().inner_diameter, 0.5 * transmitter().outer_diameter
-    on_surface = np.isclose(r, inner) | np.isclose(r, outer) | np.isclose(mesh.points[:, 2], 0.0) \
-        | np.isclose(mesh.points[:, 2], transmitter().length)
+    assert drawn.triangles.shape == (2 * quads, 3)
+    r = np.hypot(drawn.points[:, 0], drawn.points[:, 1])
+    z = drawn.points[:, 2]
+    on_surface = (np.isclose(r, 0.5 * body.inner_diameter) | np.isclose(r, 0.5 * body.outer_diameter)
+                  | np.isclose(z, 0.0) | np.isclose(z, body.length))
     assert on_surface.all()
-
-
-def test_page_is_written_with_every_section(run_dir):
-    md = (run_dir / "report" / "report.md").read_text()
-    page = (run_dir / "report" / "index.html").read_text()
-    for heading in re.findall(r"^##+ (.+)$", md, flags=re.M):
-        assert web._inline(heading) in page
-    assert page.count('class="sortable"') == len(re.findall(r"^\|(?:---\|)+$", md, flags=re.M))
-    assert len(page.encode()) <= 20e6
+    assert np.allclose(drawn.points[drawn.clamped, 2], 0.0) and drawn.clamped.size == region.size  # the base face
 
 
 # --- in Chromium ---------------------------------------------------------------------------
@@ -80,6 +69,13 @@ def browser():
         b = p.chromium.launch(executable_path=CHROMIUM, args=["--enable-unsafe-swiftshader"])
         yield b
         b.close()
+
+
+@pytest.fixture(scope="module")
+def run_dir(browser, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("web_run")
+    assert pipeline.main(["--out", str(out), *RUN]) == 0
+    return out
 
 
 @pytest.fixture(scope="module")
