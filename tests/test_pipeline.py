@@ -105,7 +105,7 @@ def test_every_report_file_is_written(coarse):
 
 
 def test_web_page_has_every_section_and_table(coarse):
-    """report/index.html beside report.md (in a browser: tests/brm_report/test_web.py)."""
+    """report/index.html beside report.md (in a browser: tests/brm/report/test_web.py)."""
     md = (coarse / "report" / "report.md").read_text()
     page = (coarse / "report" / "index.html").read_text()
     headings = re.findall(r"^##+ (.+)$", md, flags=re.M)

@@ -7,7 +7,7 @@ own results (plotly.js, inlined from the plotly wheel) and two mode viewers:
 - cantilever: body, model and mode of each FE set, the deformed mesh animated, coloured by
   |u|, with its frequency, type and effective-mass share and the clamped nodes drawn;
 - assembled spacecraft: over the gimbal angle α, each converged free-free root (section 6)
-  expanded onto both meshes by Eq 12, 15–18 (:mod:`brm_dyn.expansion`: the rigid motion at B*
+  expanded onto both meshes by Eq 12, 15–18 (:mod:`brm_dyn.freefree.expansion`: the rigid motion at B*
   through each body's T(α) and Φ_R, plus its Φ_E), and at the full FE model's angles its own
   shape (:func:`brm.studies.truth.free_free_truth`) with the MAC of the pair.
 
@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 from plotly.offline import get_plotlyjs
 
-from brm_dyn.expansion import expand_modes
+from brm_dyn.freefree.expansion import expand_modes
 from brm_dyn.spacecraft.layout import BODIES
 from brm.report import plots
 from brm.report.control_section import figure18_table, threshold_table

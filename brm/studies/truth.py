@@ -38,7 +38,7 @@ import pandas as pd
 from scipy.optimize import linear_sum_assignment
 from threadpoolctl import threadpool_limits
 
-from brm_dyn.expansion import body_placement
+from brm_dyn.freefree.expansion import body_placement
 from brm_dyn.freefree.fe_case import N_RIGID, fe_free_free, fe_system
 from brm_dyn.freefree.eigen import free_free_eigen
 from brm_dyn.spacecraft.layout import BODIES

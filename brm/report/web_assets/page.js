@@ -218,7 +218,7 @@
       const a = A(), i = state.alpha;
       fill(el("av-root"), a.roots.map((r, q) => [q, `root ${r}: ${a.frequencies_hz[i][q].toFixed(3)} Hz, ${a.labels[i][q]}`]), state.root);
     }
-    // Eq 12 on the drawn points: Φ_R U_A + Φ_E q with the (q, U_A) computed by brm_dyn.expansion
+    // Eq 12 on the drawn points: Φ_R U_A + Φ_E q with the (q, U_A) computed by brm_dyn.freefree.expansion
     function bodyShape(a, b) {
       const m = mesh(a.sets[b]), P = 3 * m.n_points, n = a.n_modes[b], stride = a.stride;
       const base = ((state.alpha * a.roots.length + state.root) * 2 + b) * stride;

@@ -1,4 +1,4 @@
-"""brm_report.web: report/index.html, checked in a real browser (headless Chromium through
+"""brm.report.web: report/index.html, checked in a real browser (headless Chromium through
 Playwright) on the page of one coarse shell run (built once, only when a browser is there; the
 page of the full coarse run is checked without one in tests/test_pipeline.py).
 
@@ -172,7 +172,7 @@ def test_alpha_slider_changes_the_assembled_shape(page, tmp_path):
 
 def test_synthesis_shape_is_the_full_models_at_a_truth_angle(page, tmp_path):
     """The page's Eq 15–18 shape (its own linear combination of the shipped Φ_R, Φ_E with the
-    coefficients of brm_dyn.expansion) against the full FE model's mode it ships beside it:
+    coefficients of brm_dyn.freefree.expansion) against the full FE model's mode it ships beside it:
     same shape and unit modal amplitude for a single (non-degenerate) root."""
     _show(page, "#assembled-viewer")
     state = "window.brmPage.viewers.assembled.state"

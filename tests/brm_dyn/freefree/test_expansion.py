@@ -1,4 +1,4 @@
-"""brm_dyn.expansion: a free-free root of the synthesis (Eq 24–25) expanded onto each body's
+"""brm_dyn.freefree.expansion: a free-free root of the synthesis (Eq 24–25) expanded onto each body's
 mesh by Eq 12, 15–18, against the same root mapped by fem.assembled as Ψ x (each body's Φ_E
 embedded and turned, plus the six rigid motions about B* of the assembled model; an
 independent construction: no T, no Φ_R), on the tiny hex20 meshes of test_truth.
@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from brm_dyn.errors import FreeFreeInputError
-from brm_dyn.expansion import expand_modes
-from brm_dyn.fe_case import fe_free_free
-from brm_dyn.layout import BODIES, load_layout
-from brm_report.truth import placements
+from brm_dyn.freefree.expansion import expand_modes
+from brm_dyn.freefree.fe_case import fe_free_free
+from brm_dyn.spacecraft.layout import BODIES, load_layout
+from brm.studies.truth import placements
 from fem.assembled import assemble_bodies
 from fem.body import receiver, transmitter
 from fem.modal_export import as_modal_set

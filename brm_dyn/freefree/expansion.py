@@ -1,6 +1,6 @@
 """Eq 12, 15–18: a free-free mode of the spacecraft expanded onto each body's mesh.
 
-A root x of Eq 25 (:mod:`brm_dyn.freefree`) holds, in Eq 24's order, each body's cantilever
+A root x of Eq 25 (:mod:`brm_dyn.freefree.eigen`) holds, in Eq 24's order, each body's cantilever
 modal coordinates q_τ (n_τ), q_ρ (n_ρ) and the rigid DOF U (6: tx ty tz rx ry rz of {B} at
 B*; m, rad). Body b's attachment moves by U_A = T_b(α) U (Eq 15, 17, 18: its own body frame,
 about its A), and its nodes by Eq 12
@@ -19,9 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from brm_dyn.errors import FreeFreeInputError, check
-from brm_dyn.frames import rotation_rho_from_B
-from brm_dyn.layout import BODIES, Layout
-from brm_dyn.transforms import body_transformation
+from brm_dyn.spacecraft.frames import rotation_rho_from_B
+from brm_dyn.spacecraft.layout import BODIES, Layout
+from brm_dyn.spacecraft.transforms import body_transformation
 
 N_RIGID = 6
 
@@ -75,7 +75,7 @@ def expand_modes(modes, layout: Layout, alpha_rad, n_modes: dict) -> dict:
     ----------
     modes : (n_α, n_τ + n_ρ + 6, K) Eq 25 modes in Eq 24's order (``FreeFreeResult.modes``, or
         a selection of its columns).
-    layout : the :class:`~brm_dyn.layout.Layout` they were solved with.
+    layout : the :class:`~brm_dyn.spacecraft.layout.Layout` they were solved with.
     alpha_rad : (n_α,) their gimbal angles (rad).
     n_modes : {body: n_b}, the cantilever modes each body contributed.
 
