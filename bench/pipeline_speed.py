@@ -24,12 +24,13 @@ from fem.solver import available_methods
 
 REPO = Path(__file__).resolve().parents[1]
 ROW = re.compile(r"^(\S.*?)\s{2,}([0-9.]+)$")
+WALL_TIME = re.compile(r"^## (\d+\. )?Wall time", re.M)
 
 
 def stage_times(report: Path) -> dict:
     """{stage: s} from report.md's wall-time table."""
     text = report.read_text()
-    block = text[text.index("## Wall time"):].split("```")[1]
+    block = text[WALL_TIME.search(text).start():].split("```")[1]
     return {m.group(1).strip(): float(m.group(2)) for line in block.splitlines() if (m := ROW.match(line.strip()))}
 
 
