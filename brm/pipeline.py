@@ -58,7 +58,7 @@ class Stages:
     """Wall time of each stage, and progress bars on stderr."""
 
     def __init__(self, quiet: bool):
-        self.quiet, self.times = quiet, {}
+        self.quiet, self.times, self.started = quiet, {}, time.perf_counter()
 
     @contextmanager
     def stage(self, name: str):
@@ -338,6 +338,8 @@ def _run_locked(cfg, exports) -> int:
     failed = checks[checks["status"] == "FAIL"]
     if not cfg.quiet:
         print(tables.timing_summary(timer.times), file=sys.stderr)
+        print(f"elapsed: {time.perf_counter() - timer.started:.1f} s (the background stages overlap the others)",
+              file=sys.stderr)
     print(f"report: {cfg.out / 'report' / 'report.md'}  ({len(checks)} checks, {len(failed)} failed)")
     if len(failed):
         print("self-check failed: " + ", ".join(failed["scope"] + ":" + failed["check"]), file=sys.stderr)

@@ -155,8 +155,10 @@ def effective_mass_captured(sets: dict) -> pd.DataFrame:
 
 
 def timing_summary(times: dict) -> str:
-    """The wall-time table; an indented key is a part of the stage above it (not added again)."""
+    """The wall-time table; an indented key is a part of the stage above it (not added again). The
+    last row sums the stages: the background stages ran beside the others, so the run's elapsed
+    time is less."""
     total = sum(v for k, v in times.items() if not k.startswith(" "))
     w = max([16, *map(len, times)])
     lines = [f"{'stage':<{w}} wall time (s)"] + [f"{k:<{w}} {v:10.2f}" for k, v in times.items()]
-    return "\n".join(lines + [f"{'total':<{w}} {total:10.2f}"])
+    return "\n".join(lines + [f"{'sum of the stages':<{w}} {total:10.2f}"])

@@ -33,8 +33,8 @@ def test_checks_rows_and_status():
 
 def test_timing_summary_total():
     text = tables.timing_summary({"meshing": 1.25, "eigen solves": 2.5})
-    assert text.splitlines()[-1].split() == ["total", "3.75"]
+    assert text.splitlines()[-1].split() == ["sum", "of", "the", "stages", "3.75"]
     assert len(text.splitlines()) == 4
     # an indented key is a part of the stage above it: shown, not added to the total again
     text = tables.timing_summary({"truth": 3.0, "  full FE free-free, solid, α = 0°": 2.0})
-    assert text.splitlines()[-1].split() == ["total", "3.00"] and "  full FE" in text
+    assert text.splitlines()[-1].split() == ["sum", "of", "the", "stages", "3.00"] and "  full FE" in text
