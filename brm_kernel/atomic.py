@@ -18,6 +18,10 @@
 - :func:`exclusive_lock`: ``fcntl.flock`` on ``<directory>/.lock``; a second holder is refused
   at once with :class:`OutputInUseError` naming the holder (pid, start time).
 
+Modes: a staged file gets the mode an ordinary ``open(path, "w")`` gives, ``0o666`` less the
+caller's umask (not ``mkstemp``'s private ``0o600``), set on the temporary before the rename; a
+generation directory gets ``0o777`` less the umask, as ``mkdir`` gives.
+
 Write failures (``OSError``) leave through here with the path they concern, so an error line
 can name it.
 """
@@ -48,6 +52,23 @@ def _fsync_dir(directory: Path) -> None:
         os.close(dir_fd)
 
 
+def current_umask() -> int:
+    """The process's umask, read without changing it where Linux shows it (``Umask:`` in
+    ``/proc/self/status``, kernel >= 4.7). Elsewhere it is read by ``os.umask(0o077)`` and set
+    back at once: another thread creating a file inside that instant gets the most private
+    mode, never a more open one (``os.umask`` is process-wide; no read-only call exists)."""
+    try:
+        with open("/proc/self/status", "rb") as f:
+            for line in f:
+                if line.startswith(b"Umask:"):
+                    return int(line.split()[1], 8)
+    except OSError:
+        pass
+    mask = os.umask(0o077)
+    os.umask(mask)
+    return mask
+
+
 def _named(error: OSError, path) -> OSError:
     """``error`` with ``path`` as its filename when it has none (a failed write names no file)."""
     if error.filename is None and error.errno is not None:
@@ -62,6 +83,7 @@ def staged_files(directory):
     On leaving the block without error the staged files replace their finals, in order."""
     directory = Path(directory)
     temps: dict[str, Path] = {}
+    mode = 0o666 & ~current_umask()
 
     def stage(final: str, data: bytes | None = None, writer=None) -> bytes:
         fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{final}.", suffix=".tmp")
@@ -73,6 +95,7 @@ def staged_files(directory):
             else:
                 writer(temps[final])
                 data = temps[final].read_bytes()
+            temps[final].chmod(mode)  # a writer may have recreated it: set after it, before the rename
             _fsync(temps[final])
         except OSError as e:
             raise _named(e, directory / final) from e
@@ -126,7 +149,7 @@ def replaced_directory(path):
             _remove(p)
     try:
         stage = Path(tempfile.mkdtemp(dir=parent, prefix=f".{name}.g{time.time_ns():x}.", suffix=".tmp"))
-        stage.chmod(0o755)  # a readable output like any directory, not mkdtemp's private 0o700
+        stage.chmod(0o777 & ~current_umask())  # as mkdir gives, not mkdtemp's private 0o700
     except OSError as e:
         raise _named(e, parent) from e
     try:

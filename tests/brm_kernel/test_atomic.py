@@ -5,7 +5,7 @@ import os
 
 import pytest
 
-from brm_kernel.atomic import exclusive_lock, replaced_directory, staged_files
+from brm_kernel.atomic import LOCK_NAME, exclusive_lock, replaced_directory, staged_files
 from brm_kernel.errors import OutputInUseError
 
 
@@ -83,3 +83,37 @@ def test_second_holder_is_refused_with_the_holder_named(tmp_path):
     assert f"pid {os.getpid()} started" in str(info.value)
     with exclusive_lock(tmp_path):  # released: free again
         pass
+
+
+# File modes: what an ordinary open() gives under the caller's umask (0o644 under 022, 0o600
+# under 077), never mkstemp's private 0o600 regardless of the umask.
+
+@pytest.fixture(params=[0o022, 0o077])
+def umask(request):
+    old = os.umask(request.param)
+    yield request.param
+    os.umask(old)
+
+
+def _modes(root):
+    """{relative path: permission bits} of every file and directory below ``root`` (links resolved)."""
+    out = {}
+    for dirpath, dirs, files in os.walk(root, followlinks=True):
+        for name in dirs + files:
+            p = os.path.join(dirpath, name)
+            out[os.path.relpath(p, root)] = (os.path.isdir(p), os.stat(p).st_mode & 0o777)
+    return out
+
+
+def _assert_umask_modes(root, mask):
+    modes = _modes(root)
+    assert modes
+    for rel, (is_dir, mode) in modes.items():
+        if rel.endswith(LOCK_NAME):
+            continue
+        assert mode == (0o777 if is_dir else 0o666) & ~mask, (rel, oct(mode))
+
+
+def test_current_umask_matches_os_umask(umask):
+    from brm_kernel.atomic import current_umask
+    assert current_umask() == umask and os.umask(umask) == umask  # read, and left unchanged
