@@ -20,6 +20,7 @@ It lives in ``modal_data`` because that is the one package every layer may impor
 import argparse
 import errno
 import os
+import re
 import signal
 import sys
 import tempfile
@@ -49,15 +50,27 @@ def _first_line(e: BaseException) -> str:
     return text.splitlines()[0] if text else type(e).__name__
 
 
+def log_name(prog: str) -> str:
+    """The traceback log's file name for ``prog``: its first word without ``python -m`` and
+    ``.py`` (``brm_dyn freefree`` -> ``brm_dyn-error.log``, ``pipeline.py`` -> ``pipeline-error.log``)."""
+    words = prog.removeprefix("python -m ").split()
+    tool = Path(words[0] if words else "brm").stem
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", tool) + "-error.log"
+
+
 def _write_log(prog: str, log_dir) -> Path | None:
-    """The current exception's traceback in ``log_dir`` (else the temp directory); None if
-    neither can be written."""
-    stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
-    name = f"{Path(prog).stem}-internal-error-{stamp}-{os.getpid()}.log"
+    """Append the current exception's traceback, under a line with the time, pid and ``prog``,
+    to ``log_dir/<log_name(prog)>``; ``log_dir`` is created if missing (it is the run's --out).
+    The rule when it cannot be created or written (or is None): the same name in the system
+    temp directory. None if neither can be written."""
+    stamp = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    entry = f"=== {stamp} pid {os.getpid()}: {prog}\n{traceback.format_exc()}"
     for d in ([Path(log_dir)] if log_dir is not None else []) + [Path(tempfile.gettempdir())]:
         try:
-            path = d / name
-            path.write_text(traceback.format_exc())
+            d.mkdir(parents=True, exist_ok=True)
+            path = d / log_name(prog)
+            with open(path, "a") as f:
+                f.write(entry)
             return path.resolve()
         except OSError:
             continue
@@ -68,7 +81,8 @@ def run_cli(prog: str, body, *, input_errors: tuple = (), log_dir=None) -> int:
     """Call ``body()`` (returning an exit code) and turn every exception into the code of the
     table above and one line ``<prog>: error: …`` on stderr. ``input_errors``: further bad-input
     exception classes of the caller, beyond the project's InputError family; ``log_dir``:
-    where an internal error's traceback goes (default: the temp directory).
+    where an internal error's traceback goes, created if missing (the run's --out; default
+    and fallback: the temp directory; :func:`_write_log`).
 
     SIGXFSZ is ignored so that exceeding the file-size limit (RLIMIT_FSIZE) is an EFBIG write
     error naming the file, not a silent kill."""

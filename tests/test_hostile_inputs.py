@@ -151,11 +151,10 @@ def test_internal_error_exits_70_with_a_log(tmp_path, capsys, monkeypatch):
         raise ZeroDivisionError("a bug")
     monkeypatch.setattr(job, "cantilever_modes_shared", bug)  # the eigen-solve stage
     out = tmp_path / "out"
-    out.mkdir()
-    assert pipeline.main(["--out", str(out), *SMALL]) == 70
+    assert pipeline.main(["--out", str(out), *SMALL]) == 70  # out/ created for the log if missing
     line = _one_line(capsys)
     assert "internal error: ZeroDivisionError: a bug" in line
-    logs = list(out.glob("pipeline-internal-error-*.log"))
+    logs = list(out.glob("pipeline-error.log"))
     assert len(logs) == 1 and str(logs[0]) in line and "Traceback" in logs[0].read_text()
 
 

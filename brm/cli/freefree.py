@@ -135,5 +135,4 @@ def run(args) -> int:
 
 def main(args) -> int:
     """Run with parsed ``args``; the exit code of the module doc (``brm_kernel.cli.run_cli``)."""
-    log_dir = args.out if Path(args.out).is_dir() else None
-    return run_cli("brm_dyn freefree", lambda: run(args), log_dir=log_dir)
+    return run_cli("brm_dyn freefree", lambda: run(args), log_dir=args.out)

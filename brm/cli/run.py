@@ -21,7 +21,6 @@ The modal directory and the report directory are each replaced in one atomic ste
 """
 
 import argparse
-from pathlib import Path
 
 from dataclasses import replace
 
@@ -74,10 +73,9 @@ def parse_args(argv, prog: str = "pipeline.py"):
 
 def main(args) -> int:
     """Run the main job with parsed ``args``; the exit code of the module doc."""
-    log_dir = args.out if args.out and Path(args.out).is_dir() else None
     prog = getattr(args, "command_prog", "pipeline.py")
     return run_cli(prog, lambda: run(replace(load_config(args), skip=skipped_studies(args), use_cache=not args.no_cache),
-                                     parse_formats(args.export, "--export")), log_dir=log_dir)
+                                     parse_formats(args.export, "--export")), log_dir=args.out or None)
 
 
 def _study_list(text: str, option: str) -> list:

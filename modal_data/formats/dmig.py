@@ -24,6 +24,7 @@ comment only).
 The reader is pyyeti's (``pyyeti.nastran.bulk.rddmig`` and ``rdgrids``, extra ``interop``).
 """
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -103,6 +104,15 @@ def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None) -> li
     return [write_dmig(Path(out_dir) / f"{modal_set.name}.dmig", craig_bampton(modal_set, damping_ratio))]
 
 
+_DMIG_NAME = re.compile(r"^DMIG\*?\s*[,\s]\s*([A-Za-z][A-Za-z0-9]*)", re.IGNORECASE)
+
+
+def dmig_names(lines) -> set[str]:
+    """The (upper-case) names of the DMIG entries in bulk-data ``lines`` (small, large or free
+    field: ``DMIG``/``DMIG*`` then the name)."""
+    return {m.group(1).upper() for ln in lines if (m := _DMIG_NAME.match(ln))}
+
+
 def _comment(lines, prefix: str):
     return next((ln[len(prefix):].strip() for ln in lines if ln.upper().startswith(prefix)), None)
 
@@ -116,13 +126,21 @@ def read_dmig(path, *, body: str | None = None, units=None, point_a=None, normal
     bulk = pyyeti_module("nastran.bulk")
     try:
         lines = Path(path).read_text(errors="replace").splitlines()
-        found = bulk.rddmig(str(path), list(names.values()), square=True)
-    except (OSError, ValueError, IndexError, KeyError) as e:
-        refuse("dmig", "file", f"not readable as NASTRAN bulk data with DMIG entries ({e})", path)
-    found = {k.upper(): v for k, v in found.items()}
+    except OSError as e:
+        refuse("dmig", "file", f"not readable ({e})", path)
+    present = dmig_names(lines)
+    needed = f"DMIG {names['mass']} (mass) and {names['stiffness']} (stiffness) over GRID A 1-6 and one SPOINT per mode"
+    if not present:
+        refuse("dmig", "file", f"has no DMIG entries; a Craig-Bampton model needs {needed}", path)
     for role in ("mass", "stiffness"):
-        if names[role] not in found:
-            refuse("dmig", names[role], f"no DMIG {names[role]} in the file (found: {sorted(found)})", path)
+        if names[role] not in present:
+            refuse("dmig", names[role], f"no DMIG {names[role]} in the file (found: {', '.join(sorted(present))}); "
+                                        f"needs {needed}", path)
+    try:  # pyyeti's own failures on malformed entries include a TypeError
+        found = bulk.rddmig(str(path), [n for n in names.values() if n in present], square=True)
+    except (OSError, ValueError, IndexError, KeyError, TypeError) as e:
+        refuse("dmig", "file", f"not readable as NASTRAN bulk data with DMIG entries ({type(e).__name__}: {e})", path)
+    found = {k.upper(): v for k, v in found.items()}
     mass = found[names["mass"]]
     index = mass.index
     table = np.array([(int(g), int(c)) for g, c in index])

@@ -4,7 +4,7 @@ import errno
 
 import pytest
 
-from brm_kernel.cli import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_IO, describe_os_error, run_cli
+from brm_kernel.cli import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_IO, describe_os_error, log_name, run_cli
 from brm_kernel.errors import ModalDataError, OutputInUseError
 
 
@@ -36,7 +36,7 @@ def test_exception_to_exit_code_and_one_line(tmp_path, capsys, exc, code, fragme
     assert run_cli("prog", _raise(exc), input_errors=(MyInputError,), log_dir=tmp_path) == code
     err = capsys.readouterr().err
     assert fragment in err and err.count("\n") == 1 and "Traceback" not in err
-    logs = list(tmp_path.glob("prog-internal-error-*.log"))
+    logs = list(tmp_path.glob("prog-error.log"))
     assert len(logs) == (code == EXIT_INTERNAL)
     if logs:
         assert str(logs[0]) in err and "Traceback (most recent call last)" in logs[0].read_text()
@@ -46,10 +46,29 @@ def test_success_and_self_check_codes_pass_through():
     assert run_cli("prog", lambda: 0) == 0 and run_cli("prog", lambda: 1) == 1
 
 
+def test_log_goes_into_a_missing_out_directory(tmp_path, capsys):
+    out = tmp_path / "new" / "out"
+    assert run_cli("brm_dyn freefree", _raise(TypeError("bug")), log_dir=out) == EXIT_INTERNAL
+    assert run_cli("brm_dyn freefree", _raise(KeyError("again")), log_dir=out) == EXIT_INTERNAL
+    log = out / "brm_dyn-error.log"
+    assert f"traceback in {log}" in capsys.readouterr().err
+    text = log.read_text()  # appended: both tracebacks, each under its header line
+    assert text.count("=== ") == 2 and "TypeError: bug" in text and "KeyError: 'again'" in text
+
+
 def test_log_falls_back_to_the_temp_directory(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr("tempfile.tempdir", str(tmp_path))
-    assert run_cli("prog", _raise(TypeError("bug")), log_dir=tmp_path / "missing") == EXIT_INTERNAL
-    assert list(tmp_path.glob("prog-internal-error-*.log"))
+    (tmp_path / "a_file").write_text("")
+    assert run_cli("prog", _raise(TypeError("bug")), log_dir=tmp_path / "a_file" / "out") == EXIT_INTERNAL
+    assert (tmp_path / "prog-error.log").is_file()
+
+
+@pytest.mark.parametrize("prog, name", [("python -m brm_dyn", "brm_dyn-error.log"),
+                                        ("brm_dyn freefree", "brm_dyn-error.log"),
+                                        ("pipeline.py", "pipeline-error.log"),
+                                        ("modal_data export", "modal_data-error.log")])
+def test_log_name_has_no_space(prog, name):
+    assert log_name(prog) == name
 
 
 def test_os_error_without_path_says_so():

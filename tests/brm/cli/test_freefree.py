@@ -108,6 +108,22 @@ def test_cli_bad_inputs_exit_2_with_one_line(files, tmp_path, capsys):
         assert len(err) == 1 and err[0].startswith("brm_dyn freefree: error: ") and text in err[0], err
 
 
+@needs_pyyeti
+@pytest.mark.parametrize("text, missing", [
+    ("$ a punch with no matrices\nGRID           1               0.0     0.0     0.0\n", "has no DMIG entries"),
+    ("DMIG    KAAX           0       6       2       0\n", "no DMIG MAAX in the file (found: KAAX)")])
+def test_cli_dmig_without_the_matrices_exits_2(files, tmp_path, text, missing):
+    pch = tmp_path / "empty.pch"
+    pch.write_text(text)
+    out = tmp_path / "not" / "yet"
+    r = subprocess.run([sys.executable, "-m", "brm_dyn", "freefree", "--transmitter", str(pch),
+                        "--receiver", str(files["dmig"]["receiver"]), "--out", str(out)],
+                       cwd=REPO, capture_output=True, text=True, timeout=120)
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1 and str(pch) in err[0] and missing in err[0], r.stderr
+    assert "MAAX (mass) and KAAX (stiffness)" in err[0]
+
+
 def test_cli_subprocess_help_and_usage_error():
     r = subprocess.run([sys.executable, "-m", "brm_dyn", "freefree", "--help"], cwd=REPO, capture_output=True,
                        text=True, timeout=120)
