@@ -74,6 +74,18 @@ def dof_table(n_modes: int) -> np.ndarray:
     return np.vstack([grid, spoints]).astype(np.int64)
 
 
+def modal_damping_ratios(n_modes: int, damping_ratio=None) -> np.ndarray:
+    """ζ per mode, (n_modes,), dimensionless: ``damping_ratio`` (None = 0, a scalar for every
+    mode, or one per mode); a negative or non-finite ζ raises :class:`ModalDataError`."""
+    zeta = np.zeros(n_modes) if damping_ratio is None else np.asarray(damping_ratio, float)
+    require(zeta.ndim == 0 or zeta.shape == (n_modes,), "damping_ratio", zeta.tolist(),
+            f"one ζ for every mode or {n_modes} values, one per mode")
+    zeta = np.broadcast_to(zeta, (n_modes,)).copy()
+    require(np.all(np.isfinite(zeta)) and np.all(zeta >= 0.0), "damping_ratio", zeta.tolist(),
+            "finite ζ ≥ 0 per mode (dimensionless)")
+    return zeta
+
+
 def craig_bampton(modal_set: ModalSet, damping_ratio=None) -> CraigBampton:
     """The Craig–Bampton pair of an FE ``modal_set`` about A (coupling point A, body frame,
     all six columns, M_AR present, unit modal mass); ``damping_ratio`` ζ per mode (scalar or
@@ -86,9 +98,7 @@ def craig_bampton(modal_set: ModalSet, damping_ratio=None) -> CraigBampton:
     require(np.allclose(ms.generalized_mass, 1.0, rtol=0.0, atol=RTOL_UNIT_MASS), f"{ms.name}.generalized_mass",
             ms.generalized_mass.tolist(), "1 per mode (unit modal mass)")
     n = ms.n_modes
-    zeta = np.zeros(n) if damping_ratio is None else np.broadcast_to(np.asarray(damping_ratio, float), (n,)).copy()
-    require(np.all(np.isfinite(zeta)) and np.all(zeta >= 0.0), "damping_ratio", zeta.tolist(),
-            "finite ζ ≥ 0 per mode (dimensionless)")
+    zeta = modal_damping_ratios(n, damping_ratio)
     omega = ms.omega_rad_s
     mass = np.zeros((N_BOUNDARY + n, N_BOUNDARY + n))
     mass[:N_BOUNDARY, :N_BOUNDARY] = ms.M_AR

@@ -9,9 +9,25 @@ Written: RG1 header (``REV0 NNODES NMODES 0 0 0``: all modes normal), RG2 node l
 zero initial modal displacements and velocities, RG5–7 node coordinates, RG8 the mode shapes
 (one ``**`` line per mode, then per node X Y Z RX RY RZ), RG9 the modal mass
 diag(generalized_mass) (= 1 to round-off: unit modal mass), RG10 the modal stiffness
-diag(generalized_stiffness) (= ω², rad²/s²), and RG12 the global inertia from
-M_AR: mass (kg), centre of mass (m) and the inertia tensor about it (kg·m², products with the
-minus sign inside, ``brm_kernel.rigid_body``).
+diag(generalized_stiffness) (= ω², rad²/s²), RG12 the global inertia from M_AR: mass (kg),
+centre of mass (m) and the inertia tensor about it (kg·m², products with the minus sign inside,
+``brm_kernel.rigid_body``); RG13 the modal damping matrix diag(2 ζ_k ω_k) (1/s, unit modal mass)
+when a damping ratio is given (used with ``damping from file`` in the ``.mbd``); and the
+rigid–elastic coupling invariants of the MBDyn technical manual (``tecman-modal.tex``,
+Inv3 = Σ m_i U_i, Inv4 = Σ (m_i f_i × U_i + J_i V_i), 3 × NMODES each, f_i the node position in
+the FEM frame): RG14 = Inv3 = M_AE[:, tx ty tz]ᵀ (kg^½) and RG15 = Inv4 = M_AE[:, rx ry rz]ᵀ
+(kg^½·m), the consistent-mass projections of the set (about A, the FEM origin, unit modal mass).
+Each is written as the manual lays it out: row 1 (x) over the modes, then row 2, then row 3.
+They enter MBDyn's equations as M_xq = R₀ Inv3 and M_φq = R₀ Inv4: without them the modal
+node's rigid motion would not excite the modes (the interface is A, whose shapes are zero).
+
+Which MBDyn reads RG14/15: the development sources (``develop`` branch) since July 2019
+(``modal.cc`` ``MODAL_RECORD_14``/``15``; binary cache format version 5), as built from source
+today. The last tagged release, MBDyn 1.7.3 (October 2017), stops at RG13 and refuses the file
+("RECORD GROUP 14" unhandled): for it, write with ``invariants=False`` (the coupling is then
+lost, see below). MBDyn has no Debian 12 package and no wheel here, so the tests check the file
+with a parser written from the manual's record-group description, not with MBDyn itself;
+``examples/mbdyn/modal_body.mbd`` is a minimal input using it.
 
 Nodes: every mesh node, labels ``1``…``n`` (1-based, as in the CalculiX deck and UFF), plus a
 synthetic node ``A`` — the attachment point, which is not a mesh node — with zero mode shapes
@@ -23,13 +39,11 @@ Units: SI as in the set (the file has no unit fields).
 
 What it does not write: RG11 (lumped nodal masses). A row-sum lumping of the consistent hex20 /
 quad9 mass has negative entries (224 of 752 nodes of the coarse solid), and a positive HRZ
-lumping misses the coupling invariants by 1–6 %, so neither is written. Consequence, stated:
-MBDyn computes the rigid–elastic coupling invariants Inv3 = Σ m_i U_i and Inv4 only from RG11,
-so with this file its modal body has RG12's rigid inertia and the modes but no inertial coupling
-between them; in our terms Inv3 = M_AEᵀ[tx ty tz] and Inv4 = M_AEᵀ[rx ry rz] (about A, unit
-modal mass), which newer MBDyn versions read from record groups 14 and 15 — not written here
-because that format revision could not be checked against a running MBDyn. Also not carried:
-modal damping (give ``damping`` in the ``.mbd``), the constraint modes, M_AE itself.
+lumping misses the coupling invariants by 1–6 %, so neither is written; RG14/15 carry the exact
+coupling instead (MBDyn builds invariants from RG11 only when RG11 is present). Not written
+either: RG16–18 (Inv8, Inv5, Inv9: the change of inertia with the modal coordinates, second
+order in the small deformations the linear model keeps) and RG19 (stress stiffening). Also not
+carried: the constraint modes, M_AE itself beyond the invariants.
 """
 
 from pathlib import Path
@@ -38,6 +52,7 @@ import numpy as np
 
 from brm_kernel.atomic import replace_file
 from brm_kernel.errors import require
+from modal_data.formats.craig_bampton import modal_damping_ratios
 from modal_data.modal_set import DOF_NAMES, ModalSet
 from brm_kernel.rigid_body import mass_properties
 
@@ -50,8 +65,9 @@ def _rows(values, per_line: int = 6) -> str:
     return "".join(" ".join(_REAL(v) for v in values[i:i + per_line]) + "\n" for i in range(0, len(values), per_line))
 
 
-def mbdyn_text(modal_set: ModalSet) -> str:
-    """The ``.fem`` text described in the module docstring."""
+def mbdyn_text(modal_set: ModalSet, damping_ratio=None, *, invariants: bool = True) -> str:
+    """The ``.fem`` text described in the module docstring; ``damping_ratio`` ζ per mode (scalar
+    or (n,); None: no RG13); ``invariants=False`` leaves RG14/15 out (for MBDyn 1.7.3)."""
     ms, s = modal_set, modal_set.shapes
     require(s is not None, "modal_set.shapes", None, "ModeShapes (the .fem holds nodal mode shapes)")
     c = ms.coupling
@@ -82,16 +98,26 @@ def mbdyn_text(modal_set: ModalSet) -> str:
     out += ["** RECORD GROUP 9, MODAL MASS MATRIX\n", "".join(_rows(r, n) for r in np.diag(ms.generalized_mass)),
             "** RECORD GROUP 10, MODAL STIFFNESS MATRIX\n", "".join(_rows(r, n) for r in np.diag(ms.generalized_stiffness)),
             "** RECORD GROUP 12, GLOBAL INERTIA: mass (kg), centre of mass (m), inertia about it (kg m^2)\n",
-            _rows([mass], 1), _rows(cm, 3), "".join(_rows(r, 3) for r in inertia),
-            "** END OF FILE\n"]
-    return "".join(out)
+            _rows([mass], 1), _rows(cm, 3), "".join(_rows(r, 3) for r in inertia)]
+    if damping_ratio is not None:
+        c_modal = np.diag(2.0 * modal_damping_ratios(n, damping_ratio) * ms.omega_rad_s)
+        out += ["** RECORD GROUP 13, MODAL DAMPING MATRIX: diag(2 zeta omega) (1/s)\n",
+                "".join(_rows(r, n) for r in c_modal)]
+    if invariants:
+        for group, (name, cols, unit) in ((14, ("INVARIANT 3", slice(0, 3), "kg^0.5")),
+                                          (15, ("INVARIANT 4", slice(3, 6), "kg^0.5 m"))):
+            out += [f"** RECORD GROUP {group}, {name} = M_AE[:, {DOF_NAMES[cols][0]}..{DOF_NAMES[cols][-1]}]^T "
+                    f"({unit}), rows x y z over the modes\n", "".join(_rows(r) for r in ms.M_AE[:, cols].T)]
+    return "".join(out + ["** END OF FILE\n"])
 
 
-def write_mbdyn(path, modal_set: ModalSet) -> Path:
+def write_mbdyn(path, modal_set: ModalSet, damping_ratio=None, *, invariants: bool = True) -> Path:
     """Write :func:`mbdyn_text` to ``path`` (replaced whole); returns the path."""
-    return replace_file(path, mbdyn_text(modal_set).encode("ascii", errors="replace"))
+    return replace_file(path, mbdyn_text(modal_set, damping_ratio, invariants=invariants)
+                        .encode("ascii", errors="replace"))
 
 
 def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None) -> list[Path]:
-    """The format registry's writer (modal_data.formats.Format.write): ``<name>.fem``."""
-    return [write_mbdyn(Path(out_dir) / f"{modal_set.name}.fem", modal_set)]
+    """The format registry's writer (modal_data.formats.Format.write): ``<name>.fem`` (RG13 when
+    ``damping_ratio`` is given)."""
+    return [write_mbdyn(Path(out_dir) / f"{modal_set.name}.fem", modal_set, damping_ratio)]

@@ -29,6 +29,7 @@ import numpy as np
 
 from brm_kernel.atomic import replace_file
 from brm_kernel.errors import require
+from modal_data.formats.craig_bampton import modal_damping_ratios
 from modal_data.modal_set import ModalSet
 
 DELIMITER = f"{-1:6d}\n"
@@ -59,7 +60,7 @@ def uff_text(modal_set: ModalSet, damping_ratio=None) -> str:
     require(s is not None, "modal_set.shapes", None, "ModeShapes (UFF holds nodal shapes)")
     require(s.cell_type in ELEMENTS, "shapes.cell_type", s.cell_type, f"one of {sorted(ELEMENTS)}")
     n, n_nodes, n_comp = modal_set.n_modes, s.points.shape[0], s.phi_E.shape[2]
-    zeta = np.zeros(n) if damping_ratio is None else np.broadcast_to(np.asarray(damping_ratio, float), (n,))
+    zeta = modal_damping_ratios(n, damping_ratio)
     out = [DELIMITER, f"{164:6d}\n", f"{UNITS_CODE_SI:10d}{'SI: m kg s N':<20s}{TEMPERATURE_ABSOLUTE:10d}\n",
            ("{:25.16E}" * 3 + "\n{:25.16E}\n").format(1.0, 1.0, 1.0, 273.15).replace("E", "D"), DELIMITER]
     out += [DELIMITER, f"{2411:6d}\n"]
