@@ -477,9 +477,10 @@ def test_export_all_writes_every_format_and_reads_back(small_runs):
     out = small_runs["a"]
     names = sorted(p.name for p in (out / "export").iterdir())
     assert names == sorted(f"{b}.{m}.{x}" for b in BODIES for m in ("beam", "shell")
-                           for x in ("op4", "binary.op4", "dmig", "mat", "fem", "uff", "pvd", "modes"))
+                           for x in ("op4", "binary.op4", "dmig", "mat", "extse.asm", "extse.pch", "extse.op4", "fem",
+                                     "uff", "pvd", "modes"))
     s = read_modal_set(out / "modal" / "transmitter.shell.json")
-    for x in ("op4", "binary.op4", "dmig", "mat"):
+    for x in ("op4", "binary.op4", "dmig", "mat", "extse.asm"):
         back = read_set(out / "export" / f"transmitter.shell.{x}", body="transmitter", units="SI")
         np.testing.assert_allclose(back.frequencies_hz, s.frequencies_hz, rtol=1e-10)
     assert not (small_runs["b"] / "export").exists()  # default: no export

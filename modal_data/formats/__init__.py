@@ -18,7 +18,7 @@ from pathlib import Path
 from brm_kernel.errors import ModalDataError
 from brm_kernel.safe_read import SafeReadError, parse_json
 from modal_data.collection import COLLECTION_SCHEMA, read_collection
-from modal_data.formats import dmig, exudyn, matlab, mbdyn, op4, uff, vtu
+from modal_data.formats import dmig, exudyn, matlab, mbdyn, nastran_se, op4, uff, vtu
 from modal_data.io import read_modal_set
 
 
@@ -89,6 +89,8 @@ for _fmt in (
            "NASTRAN DMIG bulk data of the Craig–Bampton model at A"),
     Format("mat", (".mat",), matlab.write_set, matlab.read_mat, False,
            "MATLAB / Simulink .mat of the Craig–Bampton model at A"),
+    Format("extse", (".asm",), nastran_se.write_set, nastran_se.read_external_se, False,
+           "NASTRAN external superelement .asm + .pch + .op4 of the Craig–Bampton model at A (pyyeti)"),
     Format("mbdyn", (".fem",), mbdyn.write_set, None, False, "MBDyn modal element data"),
     Format("uff", (".uff",), uff.write_set, None, False, "Universal File datasets 164, 2411, 2412, 55: the mode shapes"),
     Format("vtu", (".pvd", ".vtu"), vtu.write_set, None, False,
@@ -140,7 +142,8 @@ def read_set(path, *, body: str, units=None, point_a=None):
     if not path.is_file():
         raise ModalDataError("path", "does not exist", file=path)
     suffixes = import_suffixes()
-    fmt = next((suffixes[s] for s in sorted(suffixes, key=len, reverse=True) if path.name.lower().endswith(s)), None)
+    fmt = external_superelement_refinement(
+        path, next((suffixes[s] for s in sorted(suffixes, key=len, reverse=True) if path.name.lower().endswith(s)), None))
     if fmt is not None:
         return FORMATS[fmt].read(path, body=body, units=units, point_a=point_a)
     if path.suffix.lower() != ".json":
@@ -152,6 +155,18 @@ def read_set(path, *, body: str, units=None, point_a=None):
     if body not in members:
         raise ModalDataError("sets", f"has no member {body!r}; members: {sorted(members)}", file=path)
     return members[body]
+
+
+def external_superelement_refinement(path: Path, fmt: str | None) -> str | None:
+    """``fmt`` (the reader picked by suffix), except that a ``.pch`` with an ``EXTRN`` entry and no
+    ``DMIG``, and an ``.op4`` with such a ``.pch`` of its stem beside it, are an external
+    superelement's (``extse``: the DOF order then comes from that ``EXTRN``)."""
+    pch = path.with_suffix(".pch")
+    if fmt in ("dmig", "op4") and pch.is_file():
+        lines = pch.read_text(errors="replace").splitlines()
+        if any(ln.upper().startswith("EXTRN") for ln in lines) and not dmig.dmig_names(lines):
+            return "extse"
+    return fmt
 
 
 def read_json_sets(path) -> dict:

@@ -19,8 +19,9 @@ def test_export_all_formats_of_a_set(written_fe_set, tmp_path, capsys):
                  "--damping-ratio", "0.01"]) == 0
     names = sorted(p.name for p in (tmp_path / "x").iterdir())
     stem = written_fe_set.stem
-    assert names == sorted(f"{stem}.{s}" for s in ("op4", "binary.op4", "dmig", "mat", "fem", "uff", "pvd", "modes"))
-    assert len(capsys.readouterr().out.splitlines()) == 4 + 1 + 1 + 1 + 4  # Craig–Bampton, fem, uff, pvd, 4 modes
+    assert names == sorted(f"{stem}.{s}" for s in ("op4", "binary.op4", "dmig", "mat", "extse.asm", "extse.pch",
+                                                   "extse.op4", "fem", "uff", "pvd", "modes"))
+    assert len(capsys.readouterr().out.splitlines()) == 4 + 3 + 1 + 1 + 1 + 4  # CB, extse, fem, uff, pvd, 4 modes
 
 
 @pytest.mark.parametrize("args, text", [

@@ -208,7 +208,7 @@ def test_op4_ascii_header_is_nastran_form(cb):
 
 
 def test_parse_formats():
-    assert parse_formats("all") == ("op4", "dmig", "mat", "mbdyn", "uff", "vtu", "exudyn")
+    assert parse_formats("all") == ("op4", "dmig", "mat", "extse", "mbdyn", "uff", "vtu", "exudyn")
     assert parse_formats("mat,op4") == ("op4", "mat") and parse_formats("") == ()
     with pytest.raises(ModalDataError, match="--format: 'stl' is not allowed"):
         parse_formats("op4,stl")

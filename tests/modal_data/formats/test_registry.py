@@ -28,7 +28,7 @@ def toy():
 
 
 def test_the_builtin_formats_in_order():
-    assert format_names() == ("op4", "dmig", "mat", "mbdyn", "uff", "vtu", "exudyn")
+    assert format_names() == ("op4", "dmig", "mat", "extse", "mbdyn", "uff", "vtu", "exudyn")
     assert format_names(needs_fe_model=False) == format_names()[:-1]
 
 
@@ -72,7 +72,7 @@ def test_a_registered_reader_reaches_read_set(fe_set, tmp_path):
         assert read_set(tmp_path / "a.toyread", body="transmitter") is fe_set
     finally:
         unregister_format("toyread")
-    with pytest.raises(ModalDataError, match=r"suffix '\.toyread' is not allowed; allowed: \.json, \.bdf"):
+    with pytest.raises(ModalDataError, match=r"suffix '\.toyread' is not allowed; allowed: \.json, \.asm, \.bdf"):
         read_set(tmp_path / "a.toyread", body="transmitter")
 
 
