@@ -1,10 +1,13 @@
-"""``python -m modal_data export SET.json --format F[,G…|all] --out DIR [--damping-ratio Z]``
+"""``python -m modal_data export SET.json --format F[,G…|all] --out DIR [--damping-ratio Z]
+[--interface-grid N] [--spoint-start M] [--interface-components ORDER]``
 
 Writes the modal set ``SET.json`` (or every member of a collection such as ``thesis.json``)
 in the exchange formats of ``modal_data.formats`` that a set alone can give (listed below; a
 format that needs the FE model's K and M is written by ``python -m brm run --export``) into DIR,
 one ``<name>.<suffix>`` per set and format. ``Z`` is the modal damping ratio ζ written into the
-Craig–Bampton damping matrix (default 0).
+Craig–Bampton damping matrix (default 0). ``N``, ``M``: the NASTRAN ids of A's grid and of mode
+1's SPOINT in the OP4/DMIG/.mat/external-superelement files (default GRID 1, SPOINT 1001…), for
+an assembly that already uses those ids.
 
 Exit codes (``brm_kernel.cli``): 0 written; 2 bad input (one line naming the option, file or
 key); 74 a file could not be read or written; 70 an internal error (traceback in a log file).
@@ -15,7 +18,8 @@ from pathlib import Path
 
 from brm_kernel.cli import EXIT_OK, run_cli
 from brm_kernel.errors import ModalDataError
-from modal_data.formats import export, format_names, formats_help, parse_formats, read_json_sets
+from modal_data.formats import (add_layout_options, export, format_names, formats_help, layout_from_options,
+                                parse_formats, read_json_sets)
 
 
 def add_arguments(e: argparse.ArgumentParser) -> None:
@@ -28,6 +32,7 @@ def add_arguments(e: argparse.ArgumentParser) -> None:
     e.add_argument("--out", required=True, help="output directory (created if missing)")
     e.add_argument("--damping-ratio", type=float, default=0.0, dest="damping_ratio",
                    help="modal damping ratio ζ per mode for the Craig–Bampton formats (default 0)")
+    add_layout_options(e, reading=False)
 
 
 def main(args) -> int:
@@ -43,11 +48,12 @@ def _export(args) -> int:
     if not path.is_file():
         raise ModalDataError("SET.json", "does not exist", file=path)
     sets = read_json_sets(path).values()
+    layout = layout_from_options(args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for s in sets:
         for fmt in formats:
-            for written in export(s, fmt, out, damping_ratio=args.damping_ratio):
+            for written in export(s, fmt, out, damping_ratio=args.damping_ratio, layout=layout):
                 print(written)
     return EXIT_OK
 

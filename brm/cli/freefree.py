@@ -1,12 +1,18 @@
 """``python -m brm_dyn freefree``: the Eq 24–25 free-free roots over α from two modal files.
 
     python -m brm_dyn freefree --transmitter PATH --receiver PATH [--layout TOML]
-                               [--alpha-points N] [--frequency-scale S] [--units SI] --out DIR
+                               [--alpha-points N] [--frequency-scale S] [--units SI]
+                               [--interface-grid N] [--spoint-start M] [--interface-components ORDER]
+                               [--dof-layout FILE.pch] --out DIR
 
 Each PATH is a modal-set JSON (``out/modal/transmitter.solid.json``), a collection
 (``thesis.json``: its member named after the role is taken) or a Craig–Bampton file
 (``.op4``, ``.dmig``/``.bdf``/``.pch``, ``.mat``; ``--units`` for a file that states none, A's
-coordinates from the layout where the file has none). Two FE-like sets (coupling about A in
+coordinates from the layout where the file has none). An OP4 or ``.mat`` without our ``DOFTAB``
+(one NASTRAN wrote) takes its DOF table from ``--interface-grid``/``--spoint-start``/
+``--interface-components`` (rows in NASTRAN's id order: A's six components together at A's id)
+or from the ``EXTRN`` of ``--dof-layout FILE.pch``; both bodies' files use the same layout; an
+OP4 with a ``.pch`` of its stem beside it reads that one. Two FE-like sets (coupling about A in
 the body frame, six columns) run the FE case (``fe_case``: 6 rigid DOF at B*); two thesis
 sets (about B*, rotations only) run the thesis case (``thesis_case``: the Figure 11 rigid
 inertia). Writes ``DIR/freefree_<model>.csv`` and ``.png`` (``brm.report.freefree_output``, the
@@ -39,7 +45,7 @@ from brm.report.freefree_output import plot_frequencies, write_frequency_csv
 from modal_data import ModalDataError
 from brm_kernel.atomic import staged_files
 from brm_kernel.cli import EXIT_CHECK_FAILED, EXIT_OK, run_cli
-from modal_data.formats import read_set
+from modal_data.formats import add_layout_options, layout_from_options, read_set
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -52,6 +58,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--frequency-scale", type=float, dest="frequency_scale", default=1.0,
                    help="multiply every modal ω by S (default 1)")
     p.add_argument("--units", help="unit system of a Craig–Bampton file that states none (only SI is read)")
+    add_layout_options(p, reading=True)
     p.add_argument("--out", required=True, help="output directory (created if missing)")
 
 
@@ -69,8 +76,9 @@ def solve(args):
     """(label, result, sets, case) of the free-free problem the arguments describe."""
     layout = load_layout(args.layout)
     alpha = default_alpha_grid() if args.alpha_points is None else default_alpha_grid(args.alpha_points)
-    sets = {b: read_set(getattr(args, b), body=b, units=args.units,
-                        point_a=layout.placement(b).attachment_m) for b in BODIES}
+    dof_layout = layout_from_options(args)
+    sets = {b: read_set(getattr(args, b), body=b, units=args.units, point_a=layout.placement(b).attachment_m,
+                        dof_layout=dof_layout) for b in BODIES}
     for b, s in sets.items():
         if s.body != b:
             raise ModalDataError("body", f"the file given as --{b} holds the set {s.name!r} of body {s.body!r}",

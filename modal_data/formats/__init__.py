@@ -19,6 +19,7 @@ from brm_kernel.errors import ModalDataError
 from brm_kernel.safe_read import SafeReadError, parse_json
 from modal_data.collection import COLLECTION_SCHEMA, read_collection
 from modal_data.formats import dmig, exudyn, matlab, mbdyn, nastran_se, op4, uff, vtu
+from modal_data.formats.craig_bampton import DofLayout
 from modal_data.io import read_modal_set
 
 
@@ -35,7 +36,11 @@ class Format:
     needs_fe_model : ``write`` needs ``fe_matrices`` (K and M, which a modal set does not hold):
         only the main job's ``--export`` can write it.
     description : one line for the commands' help.
-    dofs_per_node : the DOF per node of the sets it can write (the main job skips other sets)."""
+    dofs_per_node : the DOF per node of the sets it can write (the main job skips other sets).
+    options : the further keywords ``write`` / ``read`` take: ``layout`` (the NASTRAN DOF
+        numbering written, :class:`~modal_data.formats.craig_bampton.DofLayout`), ``dof_layout``
+        (the DOF table of a file that has none); :func:`export` / :func:`read_set` pass them only
+        to the formats that name them."""
 
     name: str
     suffixes: tuple
@@ -44,6 +49,7 @@ class Format:
     needs_fe_model: bool
     description: str
     dofs_per_node: tuple = (3, 6)
+    options: tuple = ()
 
 
 FORMATS: dict[str, Format] = {}
@@ -84,13 +90,14 @@ def formats_help(names) -> str:
 
 for _fmt in (
     Format("op4", (".op4",), op4.write_set, op4.read_op4, False,
-           "NASTRAN OUTPUT4 of the Craig–Bampton model at A, ASCII and binary"),
+           "NASTRAN OUTPUT4 of the Craig–Bampton model at A, ASCII and binary", options=("layout", "dof_layout")),
     Format("dmig", (".dmig", ".bdf", ".pch"), dmig.write_set, dmig.read_dmig, False,
-           "NASTRAN DMIG bulk data of the Craig–Bampton model at A"),
+           "NASTRAN DMIG bulk data of the Craig–Bampton model at A", options=("layout",)),
     Format("mat", (".mat",), matlab.write_set, matlab.read_mat, False,
-           "MATLAB / Simulink .mat of the Craig–Bampton model at A"),
+           "MATLAB / Simulink .mat of the Craig–Bampton model at A", options=("layout", "dof_layout")),
     Format("extse", (".asm",), nastran_se.write_set, nastran_se.read_external_se, False,
-           "NASTRAN external superelement .asm + .pch + .op4 of the Craig–Bampton model at A (pyyeti)"),
+           "NASTRAN external superelement .asm + .pch + .op4 of the Craig–Bampton model at A (pyyeti)",
+           options=("layout",)),
     Format("mbdyn", (".fem",), mbdyn.write_set, None, False, "MBDyn modal element data"),
     Format("uff", (".uff",), uff.write_set, None, False, "Universal File datasets 164, 2411, 2412, 55: the mode shapes"),
     Format("vtu", (".pvd", ".vtu"), vtu.write_set, None, False,
@@ -117,12 +124,15 @@ def parse_formats(text: str | None, option: str = "--format", allowed: tuple | N
     return tuple(f for f in allowed if f in names)
 
 
-def export(modal_set, fmt: str, out_dir, *, damping_ratio=None, fe_matrices: dict | None = None) -> list[Path]:
+def export(modal_set, fmt: str, out_dir, *, damping_ratio=None, fe_matrices: dict | None = None,
+           layout=None) -> list[Path]:
     """Write ``modal_set`` in format ``fmt`` (a name in :data:`FORMATS`) into the existing
     directory ``out_dir`` as ``<name>.<suffix>``; ``damping_ratio`` ζ per mode for the
     Craig–Bampton formats and UFF (default 0); ``fe_matrices`` the FE model's K, M, points,
     interface_nodes, point_a, dofs_per_node (``fem.modal_export.fe_matrices``) for a format that
-    needs the FE model (``exudyn``). Returns the paths written."""
+    needs the FE model (``exudyn``); ``layout`` the NASTRAN DOF numbering of the formats that take
+    it (:class:`~modal_data.formats.craig_bampton.DofLayout`; default GRID 1, SPOINT 1001…).
+    Returns the paths written."""
     if fmt not in FORMATS:
         raise ModalDataError("format", f"{fmt!r} is not allowed; allowed: {', '.join(FORMATS)}")
     out_dir = Path(out_dir)
@@ -131,13 +141,16 @@ def export(modal_set, fmt: str, out_dir, *, damping_ratio=None, fe_matrices: dic
     if FORMATS[fmt].needs_fe_model and fe_matrices is None:
         raise ModalDataError("format", f"{fmt} needs the FE model's K and M, which a modal set does not hold; "
                                        f"pipeline.py --export {fmt} writes it")
-    return FORMATS[fmt].write(modal_set, out_dir, damping_ratio=damping_ratio, fe_matrices=fe_matrices)
+    extra = {"layout": layout} if layout is not None and "layout" in FORMATS[fmt].options else {}
+    return FORMATS[fmt].write(modal_set, out_dir, damping_ratio=damping_ratio, fe_matrices=fe_matrices, **extra)
 
 
-def read_set(path, *, body: str, units=None, point_a=None):
+def read_set(path, *, body: str, units=None, point_a=None, dof_layout=None):
     """The modal set of ``body`` in ``path``: a modal-set JSON, a collection JSON (its member
     labelled ``body``), or a file of a format with a reader (OP4 / DMIG / ``.mat`` Craig–Bampton
-    files; suffixes :func:`import_suffixes`; ``units`` and ``point_a`` for what the file does not state)."""
+    files; suffixes :func:`import_suffixes`; ``units`` and ``point_a`` for what the file does not state;
+    ``dof_layout`` — a DofLayout or an (N, 2) table — for an OP4 or ``.mat`` without a DOF table,
+    e.g. one NASTRAN wrote; DMIG and external superelements name their own DOF)."""
     path = Path(path)
     if not path.is_file():
         raise ModalDataError("path", "does not exist", file=path)
@@ -145,7 +158,8 @@ def read_set(path, *, body: str, units=None, point_a=None):
     fmt = external_superelement_refinement(
         path, next((suffixes[s] for s in sorted(suffixes, key=len, reverse=True) if path.name.lower().endswith(s)), None))
     if fmt is not None:
-        return FORMATS[fmt].read(path, body=body, units=units, point_a=point_a)
+        extra = {"dof_layout": dof_layout} if dof_layout is not None and "dof_layout" in FORMATS[fmt].options else {}
+        return FORMATS[fmt].read(path, body=body, units=units, point_a=point_a, **extra)
     if path.suffix.lower() != ".json":
         raise ModalDataError("path", f"suffix {path.suffix!r} is not allowed; allowed: .json, "
                                      f"{', '.join(sorted(suffixes))}", file=path)
@@ -167,6 +181,42 @@ def external_superelement_refinement(path: Path, fmt: str | None) -> str | None:
         if any(ln.upper().startswith("EXTRN") for ln in lines) and not dmig.dmig_names(lines):
             return "extse"
     return fmt
+
+
+def add_layout_options(p, *, reading: bool) -> None:
+    """The NASTRAN DOF-numbering options of a command (dest interface_grid, spoint_start,
+    interface_components and, when ``reading``, dof_layout): for an export they renumber A and
+    the SPOINTs; for an import they give the DOF table of an OP4/``.mat`` that has none."""
+    what = "of an OP4/.mat without DOFTAB (rows in NASTRAN's id order)" if reading else "written (renumbered)"
+    p.add_argument("--interface-grid", type=int, dest="interface_grid", metavar="N",
+                   help=f"grid id of the interface A {what} (default 1)")
+    p.add_argument("--spoint-start", type=int, dest="spoint_start", metavar="M",
+                   help=f"SPOINT id of mode 1 {what}; mode k is M + k - 1 (default 1001)")
+    p.add_argument("--interface-components", dest="interface_components", metavar="ORDER",
+                   help=f"order of A's components 1-6 in the matrices {what} (default 123456)")
+    if reading:
+        p.add_argument("--dof-layout", dest="dof_layout", metavar="FILE.pch",
+                       help="a NASTRAN .pch (or its .asm) whose EXTRN entry gives the DOF order of an OP4 without DOFTAB")
+
+
+def layout_from_options(args):
+    """The :class:`~modal_data.formats.craig_bampton.DofLayout` (or, with ``--dof-layout``, the
+    EXTRN table) the options of :func:`add_layout_options` give; None when none is given."""
+    given = {k: getattr(args, k, None) for k in ("interface_grid", "spoint_start", "interface_components")}
+    if getattr(args, "dof_layout", None):
+        if any(v is not None for v in given.values()):
+            raise ModalDataError("--dof-layout", "is given with --interface-grid/--spoint-start/--interface-components; "
+                                                 "use one or the other")
+        if not Path(args.dof_layout).with_suffix(".pch").is_file():
+            raise ModalDataError("--dof-layout", "does not exist (a .pch, or an .asm with its .pch beside it)",
+                                 file=Path(args.dof_layout).with_suffix(".pch"))
+        return nastran_se.extrn_table(args.dof_layout)
+    if all(v is None for v in given.values()):
+        return None
+    default = DofLayout()
+    return DofLayout(interface_grid=default.interface_grid if given["interface_grid"] is None else given["interface_grid"],
+                     spoint_start=default.spoint_start if given["spoint_start"] is None else given["spoint_start"],
+                     components=given["interface_components"] or default.components)
 
 
 def read_json_sets(path) -> dict:

@@ -9,7 +9,9 @@ unit modal mass:
 DOF table (NASTRAN's convention for an external superelement: b-set first, then q-set): the
 boundary grid ``A`` (:data:`A_GRID_ID`) components 1–6 = tx ty tz rx ry rz (m, rad) in the body
 frame, then one scalar point per mode, :data:`FIRST_SPOINT_ID` + k (component 0), modal
-coordinates of unit modal mass. Units SI (:data:`SI_UNITS`): Mcb in kg, kg·m, kg·m² and
+coordinates of unit modal mass. :class:`DofLayout` renumbers them (grid id, first SPOINT,
+component order) for an assembly that already uses those ids, and gives the table of a file that
+has none (a NASTRAN-made OP4: its rows in NASTRAN's id order). Units SI (:data:`SI_UNITS`): Mcb in kg, kg·m, kg·m² and
 kg^½, kg^½·m; Kcb in N/m, N/rad, N·m/rad and 1/s²; Bcb in 1/s on the modes.
 
 ``K_bb = 0`` because A is a single, statically determinate interface (the body is free when
@@ -67,11 +69,43 @@ class CraigBampton:
         return self.mass.shape[0] - N_BOUNDARY
 
 
-def dof_table(n_modes: int) -> np.ndarray:
-    """(6 + n, 2) int: (A_GRID_ID, 1..6), then (FIRST_SPOINT_ID + k, 0)."""
-    grid = np.column_stack([np.full(N_BOUNDARY, A_GRID_ID), np.arange(1, N_BOUNDARY + 1)])
-    spoints = np.column_stack([FIRST_SPOINT_ID + np.arange(n_modes), np.zeros(n_modes, dtype=int)])
-    return np.vstack([grid, spoints]).astype(np.int64)
+@dataclass(frozen=True)
+class DofLayout:
+    """The NASTRAN numbering of the Craig–Bampton DOF: the interface grid A's id, the first
+    SPOINT id (mode k is ``spoint_start + k``), and the order of A's six components in the
+    matrices (``"123456"`` = tx ty tz rx ry rz). Grid and scalar-point ids share one id space,
+    so the SPOINT range must not hold the grid id. Bad values raise :class:`ModalDataError`
+    naming the option (``--interface-grid``, ``--spoint-start``, ``--interface-components``)."""
+
+    interface_grid: int = A_GRID_ID
+    spoint_start: int = FIRST_SPOINT_ID
+    components: str = "123456"
+
+    def __post_init__(self):
+        for option, v in (("--interface-grid", self.interface_grid), ("--spoint-start", self.spoint_start)):
+            require(isinstance(v, (int, np.integer)) and 1 <= v <= 99_999_999, option, v,
+                    "an integer id in 1…99999999 (NASTRAN's small-field range)")
+        require(sorted(str(self.components)) == list("123456"), "--interface-components", self.components,
+                "a permutation of 123456 (the order of A's components 1-6 in the matrices)")
+
+    def table(self, n_modes: int, *, nastran_order: bool = False) -> np.ndarray:
+        """(6 + n, 2) int rows (id, component): A's components in :attr:`components` order, then
+        the SPOINTs (component 0); ``nastran_order``: the rows sorted by id instead, as NASTRAN
+        orders an a-set matrix it writes (A's rows stay together, at A's place)."""
+        last = self.spoint_start + n_modes - 1
+        require(not self.spoint_start <= self.interface_grid <= last, "--spoint-start", self.spoint_start,
+                f"a range {self.spoint_start}…{last} of {n_modes} SPOINTs that leaves out the interface grid "
+                f"{self.interface_grid} (grid and scalar point ids share one space)")
+        grid = np.column_stack([np.full(N_BOUNDARY, self.interface_grid), [int(c) for c in self.components]])
+        spoints = np.column_stack([self.spoint_start + np.arange(n_modes), np.zeros(n_modes, dtype=int)])
+        blocks = [grid, spoints] if not nastran_order or self.interface_grid < self.spoint_start else [spoints, grid]
+        return np.vstack(blocks).astype(np.int64)
+
+
+def dof_table(n_modes: int, layout: DofLayout | None = None) -> np.ndarray:
+    """(6 + n, 2) int: (A's grid id, components), then (SPOINT id, 0) per mode (:class:`DofLayout`;
+    default GRID :data:`A_GRID_ID` 1–6, SPOINT :data:`FIRST_SPOINT_ID` + k)."""
+    return (layout or DofLayout()).table(n_modes)
 
 
 def modal_damping_ratios(n_modes: int, damping_ratio=None) -> np.ndarray:
@@ -86,10 +120,11 @@ def modal_damping_ratios(n_modes: int, damping_ratio=None) -> np.ndarray:
     return zeta
 
 
-def craig_bampton(modal_set: ModalSet, damping_ratio=None) -> CraigBampton:
+def craig_bampton(modal_set: ModalSet, damping_ratio=None, layout: DofLayout | None = None) -> CraigBampton:
     """The Craig–Bampton pair of an FE ``modal_set`` about A (coupling point A, body frame,
     all six columns, M_AR present, unit modal mass); ``damping_ratio`` ζ per mode (scalar or
-    (n,), dimensionless, ≥ 0; default 0)."""
+    (n,), dimensionless, ≥ 0; default 0); ``layout`` the DOF numbering (default GRID 1, SPOINT
+    1001…; A's rows permuted to its component order)."""
     ms = modal_set
     c = ms.coupling
     require(c.point == "A" and c.frame == "body" and tuple(c.columns) == DOF_NAMES and ms.M_AR is not None,
@@ -107,13 +142,45 @@ def craig_bampton(modal_set: ModalSet, damping_ratio=None) -> CraigBampton:
     mass[N_BOUNDARY:, N_BOUNDARY:] = np.eye(n)
     stiffness = np.diag(np.r_[np.zeros(N_BOUNDARY), omega**2])
     damping = np.diag(np.r_[np.zeros(N_BOUNDARY), 2.0 * zeta * omega])
+    table = dof_table(n, layout)
+    order = np.r_[table[:N_BOUNDARY, 1] - 1, np.arange(N_BOUNDARY, N_BOUNDARY + n)]  # rows in the layout's order
+    mass, stiffness, damping = (a[np.ix_(order, order)] for a in (mass, stiffness, damping))
     return CraigBampton(name=ms.name, body=ms.body, mass=mass, stiffness=stiffness, damping=damping,
-                        dof_table=dof_table(n), point_a=tuple(float(x) for x in c.coordinates),
-                        damping_ratio=zeta)
+                        dof_table=table, point_a=tuple(float(x) for x in c.coordinates), damping_ratio=zeta)
 
 
 def refuse(source: str, key: str, reason: str, file=None):
     raise ModalDataError(f"{source}.{key}", reason, file=file)
+
+
+def file_dof_table(source: str, stored, layout, n_dof: int, file=None) -> np.ndarray:
+    """The DOF table of a file whose matrices are ``n_dof`` square: ``stored`` (the file's own
+    table, e.g. OP4 ``DOFTAB``, or None) or the one ``layout`` gives (a :class:`DofLayout`, rows in
+    NASTRAN's id order, or an (n_dof, 2) table such as a ``.pch``'s EXTRN). With both they must
+    agree; with neither the file is refused, naming the options that supply one."""
+    if layout is not None and not isinstance(layout, DofLayout):
+        given = np.asarray(layout, dtype=np.int64).reshape(-1, 2)
+    elif layout is not None:
+        if n_dof <= N_BOUNDARY:
+            refuse(source, "dof_table", f"cannot be built: the matrices are {n_dof} square, fewer than A's 6 DOF + 1 mode",
+                   file)
+        given = layout.table(n_dof - N_BOUNDARY, nastran_order=True)
+    else:
+        given = None
+    if stored is None and given is None:
+        refuse(source, "dof_table", "missing: the file has no DOF table; give the layout (--interface-grid N, "
+                                    "--spoint-start M, --interface-components, or --dof-layout FILE.pch with an "
+                                    "EXTRN entry)", file)
+    if stored is not None:
+        stored = np.rint(np.asarray(stored, float)).astype(np.int64).reshape(-1, 2)
+        if given is not None and not np.array_equal(stored, given):
+            refuse(source, "dof_table", f"the file's own table (grid {int(stored[stored[:, 1] != 0][0, 0])}, first "
+                                        f"SPOINT {int(stored[stored[:, 1] == 0][:, 0].min())}) differs from the layout "
+                                        "given; drop the layout options or fix them", file)
+        return stored
+    if given.shape[0] != n_dof:
+        refuse(source, "dof_table", f"has {given.shape[0]} rows for {n_dof}-square matrices", file)
+    return given
 
 
 def from_craig_bampton(mass, stiffness, table, *, source: str, body: str, units, point_a,

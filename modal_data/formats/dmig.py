@@ -7,7 +7,7 @@ IFO=6 (symmetric) TIN=2 TOUT=0`` and one entry per column ``DMIG NAME GJ CJ`` fo
 (G_i, C_i, A_i) per row; for IFO=6 only the upper triangle (row ≤ column) is written, with
 every diagonal term (zero ones too, so each DOF is present in every matrix).
 
-Written: a comment block (what, units, how to include), ``GRID`` A (:data:`A_GRID_ID`,
+Written: a comment block (what, units, how to include), ``GRID`` A (the layout's grid id, default 1,
 coordinates in the basic system = the body frame, m), ``SPOINT`` per mode, and the DMIG
 matrices ``MAAX`` (mass), ``KAAX`` (stiffness) and ``BAAX`` (viscous modal damping
 diag(0₆, 2ζω)). Include it in a NASTRAN deck with, in the bulk data, ``INCLUDE '<file>'``
@@ -31,7 +31,7 @@ import numpy as np
 
 from brm_kernel.atomic import replace_file
 from modal_data.formats._pyyeti import pyyeti_module
-from modal_data.formats.craig_bampton import A_GRID_ID, CraigBampton, craig_bampton, from_craig_bampton, refuse
+from modal_data.formats.craig_bampton import CraigBampton, craig_bampton, from_craig_bampton, refuse
 
 MATRIX_NAMES = {"mass": "MAAX", "stiffness": "KAAX", "damping": "BAAX"}
 IFO_SYMMETRIC, TIN_REAL_DOUBLE, TOUT_DEFAULT = 6, 2, 0
@@ -75,18 +75,18 @@ def _dmig(name: str, a: np.ndarray, table: np.ndarray) -> str:
 def dmig_text(cb: CraigBampton) -> str:
     """The bulk-data text described in the module docstring."""
     n = cb.n_modes
-    spoints = cb.dof_table[6:, 0]
+    grid, spoints = int(cb.dof_table[0, 0]), cb.dof_table[6:, 0]
     head = [
         f"$ brm Craig-Bampton model of {cb.name} at its attachment point A (modal_data.formats.dmig)",
         f"{UNITS_COMMENT} {cb.units}",
         f"{BODY_COMMENT} {cb.body}",
-        f"$ DOF: GRID {A_GRID_ID} components 1-6 (tx ty tz rx ry rz, body frame), then SPOINT "
+        f"$ DOF: GRID {grid} components 1-6 (tx ty tz rx ry rz, body frame), then SPOINT "
         f"{int(spoints[0])}-{int(spoints[-1])} = modes 1-{n} (unit modal mass)",
         f"$ modal damping ratio per mode: {' '.join(f'{z:g}' for z in cb.damping_ratio)}",
         "$ case control: K2GG = KAAX, M2GG = MAAX, B2GG = BAAX",
     ]
     x, y, z = cb.point_a
-    body = [_card("GRID", [A_GRID_ID, "", float(x), float(y), float(z), "", "", ""])]
+    body = [_card("GRID", [grid, "", float(x), float(y), float(z), "", "", ""])]
     body += ["SPOINT  " + "".join(f"{int(s):8d}" for s in spoints[i:i + 8]) + "\n" for i in range(0, n, 8)]  # small field
     for key, name in MATRIX_NAMES.items():
         body.append(_dmig(name, getattr(cb, key), cb.dof_table))
@@ -98,10 +98,10 @@ def write_dmig(path, cb: CraigBampton) -> Path:
     return replace_file(path, dmig_text(cb).encode("ascii"))
 
 
-def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None) -> list[Path]:
+def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None, layout=None) -> list[Path]:
     """The format registry's writer (modal_data.formats.Format.write): ``<name>.dmig`` of the
     set's Craig–Bampton model with modal damping ζ ``damping_ratio``."""
-    return [write_dmig(Path(out_dir) / f"{modal_set.name}.dmig", craig_bampton(modal_set, damping_ratio))]
+    return [write_dmig(Path(out_dir) / f"{modal_set.name}.dmig", craig_bampton(modal_set, damping_ratio, layout))]
 
 
 _DMIG_NAME = re.compile(r"^DMIG\*?\s*[,\s]\s*([A-Za-z][A-Za-z0-9]*)", re.IGNORECASE)

@@ -17,7 +17,7 @@ import numpy as np
 import scipy.io
 
 from brm_kernel.atomic import replace_file
-from modal_data.formats.craig_bampton import CraigBampton, craig_bampton, from_craig_bampton, refuse
+from modal_data.formats.craig_bampton import CraigBampton, craig_bampton, file_dof_table, from_craig_bampton, refuse
 from modal_data.modal_set import DOF_NAMES
 
 DESCRIPTION = ("Craig-Bampton model at A: MAA = [[M_AR, M_AE'], [M_AE, I]], KAA = diag(0_6, omega^2), "
@@ -39,10 +39,10 @@ def write_mat(path, cb: CraigBampton) -> Path:
                                                                    oned_as="row"))
 
 
-def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None) -> list[Path]:
+def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None, layout=None) -> list[Path]:
     """The format registry's writer (modal_data.formats.Format.write): ``<name>.mat`` of the
     set's Craig–Bampton model with modal damping ζ ``damping_ratio``."""
-    return [write_mat(Path(out_dir) / f"{modal_set.name}.mat", craig_bampton(modal_set, damping_ratio))]
+    return [write_mat(Path(out_dir) / f"{modal_set.name}.mat", craig_bampton(modal_set, damping_ratio, layout))]
 
 
 def _text(found: dict, key: str):
@@ -50,9 +50,10 @@ def _text(found: dict, key: str):
     return None if v is None or np.size(v) == 0 else str(np.asarray(v).ravel()[0]).strip()
 
 
-def read_mat(path, *, body: str | None = None, units=None, point_a=None, normalize: bool = False):
+def read_mat(path, *, body: str | None = None, units=None, point_a=None, dof_layout=None, normalize: bool = False):
     """A :class:`ModalSet` (source ``mat``) from a ``.mat`` with MAA, KAA, DOFTAB (optional
-    BAA, POINTA, units, body; else the arguments of the same names)."""
+    BAA, POINTA, units, body; else the arguments of the same names; ``dof_layout`` for a file
+    without DOFTAB, as :func:`~modal_data.formats.op4.read_op4`)."""
     try:
         found = scipy.io.loadmat(str(path))
     except (OSError, ValueError, TypeError) as e:
@@ -60,8 +61,7 @@ def read_mat(path, *, body: str | None = None, units=None, point_a=None, normali
     for key in ("MAA", "KAA"):
         if key not in found:
             refuse("mat", key, f"not in the file (variables: {sorted(k for k in found if not k.startswith('__'))})", path)
-    if "DOFTAB" not in found:
-        refuse("mat", "DOFTAB", "missing: without the DOF table the interface DOF of A cannot be identified", path)
+    table = file_dof_table("mat", found.get("DOFTAB"), dof_layout, np.shape(found["MAA"])[0], path)
     units = _text(found, "units") or units
     body = _text(found, "body") or body
     if not body:
@@ -69,6 +69,6 @@ def read_mat(path, *, body: str | None = None, units=None, point_a=None, normali
     point = np.ravel(found["POINTA"]) if "POINTA" in found else point_a
     if point is None:
         refuse("mat", "POINTA", "missing: no POINTA variable and no point_a given (A's coordinates, m)", path)
-    return from_craig_bampton(found["MAA"], found["KAA"], np.rint(found["DOFTAB"]), source="mat", body=body,
+    return from_craig_bampton(found["MAA"], found["KAA"], table, source="mat", body=body,
                               units=units, point_a=point, damping=found.get("BAA"), normalize=normalize, file=path,
                               provenance={"file": Path(path).name})

@@ -56,13 +56,15 @@ def write_external_se(stem, cb: CraigBampton) -> list[Path]:
     replaced together (``brm_kernel.atomic.staged_files``); returns the paths."""
     bulk, n2p = pyyeti_module("nastran.bulk"), pyyeti_module("nastran.n2p")
     grid, spoint1 = int(cb.dof_table[0, 0]), int(cb.dof_table[N_BOUNDARY, 0])
+    order = np.r_[np.argsort(cb.dof_table[:N_BOUNDARY, 1]), np.arange(N_BOUNDARY, cb.mass.shape[0])]  # EXTRN: 1-6
+    kaa, maa, baa = (a[np.ix_(order, order)] for a in (cb.stiffness, cb.mass, cb.damping))
     uset = n2p.addgrid(None, grid, "b", 0, list(cb.point_a), 0)
     paths = package_paths(stem)
     header = f"{UNITS_COMMENT} {cb.units}\n{BODY_COMMENT} {cb.body}\n"
     with tempfile.TemporaryDirectory(dir=paths[".op4"].parent, prefix=".extse.") as tmp:
         name = str(Path(tmp) / Path(stem).name)
         bulk.wtextseout(name, se=SUPERELEMENT_ID, bset=np.arange(N_BOUNDARY), uset=uset, spoint1=spoint1,
-                        kaa=cb.stiffness, maa=cb.mass, baa=cb.damping)
+                        kaa=kaa, maa=maa, baa=baa)
         with staged_files(paths[".op4"].parent) as stage:
             for suffix, final in paths.items():
                 data = Path(name + suffix).read_bytes()
@@ -88,10 +90,25 @@ def _explicit_seconct(text: str) -> str:
     return _SECONCT_THRU.sub(pairs, text)
 
 
-def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None) -> list[Path]:
+def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None, layout=None) -> list[Path]:
     """The format registry's writer (modal_data.formats.Format.write): ``<name>.extse.asm``,
     ``.pch``, ``.op4`` of the set's Craig–Bampton model with modal damping ζ ``damping_ratio``."""
-    return write_external_se(Path(out_dir) / f"{modal_set.name}{STEM_SUFFIX}", craig_bampton(modal_set, damping_ratio))
+    return write_external_se(Path(out_dir) / f"{modal_set.name}{STEM_SUFFIX}", craig_bampton(modal_set, damping_ratio, layout))
+
+
+def extrn_table(path) -> np.ndarray:
+    """(N, 2) int rows (id, component) of the ``EXTRN`` entry in the ``.pch`` ``path`` (an
+    ``.asm`` names the ``.pch`` of its stem): the DOF order of the superelement's matrices, e.g.
+    for an OP4 NASTRAN wrote without our ``DOFTAB`` (``--dof-layout``)."""
+    bulk = pyyeti_module("nastran.bulk")
+    pch = Path(path).with_suffix(".pch")
+    try:
+        table = np.asarray(bulk.rdextrn(str(pch)), dtype=np.int64)
+    except (OSError, ValueError, IndexError, KeyError, TypeError) as e:
+        refuse("extse", "EXTRN", f"not readable ({type(e).__name__}: {e})", pch)
+    if table.size == 0:
+        refuse("extse", "EXTRN", "missing: the .pch has no EXTRN entry naming the matrices' DOF", pch)
+    return table.reshape(-1, 2)
 
 
 def _comment(lines, prefix: str):
@@ -113,13 +130,11 @@ def read_external_se(path, *, body: str | None = None, units=None, point_a=None,
                                         f"{path.name}", paths[suffix])
     pch = paths[".pch"]
     lines = pch.read_text(errors="replace").splitlines()
+    extrn = extrn_table(pch)
     try:
-        extrn = np.asarray(bulk.rdextrn(str(pch)), dtype=np.int64)
         found = {k.upper(): v for k, v in op4.read(str(paths[".op4"]), into="dct").items()}
     except (OSError, ValueError, IndexError, KeyError, TypeError, EOFError) as e:
-        refuse("extse", "file", f"not readable as an external superelement ({type(e).__name__}: {e})", pch)
-    if extrn.size == 0:
-        refuse("extse", "EXTRN", "missing: the .pch has no EXTRN entry naming the matrices' DOF", pch)
+        refuse("extse", "op4", f"not a readable OUTPUT4 file ({type(e).__name__}: {e})", paths[".op4"])
     for key in ("MAA", "KAA"):
         if key not in found:
             refuse("extse", key, f"not in {paths['.op4'].name} (matrices: {sorted(found)})", paths[".op4"])
@@ -134,7 +149,7 @@ def read_external_se(path, *, body: str | None = None, units=None, point_a=None,
     body = body or _comment(lines, BODY_COMMENT)
     if not body:
         refuse("extse", "body", "missing: no '$ BODY:' comment and no body given", pch)
-    return from_craig_bampton(found["MAA"], found["KAA"], extrn.reshape(-1, 2), source="extse", body=body,
+    return from_craig_bampton(found["MAA"], found["KAA"], extrn, source="extse", body=body,
                               units=_comment(lines, UNITS_COMMENT) or units, point_a=point,
                               damping=found.get("BAA"), normalize=normalize, file=pch,
                               provenance={"file": pch.name})

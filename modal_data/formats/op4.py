@@ -28,7 +28,7 @@ import numpy as np
 
 from brm_kernel.atomic import replace_file
 from modal_data.formats._pyyeti import pyyeti_module
-from modal_data.formats.craig_bampton import CraigBampton, craig_bampton, from_craig_bampton, refuse
+from modal_data.formats.craig_bampton import CraigBampton, craig_bampton, file_dof_table, from_craig_bampton, refuse
 
 FORM_SYMMETRIC, FORM_RECTANGULAR, TYPE_REAL_DOUBLE = 6, 2, 2
 _ASCII_NUMBER = "{:23.16E}"
@@ -91,19 +91,21 @@ def write_op4(path, cb: CraigBampton, binary: bool = False) -> Path:
     return replace_file(path, (binary_op4 if binary else ascii_op4)(_matrices(cb)))
 
 
-def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None) -> list[Path]:
+def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None, layout=None) -> list[Path]:
     """The format registry's writer (modal_data.formats.Format.write): ``<name>.op4`` (ASCII) and
     ``<name>.binary.op4`` of the set's Craig–Bampton model with modal damping ζ ``damping_ratio``."""
-    cb = craig_bampton(modal_set, damping_ratio)
+    cb = craig_bampton(modal_set, damping_ratio, layout)
     return [write_op4(Path(out_dir) / f"{modal_set.name}.op4", cb),
             write_op4(Path(out_dir) / f"{modal_set.name}.binary.op4", cb, binary=True)]
 
 
-def read_op4(path, *, body: str, units=None, point_a=None, dof_table=None, normalize: bool = False):
+def read_op4(path, *, body: str, units=None, point_a=None, dof_layout=None, normalize: bool = False):
     """A :class:`ModalSet` (source ``op4``) from an OP4 holding ``MAA`` and ``KAA`` (and
-    optionally ``BAA``) in SI; the DOF table is ``DOFTAB`` or ``dof_table`` ((N, 2) id,
-    component), A's coordinates ``POINTA`` or ``point_a`` (m). ``units`` must be given (OP4
-    states none). Refusals as :func:`modal_data.formats.craig_bampton.from_craig_bampton`."""
+    optionally ``BAA``) in SI; the DOF table is ``DOFTAB``, or for a file without one (an OP4
+    NASTRAN wrote) the one ``dof_layout`` gives (a :class:`DofLayout` or an (N, 2) id, component
+    table: :func:`~modal_data.formats.craig_bampton.file_dof_table`); A's coordinates ``POINTA``
+    or ``point_a`` (m). ``units`` must be given (OP4 states none). Refusals as
+    :func:`modal_data.formats.craig_bampton.from_craig_bampton`."""
     op4 = pyyeti_module("nastran.op4")
     try:
         found = {k.upper(): v for k, v in op4.read(str(path), into="dct").items()}
@@ -112,13 +114,10 @@ def read_op4(path, *, body: str, units=None, point_a=None, dof_table=None, norma
     for key in ("MAA", "KAA"):
         if key not in found:
             refuse("op4", key, f"not in the file (matrices found: {sorted(found)}); expected MAA and KAA", path)
-    table = found["DOFTAB"] if "DOFTAB" in found else dof_table
-    if table is None:
-        refuse("op4", "dof_table", "missing: no DOFTAB matrix in the file and no dof_table given, so the interface "
-                                    "DOF of A cannot be identified", path)
+    table = file_dof_table("op4", found.get("DOFTAB"), dof_layout, found["MAA"].shape[0], path)
     point = found["POINTA"].ravel() if "POINTA" in found else point_a
     if point is None:
         refuse("op4", "point_a", "missing: no POINTA matrix in the file and no point_a given (A's coordinates, m)", path)
-    return from_craig_bampton(found["MAA"], found["KAA"], np.rint(np.asarray(table, float)), source="op4", body=body,
+    return from_craig_bampton(found["MAA"], found["KAA"], table, source="op4", body=body,
                               units=units, point_a=point, damping=found.get("BAA"), normalize=normalize, file=path,
                               provenance={"file": Path(path).name})

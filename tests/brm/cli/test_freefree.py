@@ -18,6 +18,8 @@ from brm_dyn.freefree.eigen import default_alpha_grid
 from brm_dyn.freefree.thesis_case import thesis_free_free
 from modal_data import effective_mass_fraction, write_collection, write_modal_set
 from modal_data.formats import export, read_set
+from modal_data.formats._pyyeti import pyyeti_module
+from modal_data.formats.craig_bampton import DofLayout, craig_bampton
 from modal_data.thesis_sets import THESIS_DESCRIPTION, thesis_modal_sets
 
 REPO = Path(__file__).resolve().parents[3]
@@ -131,3 +133,55 @@ def test_cli_subprocess_help_and_usage_error():
     r = subprocess.run([sys.executable, "-m", "brm_dyn", "freefree"], cwd=REPO, capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 2 and "Traceback" not in r.stderr
+
+
+def _nastran_op4(tmp_path, s, layout, binary):
+    """An OP4 as NASTRAN writes a Craig-Bampton a-set: MAA, KAA only (no DOFTAB, no POINTA), rows
+    in ascending id order — written by pyyeti, not by us."""
+    cb = craig_bampton(s, layout=layout)
+    order = np.lexsort((cb.dof_table[:, 1], cb.dof_table[:, 0]))  # by id, then component
+    path = tmp_path / f"{s.body}.nastran.op4"
+    pyyeti_module("nastran.op4").write(str(path), {n: m[np.ix_(order, order)] for n, m in
+                                                   (("MAA", cb.mass), ("KAA", cb.stiffness))}, binary=binary)
+    return path
+
+
+@needs_pyyeti
+@pytest.mark.parametrize("grid, spoint, binary", [(1, 1001, False), (5000, 101, True)])
+def test_nastran_op4_without_doftab_round_trips(truss_sets, truss_layout, tmp_path, grid, spoint, binary):
+    layout = DofLayout(interface_grid=grid, spoint_start=spoint)
+    paths = {b: _nastran_op4(tmp_path, s, layout, binary) for b, s in truss_sets.items()}
+    point = {b: truss_layout.placement(b).attachment_m for b in truss_sets}
+    back = {b: read_set(p, body=b, units="SI", point_a=point[b], dof_layout=layout) for b, p in paths.items()}
+    ours = fe_free_free(truss_sets, truss_layout, ALPHA).omega_rad_s
+    theirs = fe_free_free(back, truss_layout, ALPHA).omega_rad_s
+    np.testing.assert_allclose(theirs.real, ours.real, rtol=1e-9)
+    assert all(s.provenance["interface_grid"] == grid for s in back.values())
+
+
+@needs_pyyeti
+def test_cli_nastran_op4_takes_the_layout_from_options_or_a_pch(truss_sets, truss_layout, layout_file, tmp_path,
+                                                                  capsys):
+    paths = {b: _nastran_op4(tmp_path, s, DofLayout(5000, 101), True) for b, s in truss_sets.items()}
+    common = ["--transmitter", paths["transmitter"], "--receiver", paths["receiver"], "--layout", layout_file,
+              "--alpha-points", 13, "--units", "SI"]
+    assert _cli(tmp_path / "none", *common) == 2  # no DOFTAB and no layout: refused, naming the options
+    err = capsys.readouterr().err
+    assert "op4.dof_table: missing" in err and "--interface-grid N" in err and "--dof-layout" in err
+    assert _cli(tmp_path / "a", *common, "--interface-grid", 5000, "--spoint-start", 101) == 0
+    # the same DOF order stated by an external superelement's .pch (its EXTRN)
+    ms = dataclasses.replace(truss_sets["transmitter"], name="transmitter.beam", model="beam",
+                             effective_mass_fraction=effective_mass_fraction(truss_sets["transmitter"].M_AE,
+                                                                              truss_sets["transmitter"].M_AR))
+    pch = next(p for p in export(ms, "extse", tmp_path, layout=DofLayout(5000, 101)) if p.suffix == ".pch")
+    for b, p in paths.items():  # the OP4 rows in EXTRN order (A first), as that .pch says
+        cb = craig_bampton(truss_sets[b], layout=DofLayout(5000, 101))
+        pyyeti_module("nastran.op4").write(str(p), {"MAA": cb.mass, "KAA": cb.stiffness})
+    assert _cli(tmp_path / "b", *common, "--dof-layout", pch) == 0
+    a, b = (pd.read_csv(tmp_path / d / "freefree_craig_bampton.csv") for d in ("a", "b"))
+    ours = fe_free_free(truss_sets, truss_layout, ALPHA).frequencies_hz.real
+    cols = [c for c in a.columns if c.endswith("_hz")]
+    np.testing.assert_allclose(a[cols].to_numpy(float), ours, rtol=1e-8)  # the CSV's 9 digits
+    np.testing.assert_allclose(b[cols].to_numpy(float), ours, rtol=1e-8)
+    assert _cli(tmp_path / "c", *common, "--interface-grid", 5000, "--spoint-start", 5000) == 2
+    assert "--spoint-start" in capsys.readouterr().err

@@ -11,7 +11,7 @@ import scipy.io
 from brm_kernel.errors import ModalDataError
 from modal_data.formats import export, parse_formats, read_set
 from modal_data.formats._pyyeti import pyyeti_module
-from modal_data.formats.craig_bampton import A_GRID_ID, FIRST_SPOINT_ID, craig_bampton, from_craig_bampton
+from modal_data.formats.craig_bampton import A_GRID_ID, FIRST_SPOINT_ID, DofLayout, craig_bampton, from_craig_bampton
 from modal_data.formats.dmig import dmig_text
 from modal_data.formats.op4 import ascii_op4
 from modal_data.io import read_modal_set, write_modal_set
@@ -218,3 +218,37 @@ def test_pyyeti_import_leaves_numpy_print_options(tmp_path):
     before = np.get_printoptions()
     pyyeti_module("cb")
     assert np.get_printoptions() == before
+
+
+def test_export_renumbered_layout_reads_back(tmp_path, fe_set):
+    """--interface-grid 7 --spoint-start 2001 --interface-components 456123: every NASTRAN file
+    names the new ids (pyyeti's readers), and each reads back to the same set."""
+    from brm.__main__ import main
+    src = write_modal_set(tmp_path, fe_set)
+    out = tmp_path / "x"
+    assert main(["export", str(src), "--format", "op4,dmig,mat,extse", "--out", str(out), "--interface-grid", "7",
+                 "--spoint-start", "2001", "--interface-components", "456123"]) == 0
+    n, stem = fe_set.n_modes, out / fe_set.name
+    bulk, op4 = pyyeti_module("nastran.bulk"), pyyeti_module("nastran.op4")
+    doftab = op4.read(f"{stem}.op4", into="dct")["doftab"].astype(int)  # pyyeti lower-cases the names
+    np.testing.assert_array_equal(doftab, [[7, c] for c in (4, 5, 6, 1, 2, 3)] + [[2001 + k, 0] for k in range(n)])
+    assert bulk.rdgrids(f"{stem}.dmig")[0, 0] == 7
+    assert sorted(bulk.rddmig(f"{stem}.dmig", ["MAAX"])["maax"].columns.get_level_values(0).unique()) == \
+        [7] + [2001 + k for k in range(n)]
+    np.testing.assert_array_equal(bulk.rdextrn(f"{stem}.extse.pch"),
+                                  [[7, c] for c in range(1, 7)] + [[2001 + k, 0] for k in range(n)])
+    for suffix in ("op4", "binary.op4", "dmig", "mat", "extse.asm"):
+        back = read_set(f"{stem}.{suffix}", body="transmitter", units="SI")
+        np.testing.assert_allclose(back.M_AE, fe_set.M_AE, rtol=0, atol=1e-10 * np.abs(fe_set.M_AE).max())
+        np.testing.assert_allclose(back.M_AR, fe_set.M_AR, rtol=0, atol=1e-10 * np.abs(fe_set.M_AR).max())
+        assert back.provenance["interface_grid"] == 7 and back.provenance["modal_dof_ids"][0] == 2001
+
+
+@pytest.mark.parametrize("kwargs, option", [({"interface_grid": 0}, "--interface-grid"),
+                                            ({"spoint_start": 2.5}, "--spoint-start"),
+                                            ({"components": "12345"}, "--interface-components")])
+def test_dof_layout_refuses_bad_values(kwargs, option):
+    with pytest.raises(ModalDataError, match=option):
+        DofLayout(**kwargs)
+    with pytest.raises(ModalDataError, match="--spoint-start"):
+        DofLayout(interface_grid=1005).table(10)  # 1005 is inside SPOINT 1001-1010
