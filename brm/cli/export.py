@@ -1,5 +1,5 @@
 """``python -m modal_data export SET.json --format F[,G…|all] --out DIR [--damping-ratio Z]
-[--interface-grid N] [--spoint-start M] [--interface-components ORDER]``
+[--interface-grid N] [--spoint-start M] [--interface-components ORDER] [--units NAME]``
 
 Writes the modal set ``SET.json`` (or every member of a collection such as ``thesis.json``)
 in the exchange formats of ``modal_data.formats`` that a set alone can give (listed below; a
@@ -7,7 +7,8 @@ format that needs the FE model's K and M is written by ``python -m brm run --exp
 one ``<name>.<suffix>`` per set and format. ``Z`` is the modal damping ratio ζ written into the
 Craig–Bampton damping matrix (default 0). ``N``, ``M``: the NASTRAN ids of A's grid and of mode
 1's SPOINT in the OP4/DMIG/.mat/external-superelement files (default GRID 1, SPOINT 1001…), for
-an assembly that already uses those ids.
+an assembly that already uses those ids. ``NAME``: the unit system of those files, SI (default),
+mm-t-s or in-lbf-s (``modal_data.formats.units`` states the conversion; the files say which).
 
 Exit codes (``brm_kernel.cli``): 0 written; 2 bad input (one line naming the option, file or
 key); 74 a file could not be read or written; 70 an internal error (traceback in a log file).
@@ -18,7 +19,7 @@ from pathlib import Path
 
 from brm_kernel.cli import EXIT_OK, run_cli
 from brm_kernel.errors import ModalDataError
-from modal_data.formats import (add_layout_options, export, format_names, formats_help, layout_from_options,
+from modal_data.formats import (UNIT_SYSTEMS, add_layout_options, export, format_names, formats_help, layout_from_options,
                                 parse_formats, read_json_sets)
 
 
@@ -33,6 +34,9 @@ def add_arguments(e: argparse.ArgumentParser) -> None:
     e.add_argument("--damping-ratio", type=float, default=0.0, dest="damping_ratio",
                    help="modal damping ratio ζ per mode for the Craig–Bampton formats (default 0)")
     add_layout_options(e, reading=False)
+    e.add_argument("--units", default="SI", metavar="NAME",
+                   help=f"unit system of the Craig–Bampton files ({', '.join(UNIT_SYSTEMS)}; default SI; "
+                        "MBDyn, UFF, VTU stay SI)")
 
 
 def main(args) -> int:
@@ -53,7 +57,7 @@ def _export(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     for s in sets:
         for fmt in formats:
-            for written in export(s, fmt, out, damping_ratio=args.damping_ratio, layout=layout):
+            for written in export(s, fmt, out, damping_ratio=args.damping_ratio, layout=layout, units=args.units):
                 print(written)
     return EXIT_OK
 

@@ -57,7 +57,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="gimbal angles on [0, π] (default 181)")
     p.add_argument("--frequency-scale", type=float, dest="frequency_scale", default=1.0,
                    help="multiply every modal ω by S (default 1)")
-    p.add_argument("--units", help="unit system of a Craig–Bampton file that states none (only SI is read)")
+    p.add_argument("--units", metavar="NAME", help="unit system of a Craig–Bampton file that states none: SI, mm-t-s "
+                                                   "or in-lbf-s (converted to SI on reading)")
     add_layout_options(p, reading=True)
     p.add_argument("--out", required=True, help="output directory (created if missing)")
 

@@ -20,6 +20,7 @@ from brm_kernel.safe_read import SafeReadError, parse_json
 from modal_data.collection import COLLECTION_SCHEMA, read_collection
 from modal_data.formats import dmig, exudyn, matlab, mbdyn, nastran_se, op4, uff, vtu
 from modal_data.formats.craig_bampton import DofLayout
+from modal_data.formats.units import UNIT_SYSTEMS, unit_system
 from modal_data.io import read_modal_set
 
 
@@ -38,7 +39,8 @@ class Format:
     description : one line for the commands' help.
     dofs_per_node : the DOF per node of the sets it can write (the main job skips other sets).
     options : the further keywords ``write`` / ``read`` take: ``layout`` (the NASTRAN DOF
-        numbering written, :class:`~modal_data.formats.craig_bampton.DofLayout`), ``dof_layout``
+        numbering written, :class:`~modal_data.formats.craig_bampton.DofLayout`), ``units`` (the
+        unit system written, a name of :data:`~modal_data.formats.units.UNIT_SYSTEMS`), ``dof_layout``
         (the DOF table of a file that has none); :func:`export` / :func:`read_set` pass them only
         to the formats that name them."""
 
@@ -90,14 +92,16 @@ def formats_help(names) -> str:
 
 for _fmt in (
     Format("op4", (".op4",), op4.write_set, op4.read_op4, False,
-           "NASTRAN OUTPUT4 of the Craig–Bampton model at A, ASCII and binary", options=("layout", "dof_layout")),
+           "NASTRAN OUTPUT4 of the Craig–Bampton model at A, ASCII and binary",
+           options=("layout", "units", "dof_layout")),
     Format("dmig", (".dmig", ".bdf", ".pch"), dmig.write_set, dmig.read_dmig, False,
-           "NASTRAN DMIG bulk data of the Craig–Bampton model at A", options=("layout",)),
+           "NASTRAN DMIG bulk data of the Craig–Bampton model at A", options=("layout", "units")),
     Format("mat", (".mat",), matlab.write_set, matlab.read_mat, False,
-           "MATLAB / Simulink .mat of the Craig–Bampton model at A", options=("layout", "dof_layout")),
+           "MATLAB / Simulink .mat of the Craig–Bampton model at A",
+           options=("layout", "units", "dof_layout")),
     Format("extse", (".asm",), nastran_se.write_set, nastran_se.read_external_se, False,
            "NASTRAN external superelement .asm + .pch + .op4 of the Craig–Bampton model at A (pyyeti)",
-           options=("layout",)),
+           options=("layout", "units")),
     Format("mbdyn", (".fem",), mbdyn.write_set, None, False, "MBDyn modal element data"),
     Format("uff", (".uff",), uff.write_set, None, False, "Universal File datasets 164, 2411, 2412, 55: the mode shapes"),
     Format("vtu", (".pvd", ".vtu"), vtu.write_set, None, False,
@@ -125,14 +129,16 @@ def parse_formats(text: str | None, option: str = "--format", allowed: tuple | N
 
 
 def export(modal_set, fmt: str, out_dir, *, damping_ratio=None, fe_matrices: dict | None = None,
-           layout=None) -> list[Path]:
+           layout=None, units: str = "SI") -> list[Path]:
     """Write ``modal_set`` in format ``fmt`` (a name in :data:`FORMATS`) into the existing
     directory ``out_dir`` as ``<name>.<suffix>``; ``damping_ratio`` ζ per mode for the
     Craig–Bampton formats and UFF (default 0); ``fe_matrices`` the FE model's K, M, points,
     interface_nodes, point_a, dofs_per_node (``fem.modal_export.fe_matrices``) for a format that
     needs the FE model (``exudyn``); ``layout`` the NASTRAN DOF numbering of the formats that take
-    it (:class:`~modal_data.formats.craig_bampton.DofLayout`; default GRID 1, SPOINT 1001…).
-    Returns the paths written."""
+    it (:class:`~modal_data.formats.craig_bampton.DofLayout`; default GRID 1, SPOINT 1001…);
+    ``units`` the unit system of those formats (SI, mm-t-s, in-lbf-s; MBDyn, UFF, VTU and Exudyn
+    files stay SI; another name is refused before anything is written). Returns the paths written."""
+    unit_system(units, "--units")
     if fmt not in FORMATS:
         raise ModalDataError("format", f"{fmt!r} is not allowed; allowed: {', '.join(FORMATS)}")
     out_dir = Path(out_dir)
@@ -141,7 +147,8 @@ def export(modal_set, fmt: str, out_dir, *, damping_ratio=None, fe_matrices: dic
     if FORMATS[fmt].needs_fe_model and fe_matrices is None:
         raise ModalDataError("format", f"{fmt} needs the FE model's K and M, which a modal set does not hold; "
                                        f"pipeline.py --export {fmt} writes it")
-    extra = {"layout": layout} if layout is not None and "layout" in FORMATS[fmt].options else {}
+    extra = {k: v for k, v in (("layout", layout), ("units", units))
+             if k in FORMATS[fmt].options and v is not None}
     return FORMATS[fmt].write(modal_set, out_dir, damping_ratio=damping_ratio, fe_matrices=fe_matrices, **extra)
 
 

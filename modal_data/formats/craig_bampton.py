@@ -34,11 +34,12 @@ import numpy as np
 
 from brm_kernel.errors import ModalDataError, require
 from modal_data.mac import effective_mass_fraction
+from modal_data.formats.units import SI, UNIT_SYSTEMS, UnitSystem, convert_length, convert_matrix, unit_system
 from modal_data.modal_set import DOF_NAMES, Coupling, ModalSet
 
 A_GRID_ID = 1
 FIRST_SPOINT_ID = 1001
-SI_UNITS = "SI: kg, m, s, rad (forces N, moments N*m); frequencies rad/s"
+SI_UNITS = SI.text
 N_BOUNDARY = 6
 IMPORT_MODEL = "craig_bampton"
 IMPORTED_MODE_TYPE = "imported"  # the matrices do not say what a mode is
@@ -120,11 +121,13 @@ def modal_damping_ratios(n_modes: int, damping_ratio=None) -> np.ndarray:
     return zeta
 
 
-def craig_bampton(modal_set: ModalSet, damping_ratio=None, layout: DofLayout | None = None) -> CraigBampton:
+def craig_bampton(modal_set: ModalSet, damping_ratio=None, layout: DofLayout | None = None,
+                  units: UnitSystem = SI) -> CraigBampton:
     """The Craig–Bampton pair of an FE ``modal_set`` about A (coupling point A, body frame,
     all six columns, M_AR present, unit modal mass); ``damping_ratio`` ζ per mode (scalar or
     (n,), dimensionless, ≥ 0; default 0); ``layout`` the DOF numbering (default GRID 1, SPOINT
-    1001…; A's rows permuted to its component order)."""
+    1001…; A's rows permuted to its component order); ``units`` the unit system written (the
+    matrices and A's coordinates converted from the set's SI, :mod:`modal_data.formats.units`)."""
     ms = modal_set
     c = ms.coupling
     require(c.point == "A" and c.frame == "body" and tuple(c.columns) == DOF_NAMES and ms.M_AR is not None,
@@ -144,9 +147,11 @@ def craig_bampton(modal_set: ModalSet, damping_ratio=None, layout: DofLayout | N
     damping = np.diag(np.r_[np.zeros(N_BOUNDARY), 2.0 * zeta * omega])
     table = dof_table(n, layout)
     order = np.r_[table[:N_BOUNDARY, 1] - 1, np.arange(N_BOUNDARY, N_BOUNDARY + n)]  # rows in the layout's order
-    mass, stiffness, damping = (a[np.ix_(order, order)] for a in (mass, stiffness, damping))
+    mass, stiffness, damping = (convert_matrix(a[np.ix_(order, order)], table, SI, units)
+                                for a in (mass, stiffness, damping))
     return CraigBampton(name=ms.name, body=ms.body, mass=mass, stiffness=stiffness, damping=damping,
-                        dof_table=table, point_a=tuple(float(x) for x in c.coordinates), damping_ratio=zeta)
+                        dof_table=table, point_a=tuple(float(x) for x in convert_length(c.coordinates, SI, units)),
+                        units=units.text, damping_ratio=zeta)
 
 
 def refuse(source: str, key: str, reason: str, file=None):
@@ -183,24 +188,34 @@ def file_dof_table(source: str, stored, layout, n_dof: int, file=None) -> np.nda
     return given
 
 
-def from_craig_bampton(mass, stiffness, table, *, source: str, body: str, units, point_a,
+def from_craig_bampton(mass, stiffness, table, *, source: str, body: str, units, point_a=None, file_point=None,
                        damping=None, normalize: bool = False, file=None, provenance: dict | None = None) -> ModalSet:
     """A :class:`ModalSet` (``source`` = the format, model ``craig_bampton``, name
     ``<body>.<source>``) from a Craig–Bampton pair: ``mass``/``stiffness``/``damping`` (N, N)
     in SI, ``table`` (N, 2) rows (id, component) with exactly one grid (components 1–6, the
     interface A) and N − 6 scalar points (component 0, modes in ascending id order),
-    ``units`` the unit text (must start with ``SI``), ``point_a`` A's coordinates (m, body frame).
-    Refusals (module doc) raise :class:`ModalDataError` naming the file, the key and the reason."""
+    ``units`` the unit text, whose first word names a system of :mod:`modal_data.formats.units`
+    (SI, mm-t-s, in-lbf-s: the matrices are converted to SI, stated in the provenance; another
+    name is refused), ``file_point`` A's coordinates as the file states them (file units) or else
+    ``point_a`` (m, body frame). Refusals (module doc) raise :class:`ModalDataError` naming the
+    file, the key and the reason."""
     if units is None or not str(units).strip():
-        refuse(source, "units", "missing; the file states no unit system (pass units='SI' if it is SI: kg, m, s)", file)
-    if not str(units).strip().upper().startswith("SI"):
-        refuse(source, "units", f"is {units!r}; only SI (kg, m, s) is read — convert first", file)
+        refuse(source, "units", f"missing; the file states no unit system: give --units NAME (Python: units=NAME), "
+                                f"NAME one of {', '.join(UNIT_SYSTEMS)}", file)
+    system = unit_system(units, f"{source}.units", file)
     mass, stiffness = np.asarray(mass, float), np.asarray(stiffness, float)
     table = np.asarray(table).astype(np.int64).reshape(-1, 2)
+    if file_point is not None:
+        point_a = convert_length(file_point, system, SI)
+    if point_a is None:
+        refuse(source, "point_a", "missing: the file states no coordinates of A and none were given (m)", file)
     n_dof = table.shape[0]
     for key, a in (("mass", mass), ("stiffness", stiffness)):
         if a.shape != (n_dof, n_dof) or not np.all(np.isfinite(a)):
             refuse(source, key, f"has shape {a.shape}; expected finite ({n_dof}, {n_dof}) matching the DOF table", file)
+    if system is not SI:  # matrices to SI before any check (the checks' tolerances are relative)
+        mass, stiffness = (convert_matrix(a, table, system, SI) for a in (mass, stiffness))
+        damping = None if damping is None else convert_matrix(damping, table, system, SI)
     spoint = table[:, 1] == 0
     grids = np.unique(table[~spoint, 0])
     if grids.size != 1:
@@ -252,6 +267,9 @@ def from_craig_bampton(mass, stiffness, table, *, source: str, body: str, units,
     by_frequency = np.argsort(lam, kind="stable")
     ids = table[order[N_BOUNDARY:], 0][by_frequency]
     notes.update({"format": source, "modal_dof_ids": ids.tolist(), "interface_grid": int(grids[0]), "units": str(units)})
+    if system is not SI:
+        notes["converted_to_SI"] = (f"from {system.name}: 1 length unit = {system.length_m!r} m, 1 mass unit = "
+                                    f"{system.mass_kg!r} kg (modal_data.formats.units)")
     omega = np.sqrt(lam[by_frequency])
     M_AE = M_AE[by_frequency]
     return ModalSet(

@@ -32,6 +32,7 @@ import numpy as np
 from brm_kernel.atomic import replace_file
 from modal_data.formats._pyyeti import pyyeti_module
 from modal_data.formats.craig_bampton import CraigBampton, craig_bampton, from_craig_bampton, refuse
+from modal_data.formats.units import unit_system
 
 MATRIX_NAMES = {"mass": "MAAX", "stiffness": "KAAX", "damping": "BAAX"}
 IFO_SYMMETRIC, TIN_REAL_DOUBLE, TOUT_DEFAULT = 6, 2, 0
@@ -98,10 +99,11 @@ def write_dmig(path, cb: CraigBampton) -> Path:
     return replace_file(path, dmig_text(cb).encode("ascii"))
 
 
-def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None, layout=None) -> list[Path]:
+def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None, layout=None,
+              units: str = "SI") -> list[Path]:
     """The format registry's writer (modal_data.formats.Format.write): ``<name>.dmig`` of the
     set's Craig–Bampton model with modal damping ζ ``damping_ratio``."""
-    return [write_dmig(Path(out_dir) / f"{modal_set.name}.dmig", craig_bampton(modal_set, damping_ratio, layout))]
+    return [write_dmig(Path(out_dir) / f"{modal_set.name}.dmig", craig_bampton(modal_set, damping_ratio, layout, unit_system(units, "--units")))]
 
 
 _DMIG_NAME = re.compile(r"^DMIG\*?\s*[,\s]\s*([A-Za-z][A-Za-z0-9]*)", re.IGNORECASE)
@@ -155,8 +157,8 @@ def read_dmig(path, *, body: str | None = None, units=None, point_a=None, normal
     if not body:
         refuse("dmig", "body", "missing: no '$ BODY:' comment and no body given", path)
     grids = table[table[:, 1] != 0, 0]
-    point = point_a
-    if point is None and grids.size:
+    point = None
+    if point_a is None and grids.size:  # a point_a given wins over the GRID entry
         try:
             xyz = np.asarray(bulk.rdgrids(str(path)))
         except (OSError, ValueError, IndexError, KeyError):
@@ -164,8 +166,8 @@ def read_dmig(path, *, body: str | None = None, units=None, point_a=None, normal
         rows = xyz[xyz[:, 0] == grids[0]] if xyz.size else xyz
         if rows.shape[0]:
             point = rows[0, 2:5]
-    if point is None:
+    if point is None and point_a is None:
         refuse("dmig", "point_a", "missing: no GRID entry for the interface grid and no point_a given (m)", path)
     return from_craig_bampton(mats["mass"], mats["stiffness"], table, source="dmig", body=body, units=units,
-                              point_a=point, damping=mats.get("damping"), normalize=normalize, file=path,
+                              point_a=point_a, file_point=point, damping=mats.get("damping"), normalize=normalize, file=path,
                               provenance={"file": Path(path).name})

@@ -18,6 +18,7 @@ import scipy.io
 
 from brm_kernel.atomic import replace_file
 from modal_data.formats.craig_bampton import CraigBampton, craig_bampton, file_dof_table, from_craig_bampton, refuse
+from modal_data.formats.units import unit_system
 from modal_data.modal_set import DOF_NAMES
 
 DESCRIPTION = ("Craig-Bampton model at A: MAA = [[M_AR, M_AE'], [M_AE, I]], KAA = diag(0_6, omega^2), "
@@ -39,10 +40,11 @@ def write_mat(path, cb: CraigBampton) -> Path:
                                                                    oned_as="row"))
 
 
-def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None, layout=None) -> list[Path]:
+def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None, layout=None,
+              units: str = "SI") -> list[Path]:
     """The format registry's writer (modal_data.formats.Format.write): ``<name>.mat`` of the
     set's Craig–Bampton model with modal damping ζ ``damping_ratio``."""
-    return [write_mat(Path(out_dir) / f"{modal_set.name}.mat", craig_bampton(modal_set, damping_ratio, layout))]
+    return [write_mat(Path(out_dir) / f"{modal_set.name}.mat", craig_bampton(modal_set, damping_ratio, layout, unit_system(units, "--units")))]
 
 
 def _text(found: dict, key: str):
@@ -66,9 +68,9 @@ def read_mat(path, *, body: str | None = None, units=None, point_a=None, dof_lay
     body = _text(found, "body") or body
     if not body:
         refuse("mat", "body", "missing: no 'body' variable and no body given", path)
-    point = np.ravel(found["POINTA"]) if "POINTA" in found else point_a
-    if point is None:
+    if "POINTA" not in found and point_a is None:
         refuse("mat", "POINTA", "missing: no POINTA variable and no point_a given (A's coordinates, m)", path)
     return from_craig_bampton(found["MAA"], found["KAA"], table, source="mat", body=body,
-                              units=units, point_a=point, damping=found.get("BAA"), normalize=normalize, file=path,
+                              units=units, point_a=point_a,
+                              file_point=np.ravel(found["POINTA"]) if "POINTA" in found else None, damping=found.get("BAA"), normalize=normalize, file=path,
                               provenance={"file": Path(path).name})

@@ -21,7 +21,7 @@ same layout NASTRAN's own EXTSEOUT gives, with the DOF of :mod:`modal_data.forma
   zeros; ``VA`` ones). Executive control of the assembly run:
   ``ASSIGN INPUTT4='<name>.extse.op4' UNIT=101 FORM=UNFORMATTED``.
 
-GRID coordinates carry 8 decimals (pyyeti's large-field format: 1e-8 m). Both text files
+GRID coordinates carry 8 decimals of the file's length unit (pyyeti's large-field format: 1e-8 m in SI). Both text files
 start with ``$ UNITS:`` and ``$ BODY:`` comments (NASTRAN has no unit field;
 the reader takes them from there). Renumber A and the SPOINTs at export (``--interface-grid``,
 ``--spoint-start``) when the assembly already uses grid 1 or SPOINT 1001…. What it cannot carry:
@@ -37,6 +37,7 @@ import numpy as np
 from brm_kernel.atomic import staged_files
 from modal_data.formats._pyyeti import pyyeti_module
 from modal_data.formats.craig_bampton import CraigBampton, N_BOUNDARY, craig_bampton, from_craig_bampton, refuse
+from modal_data.formats.units import unit_system
 
 SUPERELEMENT_ID = 101
 SUFFIXES = (".asm", ".pch", ".op4")
@@ -90,10 +91,11 @@ def _explicit_seconct(text: str) -> str:
     return _SECONCT_THRU.sub(pairs, text)
 
 
-def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None, layout=None) -> list[Path]:
+def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None, layout=None,
+              units: str = "SI") -> list[Path]:
     """The format registry's writer (modal_data.formats.Format.write): ``<name>.extse.asm``,
     ``.pch``, ``.op4`` of the set's Craig–Bampton model with modal damping ζ ``damping_ratio``."""
-    return write_external_se(Path(out_dir) / f"{modal_set.name}{STEM_SUFFIX}", craig_bampton(modal_set, damping_ratio, layout))
+    return write_external_se(Path(out_dir) / f"{modal_set.name}{STEM_SUFFIX}", craig_bampton(modal_set, damping_ratio, layout, unit_system(units, "--units")))
 
 
 def extrn_table(path) -> np.ndarray:
@@ -138,18 +140,18 @@ def read_external_se(path, *, body: str | None = None, units=None, point_a=None,
     for key in ("MAA", "KAA"):
         if key not in found:
             refuse("extse", key, f"not in {paths['.op4'].name} (matrices: {sorted(found)})", paths[".op4"])
-    point = point_a
+    point = None
     grids = extrn[extrn[:, 1] != 0, 0]
-    if point is None and grids.size:
+    if point_a is None and grids.size:  # a point_a given wins over the GRID entry
         xyz = np.asarray(bulk.rdgrids(str(pch)))
         rows = xyz[xyz[:, 0] == grids[0]] if xyz.size else xyz
         point = rows[0, 2:5] if rows.shape[0] else None
-    if point is None:
+    if point is None and point_a is None:
         refuse("extse", "point_a", "missing: no GRID entry for the interface grid and no point_a given (m)", pch)
     body = body or _comment(lines, BODY_COMMENT)
     if not body:
         refuse("extse", "body", "missing: no '$ BODY:' comment and no body given", pch)
     return from_craig_bampton(found["MAA"], found["KAA"], extrn, source="extse", body=body,
-                              units=_comment(lines, UNITS_COMMENT) or units, point_a=point,
+                              units=_comment(lines, UNITS_COMMENT) or units, point_a=point_a, file_point=point,
                               damping=found.get("BAA"), normalize=normalize, file=pch,
                               provenance={"file": pch.name})

@@ -29,6 +29,7 @@ import numpy as np
 from brm_kernel.atomic import replace_file
 from modal_data.formats._pyyeti import pyyeti_module
 from modal_data.formats.craig_bampton import CraigBampton, craig_bampton, file_dof_table, from_craig_bampton, refuse
+from modal_data.formats.units import unit_system
 
 FORM_SYMMETRIC, FORM_RECTANGULAR, TYPE_REAL_DOUBLE = 6, 2, 2
 _ASCII_NUMBER = "{:23.16E}"
@@ -91,10 +92,11 @@ def write_op4(path, cb: CraigBampton, binary: bool = False) -> Path:
     return replace_file(path, (binary_op4 if binary else ascii_op4)(_matrices(cb)))
 
 
-def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None, layout=None) -> list[Path]:
+def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None, layout=None,
+              units: str = "SI") -> list[Path]:
     """The format registry's writer (modal_data.formats.Format.write): ``<name>.op4`` (ASCII) and
     ``<name>.binary.op4`` of the set's Craig–Bampton model with modal damping ζ ``damping_ratio``."""
-    cb = craig_bampton(modal_set, damping_ratio, layout)
+    cb = craig_bampton(modal_set, damping_ratio, layout, unit_system(units, "--units"))
     return [write_op4(Path(out_dir) / f"{modal_set.name}.op4", cb),
             write_op4(Path(out_dir) / f"{modal_set.name}.binary.op4", cb, binary=True)]
 
@@ -115,9 +117,9 @@ def read_op4(path, *, body: str, units=None, point_a=None, dof_layout=None, norm
         if key not in found:
             refuse("op4", key, f"not in the file (matrices found: {sorted(found)}); expected MAA and KAA", path)
     table = file_dof_table("op4", found.get("DOFTAB"), dof_layout, found["MAA"].shape[0], path)
-    point = found["POINTA"].ravel() if "POINTA" in found else point_a
-    if point is None:
+    if "POINTA" not in found and point_a is None:
         refuse("op4", "point_a", "missing: no POINTA matrix in the file and no point_a given (A's coordinates, m)", path)
     return from_craig_bampton(found["MAA"], found["KAA"], table, source="op4", body=body,
-                              units=units, point_a=point, damping=found.get("BAA"), normalize=normalize, file=path,
+                              units=units, point_a=point_a, file_point=found["POINTA"].ravel() if "POINTA" in found else None,
+                              damping=found.get("BAA"), normalize=normalize, file=path,
                               provenance={"file": Path(path).name})

@@ -2,6 +2,7 @@
 write (pyyeti's op4 and bulk readers and its cb.cbcheck, scipy.io.loadmat), and the imports'
 refusals, each with its reason."""
 
+import dataclasses
 import io
 
 import numpy as np
@@ -182,8 +183,10 @@ def test_refuses_non_identity_modal_mass_unless_normalized(chain):
     assert "rescaled" in s.provenance["normalized"]
 
 
-@pytest.mark.parametrize("units, match", [(None, "units: missing"), ("", "units: missing"),
-                                          ("US: lbf, in, s", "only SI")])
+@pytest.mark.parametrize("units, match", [(None, "units: missing.*--units NAME"), ("", "units: missing"),
+                                          ("US: lbf, in, s", "unit system 'US' is not known; allowed: SI, mm-t-s, "
+                                                             "in-lbf-s"),
+                                          ("cgs", "'cgs' is not known")])
 def test_refuses_missing_or_foreign_units(chain, units, match):
     M, K, t = _pair(chain)
     _refused(match, mass=M, stiffness=K, table=t, units=units)
@@ -252,3 +255,49 @@ def test_dof_layout_refuses_bad_values(kwargs, option):
         DofLayout(**kwargs)
     with pytest.raises(ModalDataError, match="--spoint-start"):
         DofLayout(interface_grid=1005).table(10)  # 1005 is inside SPOINT 1001-1010
+
+
+# Units: the conversion against pyyeti's own (cb.cbconvert, length and mass factors), and each
+# file read back by our reader to the SI set.
+PYYETI_CONVERSION = {"mm-t-s": (1e3, 1e-3), "in-lbf-s": (1 / 0.0254, 0.0254 / 4.4482216152605)}
+
+
+@pytest.mark.parametrize("system", ["mm-t-s", "in-lbf-s"])
+def test_export_in_nastran_units_reads_back_to_si(tmp_path, fe_set, system):
+    from modal_data.formats.units import UNIT_SYSTEMS
+    fe_set = dataclasses.replace(fe_set, coupling=dataclasses.replace(fe_set.coupling, coordinates=(0.125, -0.25, 0.5)))
+    out = tmp_path / "x"
+    out.mkdir()
+    for fmt in ("op4", "dmig", "mat", "extse"):
+        export(fe_set, fmt, out, damping_ratio=0.01, units=system)
+    stem = out / fe_set.name
+    found = pyyeti_module("nastran.op4").read(f"{stem}.op4", into="dct")  # pyyeti reads, pyyeti converts
+    si = craig_bampton(fe_set, 0.01)
+    length, mass = PYYETI_CONVERSION[system]
+    cb = pyyeti_module("cb")
+    for name, ours in (("maa", si.mass), ("kaa", si.stiffness), ("baa", si.damping)):
+        np.testing.assert_allclose(found[name], cb.cbconvert(ours, np.arange(6), (length, mass)),
+                                   rtol=1e-12, atol=1e-12 * np.abs(found[name]).max())
+        np.testing.assert_allclose(cb.cbconvert(found[name], np.arange(6), (1 / length, 1 / mass)), ours,
+                                   rtol=1e-12, atol=1e-12 * np.abs(ours).max())
+    np.testing.assert_allclose(found["pointa"].ravel(), np.asarray(fe_set.coupling.coordinates) * length, rtol=1e-15)
+    assert f"$ UNITS: {UNIT_SYSTEMS[system].text}" in (out / f"{fe_set.name}.dmig").read_text()
+    for suffix in ("op4", "dmig", "mat", "extse.asm"):
+        back = read_set(f"{stem}.{suffix}", body="transmitter", units=system if suffix == "op4" else None)
+        assert back.provenance["converted_to_SI"].startswith(f"from {system}")
+        np.testing.assert_allclose(back.M_AE, fe_set.M_AE, rtol=0, atol=1e-10 * np.abs(fe_set.M_AE).max())
+        np.testing.assert_allclose(back.M_AR, fe_set.M_AR, rtol=0, atol=1e-10 * np.abs(fe_set.M_AR).max())
+        np.testing.assert_allclose(back.omega_rad_s, fe_set.omega_rad_s, rtol=1e-12)
+        # pyyeti's GRID*: 8 decimals of the file's unit; DMIG's 16-character fields: ~12 digits
+        tol = 0.5e-8 / length if suffix == "extse.asm" else 1e-12
+        np.testing.assert_allclose(back.coupling.coordinates, fe_set.coupling.coordinates, rtol=0, atol=tol)
+        np.testing.assert_allclose(back.provenance["damping_ratio"], 0.01, rtol=1e-9)
+
+
+def test_unknown_unit_system_refused_by_name(tmp_path, written_fe_set, capsys):
+    from brm.__main__ import main
+    assert main(["export", str(written_fe_set), "--format", "op4", "--out", str(tmp_path / "x"),
+                 "--units", "cgs"]) == 2
+    err = capsys.readouterr().err
+    assert "--units: unit system 'cgs' is not known; allowed: SI, mm-t-s, in-lbf-s" in err
+    assert not list((tmp_path / "x").glob("*.op4"))
