@@ -72,6 +72,18 @@ class Plant:
     def n_rho(self) -> int:
         return self.omega_rho.size
 
+    def modal_damping(self, zeta=0.0) -> np.ndarray:
+        """ζ per mode (n_τ + n_ρ,), transmitter first: ``zeta`` a scalar for every mode or one
+        value per mode (dimensionless, finite, ≥ 0); else SimulationInputError naming it."""
+        z = np.asarray(zeta, float)
+        n = self.n_tau + self.n_rho
+        check(z.ndim == 0 or z.shape == (n,), SimulationInputError, "zeta", z.tolist(),
+              f"a scalar or one modal damping ratio per mode ({n}: {self.n_tau} transmitter, {self.n_rho} receiver)")
+        z = np.broadcast_to(z, (n,)).copy()
+        check(bool(np.all(np.isfinite(z)) and np.all(z >= 0)), SimulationInputError, "zeta", z.tolist(),
+              "finite modal damping ratios ≥ 0")
+        return z
+
     def receiver_rotation(self, alpha: float) -> tuple[np.ndarray, np.ndarray]:
         """(R, dR/dα): the map of t components onto the frame the receiver coupling is fixed in."""
         if self.receiver_coupling_rotates:

@@ -114,9 +114,7 @@ def _second_order(plant: Plant, alpha: float, zeta) -> tuple:
     I_S = plant.inertia(alpha)[0]
     C = np.vstack([plant.C_tau, plant.C_rho @ plant.receiver_rotation(alpha)[0]])
     omega = np.concatenate([plant.omega_tau, plant.omega_rho])
-    z = np.broadcast_to(np.asarray(zeta, float), omega.shape)
-    check(bool(np.all(np.isfinite(z)) and np.all(z >= 0)), ControlInputError, "zeta", np.asarray(zeta).tolist(),
-          f"finite modal damping ratios ≥ 0, scalar or one per mode ({omega.size})")
+    z = plant.modal_damping(zeta)
     n = 3 + omega.size
     M = np.eye(n)
     M[:3, :3], M[:3, 3:], M[3:, :3] = I_S, C.T, C

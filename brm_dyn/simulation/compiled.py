@@ -42,7 +42,7 @@ _E1, _E3, _E4, _E5, _E6, _E7 = (-71.0 / 57600.0, 71.0 / 16695.0, -71.0 / 1920.0,
 @numba.njit(cache=True)
 def _f(t, y, a):
     return derivative(t, y, a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12],
-                      a[13], a[14], a[15])
+                      a[13], a[14], a[15], a[16], a[17])
 
 
 @numba.njit(cache=True)

@@ -10,7 +10,8 @@ angular momentum about B* is conserved exactly — a force at B* has no moment a
 the flexibility feedback torque T_flex = −(C_τᵀ η̈_τ + C_ρᵀ η̈_ρ), i.e. Eq 23's T_reaction
 without its M_ARO Ü term (that is I_S ω̇, already on the left of Eq 6). Eq 22/23's modal rows:
 
-    η̈_τ = −C_τ ω̇ − ω_τ² η_τ,   η̈_ρ = −C̃_ρ d/dt(R ω_ρ) − ω_ρ² η_ρ,   ω_ρ = ω + α̇ t1   (Eq 7)
+    η̈_τ = −C_τ ω̇ − 2ζ_τω_τ η̇_τ − ω_τ² η_τ,   η̈_ρ = −C̃_ρ d/dt(R ω_ρ) − 2ζ_ρω_ρ η̇_ρ − ω_ρ² η_ρ,
+    ω_ρ = ω + α̇ t1   (Eq 7; modal damping ζ per mode, 0 as in the thesis unless given)
 
 with C_ρ = C̃_ρ R, R = ^ρC^t(α) (FE sets) or 1 (thesis set). The algebraic loop of Eq 22 (Ü
 needs η̈, η̈ needs Ü) is solved exactly: (I_S − Σ C_bᵀ C_b) ω̇ = …
@@ -130,10 +131,10 @@ def angular_momentum(I_S, w, J1, alpha_rate, C_tau, C_rho, eta_rate, h):
     return _mv(I_S, w) + J1 * alpha_rate + _mtv(C_tau, eta_rate[:n_t]) + _mtv(C_rho, eta_rate[n_t:]) + h
 
 
-def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, C_tau, C_tilde_rho, rotates, profile, Wk, Ak, Bk, Ck, Dk,
-               feedforward, control, held):
+def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, c_tau, c_rho, C_tau, C_tilde_rho, rotates, profile, Wk, Ak, Bk,
+               Ck, Dk, feedforward, control, held):
     """y' at time t (s). Plant: I_tau (3, 3) I_τ* and J_rho (3, 3) J′_ρ (kg·m²), w2_* the
-    squared cantilever ω (rad²/s²), C_tau (n_τ, 3), C_tilde_rho (n_ρ, 3) C̃_ρ, rotates (bool, R =
+    squared cantilever ω (rad²/s²), c_* the modal damping 2ζω (1/s), C_tau (n_τ, 3), C_tilde_rho (n_ρ, 3) C̃_ρ, rotates (bool, R =
     ^ρC^t(α) or 1). profile (8,) CommandProfile.as_array(). Control: the continuous controller
     block (brm_dyn.control.laws.ControlBlock) Wk (n_e, N_MEASUREMENT), Ak (n_K, n_K), Bk (n_K,
     n_e), Ck (3, n_K), Dk (3, n_e); feedforward the Eq 5 term's Feedforward.code; control
@@ -189,8 +190,8 @@ def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, C_tau, C_tilde_rho, rotates, 
     torque = -h_dot - _cross(w, H) - _mv(dJ * a_d, w_rho) - J1 * a_dd - _mtv(dR, _mtv(C_tilde_rho, eta_d[n_t:]))
     # receiver modal forcing without ω̇: C̃_ρ (R α̈ t1 + Ṙ ω_ρ) (Eq 7 in the coupling frame)
     g_rho = _mv(C_tilde_rho, R[:, 0] * a_dd + _mv(dR, w_rho))
-    f_tau = w2_tau * eta[:n_t]
-    f_rho = g_rho + w2_rho * eta[n_t:]
+    f_tau = w2_tau * eta[:n_t] + c_tau * eta_d[:n_t]
+    f_rho = g_rho + w2_rho * eta[n_t:] + c_rho * eta_d[n_t:]
     rhs_w = torque + _mtv(C_tau, f_tau) + _mtv(C_rho, f_rho)
     w_dot = _solve3(I_S - _mm(C_tau.T, C_tau) - _mm(C_rho.T, C_rho), rhs_w)
     # Eq 23 first row for each body

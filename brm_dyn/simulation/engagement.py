@@ -146,13 +146,17 @@ def _block_args(block: ControlBlock) -> tuple:
 class _Equations:
     """The right-hand side with its constant arrays bound (brm_dyn.simulation.dynamics.derivative)."""
 
-    def __init__(self, plant: Plant, controller: Controller | None, profile: CommandProfile, compiled: bool):
+    def __init__(self, plant: Plant, controller: Controller | None, profile: CommandProfile, compiled: bool,
+                 zeta=0.0):
         self.f = _compiled().derivative if compiled else derivative
         self.n_calls = 0
         self.block = _NO_BLOCK if controller is None else controller.block()
         self.ff = Feedforward.NONE.code if controller is None else controller.feedforward.code
+        z = plant.modal_damping(zeta)
         self.plant_args = (np.ascontiguousarray(plant.I_tau_B, float), np.ascontiguousarray(plant.J_rho, float),
                            np.ascontiguousarray(plant.omega_tau**2, float), np.ascontiguousarray(plant.omega_rho**2, float),
+                           np.ascontiguousarray(2.0 * z[:plant.n_tau] * plant.omega_tau),
+                           np.ascontiguousarray(2.0 * z[plant.n_tau:] * plant.omega_rho),
                            np.ascontiguousarray(plant.C_tau, float), np.ascontiguousarray(plant.C_rho, float),
                            bool(plant.receiver_coupling_rotates), profile.as_array())
         self.no_block_args = _block_args(_NO_BLOCK)
@@ -323,7 +327,7 @@ def _adaptive(eq, y, t0, t1, t_inside, out, method, rtol, atol, control, held, f
 def simulate(plant: Plant, controller: Controller | None = None, profile: CommandProfile = THESIS_PROFILE,
              duration_s: float = 20.0, initial: InitialState = InitialState(), *, method: str = "dopri5",
              rtol: float = 1e-10, atol: float = 1e-14, n_output: int = 401, fixed_step_s: float | None = None,
-             compiled: bool = True, stop: StopRule | None = None) -> SimulationResult:
+             compiled: bool = True, stop: StopRule | None = None, zeta=0.0) -> SimulationResult:
     """Integrate the BRM equations of motion (brm_dyn.simulation.dynamics) over [0, ``duration_s``] (s).
 
     Parameters
@@ -343,6 +347,8 @@ def simulate(plant: Plant, controller: Controller | None = None, profile: Comman
         reference); "dopri5" and the fixed-step RK4 are compiled loops either way.
     stop : a StopRule (a rate-error limit ends the run early, the result then ends at that step
         and says so in ``stop_reason``; a wall-clock limit raises SimulationTimeout), or None.
+    zeta : modal damping ratio ζ, one for every mode or one per mode (transmitter first; default
+        0, undamped as the thesis): the 2ζω η̇ term of Eq 22 (brm_dyn.dynamics).
 
     Returns
     -------
@@ -355,7 +361,7 @@ def simulate(plant: Plant, controller: Controller | None = None, profile: Comman
     if fixed_step_s is not None:
         check(np.isfinite(fixed_step_s) and 0 < fixed_step_s <= duration_s, SimulationInputError, "fixed_step_s",
               fixed_step_s, f"(0, duration_s = {duration_s}] s")
-    eq = _Equations(plant, controller, profile, compiled)
+    eq = _Equations(plant, controller, profile, compiled, zeta)
     L = StateLayout.build(plant.n_tau, plant.n_rho, eq.block.n_states)
     assert L.eta.start == N_RIGID  # the right-hand side's fixed rigid slots
     y = initial_vector(L, initial)

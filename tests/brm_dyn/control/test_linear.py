@@ -28,9 +28,9 @@ def preset():
     return thesis_preset_plant()
 
 
-def _nonlinear_theta(plant, controller, t_end, n):
+def _nonlinear_theta(plant, controller, t_end, n, zeta=0.0):
     r = simulate(plant, controller, HOLD, t_end, InitialState(attitude_error_rad=tuple(THETA0)), rtol=1e-11,
-                 atol=1e-22, n_output=n)
+                 atol=1e-22, n_output=n, zeta=zeta)
     return r.t, rotation_vector(r.q_error)
 
 
@@ -120,6 +120,22 @@ def test_rk4_step_model_is_the_rk4_polynomial():
     z = lam * h
     expected = np.sort_complex(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)
     np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(rk4_step_model(model, h).A)), expected, atol=1e-9)
+
+
+@pytest.mark.parametrize("plant_name", ["preset", "truss_plant"])
+def test_damped_nonlinear_simulation_matches_the_damped_linear_model(plant_name, request):
+    """Modal damping 2ζω η̇ in the nonlinear Eq 22 rows (ζ per mode, here 0.5 %…5 %) against the
+    linear model's D = diag(0, 2ζΩ): θ(t) to 1e-6 of its peak; and it is not the undamped answer."""
+    plant = request.getfixturevalue(plant_name)
+    zeta = np.linspace(0.005, 0.05, plant.n_tau + plant.n_rho)
+    ctrl = Controller((2e5, 3e5, 2.5e5), 0.3, (), Feedforward.NONE)
+    t, theta = _nonlinear_theta(plant, ctrl, 3.0, 31, zeta)
+    x0 = np.zeros(closed_loop(plant, ctrl).A.shape[0])
+    x0[:3] = THETA0
+    lin = closed_loop(plant, ctrl, zeta=zeta).step_response(t, x0)[:, :3]
+    np.testing.assert_allclose(theta, lin, rtol=0, atol=1e-6 * np.abs(theta).max())
+    undamped = closed_loop(plant, ctrl).step_response(t, x0)[:, :3]
+    assert np.abs(undamped - lin).max() > 1e-4 * np.abs(theta).max()
 
 
 def test_modal_damping_moves_the_modal_poles_left(truss_plant):
