@@ -308,6 +308,30 @@ def loop_transfer(plant: Plant, controller: Controller, axis: int, omega_rad_s, 
     return np.array(out)
 
 
+def loop_model(plant: Plant, controller: Controller, axis: int, alpha: float = 0.0, zeta=0.0) -> LinearModel:
+    """The loop L_i of ``loop_transfer`` as a state-space model (one input v_i, N·m; one output
+    ḣ_W,i, N·m): the plant (θ, θ̇ from u) and the controller block (``Controller.block()``: the
+    law and the compensators in series), G = K P (u → ḣ_W), the two other axes closed (u_o = −ḣ_W,o), axis i open (u_i = v_i). Closing it with
+    v_i = −ḣ_W,i gives ``closed_loop``; ``to_control()`` hands it to python-control's
+    ``stability_margins`` (continuous controllers only)."""
+    check(controller.sample_period_s is None, ControlInputError, "controller.sample_period_s",
+          controller.sample_period_s, "None (loop_model takes the continuous loop)")
+    check(axis in (0, 1, 2), ControlInputError, "axis", axis, "0, 1 or 2 (t1, t2, t3)")
+    P = plant_model(plant, alpha, zeta)
+    block = controller.block()
+    E = block.W @ _measurement_rows(P)  # e = E x_p, as closed_loop
+    n_p, n_f = P.A.shape[0], block.n_states
+    A = np.block([[P.A, np.zeros((n_p, n_f))], [block.B @ E, block.A]])
+    B = np.vstack([P.B, np.zeros((n_f, 3))])
+    C = np.hstack([block.D @ E, block.C])  # ḣ_W
+    others = np.ones(3)
+    others[axis] = 0.0
+    A = A - B @ np.diag(others) @ C
+    names = P.states + tuple(block.states)
+    return LinearModel(A, B[:, [axis]], C[[axis]], np.zeros((1, 1)), names, (f"v_{AXES[axis]} (N m)",),
+                       (f"hdot_W_{AXES[axis]} (N m)",))
+
+
 def loop_crossings(plant: Plant, controller: Controller, axis: int, alpha: float = 0.0, zeta=0.0,
                    omega_rad_s=None) -> list:
     """All gain crossovers (|L_i| = 1, with the phase margin) and phase crossovers (∠L_i = −180°

@@ -9,7 +9,7 @@ import scipy.io
 
 from brm_dyn.control.laws import Controller, Feedforward
 from brm_dyn.control.linear import (REFERENCE_GAIN, clamped_axis_frequencies, closed_loop, critical_gains, loop_crossings,
-                            plant_model, rk4_step_model)
+                            loop_model, loop_transfer, plant_model, rk4_step_model)
 from brm_dyn.plant import fe_plant, thesis_plant, thesis_preset_plant
 from brm_dyn.simulation.quaternion import rotation_vector
 from brm_dyn.simulation.scenario import HOLD, InitialState
@@ -136,6 +136,28 @@ def test_damped_nonlinear_simulation_matches_the_damped_linear_model(plant_name,
     np.testing.assert_allclose(theta, lin, rtol=0, atol=1e-6 * np.abs(theta).max())
     undamped = closed_loop(plant, ctrl).step_response(t, x0)[:, :3]
     assert np.abs(undamped - lin).max() > 1e-4 * np.abs(theta).max()
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_python_control_margins_of_the_damped_loop_equal_our_crossings(preset, axis):
+    """Figure 18's loop (thesis preset, k = 5.03e7 N·m, τ = 0.01 s) with ζ = 0.005: python-control's
+    stability_margins on loop_model is finite (the issue's undamped loop gave gm 0.11, pm −3° at
+    1.2e-7 rad/s) and its gain crossover and phase margin equal loop_crossings' to 1e-6; its only
+    phase crossovers lie below 1e-3 rad/s (the rigid double integrator's −180° as ω → 0, outside
+    loop_crossings' grid). loop_model's own response equals loop_transfer to 1e-10."""
+    ct = pytest.importorskip("control")
+    ctrl = Controller.thesis(5.03e7)
+    L = loop_model(preset, ctrl, axis, zeta=0.005)
+    w = np.geomspace(0.1, 1e3, 7)
+    ss = np.array([(L.C @ np.linalg.solve(1j * x * np.eye(L.A.shape[0]) - L.A, L.B))[0, 0] for x in w])
+    np.testing.assert_allclose(ss, loop_transfer(preset, ctrl, axis, w, zeta=0.005), rtol=1e-10)
+    gm, pm, _, wpc, wgc, _ = ct.stability_margins(L.to_control(), returnall=True)
+    ours = loop_crossings(preset, ctrl, axis, zeta=0.005)
+    gains = [c for c in ours if c.kind == "gain"]
+    assert len(gains) == len(wgc) == 1 and np.all(np.isfinite(pm)) and np.all(np.isfinite(gm))
+    assert wgc[0] == pytest.approx(gains[0].omega_rad_s, rel=1e-6)
+    assert pm[0] == pytest.approx(gains[0].margin, rel=1e-6)
+    assert not [c for c in ours if c.kind == "phase"] and np.all(np.asarray(wpc) < 1e-3)
 
 
 def test_modal_damping_moves_the_modal_poles_left(truss_plant):
