@@ -2,7 +2,7 @@
 torque on it to the pointing error and to the modal coordinates, and each body's interface-force
 transfer at A.
 
-Spacecraft (the second-order model of :mod:`brm_dyn.linear`, Eq 16/22 about B* with the
+Spacecraft (the second-order model of :mod:`brm_dyn.control.linear`, Eq 16/22 about B* with the
 gimbal angle α frozen; t frame; modal damping ζ per mode)::
 
     (−ω² M + jω D + K) x(jω) = [u; 0],   x = (θ, η),   D = diag(0₃, 2ζΩ),  K = diag(0₃, Ω²)
@@ -20,14 +20,14 @@ interface force F_A (N, N·m; tx..rz in the body frame) needed to move A with th
 
 (the modal rows q̈ + 2ζΩq̇ + Ω²q = −M_AE Ü_A eliminated). It tends to M_AR as ω → 0 and peaks at
 the cantilever frequencies, as a base-shake test shows. pyyeti's ``cb.cbtf`` (the tests' check)
-computes the same from the matrices. (Lives in ``brm_dyn/control/frf.py`` once the house move lands.)
+computes the same from the matrices.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 
-from brm_dyn.linear import _mode_names, _second_order
+from brm_dyn.control.linear import _mode_names, _second_order
 from brm_dyn.errors import ControlInputError, check
 from brm_dyn.plant import Plant
 from modal_data.formats.craig_bampton import modal_damping_ratios

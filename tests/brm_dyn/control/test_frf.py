@@ -1,4 +1,4 @@
-"""brm_dyn.frf against pyyeti's own frequency-response routines on the same matrices: the
+"""brm_dyn.control.frf against pyyeti's own frequency-response routines on the same matrices: the
 spacecraft's θ/u, η/u against ``ode.FreqDirect`` on linear's second-order (M, D, K), and each
 body's apparent mass at A against ``cb.cbtf`` on its Craig–Bampton pair (unit base
 acceleration per DOF), both to 1e-8; the limits: M_app → M_AR as ω → 0, peaks at the cantilever ω."""
@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from brm_dyn.errors import ControlInputError
-from brm_dyn.frf import apparent_mass, plant_response
-from brm_dyn.linear import _second_order
+from brm_dyn.control.frf import apparent_mass, plant_response
+from brm_dyn.control.linear import _second_order
 from brm_dyn.plant import fe_plant, thesis_preset_plant
 from modal_data.formats.craig_bampton import craig_bampton
-from tests.modal_data.conftest import build_fe_set
+from tests.fixtures.modal_sets import build_fe_set
 
 needs_pyyeti = pytest.mark.skipif(importlib.util.find_spec("pyyeti") is None, reason="needs pyyeti (extra interop)")
 W = np.geomspace(0.3, 800.0, 500)
