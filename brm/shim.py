@@ -5,7 +5,7 @@ import sys
 
 from brm.__main__ import main
 
-SHIM_COMMANDS = {"python -m brm_dyn": ("freefree", "simulate", "sweep"), "python -m modal_data": ("export",)}
+SHIM_COMMANDS = {"python -m brm_dyn": ("freefree", "simulate", "sweep", "frf"), "python -m modal_data": ("export",)}
 
 if __name__ == "__main__":
     sys.exit(main(prog=sys.argv[0], commands=SHIM_COMMANDS[sys.argv[0]]))

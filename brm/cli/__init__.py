@@ -8,6 +8,7 @@ COMMANDS = {
     "freefree": ("brm.cli.freefree", "free-free roots over α from two modal files (Eq 24–25)"),
     "simulate": ("brm.cli.simulate", "one 20 s engagement and the linear closed loop (Eq 1–10, 19–23)"),
     "sweep": ("brm.cli.sweep", "thesis Figures 18–20 rerun on a process pool or a Dask cluster"),
+    "frf": ("brm.cli.frf", "frequency responses of the damped models: torque to pointing error and modes, interface force"),
     "export": ("brm.cli.export", "a modal set in the exchange formats of modal_data.formats (OP4, DMIG, …)"),
     "uq": ("brm.cli.uq", "uncertainty and Sobol sensitivity of the free-free roots and critical gains"),
 }
