@@ -1,7 +1,7 @@
 """What every ``python -m brm_dyn`` command that writes into ``--out`` shares: create the
 directory, hold its exclusive lock while working, and map every failure to the exit codes and
 the one-line message of brm_kernel.cli.run_cli; the loop-formulation options, the bad-option
-error and the --modal-set pair that ``simulate`` and ``sweep`` both read."""
+error, the --damping-ratio value and the --modal-set pair that ``simulate`` and ``sweep`` both read."""
 
 from pathlib import Path
 
@@ -45,6 +45,16 @@ class BadInput(InputError):
 
 
 bad_option = BadInput.bad_value  # the BadInput for option name = value (allowed: allowed)
+
+
+def damping_ratio(text: str):
+    """ζ from a ``--damping-ratio`` value: one number for every mode, or a comma-separated list of
+    one per mode (transmitter first); the plant checks the count and the range (≥ 0)."""
+    try:
+        values = [float(v) for v in str(text).split(",")]
+    except ValueError:
+        raise bad_option("--damping-ratio", text, "ZETA or Z1,Z2,… (one per mode), ≥ 0") from None
+    return values[0] if len(values) == 1 else values
 
 
 def fe_pair(spec: str) -> tuple[str, str]:

@@ -3,6 +3,7 @@ histories and a three-panel plot like the thesis's Figures 21–49, and the line
 
     python -m brm_dyn simulate --gain K [--tau S] [--filter SPEC ...]
         [--modal-set T.json,R.json | DIR:MODEL] [--frequency-scale S] [--n-modes N] [--layout TOML]
+        [--damping-ratio ZETA|Z1,Z2,…]
         [--feedforward none|transmitter|full] [--sample-period T_s] [--loop-delay D]
         [--fixed-step H] [--duration S] [--initial-error RAD] [--rtol R] --out DIR
 
@@ -26,7 +27,7 @@ import json
 import math
 from pathlib import Path
 
-from brm.cli.common import add_formulation_options, bad_option, fe_pair
+from brm.cli.common import add_formulation_options, bad_option, damping_ratio, fe_pair
 
 import numpy as np
 
@@ -47,6 +48,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--frequency-scale", type=float, default=1.0, help="multiply every ω (default 1)")
     p.add_argument("--n-modes", type=int, dest="n_modes", help="first N modes of each FE set (default: all)")
     p.add_argument("--layout", help="layout TOML (default: brm_dyn's default layout)")
+    p.add_argument("--damping-ratio", default="0", dest="damping_ratio", metavar="ZETA|Z1,Z2,…",
+                   help="modal damping ratio ζ of every mode, or one per mode (transmitter first): the 2ζω η̇ "
+                        "term of Eq 22 in the simulation and the linear model (default 0, as the thesis)")
     add_formulation_options(p)
     p.add_argument("--duration", type=float, default=20.0, help="simulated time, s (default 20)")
     p.add_argument("--initial-error", type=float, default=1e-8, dest="initial_error",
@@ -136,15 +140,18 @@ def _run(args, out: Path) -> int:
     from brm_kernel.atomic import staged_files
 
     plant, controller, initial = _configuration(args)
+    zeta = damping_ratio(args.damping_ratio)
+    zeta_modes = plant.modal_damping(zeta)  # checked before the run: count and range
     result = simulate(plant, controller, THESIS_PROFILE, args.duration, initial, rtol=args.rtol,
                       n_output=args.n_output, fixed_step_s=args.fixed_step,
-                      stop=StopRule(rate_error_rad_s=DIVERGED_RATE_RAD_S))
+                      stop=StopRule(rate_error_rad_s=DIVERGED_RATE_RAD_S), zeta=zeta)
     fm = result.figures_of_merit()
-    model = closed_loop(plant, controller)
-    k_crit = critical_gains(plant, controller, n_scan=30)
+    model = closed_loop(plant, controller, zeta=zeta)
+    k_crit = critical_gains(plant, controller, zeta=zeta, n_scan=30)
     summary = {"plant": plant.name, "gain_N_m": args.gain, "time_constant_s": args.tau, "filters": args.filters,
                "feedforward": args.feedforward, "sample_period_s": args.sample_period, "loop_delay_s": args.loop_delay,
                "fixed_step_s": args.fixed_step, "duration_s": args.duration, "rhs_evaluations": result.n_rhs,
+               "modal_damping_ratio": zeta_modes.tolist(),
                "stop_reason": result.stop_reason,
                "figures_of_merit": {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in fm.as_dict().items()},
                "linear_stability_measure": model.stability_measure(),

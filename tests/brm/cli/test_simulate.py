@@ -34,3 +34,27 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, name):
     assert main(["simulate", *argv, "--duration", "0.1", "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and name in err[0]
+
+
+def test_damping_ratio_reaches_the_simulation_and_the_linear_model(tmp_path):
+    from brm_dyn.control.laws import Controller
+    from brm_dyn.control.linear import closed_loop
+    from brm_dyn.plant import thesis_preset_plant
+    out = tmp_path / "run"
+    assert main(["simulate", "--gain", "5.03e7", "--duration", "1", "--n-output", "11", "--damping-ratio", "0.02",
+                 "--out", str(out)]) == 0
+    summary = json.loads((out / "figures_of_merit.json").read_text())
+    plant = thesis_preset_plant()
+    assert summary["modal_damping_ratio"] == [0.02] * (plant.n_tau + plant.n_rho)
+    mat = scipy.io.loadmat(out / "closed_loop.mat")
+    np.testing.assert_array_equal(mat["A"], closed_loop(plant, Controller.thesis(5.03e7), zeta=0.02).A)
+    undamped = closed_loop(plant, Controller.thesis(5.03e7)).A
+    assert not np.array_equal(mat["A"], undamped) and summary["linear_stability_measure"] < 0
+
+
+@pytest.mark.parametrize("value", ["-0.1", "0.1,0.2", "x"])
+def test_bad_damping_ratio_is_one_line_and_exit_2(tmp_path, capsys, value):
+    assert main(["simulate", "--gain", "1e5", "--damping-ratio", value, "--duration", "0.1",
+                 "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and ("zeta" in err[0] or "--damping-ratio" in err[0]), err
