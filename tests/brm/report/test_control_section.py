@@ -31,3 +31,10 @@ def test_section_tables_and_prose_come_from_the_study(study, tmp_path):
 
 def test_no_study_no_section(tmp_path):
     assert control_structure_interaction(ReportInputs(*([None] * 12)), tmp_path) == ""
+
+
+def test_damped_margins_line_states_zeta_and_agrees_with_python_control():
+    pytest.importorskip("control")
+    from brm.report.control_section import MARGIN_ZETA, damped_margins_lines
+    (line,) = damped_margins_lines()
+    assert f"ζ = {MARGIN_ZETA:g}" in line and "t1: 121.946 rad/s, 67.72° (python-control: 121.946 rad/s, 67.72°)" in line
