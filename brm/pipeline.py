@@ -142,8 +142,11 @@ def _modal_files(r):
     if r["exports"]:
         with replaced_directory(cfg.out / "export") as export_dir:
             for j, fmt in ((j, FORMATS[f]) for j in jobs for f in r["exports"]):
-                if r["models"][j].dofs_per_node not in fmt.dofs_per_node:
-                    continue  # e.g. Exudyn's FEMinterface takes 3-DOF nodes: the solid only (README)
+                if r["models"][j].dofs_per_node not in fmt.dofs_per_node:  # e.g. Exudyn: 3-DOF nodes, the solid only
+                    print(f"export {fmt.name}: {names[j]} skipped — {fmt.name} takes sets of "
+                          f"{'/'.join(map(str, fmt.dofs_per_node))} DOF per node, this one has "
+                          f"{r['models'][j].dofs_per_node} (README)", file=sys.stderr)
+                    continue
                 export(sets[j], fmt.name, export_dir, fe_matrices=fe_matrices(results[j]) if fmt.needs_fe_model else None)
     return sets, thesis, digests
 

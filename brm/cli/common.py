@@ -71,4 +71,11 @@ def fe_pair(spec: str) -> tuple[str, str]:
     for path in pair:
         if not Path(path).is_file():
             raise bad_option("--modal-set", spec, f"existing modal-set files ({path} does not exist)")
+    from modal_data.io import read_modal_set
+
+    for role, path in zip(("transmitter", "receiver"), pair):
+        body = read_modal_set(path).body
+        if body != role:
+            raise bad_option("--modal-set", spec, f"the transmitter's set first, then the receiver's ({path}, given as "
+                                                  f"the {role}, holds the {body}'s set)")
     return pair

@@ -51,6 +51,10 @@ def _export(args) -> int:
     path = Path(args.set)
     if not path.is_file():
         raise ModalDataError("SET.json", "does not exist", file=path)
+    if path.suffix.lower() != ".json":
+        raise ModalDataError("SET.json", f"takes a modal-set or collection JSON, not a {path.suffix} file; a "
+                                         "Craig–Bampton file (OP4, DMIG, .mat, .asm) is read by python -m brm freefree, "
+                                         "or in Python by modal_data.formats.read_set (then export() it)", file=path)
     sets = read_json_sets(path).values()
     layout = layout_from_options(args)
     out = Path(args.out)

@@ -44,3 +44,12 @@ def test_subprocess_missing_file_exits_2(tmp_path):
     r = subprocess.run([sys.executable, "-m", "modal_data", "export", str(tmp_path / "no.json"), "--format", "mat",
                         "--out", str(tmp_path)], cwd=REPO, capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "Traceback" not in r.stderr and "does not exist" in r.stderr
+
+
+def test_a_craig_bampton_file_is_pointed_to_the_right_tool(tmp_path, written_fe_set, capsys):
+    op4 = tmp_path / "x.op4"
+    op4.write_bytes(b"")
+    assert main(["export", str(op4), "--format", "dmig", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "takes a modal-set or collection JSON, not a .op4 file" in err[0]
+    assert "python -m brm freefree" in err[0] and "UTF-8" not in err[0]

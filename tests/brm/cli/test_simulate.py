@@ -58,3 +58,14 @@ def test_bad_damping_ratio_is_one_line_and_exit_2(tmp_path, capsys, value):
                  "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and ("zeta" in err[0] or "--damping-ratio" in err[0]), err
+
+
+def test_swapped_modal_sets_are_named(tmp_path, capsys):
+    from modal_data.io import write_modal_set
+    from tests.fixtures.modal_sets import build_fe_set
+    t = write_modal_set(tmp_path, build_fe_set(body="transmitter"))
+    r = write_modal_set(tmp_path, build_fe_set(seed=1, body="receiver"))
+    assert main(["simulate", "--gain", "1e5", "--modal-set", f"{r},{t}", "--duration", "0.1",
+                 "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "given as the transmitter, holds the receiver's set" in err[0], err
