@@ -38,6 +38,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--layout", help="layout TOML for the FE pairs (default: brm_dyn's default layout)")
     p.add_argument("--no-thesis", action="store_true", help="leave out the thesis set")
     add_formulation_options(p)
+    p.add_argument("--damping-ratio", type=float, default=0.0, dest="damping_ratio", metavar="ZETA",
+                   help="modal damping ratio ζ of every mode in every case (default 0, as the thesis; a "
+                        "modal_damping_ratio column says it when given)")
     p.add_argument("--duration", type=float, default=20.0, help="simulated time per case, s (default 20, the thesis's)")
     p.add_argument("--timeout", type=float, default=300.0, help="wall-clock limit per case, s (default 300)")
     g = p.add_mutually_exclusive_group()
@@ -82,7 +85,7 @@ def _cases(args):
     tables = TABLES if args.table == "all" else (args.table,)
     options = {"feedforward": args.feedforward, "duration_s": args.duration, "timeout_s": args.timeout,
                "sample_period_s": args.sample_period, "loop_delay_s": args.loop_delay,
-               "fixed_step_s": args.fixed_step}
+               "fixed_step_s": args.fixed_step, "damping_ratio": args.damping_ratio}
     return {t: table_cases(t, refs, **options) for t in tables}
 
 

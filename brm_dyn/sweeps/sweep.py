@@ -141,7 +141,8 @@ class Case:
     ``law`` / ``law_parameters``: the registered control law (brm_dyn.control.laws.register_law;
     default the built-in Eq 8 "pd" with ``time_constant_s``) and its keyword parameters as
     (name, value) pairs, ``gain_N_m`` its gain; the compensators go in series after it.
-    ``thesis``: the printed row."""
+    ``damping_ratio``: modal damping ζ of every mode (Eq 22's 2ζω η̇, in the run and the linear
+    columns; default 0, as the thesis). ``thesis``: the printed row."""
 
     table: str
     modal_set: ModalSetRef
@@ -158,6 +159,7 @@ class Case:
     atol: float = 1e-14
     divergence_rad_s: float = 1e-2
     timeout_s: float = 300.0
+    damping_ratio: float = 0.0
     thesis: ThesisRow | None = None
     law: str = PD_LAW
     law_parameters: tuple = ()
@@ -169,6 +171,9 @@ class Case:
             check((v is None and key in ("sample_period_s", "fixed_step_s"))
                   or (isinstance(v, (int, float)) and math.isfinite(v) and v > 0), SimulationInputError,
                   key, v, "a finite number > 0" + (" or None" if key in ("sample_period_s", "fixed_step_s") else ""))
+        check(isinstance(self.damping_ratio, (int, float)) and math.isfinite(self.damping_ratio)
+              and self.damping_ratio >= 0, SimulationInputError, "damping_ratio", self.damping_ratio,
+              "a finite modal damping ratio ≥ 0 (every mode)")
         check(all(isinstance(f, SecondOrderFilter) for f in self.compensators), SimulationInputError,
               "compensators", self.compensators, "a tuple of SecondOrderFilter")
         check(self.feedforward in {f.value for f in Feedforward}, SimulationInputError, "feedforward",
@@ -221,7 +226,7 @@ def _run_case(case: Case) -> dict:
         n_output = int(round(case.duration_s * 100)) + 1  # 10 ms: the windows above are resolved
         r = simulate(plant, controller, THESIS_PROFILE, case.duration_s, THESIS_INITIAL, rtol=case.rtol,
                      atol=case.atol, n_output=n_output, fixed_step_s=case.fixed_step_s,
-                     stop=StopRule(case.divergence_rad_s, case.timeout_s))
+                     stop=StopRule(case.divergence_rad_s, case.timeout_s), zeta=case.damping_ratio)
         out.update(r.figures_of_merit().as_dict(), t_end_s=float(r.t[-1]), n_rhs=int(r.n_rhs))
         if r.stop_reason:
             status, reason = "unstable", r.stop_reason
@@ -248,7 +253,7 @@ def _linear_columns(case: Case, plant: Plant, controller: Controller, out: dict)
     case (max Re λ 1/s continuous, max |z| − 1 sampled or with a fixed RK4 step; > 0 unstable)
     and ``linear_critical_gain_N_m`` of its formulation; returns a note if the model failed."""
     try:
-        model = closed_loop(plant, controller)
+        model = closed_loop(plant, controller, zeta=case.damping_ratio)
         if case.fixed_step_s is not None and not model.is_discrete:
             model = rk4_step_model(model, case.fixed_step_s)
         out["linear_stability"] = model.stability_measure()
@@ -277,7 +282,8 @@ def linear_critical_gain(case: Case) -> float:
 def _formulation_critical_gain(case: Case) -> float:
     step = case.fixed_step_s if case.sample_period_s is None else None
     try:
-        return float(np.min(critical_gains(build_plant(case.modal_set), case.controller(), integrator_step_s=step)))
+        return float(np.min(critical_gains(build_plant(case.modal_set), case.controller(), zeta=case.damping_ratio,
+                                           integrator_step_s=step)))
     except ControlInputError:  # unstable at k_low: no threshold to draw
         return float("nan")
 
@@ -294,7 +300,8 @@ def case_columns(case: Case) -> dict:
             "thesis_status": th.status if th else "",
             "thesis_rate_error_rad_s": th.rate_error_rad_s if th and th.rate_error_rad_s is not None else np.nan,
             "thesis_angle_error_rad": th.angle_error_rad if th and th.angle_error_rad is not None else np.nan,
-            **({} if case.law == PD_LAW else {"law": case.law, "law_parameters": repr(dict(case.law_parameters))})}
+            **({} if case.law == PD_LAW else {"law": case.law, "law_parameters": repr(dict(case.law_parameters))}),
+            **({"modal_damping_ratio": case.damping_ratio} if case.damping_ratio else {})}
 
 
 TIMING_COLUMNS = ("wall_s",)

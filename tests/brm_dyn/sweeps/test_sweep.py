@@ -14,6 +14,7 @@ import pandas as pd
 import pytest
 
 from brm.__main__ import main
+from brm_dyn.errors import SimulationInputError
 from brm_dyn.plant import fe_plant
 from brm_dyn.sweeps.sweep import (FIGURES_OF_MERIT, GROWTH_LIMIT, TIMING_COLUMNS, Case, ModalSetRef, _stable_or_growing, build_plant,
                            dask_executor, run_sweep)
@@ -186,3 +187,17 @@ def test_linear_critical_gain_of_a_sampled_loop_is_bracketed_by_the_nonlinear_ru
     assert list(table["status"]) == ["stable", "unstable"]
     assert table["linear_stability"][0] < 0 < table["linear_stability"][1]
     assert table["reason"][1].startswith("|ω_c − ω| exceeded")  # the nonlinear run diverges by itself
+
+
+def test_modal_damping_reaches_the_run_the_linear_columns_and_the_table():
+    from brm_dyn.control.linear import closed_loop
+    from brm_dyn.sweeps.sweep import case_columns
+    base = table_cases("18", [THESIS], duration_s=0.5)[-1]
+    damped = dataclasses.replace(base, damping_ratio=0.02)
+    r0, r1 = sweep._run_case(base), sweep._run_case(damped)
+    plant = build_plant(THESIS)
+    assert r1["linear_stability"] == closed_loop(plant, damped.controller(), zeta=0.02).stability_measure()
+    assert r1["linear_stability"] < r0["linear_stability"] and r1["rate_error_rad_s"] != r0["rate_error_rad_s"]
+    assert case_columns(damped)["modal_damping_ratio"] == 0.02 and "modal_damping_ratio" not in case_columns(base)
+    with pytest.raises(SimulationInputError, match="damping_ratio"):
+        dataclasses.replace(base, damping_ratio=-0.1)
