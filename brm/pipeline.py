@@ -147,7 +147,8 @@ def _modal_files(r):
                           f"{'/'.join(map(str, fmt.dofs_per_node))} DOF per node, this one has "
                           f"{r['models'][j].dofs_per_node} (README)", file=sys.stderr)
                     continue
-                export(sets[j], fmt.name, export_dir, fe_matrices=fe_matrices(results[j]) if fmt.needs_fe_model else None)
+                export(sets[j], fmt.name, export_dir, fe_matrices=fe_matrices(results[j]) if fmt.needs_fe_model else None,
+                       **r["export_options"])
     return sets, thesis, digests
 
 
@@ -218,7 +219,7 @@ STAGES = (
     Stage("meshing", ("cfg", "bodies", "jobs", "breaks"), ("meshes",), _meshing, "meshing"),
     Stage("assembly", ("cfg", "bodies", "jobs", "meshes"), ("models",), _assembly, "assembly"),
     Stage("eigen-solves", ("cfg", "models", "region"), ("results",), _eigen_solves, "eigen solves"),
-    Stage("modal-files", ("cfg", "jobs", "results", "models", "exports"), ("sets", "thesis", "set_digests"), _modal_files,
+    Stage("modal-files", ("cfg", "jobs", "results", "models", "exports", "export_options"), ("sets", "thesis", "set_digests"), _modal_files,
           "modal files"),
     Stage("convergence", ("cfg", "bodies", "region", "breaks", "results"), ("convergence",), _convergence,
           "comparisons", study=True),
@@ -236,15 +237,16 @@ STAGES = (
 STUDIES = tuple(s.name for s in STAGES if s.study)
 
 
-def run(cfg, exports=()) -> int:
+def run(cfg, exports=(), export_options: dict | None = None) -> int:
     """The main job on the validated ``cfg``, holding the lock on ``cfg.out``; ``exports``: the
-    exchange formats (modal_data.formats) each FE set is also written in. Returns the exit code."""
+    exchange formats (modal_data.formats) each FE set is also written in, with ``export_options``
+    (modal_data.formats.export's damping_ratio, layout, units). Returns the exit code."""
     try:
         cfg.out.mkdir(parents=True, exist_ok=True)
     except (FileExistsError, NotADirectoryError) as e:
         raise ConfigError(f"--out = {str(cfg.out)!r} is not allowed: {e.strerror}; allowed: a directory") from None
     with exclusive_lock(cfg.out):
-        return _run_locked(cfg, exports)
+        return _run_locked(cfg, exports, export_options or {})
 
 
 def run_stages(results: dict, stages=STAGES) -> dict:
@@ -333,9 +335,9 @@ def _untimed():
     yield
 
 
-def _run_locked(cfg, exports) -> int:
+def _run_locked(cfg, exports, export_options) -> int:
     timer = Stages(cfg.quiet)
-    r = run_stages({"cfg": cfg, "exports": tuple(exports), "timer": timer, "skipped": cfg.skip,
+    r = run_stages({"cfg": cfg, "exports": tuple(exports), "export_options": export_options, "timer": timer, "skipped": cfg.skip,
                     "cache": StudyCache(cfg.out, enabled=cfg.use_cache)})
     checks = r["checks"]
     failed = checks[checks["status"] == "FAIL"]

@@ -291,3 +291,22 @@ def test_bad_layout_is_refused_before_any_solve(tmp_path, capsys, no_fe_work, te
     assert pipeline.main(["--out", str(tmp_path / "out"), "--quiet", "--config", str(cfg)]) == 2
     line = _one_line(capsys)
     assert "lay.toml" in line and fragment in line, line
+
+
+def test_export_options_of_the_main_job_reach_the_files(tmp_path):
+    """run --export dmig,mbdyn --damping-ratio 0.01 --interface-grid 7 --spoint-start 2001 --units mm-t-s:
+    the DMIG names GRID 7 / SPOINT 2001… and states mm-t-s, reads back to the SI set; MBDyn gets RG13."""
+    pytest.importorskip("pyyeti")
+    from modal_data.formats import read_set
+    from modal_data.io import read_modal_set
+    out = tmp_path / "out"
+    assert pipeline.main(["--out", str(out), *SMALL, "--export", "dmig,mbdyn", "--damping-ratio", "0.01",
+                          "--interface-grid", "7", "--spoint-start", "2001", "--units", "mm-t-s"]) == 0
+    text = (out / "export" / "transmitter.beam.dmig").read_text()
+    assert "$ UNITS: mm-t-s" in text and "$ DOF: GRID 7 components 1-6" in text and "SPOINT 2001-2005" in text
+    back = read_set(out / "export" / "transmitter.beam.dmig", body="transmitter")
+    s = read_modal_set(out / "modal" / "transmitter.beam.json")
+    np.testing.assert_allclose(back.omega_rad_s, s.omega_rad_s, rtol=1e-10)
+    np.testing.assert_allclose(back.provenance["damping_ratio"], 0.01, rtol=1e-9)
+    assert "RECORD GROUP 13" in (out / "export" / "transmitter.beam.fem").read_text()
+    assert pipeline.main(["--out", str(tmp_path / "o2"), *SMALL, "--export", "dmig", "--units", "cgs"]) == 2

@@ -28,7 +28,8 @@ from brm.pipeline import STUDIES, run
 from brm.report.config import ConfigError, load_config
 from brm_kernel.cli import ArgumentParser, run_cli
 from fem.model import family_names
-from modal_data.formats import format_names, formats_help, parse_formats
+from modal_data.formats import add_layout_options, format_names, formats_help, layout_from_options, parse_formats
+from modal_data.formats.units import unit_system
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -50,6 +51,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "the modal files keep the FE values (default 1)")
     p.add_argument("--export", default="", help=f"also write each FE set as {','.join(format_names())} "
                                                 "(comma-separated, or all) into OUT/export/ (default: none)")
+    p.add_argument("--damping-ratio", type=float, default=None, dest="damping_ratio", metavar="ZETA",
+                   help="modal damping ratio ζ of every mode written into the --export files (default 0)")
+    p.add_argument("--units", default="SI", metavar="NAME",
+                   help="unit system of the Craig–Bampton --export files (SI, mm-t-s, in-lbf-s; default SI)")
+    add_layout_options(p, reading=False)
     p.add_argument("--no-truth", action="store_true", dest="no_truth",
                    help="skip the full FE free-free model of the assembled spacecraft (the n vs 2n convergence "
                         "estimate still runs)")
@@ -75,7 +81,14 @@ def main(args) -> int:
     """Run the main job with parsed ``args``; the exit code of the module doc."""
     prog = getattr(args, "command_prog", "pipeline.py")
     return run_cli(prog, lambda: run(replace(load_config(args), skip=skipped_studies(args), use_cache=not args.no_cache),
-                                     parse_formats(args.export, "--export")), log_dir=args.out or None)
+                                     parse_formats(args.export, "--export"), _export_options(args)),
+                   log_dir=args.out or None)
+
+
+def _export_options(args) -> dict:
+    """modal_data.formats.export's keywords from the --damping-ratio, --units and layout options."""
+    unit_system(args.units, "--units")  # refused by name before the run, not after the eigen solves
+    return {"damping_ratio": args.damping_ratio, "layout": layout_from_options(args), "units": args.units}
 
 
 def _study_list(text: str, option: str) -> list:
