@@ -21,6 +21,7 @@ import pytest
 
 import fem.model
 import pipeline
+from tests.fixtures.outputs import without_wall_time
 from brm.cli import run as run_command
 from brm.__main__ import main as brm_dyn_main
 from fem.body import preset
@@ -431,8 +432,7 @@ def test_two_runs_are_byte_identical(small_runs):
     for name, data in report_a.items():
         assert data == (b / "report" / name).read_bytes(), name
     # the web page too, but for its wall-time section (as report.md's)
-    page = [re.sub(rb'<h2 id="[^"]*wall-time">.*?</pre>', b"", (r / "report" / "index.html").read_bytes(), flags=re.S)
-            for r in (a, b)]
+    page = [without_wall_time("index.html", (r / "report" / "index.html").read_bytes()) for r in (a, b)]
     assert page[0] == page[1] and len(page[0]) > 1e6
 
 

@@ -10,7 +10,6 @@ only) does not run in them.
 """
 
 import os
-import re
 import shutil
 import signal
 import subprocess
@@ -22,6 +21,7 @@ import pytest
 import pipeline
 from modal_data import read_collection
 from brm_kernel.atomic import exclusive_lock
+from tests.fixtures.outputs import without_wall_time
 from modal_data.validate import validate
 
 REPO = Path(pipeline.__file__).resolve().parent
@@ -29,7 +29,6 @@ REPO = Path(pipeline.__file__).resolve().parent
 BASE = ["--models", "beam", "--mesh", "coarse", "--quiet", "--skip", "convergence,control,truth"]
 OLD = [*BASE, "--n-modes", "5", "--alpha-points", "3"]
 NEW = [*BASE, "--n-modes", "6", "--alpha-points", "5"]
-WALL_TIME = re.compile(rb"## \d+\. Wall time")  # report.md's only run-dependent part starts here
 
 DRIVER = """
 import os, signal, sys
@@ -59,12 +58,8 @@ sys.exit(pipeline.main(sys.argv[1:]))
 
 
 def _snapshot(d: Path) -> dict:
-    """{file name: bytes} of a directory (report.md without its wall-time section)."""
-    snap = {}
-    for p in sorted(d.iterdir()):
-        data = p.read_bytes()
-        snap[p.name] = WALL_TIME.split(data)[0] if p.name == "report.md" else data
-    return snap
+    """{file name: bytes} of a directory (the report without its wall-time table)."""
+    return {p.name: without_wall_time(p.name, p.read_bytes()) for p in sorted(d.iterdir())}
 
 
 def _drive(out: Path, args, kill=None, rlimit_fsize=None, timeout=120):
@@ -158,10 +153,11 @@ def test_a_run_after_a_kill_cleans_up_and_succeeds(tmp_path, versions):
 
 @pytest.fixture
 def tmpfs(tmp_path):
-    """A 1 MiB tmpfs at tmp_path/mnt (skipped where mounting is not allowed)."""
+    """A tmpfs at tmp_path/mnt, 16 MiB: room for the old tree (its web page inlines plotly.js) and the
+    filler (skipped where mounting is not allowed)."""
     mnt = tmp_path / "mnt"
     mnt.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(mnt)],
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16m", "tmpfs", str(mnt)],
                       capture_output=True).returncode != 0:
         pytest.skip("cannot mount a tmpfs here")
     yield mnt
