@@ -3,7 +3,7 @@
     python -m brm_dyn freefree --transmitter PATH --receiver PATH [--layout TOML]
                                [--alpha-points N] [--frequency-scale S] [--units SI]
                                [--interface-grid N] [--spoint-start M] [--interface-components ORDER]
-                               [--dof-layout FILE.pch] --out DIR
+                               [--dof-layout FILE.pch] [--damping-ratio ZETA] --out DIR
 
 Each PATH is a modal-set JSON (``out/modal/transmitter.solid.json``), a collection
 (``thesis.json``: its member named after the role is taken) or a Craig–Bampton file
@@ -19,7 +19,10 @@ inertia). Writes ``DIR/freefree_<model>.csv`` and ``.png`` (``brm.report.freefre
 one home of that table, so the CSV is the pipeline's byte for byte) and
 ``DIR/freefree_<model>.md``, a short summary (the three replace their old versions together, whole or
 not at all). ``--frequency-scale`` multiplies every ω as
-``pipeline.py --frequency-scale`` does.
+``pipeline.py --frequency-scale`` does. ``--damping-ratio ZETA`` (FE sets) also writes
+``DIR/freefree_<model>_damped.csv``: the damped roots with modal damping 2ζω on every body mode
+(``brm_dyn.freefree.eigen.damped_free_free_roots``), per angle the natural frequency |s|/2π (Hz)
+and the damping ratio −Re s/|s| of each root; the undamped table is unchanged.
 
 Layering: this module and ``brm_dyn/__main__.py`` are command-line entry points, i.e. the
 application layer; the rest of ``brm_dyn`` imports neither ``brm.report`` nor ``fem``.
@@ -37,13 +40,14 @@ from pathlib import Path
 
 import numpy as np
 
-from brm_dyn.freefree.fe_case import fe_free_free
-from brm_dyn.freefree.eigen import default_alpha_grid, self_checks
+from brm_dyn.freefree.fe_case import N_RIGID, fe_free_free, fe_system
+from brm_dyn.freefree.eigen import damped_free_free_roots, default_alpha_grid, self_checks
 from brm_dyn.spacecraft.layout import BODIES, load_layout
 from brm_dyn.freefree.thesis_case import thesis_free_free
 from brm.report.freefree_output import plot_frequencies, write_frequency_csv
 from modal_data import ModalDataError
 from brm_kernel.atomic import staged_files
+from brm.cli.common import bad_option
 from brm_kernel.cli import EXIT_CHECK_FAILED, EXIT_OK, run_cli
 from modal_data.formats import add_layout_options, layout_from_options, read_set
 
@@ -60,6 +64,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--units", metavar="NAME", help="unit system of a Craig–Bampton file that states none: SI, mm-t-s "
                                                    "or in-lbf-s (converted to SI on reading)")
     add_layout_options(p, reading=True)
+    p.add_argument("--damping-ratio", type=float, dest="damping_ratio", default=None, metavar="ZETA",
+                   help="also write the damped roots with modal damping ζ on every body mode, 0 <= ζ < 1 "
+                        "(FE sets; freefree_<model>_damped.csv)")
     p.add_argument("--out", required=True, help="output directory (created if missing)")
 
 
@@ -131,6 +138,8 @@ def run(args) -> int:
         plot_frequencies(result, draft / f"freefree_{label}.png", title=f"Free-free {label}",
                          reference_hz={f"{b} cantilever": sets[b].frequencies_hz for b in BODIES})
         (draft / f"freefree_{label}.md").write_text(summary(label, result, sets, case, checks))
+        if args.damping_ratio is not None:
+            _damped_csv(args, sets, case, result, draft / f"freefree_{label}_damped.csv")
         with staged_files(out) as stage:
             for f in sorted(draft.iterdir()):
                 stage(f.name, f.read_bytes())
@@ -140,6 +149,22 @@ def run(args) -> int:
         print("self-check failed: " + ", ".join(failed), file=sys.stderr)
         return EXIT_CHECK_FAILED
     return EXIT_OK
+
+
+def _damped_csv(args, sets: dict, case: str, result, path: Path) -> None:
+    """The damped roots over the same angles (module doc), one row per angle."""
+    if case != "fe":
+        raise ModalDataError("--damping-ratio", "applies to FE sets (coupling about A); these are thesis sets")
+    if not (np.isfinite(args.damping_ratio) and 0.0 <= args.damping_ratio < 1.0):
+        raise bad_option("--damping-ratio", args.damping_ratio, "a modal ζ, 0 <= ζ < 1")
+    _, M, K, _ = fe_system(sets, load_layout(args.layout), result.alpha_rad)
+    roots = damped_free_free_roots(M, K, N_RIGID, result.alpha_rad, args.damping_ratio)
+    n = roots.natural_hz.shape[1]
+    columns = ["alpha_deg", "modal_damping_ratio", *(f"f{k + 1}_hz" for k in range(n)),
+               *(f"zeta{k + 1}" for k in range(n))]
+    rows = np.column_stack([np.degrees(roots.alpha_rad), np.full(roots.alpha_rad.size, roots.damping_ratio),
+                            roots.natural_hz, roots.zeta])
+    path.write_text(",".join(columns) + "\n" + "\n".join(",".join(repr(float(v)) for v in r) for r in rows) + "\n")
 
 
 def main(args) -> int:

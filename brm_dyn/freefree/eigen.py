@@ -283,6 +283,62 @@ def free_free_eigen(M, K, n_rigid: int, alpha, *, method: str = "condensed", mod
 EIGEN_RESIDUAL_LIMIT = 1e-8  # relative residual of every root (module doc) for a solve to count
 
 
+@dataclass(frozen=True)
+class DampedRoots:
+    """Damped free-free roots s = −ζ ω_n ± i ω_n √(1 − ζ²) over α, one row per angle, the
+    elastic roots with Im s > 0 sorted by ω_n (the 2 n_rigid zero roots of the rigid DOF left out).
+
+    alpha_rad : (n_α,) rad. natural_hz : (n_α, n_e) ω_n/2π = |s|/2π (Hz). damped_hz : Im s/2π (Hz).
+    zeta : (n_α, n_e) −Re s/|s| (dimensionless). damping_ratio : the modal ζ put on every body mode."""
+
+    alpha_rad: np.ndarray
+    natural_hz: np.ndarray
+    damped_hz: np.ndarray
+    zeta: np.ndarray
+    damping_ratio: float
+
+
+def damped_free_free_roots(M, K, n_rigid: int, alpha, damping_ratio: float) -> DampedRoots:
+    """Eq 24 with modal damping: M ẍ + C ẋ + K x = 0, C = diag(2ζω) on the modal coordinates (the
+    Craig–Bampton damping diag(0, 2ζω) of each body, ω the cantilever ω on K's diagonal) and 0 on the
+    ``n_rigid`` rigid DOF at B*, solved as the first-order pencil [[0, I], [−M⁻¹K, −M⁻¹C]] at each
+    angle.
+
+    Parameters
+    ----------
+    M, K : Eq 24 stacks (n_α, N, N) as for :func:`free_free_eigen`; K's modal block is diagonal (ω²).
+    n_rigid : 6 or 3, the rigid DOF last. alpha : (n_α,) rad, labels only.
+    damping_ratio : ζ ≥ 0 on every body mode (dimensionless), < 1.
+
+    Returns
+    -------
+    :class:`DampedRoots`."""
+    M, K = np.asarray(M, dtype=float), np.asarray(K, dtype=float)
+    check(M.ndim == 3 and M.shape == K.shape and M.shape[1] == M.shape[2], FreeFreeInputError, "M, K (shape)",
+          (M.shape, K.shape), "equal shapes (n_α, N, N)")
+    check(np.isfinite(damping_ratio) and 0.0 <= damping_ratio < 1.0, FreeFreeInputError, "damping_ratio",
+          damping_ratio, "a modal ζ, 0 <= ζ < 1")
+    n_a, N = M.shape[0], M.shape[1]
+    check(isinstance(n_rigid, int) and 1 <= n_rigid < N, FreeFreeInputError, "n_rigid", n_rigid,
+          f"an integer in [1, {N - 1}]")
+    n_e = N - n_rigid
+    C = np.zeros_like(K)
+    idx = np.arange(n_e)
+    C[:, idx, idx] = 2.0 * damping_ratio * np.sqrt(K[:, idx, idx])
+    A = np.zeros((n_a, 2 * N, 2 * N))
+    A[:, :N, N:] = np.eye(N)
+    A[:, N:, :N] = -np.linalg.solve(M, K)
+    A[:, N:, N:] = -np.linalg.solve(M, C)
+    s = np.linalg.eigvals(A)
+    # the rigid DOF's 2 n_rigid zero roots are the smallest |s|; of the rest keep Im s > 0, by |s|
+    s = np.take_along_axis(s, np.argsort(np.abs(s), axis=1), axis=1)[:, 2 * n_rigid:]
+    upper = np.take_along_axis(s, np.argsort(-s.imag, axis=1, kind="stable"), axis=1)[:, :n_e]
+    upper = np.take_along_axis(upper, np.argsort(np.abs(upper), axis=1), axis=1)
+    wn = np.abs(upper)
+    return DampedRoots(np.asarray(alpha, float), wn / (2 * np.pi), upper.imag / (2 * np.pi), -upper.real / wn,
+                       float(damping_ratio))
+
+
 def self_checks(result: FreeFreeResult) -> list[dict]:
     """The free-free solve's self-checks: {check, value, limit, passed} for the rigid modes
     found at every angle (value = angles where not) and the largest relative eigen residual."""

@@ -13,8 +13,8 @@ import pandas as pd
 import pytest
 
 from brm.__main__ import main
-from brm_dyn.freefree.fe_case import fe_free_free
-from brm_dyn.freefree.eigen import default_alpha_grid
+from brm_dyn.freefree.eigen import damped_free_free_roots, default_alpha_grid
+from brm_dyn.freefree.fe_case import N_RIGID, fe_free_free, fe_system
 from brm_dyn.freefree.thesis_case import thesis_free_free
 from modal_data import effective_mass_fraction, write_collection, write_modal_set
 from modal_data.formats import export, read_set
@@ -81,6 +81,20 @@ def test_cli_matches_in_memory_solve(files, truss_sets, truss_layout, layout_fil
     np.testing.assert_allclose(table[cols].to_numpy(float), ours, rtol=1e-8)
     assert (tmp_path / f"freefree_{label}.png").stat().st_size > 0
     assert "PASS" in (tmp_path / f"freefree_{label}.md").read_text()
+
+
+def test_cli_damping_ratio_writes_the_damped_roots(files, truss_sets, truss_layout, layout_file, tmp_path, capsys):
+    args = ("--transmitter", files["json"]["transmitter"], "--receiver", files["json"]["receiver"], "--layout",
+            layout_file, "--alpha-points", 13)
+    assert _cli(tmp_path, *args, "--damping-ratio", 0.005) == 0
+    table = pd.read_csv(tmp_path / "freefree_beam_damped.csv")
+    _, M, K, _ = fe_system(truss_sets, truss_layout, ALPHA)
+    ours = damped_free_free_roots(M, K, N_RIGID, ALPHA, 0.005)
+    cols = [c for c in table.columns if c.startswith("f") and c.endswith("_hz")]
+    np.testing.assert_allclose(table[cols].to_numpy(float), ours.natural_hz, rtol=1e-12)
+    assert (table["modal_damping_ratio"] == 0.005).all()
+    assert _cli(tmp_path, *args, "--damping-ratio", 1.5) == 2
+    assert "--damping-ratio = 1.5 is not allowed" in capsys.readouterr().err
 
 
 def test_cli_on_thesis_collection_gives_figure17(tmp_path):
