@@ -7,8 +7,11 @@ run executes :data:`STAGES` in order. The studies (:data:`STUDIES`: ``convergenc
 chosen with ``--only``; a study left out makes None (its report section says it was skipped and
 how to run it) and no stage that runs may need it. Options and exit codes: ``brm.cli.run``.
 
-The modal directory and the report directory are each replaced in one atomic step
-(brm_kernel.atomic.replaced_directory) under an exclusive lock on --out.
+--out holds the run's outputs as one set (brm_kernel.atomic.output_set): OUT/current links to the
+run's generation holding modal/, report/ and export/ (OUT/modal etc. are links through it),
+swapped in one step under an exclusive lock on --out, so a reader sees the old run or the new
+run, never a mix. A file or directory of the user's named modal, report, export or current in
+--out is refused (exit 2), never replaced.
 """
 
 
@@ -47,7 +50,7 @@ from fem.modes import cantilever_modes
 from fem.solver import default_method
 from fem.scaling import cantilever_modes_shared
 from modal_data import read_collection, read_modal_set, write_collection, write_modal_set
-from brm_kernel.atomic import exclusive_lock, replaced_directory
+from brm_kernel.atomic import exclusive_lock, output_set
 from brm_kernel.process import die_with_parent
 from modal_data.formats import FORMATS, export
 from brm_kernel.thesis import FIGURE12_NASTRAN_HZ
@@ -132,19 +135,21 @@ def _eigen_solves(r):
 
 def _modal_files(r):
     cfg, jobs, results = r["cfg"], r["jobs"], r["results"]
-    with replaced_directory(cfg.out / "modal") as modal_dir:
-        names = {j: write_modal_set(modal_dir, as_modal_set(results[j])).name for j in r["timer"].bar(jobs, "modal files")}
-        write_collection(modal_dir / "thesis.json", THESIS_DESCRIPTION, thesis_modal_sets())
+    modal_dir = r["run_dir"] / "modal"
+    modal_dir.mkdir()
+    names = {j: write_modal_set(modal_dir, as_modal_set(results[j])).name for j in r["timer"].bar(jobs, "modal files")}
+    write_collection(modal_dir / "thesis.json", THESIS_DESCRIPTION, thesis_modal_sets())
     # everything downstream sees the sets as read back from disk: the file contract is what the dynamics gets
-    sets = {j: read_modal_set(cfg.out / "modal" / names[j]) for j in jobs}
-    digests = {names[j]: json.loads((cfg.out / "modal" / names[j]).read_bytes())["content_sha256"] for j in jobs}
-    thesis = read_collection(cfg.out / "modal" / "thesis.json")
+    sets = {j: read_modal_set(modal_dir / names[j]) for j in jobs}
+    digests = {names[j]: json.loads((modal_dir / names[j]).read_bytes())["content_sha256"] for j in jobs}
+    thesis = read_collection(modal_dir / "thesis.json")
     if r["exports"]:
-        with replaced_directory(cfg.out / "export") as export_dir:
-            for j, fmt in ((j, FORMATS[f]) for j in jobs for f in r["exports"]):
-                if r["models"][j].dofs_per_node not in fmt.dofs_per_node:
-                    continue  # e.g. Exudyn's FEMinterface takes 3-DOF nodes: the solid only (README)
-                export(sets[j], fmt.name, export_dir, fe_matrices=fe_matrices(results[j]) if fmt.needs_fe_model else None)
+        export_dir = r["run_dir"] / "export"
+        export_dir.mkdir()
+        for j, fmt in ((j, FORMATS[f]) for j in jobs for f in r["exports"]):
+            if r["models"][j].dofs_per_node not in fmt.dofs_per_node:
+                continue  # e.g. Exudyn's FEMinterface takes 3-DOF nodes: the solid only (README)
+            export(sets[j], fmt.name, export_dir, fe_matrices=fe_matrices(results[j]) if fmt.needs_fe_model else None)
     return sets, thesis, digests
 
 
@@ -202,9 +207,10 @@ def _report(r):
         freefree=r["freefree"], fig17=r["fig17"], sensitivity=r["sensitivity"], coupling=r["coupling"],
         calculix=r["calculix"], checks=checks, times=r["timer"].times, layout=r["layout"], control=r["control"],
         truth=r["truth"] or {}, skipped=r["skipped"], cache_notes=r["cache"].notes)
-    with replaced_directory(cfg.out / "report") as report_dir:
-        report.write(report_dir, inputs)
-        web.write(report_dir, inputs)  # index.html beside report.md, from it and the same inputs
+    report_dir = r["run_dir"] / "report"
+    report_dir.mkdir()
+    report.write(report_dir, inputs)
+    web.write(report_dir, inputs)  # index.html beside report.md, from it and the same inputs
     return checks
 
 
@@ -215,7 +221,8 @@ STAGES = (
     Stage("meshing", ("cfg", "bodies", "jobs", "breaks"), ("meshes",), _meshing, "meshing"),
     Stage("assembly", ("cfg", "bodies", "jobs", "meshes"), ("models",), _assembly, "assembly"),
     Stage("eigen-solves", ("cfg", "models", "region"), ("results",), _eigen_solves, "eigen solves"),
-    Stage("modal-files", ("cfg", "jobs", "results", "models", "exports"), ("sets", "thesis", "set_digests"), _modal_files,
+    Stage("modal-files", ("cfg", "jobs", "results", "models", "exports", "run_dir"), ("sets", "thesis", "set_digests"),
+          _modal_files,
           "modal files"),
     Stage("convergence", ("cfg", "bodies", "region", "breaks", "results"), ("convergence",), _convergence,
           "comparisons", study=True),
@@ -228,7 +235,7 @@ STAGES = (
     Stage("truth", ("cfg", "models", "region", "layout", "alpha"), ("truth",), _truth, "free-free truth",
           study=True),
     Stage("report", ("cfg", "sets", "freefree", "fig17", "sensitivity", "coupling", "convergence", "attachment",
-                     "calculix", "control", "truth", "skipped", "cache"), ("checks",), _report, "report"),
+                     "calculix", "control", "truth", "skipped", "cache", "run_dir"), ("checks",), _report, "report"),
 )
 STUDIES = tuple(s.name for s in STAGES if s.study)
 
@@ -240,8 +247,19 @@ def run(cfg, exports=()) -> int:
         cfg.out.mkdir(parents=True, exist_ok=True)
     except (FileExistsError, NotADirectoryError) as e:
         raise ConfigError(f"--out = {str(cfg.out)!r} is not allowed: {e.strerror}; allowed: a directory") from None
-    with exclusive_lock(cfg.out):
-        return _run_locked(cfg, exports)
+    with exclusive_lock(cfg.out), output_set(cfg.out, entries=OUTPUTS) as run_dir:
+        timer, checks = _run_locked(cfg, exports, run_dir)
+    failed = checks[checks["status"] == "FAIL"]
+    if not cfg.quiet:
+        print(tables.timing_summary(timer.times), file=sys.stderr)
+    print(f"report: {cfg.out / 'report' / 'report.md'}  ({len(checks)} checks, {len(failed)} failed)")
+    if len(failed):
+        print("self-check failed: " + ", ".join(failed["scope"] + ":" + failed["check"]), file=sys.stderr)
+        return 1
+    return 0
+
+
+OUTPUTS = ("modal", "report", "export")  # the run's directories in OUT (links through OUT/current)
 
 
 def run_stages(results: dict, stages=STAGES) -> dict:
@@ -330,16 +348,9 @@ def _untimed():
     yield
 
 
-def _run_locked(cfg, exports) -> int:
+def _run_locked(cfg, exports, run_dir: Path) -> tuple:
+    """(timer, checks table) of the stages, writing into the new generation ``run_dir``."""
     timer = Stages(cfg.quiet)
     r = run_stages({"cfg": cfg, "exports": tuple(exports), "timer": timer, "skipped": cfg.skip,
-                    "cache": StudyCache(cfg.out, enabled=cfg.use_cache)})
-    checks = r["checks"]
-    failed = checks[checks["status"] == "FAIL"]
-    if not cfg.quiet:
-        print(tables.timing_summary(timer.times), file=sys.stderr)
-    print(f"report: {cfg.out / 'report' / 'report.md'}  ({len(checks)} checks, {len(failed)} failed)")
-    if len(failed):
-        print("self-check failed: " + ", ".join(failed["scope"] + ":" + failed["check"]), file=sys.stderr)
-        return 1
-    return 0
+                    "cache": StudyCache(cfg.out, enabled=cfg.use_cache), "run_dir": run_dir})
+    return timer, r["checks"]

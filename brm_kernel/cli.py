@@ -68,7 +68,8 @@ def run_cli(prog: str, body, *, input_errors: tuple = (), log_dir=None) -> int:
     """Call ``body()`` (returning an exit code) and turn every exception into the code of the
     table above and one line ``<prog>: error: …`` on stderr. ``input_errors``: further bad-input
     exception classes of the caller, beyond the project's InputError family; ``log_dir``:
-    where an internal error's traceback goes (default: the temp directory).
+    where an internal error's traceback goes (the temp directory where it is None or cannot
+    be written, e.g. an --out that was never made).
 
     SIGXFSZ is ignored so that exceeding the file-size limit (RLIMIT_FSIZE) is an EFBIG write
     error naming the file, not a silent kill."""

@@ -86,3 +86,13 @@ class OutputInUseError(InputError):
         self.directory, self.holder = directory, holder
         super().__init__(f"{directory} is in use by {holder}; wait for that run to end or choose another "
                          "output directory")
+
+
+class UnsafeOutputError(InputError):
+    """An output directory this run will not write into as it stands (``path``, ``reason``): a
+    file of the user's where an output link goes, a lock that is not a regular file of ours, or
+    an output directory inside a generation that a later clean-up deletes."""
+
+    def __init__(self, path, reason: str):
+        self.path, self.reason = str(path), reason
+        super().__init__(f"{self.path}: {reason}")

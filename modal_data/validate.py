@@ -14,7 +14,9 @@ every file and must match exactly. Thesis Eq 12–13 define Φ_E (unit modal mas
 and never raises; the reader raises :class:`ModalDataError` on the first error.
 """
 
+import csv
 import hashlib
+import io
 import json
 import math
 from dataclasses import dataclass
@@ -212,15 +214,15 @@ def _mesh(doc) -> dict:
 
 def _check_identity(rep, doc, json_file: Path):
     source, model, mesh = doc.get("source"), doc.get("model"), _mesh(doc)
-    if "source" in doc and source not in SOURCES:
+    if "source" in doc and not (isinstance(source, str) and source in SOURCES):
         rep.add("source", f"is {source!r}; allowed: {list(SOURCES)}")
-    elif "model" in doc and source != "fem" and model not in MODELS[source]:
+    elif "model" in doc and source != "fem" and not (isinstance(model, str) and model in MODELS[source]):
         rep.add("model", f"is {model!r}; allowed for source {source!r}: {list(MODELS[source])}")
     elif "model" in doc and source == "fem" and not (isinstance(model, str) and model):
         rep.add("model", f"is {model!r}; expected the element family's name, a non-empty string")
     elif "model" in doc and source == "fem" and "family" in mesh and mesh["family"] != model:
         rep.add("model", f"is {model!r} but mesh.family is {mesh['family']!r}; an FE set's model is its element family")
-    if "dofs_per_node" in mesh and mesh["dofs_per_node"] not in N_COMP:
+    if "dofs_per_node" in mesh and not (isinstance(mesh["dofs_per_node"], int) and mesh["dofs_per_node"] in N_COMP):
         rep.add("mesh.dofs_per_node", f"is {mesh['dofs_per_node']!r}; allowed: {list(N_COMP)}")
     for key in ("name", "body"):
         if key in doc and not (isinstance(doc[key], str) and doc[key]):
@@ -361,20 +363,36 @@ def _check_fractions(rep, doc, expected, n, c):
             rep.add(f"effective_mass_fraction.{part}", f"differs from M_AE²/diag(M_AR) by {err:.3g} > {ATOL_FRACTION:g}")
 
 
-def _finite_numbers(table, keys):
-    """[table[k] for k in keys] when ``table`` is a dict holding finite numbers at all ``keys``."""
-    if not isinstance(table, dict):
+def _finite_array(node, shape):
+    """``node`` as a finite float array of ``shape``, or None (the array checks report why)."""
+    if not _numbers_only(node):
         return None
-    vals = [table.get(k) for k in keys]
-    ok = all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in vals)
-    return vals if ok else None
+    try:
+        a = np.asarray(node, dtype=float)
+    except ValueError:  # ragged
+        return None
+    return a if a.shape == shape and np.all(np.isfinite(a)) and np.all(np.abs(a) <= MAX_MAGNITUDE) else None
+
+
+def _positive_numbers(rep, doc, table, keys):
+    """[doc[table][k] for k in keys] when each is a finite number > 0; else an error naming the
+    first that is not (the check needing them fails, it is not skipped) and None."""
+    block = doc.get(table)
+    for k in keys:
+        v = block.get(k) if isinstance(block, dict) else None
+        if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and 0 < v <= MAX_MAGNITUDE):
+            rep.add(f"{table}.{k}", f"is {v!r}; an FE set states it as a finite number > 0 (M_AR is checked against "
+                                    "density × the hollow cylinder's volume)")
+            return None
+    return [float(block[k]) for k in keys]
 
 
 def _check_cross(rep, doc):
     """The parts of a set that must agree with each other: the name with body and model (or
-    source, for an imported set), the
-    coupling point with the attachment, M_AR with the geometry and material of a hollow
-    cylinder, the stored mode types with the types its own M_AE and M_AR give."""
+    source, for an imported set), the coupling point with the attachment, M_AR with the
+    geometry and material of a hollow cylinder, the stored mode types with the types its own
+    M_AE and M_AR give. A check whose input is missing or malformed fails (an error naming
+    the input), it is never skipped."""
     body, model, source, name = (doc.get(k) for k in ("body", "model", "source", "name"))
     if all(isinstance(v, str) for v in (body, model, source, name)) and \
             name not in (f"{body}.{model}", f"{body}.{source}"):
@@ -384,40 +402,48 @@ def _check_cross(rep, doc):
     if isinstance(c, dict) and isinstance(att, dict) and "point_A" in att and att["point_A"] != c.get("coordinates"):
         rep.add("coupling.coordinates", f"is {c.get('coordinates')!r} but attachment.point_A is {att['point_A']!r}; "
                                         "the coupling is about the attachment point")
-    M_AR = doc.get("M_AR")
-    if doc.get("source") != "fem" or not (isinstance(M_AR, list) and _numbers_only(M_AR)):
+    if source != "fem":
         return
-    M = np.asarray(M_AR, dtype=float)
-    if M.shape != (6, 6) or not np.all(np.isfinite(M)) or M[0, 0] <= 0.0:
-        return  # reported by the M_AR checks
-    geo = _finite_numbers(doc.get("geometry"), ("inner_diameter", "outer_diameter", "length"))
-    rho = _finite_numbers(doc.get("material"), ("density",))
-    point = c.get("coordinates") if isinstance(c, dict) else None
-    if geo is not None and rho is not None and isinstance(point, list) and _numbers_only(point) and len(point) == 3:
+    M = _finite_array(doc.get("M_AR"), (6, 6))
+    if M is None or M[0, 0] <= 0.0 or np.linalg.eigvalsh(0.5 * (M + M.T))[0] <= 0.0:
+        rep.add("M_AR", "cannot be checked against the geometry, material and mode types: an FE set's M_AR is a "
+                        "finite, symmetric positive definite 6 × 6 matrix")
+        return
+    geo = _positive_numbers(rep, doc, "geometry", ("inner_diameter", "outer_diameter", "length"))
+    rho = _positive_numbers(rep, doc, "material", ("density",))
+    point = _finite_array(c.get("coordinates") if isinstance(c, dict) else None, (3,))
+    if point is None:
+        rep.add("coupling.coordinates", "is not 3 finite numbers: the centre of mass cannot be checked")
+    if geo is not None and geo[0] >= geo[1]:
+        rep.add("geometry.inner_diameter", f"is {geo[0]!r}, not below outer_diameter = {geo[1]!r}")
+    elif geo is not None and rho is not None and point is not None:
         di, do, length = geo
         exact = rho[0] * math.pi / 4.0 * (do**2 - di**2) * length
-        rel = abs(M[0, 0] / exact - 1.0) if exact > 0 else math.inf
+        rel = abs(M[0, 0] / exact - 1.0)
         if rel > RTOL_BODY_MASS:
             rep.add("M_AR", f"mass {M[0, 0]:.6g} kg differs from density × annulus volume = {exact:.6g} kg (geometry, "
                             f"material) by {rel:.3g} > {RTOL_BODY_MASS:g}")
         else:
             s_c = M[3:, :3] / M[0, 0]  # S(c), c = CM − coupling point
-            cm = np.array([s_c[2, 1], s_c[0, 2], s_c[1, 0]]) + np.asarray(point, dtype=float)
+            cm = np.array([s_c[2, 1], s_c[0, 2], s_c[1, 0]]) + point
             err = float(np.max(np.abs(cm - [0.0, 0.0, 0.5 * length])))
             if err > RTOL_CENTRE_OF_MASS * length:
                 rep.add("M_AR", f"first moments put the centre of mass at {cm.tolist()} m, not on the axis at "
                                 f"L/2 = {0.5 * length:g} m (off by {err:.3g} m > {RTOL_CENTRE_OF_MASS:g}·L)")
-    types, M_AE = doc.get("mode_types"), doc.get("M_AE")
-    if (isinstance(types, list) and types and all(t in FE_MODE_TYPES for t in types)
-            and isinstance(M_AE, list) and _numbers_only(M_AE)):
-        m_ae = np.asarray(M_AE, dtype=float)
-        if m_ae.shape == (len(types), 6) and np.all(np.isfinite(m_ae)) and np.linalg.eigvalsh(M)[0] > 0:
-            expected = classify_modes(m_ae, M)
-            bad = [k for k, (a, b) in enumerate(zip(types, expected)) if a != b]
-            if bad:
-                k = bad[0]
-                rep.add("mode_types", f"mode {k + 1} is stored as {types[k]!r} but its M_AE and M_AR make it "
-                                      f"{expected[k]!r} (modal_data.mode_types.classify_modes)")
+    types = doc.get("mode_types")
+    m_ae = _finite_array(doc.get("M_AE"), (len(types), 6)) if isinstance(types, list) and types else None
+    if m_ae is None:
+        rep.add("mode_types", "cannot be checked: an FE set has one mode type per mode and a finite M_AE "
+                              "(n_modes × 6)")
+        return
+    expected = classify_modes(m_ae, M)
+    for k, (a, b) in enumerate(zip(types, expected)):
+        if a != b:
+            known = isinstance(a, str) and a in FE_MODE_TYPES
+            rep.add("mode_types", f"mode {k + 1} is stored as {a!r} but its M_AE and M_AR make it {b!r} "
+                                  f"(modal_data.mode_types.classify_modes)" +
+                                  ("" if known else f"; allowed types: {list(FE_MODE_TYPES)}"))
+            break
 
 
 def _check_checks(rep, doc):
@@ -457,7 +483,7 @@ def _check_arrays(rep, doc, arrays, n):
         return
     n_nodes = pts.shape[0]
     cell_type = block.get("cell_type")
-    if cell_type not in NODES_PER_CELL:
+    if not (isinstance(cell_type, str) and cell_type in NODES_PER_CELL):
         rep.add("arrays.cell_type", f"is {cell_type!r}; allowed: {sorted(NODES_PER_CELL)}")
     elif cells.ndim != 2 or cells.shape[1] != NODES_PER_CELL[cell_type] or cells.dtype.kind not in "iu":
         rep.add("cells", f"has shape {cells.shape} and dtype {cells.dtype}; expected integer "
@@ -467,8 +493,8 @@ def _check_arrays(rep, doc, arrays, n):
     # components per node: the set's own mesh.dofs_per_node (every FE set writes it); a file
     # without it may have either layout of N_COMP, the same in phi_E and phi_R
     n_comp = _mesh(doc).get("dofs_per_node")
-    if n_comp is None and phi_E.ndim == 3 and phi_E.shape[2] in N_COMP:
-        n_comp = phi_E.shape[2]
+    if not (isinstance(n_comp, int) and n_comp in N_COMP):
+        n_comp = phi_E.shape[2] if phi_E.ndim == 3 and phi_E.shape[2] in N_COMP else None
     for k, rows in (("phi_E", n), ("phi_R", 6)):
         a = arrays[k]
         want = (rows, n_nodes, n_comp)
@@ -580,6 +606,45 @@ def _check_exports(rep: _Report, base: Path, exports: dict) -> None:
                     file=shown)
 
 
+def _check_exports_agree(rep: _Report, base: Path, doc: dict, arrays: dict) -> None:
+    """The CSV and the VTU beside a set (each checksummed in the JSON) hold what the JSON and
+    the npz hold: a consistent edit of frequencies, M_AE or the shapes, checksums recomputed,
+    still disagrees with them. Called on a set with no error finding."""
+    import meshio
+
+    from modal_data.export import field_data_xml, mode_table, vtu_mesh
+    from modal_data.io import _modal_set
+
+    ms = _modal_set(doc, arrays)
+    exports = doc["exports"]
+    shown = {k: Path(rep.json_file).parent / exports[k]["file"] for k in EXPORTS}
+    want = mode_table(ms)
+    try:
+        rows = list(csv.reader(io.StringIO((base / exports["csv"]["file"]).read_text(encoding="utf-8"))))
+        got = np.array(rows[1:], dtype=object)
+        same = (rows[0] == list(want.columns) and got.shape == want.shape
+                and list(got[:, list(want.columns).index("type")]) == list(want["type"])
+                and all(np.allclose(got[:, j].astype(float), want[col].to_numpy(float), rtol=1e-12, atol=0.0)
+                        for j, col in enumerate(want.columns) if col != "type"))
+    except (OSError, UnicodeDecodeError, IndexError, ValueError):
+        same = False
+    if not same:
+        rep.add("exports.csv", "disagrees with the JSON (mode, frequency, ω, type or effective-mass fraction): "
+                               "the set was edited after it was written", file=shown["csv"])
+    vtu = base / exports["vtu"]["file"]
+    try:
+        same = field_data_xml(ms).encode() in vtu.read_bytes()
+        if same:
+            mesh, ref = meshio.read(vtu, file_format="vtu"), vtu_mesh(ms)
+            same = np.array_equal(mesh.points, ref.points) and set(mesh.point_data) == set(ref.point_data) and all(
+                np.array_equal(mesh.point_data[k], v) for k, v in ref.point_data.items())
+    except Exception:  # noqa: BLE001 — meshio's errors on a file that is not its VTU are many
+        same = False
+    if not same:
+        rep.add("exports.vtu", "disagrees with the JSON and the npz (frequencies, ω, mode types, points or shapes): "
+                               "the set was edited after it was written", file=shown["vtu"])
+
+
 # How a set's JSON is serialized: the writer's bytes (modal_data.io) and the content checksum
 # below must use the same settings, or every set would fail its own checksum.
 JSON_FORMAT = {"indent": 1, "sort_keys": True, "ensure_ascii": False}
@@ -619,6 +684,9 @@ def load(path) -> tuple[dict | None, dict | None, list[Finding]]:
         if _exports_block(doc) is not None:
             _check_exports(files, base, doc["exports"])
     findings = files.findings + check_document(doc, arrays, json_file, array_file)
+    if arrays is not None and _exports_block(doc) is not None and not [f for f in findings if f.severity == "error"]:
+        _check_exports_agree(files, base, doc, arrays)
+        findings += [f for f in files.findings if f not in findings]
     if isinstance(doc, dict) and "content_sha256" in doc and doc["content_sha256"] != content_digest(doc):
         files.add("content_sha256", "does not match the document's content: the JSON was edited after it was "
                                     "written (rewrite it with modal_data.write_modal_set)")

@@ -14,7 +14,6 @@ import re
 import shutil
 import signal
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -23,39 +22,13 @@ import pipeline
 from modal_data import read_collection
 from brm_kernel.atomic import exclusive_lock
 from modal_data.validate import validate
+from tests.fault_injection import drive, popen
 
-REPO = Path(pipeline.__file__).resolve().parent
 # the studies write no file of their own: an atomicity test runs only the stages that write
 BASE = ["--models", "beam", "--mesh", "coarse", "--quiet", "--skip", "convergence,control,truth"]
 OLD = [*BASE, "--n-modes", "5", "--alpha-points", "3"]
 NEW = [*BASE, "--n-modes", "6", "--alpha-points", "5"]
 WALL_TIME = re.compile(rb"## \d+\. Wall time")  # report.md's only run-dependent part starts here
-
-DRIVER = """
-import os, signal, sys
-import pipeline
-fault = os.environ.get("BRM_TEST_KILL")  # "<dotted callable>@<k>": SIGKILL at its k-th call
-if fault:
-    import importlib
-    target, at = fault.split("@")
-    parts = target.split(".")
-    for i in range(len(parts) - 1, 0, -1):
-        try:
-            owner = importlib.import_module(".".join(parts[:i]))
-            break
-        except ImportError:
-            continue
-    for attr in parts[i:-1]:
-        owner = getattr(owner, attr)
-    real, calls = getattr(owner, parts[-1]), [0]
-    def hooked(*a, **k):
-        calls[0] += 1
-        if calls[0] == int(at):
-            os.kill(os.getpid(), signal.SIGKILL)
-        return real(*a, **k)
-    setattr(owner, parts[-1], hooked)
-sys.exit(pipeline.main(sys.argv[1:]))
-"""
 
 
 def _snapshot(d: Path) -> dict:
@@ -68,16 +41,7 @@ def _snapshot(d: Path) -> dict:
 
 
 def _drive(out: Path, args, kill=None, rlimit_fsize=None, timeout=120):
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    if kill:
-        env["BRM_TEST_KILL"] = kill
-
-    def limits():
-        if rlimit_fsize is not None:
-            import resource
-            resource.setrlimit(resource.RLIMIT_FSIZE, (rlimit_fsize, rlimit_fsize))
-    return subprocess.run([sys.executable, "-c", DRIVER, "--out", str(out), *args], env=env, cwd=REPO,
-                          capture_output=True, text=True, timeout=timeout, preexec_fn=limits)
+    return drive("pipeline", ["--out", out, *args], kill, rlimit_fsize, timeout)
 
 
 @pytest.fixture(scope="module")
@@ -125,25 +89,27 @@ def _one_line(stderr: str) -> str:
     return lines[0]
 
 
-# kill -9 at the k-th call of each step the writers take (counts before the control section's
-# two CSVs were added to the report; they add to the report stage's; a run of NEW made 44 fsyncs, 13
-# replaces, 2 renames, 2 symlinks). Modal stage: fsync 1-15 stage the set files (replace 1-11
-# moves them into the generation), fsync 16-28 flush the generation, rename 1 names it,
-# symlink 1 + replace 12 swap the link. Report stage: its CSVs and PNGs are written (to_csv,
-# savefig), fsync 29-43 flush them, rename 2, symlink 2 + replace 13 swap its link.
-KILL_POINTS = ["os.fsync@1", "os.replace@3", "os.replace@9", "os.fsync@20", "os.rename@1", "os.symlink@1",
-               "os.replace@12", "pandas.DataFrame.to_csv@4", "matplotlib.figure.Figure.savefig@2",
-               "os.fsync@35", "os.rename@2", "os.symlink@2", "os.replace@13"]
+# kill -9 at the k-th call of each step the writers take (a run of NEW over the old tree made 47
+# fsyncs, 12 replaces, 1 rename, 1 symlink). The whole run is one generation (OUT/current):
+# fsync 1-15 stage the set files (replace 1-11 move them into the generation's modal/), the
+# report's CSVs and PNGs are written (to_csv, savefig), fsync 16-46 flush the generation,
+# rename 1 names it, symlink 1 + replace 12 swap OUT/current, fsync 47 flushes OUT.
+KILL_POINTS = ["os.fsync@1", "os.replace@3", "os.replace@9", "os.fsync@20", "pandas.DataFrame.to_csv@4",
+               "matplotlib.figure.Figure.savefig@2", "os.fsync@35", "os.rename@1", "os.symlink@1",
+               "os.replace@12", "os.fsync@47"]
 
 
 @pytest.mark.parametrize("kill", KILL_POINTS)
 def test_kill_leaves_whole_old_or_whole_new(tmp_path, versions, kill):
+    """Item 3: modal/ and report/ are of one run, the old or the new, at every kill point
+    (before the output directory was one transaction, a kill between the modal and the report
+    swap left the new modal/ beside the old report/)."""
     out = _fresh_old(versions, tmp_path)
     r = _drive(out, NEW, kill=kill)
     assert r.returncode == -signal.SIGKILL, r.stderr
     which = _assert_whole(out, versions)
-    modal_swapped = KILL_POINTS.index(kill) > KILL_POINTS.index("os.replace@12")
-    assert which == {"modal": "new" if modal_swapped else "old", "report": "old"}
+    swapped = KILL_POINTS.index(kill) > KILL_POINTS.index("os.replace@12")
+    assert which == {"modal": "new" if swapped else "old", "report": "new" if swapped else "old"}
 
 
 def test_a_run_after_a_kill_cleans_up_and_succeeds(tmp_path, versions):
@@ -153,7 +119,7 @@ def test_a_run_after_a_kill_cleans_up_and_succeeds(tmp_path, versions):
     assert _drive(out, NEW).returncode == 0
     assert _assert_whole(out, versions) == {"modal": "new", "report": "new"}
     assert not [p.name for p in out.iterdir() if p.name.endswith(".tmp")]
-    assert len([p for p in out.iterdir() if p.name.startswith(".modal.")]) <= 2
+    assert len([p for p in out.iterdir() if p.name.startswith(".current.g")]) <= 2
 
 
 @pytest.fixture
@@ -179,7 +145,7 @@ def test_disk_full(tmpfs, versions, free_kib):
     assert r.returncode == 74
     line = _one_line(r.stderr)
     assert "No space left on device (ENOSPC)" in line and str(out) in line
-    assert _assert_whole(out, versions)["report"] == "old"
+    assert _assert_whole(out, versions) == {"modal": "old", "report": "old"}
     assert not [p.name for p in out.iterdir() if p.name.endswith(".tmp")]
 
 
@@ -200,7 +166,7 @@ def test_file_size_limit(tmp_path, versions):
     assert r.returncode == 74
     line = _one_line(r.stderr)
     assert "File too large (EFBIG)" in line and str(out) in line
-    assert _assert_whole(out, versions)["report"] == "old"
+    assert _assert_whole(out, versions) == {"modal": "old", "report": "old"}
 
 
 def test_second_run_on_a_locked_out_is_refused_at_once(tmp_path, capsys):
@@ -215,9 +181,7 @@ def test_two_concurrent_runs(tmp_path, versions):
     """Two processes on one --out: one runs, the other is refused (exit 2) or runs after it;
     the output is one whole version."""
     out = tmp_path / "out"
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    procs = [subprocess.Popen([sys.executable, "-c", DRIVER, "--out", str(out), *NEW], env=env, cwd=REPO,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    procs = [popen("pipeline", ["--out", out, *NEW]) for _ in range(2)]
     results = [(p.wait(120), p.stderr.read()) for p in procs]
     codes = sorted(c for c, _ in results)
     assert codes in ([0, 0], [0, 2]), results
@@ -225,3 +189,41 @@ def test_two_concurrent_runs(tmp_path, versions):
         if code == 2:
             assert "is in use by pid" in _one_line(err)
     assert _assert_whole(out, versions) == {"modal": "new", "report": "new"}
+
+
+@pytest.mark.parametrize("entry", ["modal", "report", "export"])
+def test_a_users_file_in_out_is_refused_and_kept(tmp_path, capsys, entry):
+    """Item 1: a regular file of the user's named modal/report/export was replaced by the link."""
+    (tmp_path / entry).write_text("my notes\n")
+    assert pipeline.main(["--out", str(tmp_path), *NEW]) == 2
+    line = _one_line(capsys.readouterr().err)
+    assert f"{tmp_path / entry}: is a file that this run did not write" in line
+    assert (tmp_path / entry).read_text() == "my notes\n"
+
+
+def test_a_planted_lock_link_is_refused_and_the_victim_kept(tmp_path, capsys):
+    """Item 2: OUT/.lock -> victim.txt was followed and the victim overwritten with the pid line."""
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / ".lock").symlink_to(victim)
+    assert pipeline.main(["--out", str(out), *NEW]) == 2
+    assert ".lock: is not a regular file" in _one_line(capsys.readouterr().err)
+    assert victim.read_text() == "precious\n"
+
+
+def test_an_out_inside_a_generation_is_refused(tmp_path, capsys):
+    """Item 1: an --out inside an older run's generation was lost at that run's next clean-up."""
+    from brm_kernel.atomic import output_set
+    with output_set(tmp_path, entries=("modal",)) as g:
+        (g / "modal").mkdir()
+    assert pipeline.main(["--out", str(tmp_path / "modal" / "nested"), *NEW]) == 2
+    assert "lies inside" in _one_line(capsys.readouterr().err)
+
+
+def test_a_too_long_out_is_one_line(tmp_path, capsys):
+    """An --out component over 255 bytes (ENAMETOOLONG) was a traceback: now exit 74, one line."""
+    out = tmp_path / ("x" * 300)
+    assert pipeline.main(["--out", str(out), *NEW]) == 74
+    assert "File name too long (ENAMETOOLONG)" in _one_line(capsys.readouterr().err)

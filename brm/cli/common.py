@@ -21,7 +21,7 @@ def run_in_directory(prog: str, out, work) -> int:
         with exclusive_lock(out):
             return work(out)
 
-    return run_cli(prog, body, log_dir=out if out.is_dir() else None)
+    return run_cli(prog, body, log_dir=out)
 
 
 def add_formulation_options(p) -> None:

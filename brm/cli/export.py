@@ -4,7 +4,9 @@ Writes the modal set ``SET.json`` (or every member of a collection such as ``the
 in the exchange formats of ``modal_data.formats`` that a set alone can give (listed below; a
 format that needs the FE model's K and M is written by ``python -m brm run --export``) into DIR,
 one ``<name>.<suffix>`` per set and format. ``Z`` is the modal damping ratio ζ written into the
-Craig–Bampton damping matrix (default 0).
+Craig–Bampton damping matrix (default 0). The files of one export replace the previous export's
+together, whole or not at all, under the lock of DIR: each is a link into ``DIR/.export``, the
+export's generation (``brm_kernel.atomic.output_set``).
 
 Exit codes (``brm_kernel.cli``): 0 written; 2 bad input (one line naming the option, file or
 key); 74 a file could not be read or written; 70 an internal error (traceback in a log file).
@@ -13,6 +15,7 @@ key); 74 a file could not be read or written; 70 an internal error (traceback in
 import argparse
 from pathlib import Path
 
+from brm_kernel.atomic import exclusive_lock, output_set
 from brm_kernel.cli import EXIT_OK, run_cli
 from brm_kernel.errors import ModalDataError
 from modal_data.formats import export, format_names, formats_help, parse_formats, read_json_sets
@@ -45,9 +48,11 @@ def _export(args) -> int:
     sets = read_json_sets(path).values()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    for s in sets:
-        for fmt in formats:
-            for written in export(s, fmt, out, damping_ratio=args.damping_ratio):
-                print(written)
+    written = []
+    with exclusive_lock(out), output_set(out, ".export") as g:
+        for s in sets:
+            for fmt in formats:
+                written += [out / p.relative_to(g) for p in export(s, fmt, g, damping_ratio=args.damping_ratio)]
+    print("\n".join(map(str, written)))
     return EXIT_OK
 

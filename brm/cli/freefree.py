@@ -11,8 +11,9 @@ the body frame, six columns) run the FE case (``fe_case``: 6 rigid DOF at B*); t
 sets (about B*, rotations only) run the thesis case (``thesis_case``: the Figure 11 rigid
 inertia). Writes ``DIR/freefree_<model>.csv`` and ``.png`` (``brm.report.freefree_output``, the
 one home of that table, so the CSV is the pipeline's byte for byte) and
-``DIR/freefree_<model>.md``, a short summary (the three replace their old versions together, whole or
-not at all). ``--frequency-scale`` multiplies every ω as
+``DIR/freefree_<model>.md``, a short summary: the three replace their old versions together, whole or
+not at all, under the lock of DIR (each a link into ``DIR/.freefree_<model>``, that model's
+generation, swapped in one step: brm_kernel.atomic.output_set). ``--frequency-scale`` multiplies every ω as
 ``pipeline.py --frequency-scale`` does.
 
 Layering: this module and ``brm_dyn/__main__.py`` are command-line entry points, i.e. the
@@ -26,7 +27,6 @@ of ``brm_kernel.cli``.
 
 import argparse
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -37,8 +37,8 @@ from brm_dyn.spacecraft.layout import BODIES, load_layout
 from brm_dyn.freefree.thesis_case import thesis_free_free
 from brm.report.freefree_output import plot_frequencies, write_frequency_csv
 from modal_data import ModalDataError
-from brm_kernel.atomic import staged_files
-from brm_kernel.cli import EXIT_CHECK_FAILED, EXIT_OK, run_cli
+from brm_kernel.atomic import output_set
+from brm_kernel.cli import EXIT_CHECK_FAILED, EXIT_OK
 from modal_data.formats import read_set
 
 
@@ -111,20 +111,16 @@ def summary(label: str, result, sets: dict, case: str, checks: list) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run(args) -> int:
-    out = Path(args.out)
+def run(args, out: Path) -> int:
+    """Solve and write into the locked directory ``out``; returns the exit code."""
     label, result, sets, case = solve(args)
     checks = self_checks(result)
-    out.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=out, prefix=".freefree.") as tmp:  # the three files replace theirs together
-        draft = Path(tmp)
-        write_frequency_csv(result, draft / f"freefree_{label}.csv")
-        plot_frequencies(result, draft / f"freefree_{label}.png", title=f"Free-free {label}",
+    stem = f"freefree_{label}"
+    with output_set(out, f".{stem}", (f"{stem}.csv", f"{stem}.png", f"{stem}.md")) as g:
+        write_frequency_csv(result, g / f"{stem}.csv")
+        plot_frequencies(result, g / f"{stem}.png", title=f"Free-free {label}",
                          reference_hz={f"{b} cantilever": sets[b].frequencies_hz for b in BODIES})
-        (draft / f"freefree_{label}.md").write_text(summary(label, result, sets, case, checks))
-        with staged_files(out) as stage:
-            for f in sorted(draft.iterdir()):
-                stage(f.name, f.read_bytes())
+        (g / f"{stem}.md").write_text(summary(label, result, sets, case, checks))
     print(f"free-free: {out / f'freefree_{label}.csv'}")
     failed = [c["check"] for c in checks if not c["passed"]]
     if failed:
@@ -134,6 +130,8 @@ def run(args) -> int:
 
 
 def main(args) -> int:
-    """Run with parsed ``args``; the exit code of the module doc (``brm_kernel.cli.run_cli``)."""
-    log_dir = args.out if Path(args.out).is_dir() else None
-    return run_cli("brm_dyn freefree", lambda: run(args), log_dir=log_dir)
+    """Run with parsed ``args`` in the locked ``--out``; the exit code of the module doc
+    (``brm_kernel.cli.run_cli``)."""
+    from brm.cli.common import run_in_directory
+
+    return run_in_directory("brm_dyn freefree", args.out, lambda out: run(args, out))

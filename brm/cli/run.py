@@ -16,8 +16,11 @@ which); 2 bad input (one line naming the option or config key; also a second run
 --out); 74 an I/O or environment failure (one line naming the path and the reason); 70 an
 internal error (one line and the log file holding the traceback).
 
-The modal directory and the report directory are each replaced in one atomic step
-(brm_kernel.atomic.replaced_directory) under an exclusive lock on --out.
+--out holds the run's outputs as one set (brm_kernel.atomic.output_set): OUT/current links to the
+run's generation holding modal/, report/ and export/ (OUT/modal etc. are links through it),
+swapped in one step under an exclusive lock on --out, so a reader sees the old run or the new
+run, never a mix. A file or directory of the user's named modal, report, export or current in
+--out is refused (exit 2), never replaced.
 """
 
 import argparse
@@ -74,10 +77,9 @@ def parse_args(argv, prog: str = "pipeline.py"):
 
 def main(args) -> int:
     """Run the main job with parsed ``args``; the exit code of the module doc."""
-    log_dir = args.out if args.out and Path(args.out).is_dir() else None
     prog = getattr(args, "command_prog", "pipeline.py")
     return run_cli(prog, lambda: run(replace(load_config(args), skip=skipped_studies(args), use_cache=not args.no_cache),
-                                     parse_formats(args.export, "--export")), log_dir=log_dir)
+                                     parse_formats(args.export, "--export")), log_dir=args.out)
 
 
 def _study_list(text: str, option: str) -> list:

@@ -16,7 +16,8 @@ Writes DIR/simulation.csv (t_s; q_E1..q_E4; rate_error_t1..t3_rad_s = ω_c − �
 the full angle; t2_pointing_error_rad), DIR/simulation.png (quaternion error, rate error,
 pointing angle), DIR/figures_of_merit.json (FiguresOfMerit, why a diverged run stopped, the linear model's critical gains
 and stability measure) and DIR/closed_loop.mat (brm_dyn.control.linear: A, B, C, D, Ts, names), all
-replaced together or not at all. Exit codes as brm_kernel.cli.run_cli: 0 done, 2 bad input,
+replaced together or not at all, under the lock of DIR: each is a link into DIR/.simulate, the
+run's generation, swapped in one step (brm_kernel.atomic.output_set). Exit codes as brm_kernel.cli.run_cli: 0 done, 2 bad input,
 74 I/O, 70 internal error (traceback in a log file in DIR).
 """
 
@@ -34,6 +35,8 @@ PROG = "python -m brm_dyn simulate"
 # a run whose rate error passes this has diverged (1e9 × Figure 18's last stable rate error):
 # it stops there and the files say so (stop_reason), instead of following the blow-up
 DIVERGED_RATE_RAD_S = 1.0
+# the files of one run: links into DIR/.simulate, the run's generation (brm_kernel.atomic.output_set)
+OUTPUTS = ("simulation.csv", "simulation.png", "figures_of_merit.json", "closed_loop.mat")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -133,7 +136,7 @@ def _run(args, out: Path) -> int:
     from brm_dyn.control.linear import closed_loop, critical_gains
     from brm_dyn.simulation.scenario import THESIS_PROFILE
     from brm_dyn.simulation.engagement import StopRule, simulate
-    from brm_kernel.atomic import staged_files
+    from brm_kernel.atomic import output_set
 
     plant, controller, initial = _configuration(args)
     result = simulate(plant, controller, THESIS_PROFILE, args.duration, initial, rtol=args.rtol,
@@ -155,11 +158,11 @@ def _run(args, out: Path) -> int:
     title = (f"{plant.name}: k = {args.gain:g} N·m, τ = {args.tau:g} s"
              + (f", T_s = {args.sample_period:g} s" if args.sample_period else "") + (", " + " + ".join(args.filters)
                                                                                      if args.filters else ""))
-    with staged_files(out) as stage:
-        stage("simulation.csv", _histories_csv(result))
-        stage("simulation.png", writer=lambda tmp: plot_histories(result, title, tmp))
-        stage("figures_of_merit.json", (json.dumps(summary, indent=2, allow_nan=True) + "\n").encode())
-        stage("closed_loop.mat", writer=lambda tmp: model.save_mat(tmp))
+    with output_set(out, ".simulate", OUTPUTS) as g:
+        (g / "simulation.csv").write_bytes(_histories_csv(result))
+        plot_histories(result, title, g / "simulation.png")
+        (g / "figures_of_merit.json").write_text(json.dumps(summary, indent=2, allow_nan=True) + "\n")
+        model.save_mat(g / "closed_loop.mat")
     if result.stop_reason:
         print(f"diverged: {result.stop_reason}")
     print(f"rate error (max |ω_c − ω|, last 1 s) {fm.rate_error_rad_s:.3e} rad/s; angle error {fm.angle_error_rad:.3e} "

@@ -18,7 +18,6 @@ traceback in a log file in DIR), as brm_kernel.cli.run_cli.
 """
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
@@ -87,13 +86,11 @@ def _cases(args):
 
 
 def _executor(args, stack):
-    from concurrent.futures import ProcessPoolExecutor
-
-    from brm_dyn.sweeps.sweep import dask_executor
+    from brm_dyn.sweeps.sweep import dask_executor, default_executor
 
     if args.dask:
         return stack.enter_context(dask_executor(args.dask))
-    return stack.enter_context(ProcessPoolExecutor(max_workers=args.workers or os.cpu_count()))
+    return stack.enter_context(default_executor(args.workers))
 
 
 def _run(args, out: Path) -> int:

@@ -49,6 +49,7 @@ from brm_dyn.plant import (THESIS_PRESET_COUPLING_FRACTION, Plant, fe_plant, max
 from brm_dyn.simulation.scenario import THESIS_DURATION_S, THESIS_INITIAL, THESIS_PROFILE
 from brm_dyn.simulation.engagement import RATE_WINDOW_S, StopRule, simulate
 from modal_data import read_modal_set
+from brm_kernel.atomic import worker_init
 
 GROWTH_SPAN_S = 5.0
 GROWTH_LIMIT = 10.0
@@ -305,14 +306,15 @@ def sweep_table(cases, results) -> pd.DataFrame:
     return pd.DataFrame([{**case_columns(c), **r} for c, r in zip(cases, results)])
 
 
-def default_executor() -> ProcessPoolExecutor:
-    """A process pool with one worker per core (os.cpu_count())."""
-    return ProcessPoolExecutor(max_workers=os.cpu_count())
+def default_executor(max_workers: int | None = None) -> ProcessPoolExecutor:
+    """A process pool of ``max_workers`` workers (default one per core, os.cpu_count()); each
+    drops the caller's output lock and dies with the caller (brm_kernel.atomic.worker_init)."""
+    return ProcessPoolExecutor(max_workers=max_workers or os.cpu_count(), initializer=worker_init)
 
 
 def _isolated(fn, item) -> object:
     """``fn(item)`` in a process of its own: the one item that kills its worker is named."""
-    with ProcessPoolExecutor(max_workers=1) as pool:
+    with default_executor(1) as pool:
         try:
             return pool.submit(fn, item).result()
         except BrokenExecutor as e:

@@ -266,3 +266,126 @@ def test_fuzzed_npz_bytes(written_fe_set, edits):
     finally:
         npz.write_bytes(original_npz)
         written_fe_set.write_bytes(original_json)
+
+
+# ------------------------------------------- issue 22 item 7: checks that an edit cannot switch off
+
+def _resealed(path, change):
+    """Edit the JSON and recompute its content_sha256: only the cross-checks can catch it."""
+    from modal_data.validate import content_digest
+
+    def edit(d):
+        change(d)
+        d["content_sha256"] = content_digest(d)
+    _edit(path, edit)
+
+
+def _scale_mass(d, factor=1.5):
+    """M_AR × factor with the effective-mass fractions made to match it."""
+    from modal_data import effective_mass_fraction
+    m_ar = np.asarray(d["M_AR"]) * factor
+    d["M_AR"] = m_ar.tolist()
+    d["effective_mass_fraction"] = {k: v.tolist() for k, v in
+                                    effective_mass_fraction(np.asarray(d["M_AE"]), m_ar).items()}
+
+
+@pytest.mark.parametrize("switch_off, key", [
+    (lambda d: d["material"].__setitem__("density", None), "material.density"),
+    (lambda d: d["material"].__setitem__("density", "233"), "material.density"),
+    (lambda d: d.__setitem__("geometry", {}), "geometry.inner_diameter"),
+    (lambda d: d["geometry"].pop("length"), "geometry.length"),
+    (lambda d: d["geometry"].__setitem__("outer_diameter", -1.0), "geometry.outer_diameter"),
+])
+def test_a_malformed_input_fails_the_mass_check_instead_of_skipping_it(written_fe_set, switch_off, key):
+    """M_AR × 1.5 read back with no error once density was null or geometry emptied."""
+    _resealed(written_fe_set, lambda d: (_scale_mass(d), switch_off(d)))
+    _refused(written_fe_set, key=key, reason="finite number > 0")
+
+
+def test_the_resealed_mass_edit_alone_is_refused(written_fe_set):
+    _resealed(written_fe_set, _scale_mass)
+    _refused(written_fe_set, key="M_AR", reason="differs from density × annulus volume")
+
+
+def test_one_unknown_mode_type_does_not_switch_off_the_type_check(written_fe_set):
+    """One unknown type used to turn the type check off for every mode."""
+    doc = json.loads(written_fe_set.read_text())
+    wrong = next(t for t in ("axial", "torsion") if t != doc["mode_types"][1])
+
+    def change(d):
+        d["mode_types"][0], d["mode_types"][1] = "mystery", wrong
+    _resealed(written_fe_set, change)
+    _refused(written_fe_set, key="mode_types", reason="mode 1 is stored as 'mystery'")
+    _resealed(written_fe_set, lambda d: d["mode_types"].__setitem__(0, doc["mode_types"][0]))
+    _refused(written_fe_set, key="mode_types", reason=f"mode 2 is stored as {wrong!r}")
+
+
+def _consistent_frequency_edit(d):
+    f = np.asarray(d["frequencies_hz"]) * 1.01
+    d["frequencies_hz"], d["omega_rad_s"] = f.tolist(), (2 * np.pi * f).tolist()
+    d["generalized_stiffness"] = ((2 * np.pi * f) ** 2).tolist()
+
+
+def _consistent_coupling_edit(d):
+    from modal_data import effective_mass_fraction
+    m_ae = np.asarray(d["M_AE"]) * 0.9
+    d["M_AE"] = m_ae.tolist()
+    d["effective_mass_fraction"] = {k: v.tolist() for k, v in
+                                    effective_mass_fraction(m_ae, np.asarray(d["M_AR"])).items()}
+
+
+@pytest.mark.parametrize("change", [_consistent_frequency_edit, _consistent_coupling_edit])
+def test_a_consistent_edit_disagrees_with_the_csv_and_vtu(written_fe_set, change):
+    """Frequencies or M_AE edited consistently (the JSON's own checks pass) were accepted although
+    the checksummed CSV/VTU beside them disagree."""
+    _resealed(written_fe_set, change)
+    _refused(written_fe_set, key="exports.csv", reason="disagrees with the JSON")
+    assert "exports.vtu" in {f.key for f in validate(written_fe_set)} or change is _consistent_coupling_edit
+
+
+def test_a_consistent_shape_edit_disagrees_with_the_vtu(written_fe_set):
+    """phi_E edited in the npz, its checksum and the content checksum recomputed."""
+    npz = written_fe_set.with_suffix(".npz")
+    with np.load(npz) as f:
+        arrays = {k: f[k] for k in f.files}
+    arrays["phi_E"] = arrays["phi_E"] * 1.0001
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    npz.write_bytes(buf.getvalue())
+    _resealed(written_fe_set, lambda d: d["arrays"].__setitem__("sha256", sha256(buf.getvalue())))
+    _refused(written_fe_set, key="exports.vtu", reason="points or shapes")
+
+
+TYPE_CONFUSION = [None, [], {}, "x", 1, True, -1.5, [[1]], [None], ["x"], {"a": 1}]
+
+
+def _paths(node, prefix=()):
+    """Every key path of the document, descending into dicts and the first element of lists."""
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield prefix + (k,)
+            yield from _paths(v, prefix + (k,))
+    elif isinstance(node, list) and node:
+        yield prefix + (0,)
+        yield from _paths(node[0], prefix + (0,))
+
+
+def test_type_confusion_at_every_key_path_is_a_finding_not_a_crash(written_fe_set):
+    """Every value of TYPE_CONFUSION at every key path, the content checksum resealed: never an
+    exception inside the checks (the fuzz reached 20, e.g. "model": [] → unhashable type)."""
+    from modal_data.validate import content_digest
+    original = json.loads(written_fe_set.read_text())
+    crashes = []
+    for path in _paths(original):
+        if path[0] == "content_sha256":
+            continue
+        for value in TYPE_CONFUSION:
+            doc = json.loads(json.dumps(original))
+            node = doc
+            for k in path[:-1]:
+                node = node[k]
+            node[path[-1]] = value
+            doc["content_sha256"] = content_digest(doc)
+            written_fe_set.write_text(json.dumps(doc))
+            crashes += [(path, value, f.reason) for f in validate(written_fe_set) if f.key == "<checker>"]
+    assert not crashes, crashes[:5]

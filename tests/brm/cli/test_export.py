@@ -17,7 +17,7 @@ REPO = Path(__file__).resolve().parents[3]
 def test_export_all_formats_of_a_set(written_fe_set, tmp_path, capsys):
     assert main(["export", str(written_fe_set), "--format", "all", "--out", str(tmp_path / "x"),
                  "--damping-ratio", "0.01"]) == 0
-    names = sorted(p.name for p in (tmp_path / "x").iterdir())
+    names = sorted(p.name for p in (tmp_path / "x").iterdir() if not p.name.startswith("."))  # not the lock, generation
     stem = written_fe_set.stem
     assert names == sorted(f"{stem}.{s}" for s in ("op4", "binary.op4", "dmig", "mat", "fem", "uff", "pvd", "modes"))
     assert len(capsys.readouterr().out.splitlines()) == 4 + 1 + 1 + 1 + 4  # Craig–Bampton, fem, uff, pvd, 4 modes
@@ -43,3 +43,12 @@ def test_subprocess_missing_file_exits_2(tmp_path):
     r = subprocess.run([sys.executable, "-m", "modal_data", "export", str(tmp_path / "no.json"), "--format", "mat",
                         "--out", str(tmp_path)], cwd=REPO, capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "Traceback" not in r.stderr and "does not exist" in r.stderr
+
+
+def test_export_replaced_whole_and_leftovers_cleaned(written_fe_set, tmp_path):
+    """Issue 22 item 4: an export killed between its renames left new files beside old ones."""
+    from tests.fault_injection import check_one_transaction
+    stem = written_fe_set.stem
+    base = ["export", str(written_fe_set), "--format", "op4,dmig,mat"]
+    check_one_transaction(main, "modal_data.__main__", tmp_path / "x", [*base, "--damping-ratio", "0.01"],
+                          [*base, "--damping-ratio", "0.02"], [f"{stem}.{s}" for s in ("op4", "dmig", "mat")])

@@ -115,3 +115,23 @@ def test_cli_subprocess_help_and_usage_error():
     r = subprocess.run([sys.executable, "-m", "brm_dyn", "freefree"], cwd=REPO, capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 2 and "Traceback" not in r.stderr
+
+
+@pytest.fixture
+def thesis_json(tmp_path):
+    return write_collection(tmp_path / "thesis.json", THESIS_DESCRIPTION, thesis_modal_sets())
+
+
+def test_outputs_replaced_whole_under_the_lock(tmp_path, thesis_json, capsys):
+    """Issue 22 item 4: the three files were replaced one by one, a killed run's .freefree.*
+    draft stayed, and freefree took no lock."""
+    from brm_kernel.atomic import exclusive_lock
+    from tests.fault_injection import check_one_transaction
+    base = ["freefree", "--transmitter", str(thesis_json), "--receiver", str(thesis_json)]
+    out = tmp_path / "o"
+    check_one_transaction(main, "brm_dyn.__main__", out, [*base, "--alpha-points", "3"],
+                          [*base, "--alpha-points", "5"], [f"freefree_thesis.{s}" for s in ("csv", "md")])
+    capsys.readouterr()
+    with exclusive_lock(out):
+        assert main([*base, "--out", str(out)]) == 2
+    assert "is in use by pid" in capsys.readouterr().err

@@ -34,3 +34,13 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, name):
     assert main(["simulate", *argv, "--duration", "0.1", "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and name in err[0]
+
+
+def test_outputs_replaced_whole_and_leftovers_cleaned(tmp_path):
+    """Issue 22 item 4: a kill between the renames left new CSV beside old PNG/JSON/.mat, and
+    its .tmp files stayed."""
+    from brm.cli.simulate import OUTPUTS
+    from tests.fault_injection import check_one_transaction
+    base = ["simulate", "--duration", "0.2", "--n-output", "21"]
+    check_one_transaction(main, "brm_dyn.__main__", tmp_path / "o", [*base, "--gain", "5.12e6"],
+                          [*base, "--gain", "4e6"], [f for f in OUTPUTS if f != "simulation.png"])

@@ -186,3 +186,44 @@ def test_linear_critical_gain_of_a_sampled_loop_is_bracketed_by_the_nonlinear_ru
     assert list(table["status"]) == ["stable", "unstable"]
     assert table["linear_stability"][0] < 0 < table["linear_stability"][1]
     assert table["reason"][1].startswith("|ω_c − ω| exceeded")  # the nonlinear run diverges by itself
+
+
+POOL_HOLDER = """
+import os, sys, time
+from brm_dyn.sweeps.sweep import default_executor
+from brm_kernel.atomic import exclusive_lock
+with exclusive_lock(sys.argv[1]):
+    pool = default_executor(2)
+    print(*sorted({f.result() for f in [pool.submit(os.getpid) for _ in range(4)]}), flush=True)
+    time.sleep(60)
+"""
+
+
+def test_sweep_workers_die_with_their_parent_and_leave_the_lock_free(tmp_path):
+    """Issue 22 item 6: a sweep whose main process was killed left its workers running and
+    holding the lock, and the next sweep was refused naming a dead pid."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    from brm_kernel.atomic import exclusive_lock
+    from tests.fault_injection import REPO
+    p = subprocess.Popen([sys.executable, "-c", POOL_HOLDER, str(tmp_path)], stdout=subprocess.PIPE, text=True,
+                         env={**os.environ, "PYTHONPATH": str(REPO)})
+    workers = [int(w) for w in p.stdout.readline().split()]
+    assert workers and p.pid not in workers
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    deadline = time.monotonic() + 10
+    alive = set(workers)
+    while alive and time.monotonic() < deadline:
+        for w in list(alive):
+            try:
+                os.kill(w, 0)
+            except ProcessLookupError:
+                alive.discard(w)
+        time.sleep(0.05)
+    assert not alive, f"workers {alive} outlived their parent"
+    messages = []
+    with exclusive_lock(tmp_path, notify=messages.append):
+        assert messages == []  # free, not taken over
