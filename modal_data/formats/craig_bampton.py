@@ -38,6 +38,7 @@ A_GRID_ID = 1
 FIRST_SPOINT_ID = 1001
 SI_UNITS = "SI: kg, m, s, rad (forces N, moments N*m); frequencies rad/s"
 N_BOUNDARY = 6
+MAX_DOF = N_BOUNDARY + 10_000  # an import's DOF table: refused above this before any matrix is built
 IMPORT_MODEL = "craig_bampton"
 IMPORTED_MODE_TYPE = "imported"  # the matrices do not say what a mode is
 RTOL_SYMMETRY = 1e-10
@@ -106,6 +107,65 @@ def refuse(source: str, key: str, reason: str, file=None):
     raise ModalDataError(f"{source}.{key}", reason, file=file)
 
 
+def _real_matrix(source: str, key: str, a, n_dof: int, file):
+    """``a`` (dense or scipy.sparse) as a finite real float (n_dof, n_dof) array, or a refusal
+    naming ``key``: complex, text, a struct or cell, another shape, NaN/Inf."""
+    import scipy.sparse
+
+    shape = a.shape if scipy.sparse.issparse(a) else np.shape(a) if isinstance(a, np.ndarray) else None
+    if shape != (n_dof, n_dof):
+        shown = shape if shape is not None else type(a).__name__
+        refuse(source, key, f"is {shown}; expected a real ({n_dof}, {n_dof}) matrix matching the DOF table", file)
+    a = a.toarray() if scipy.sparse.issparse(a) else a
+    if a.dtype.kind == "c":
+        refuse(source, key, "is complex; expected a real matrix (a mass or stiffness has no imaginary part)", file)
+    if a.dtype.kind not in "biuf":
+        refuse(source, key, f"holds {a.dtype} data (text, a struct or cells); expected a real matrix", file)
+    a = a.astype(float)
+    if not np.all(np.isfinite(a)):
+        refuse(source, key, f"holds {int(np.sum(~np.isfinite(a)))} NaN/Inf entries; expected finite numbers", file)
+    return a
+
+
+def _dof_table(source: str, table, file) -> np.ndarray:
+    """``table`` as (N, 2) integer rows (id, component), or a refusal naming dof_table."""
+    t = np.asarray(table) if isinstance(table, (np.ndarray, list, tuple)) else np.asarray([])
+    if t.dtype.kind not in "biuf" or t.size == 0 or t.size % 2 or t.size // 2 > MAX_DOF:
+        refuse(source, "dof_table", f"has {t.size} {t.dtype} entries; expected (id, component) pairs of numbers, "
+                                     f"at most {MAX_DOF} rows", file)
+    t = t.astype(float).reshape(-1, 2)
+    ok = ((t >= 0) & (t <= 2**31)).all(axis=1)  # False for NaN
+    if not ok.all():
+        bad = int(np.argmax(~ok))
+        refuse(source, "dof_table", f"row {bad + 1} is {t[bad].tolist()}; expected non-negative integer ids and "
+                                     "components", file)
+    return np.rint(t).astype(np.int64)  # the formats store them as doubles
+
+
+def _point(source: str, point_a, file) -> tuple:
+    """A's coordinates as 3 finite floats, or a refusal naming point_a."""
+    try:
+        p = np.asarray(point_a, dtype=float).ravel()
+    except (TypeError, ValueError):
+        p = np.asarray([])
+    if p.shape != (3,) or not np.all(np.isfinite(p)):
+        refuse(source, "point_a", f"is {np.asarray(point_a).tolist()!r}; expected A's 3 finite coordinates (m)", file)
+    return tuple(float(x) for x in p)
+
+
+def _validated(source: str, ms: ModalSet, file) -> ModalSet:
+    """``ms`` if it passes the checks of every modal set (modal_data.validate, as the writer
+    runs them: Σ M_AEᵀ M_AE ≤ M_AR, finite, shapes), else a refusal naming the check."""
+    from modal_data.io import to_document
+    from modal_data.validate import check_document
+
+    doc, _ = to_document(ms)
+    errors = [f for f in check_document(doc, None, f"{ms.name}.json") if f.severity == "error"]
+    if errors:
+        refuse(source, errors[0].key, f"{errors[0].reason} (the check every modal set passes)", file)
+    return ms
+
+
 def from_craig_bampton(mass, stiffness, table, *, source: str, body: str, units, point_a,
                        damping=None, normalize: bool = False, file=None, provenance: dict | None = None) -> ModalSet:
     """A :class:`ModalSet` (``source`` = the format, model ``craig_bampton``, name
@@ -113,17 +173,16 @@ def from_craig_bampton(mass, stiffness, table, *, source: str, body: str, units,
     in SI, ``table`` (N, 2) rows (id, component) with exactly one grid (components 1–6, the
     interface A) and N − 6 scalar points (component 0, modes in ascending id order),
     ``units`` the unit text (must start with ``SI``), ``point_a`` A's coordinates (m, body frame).
-    Refusals (module doc) raise :class:`ModalDataError` naming the file, the key and the reason."""
+    Refusals (module doc) raise :class:`ModalDataError` naming the file, the key and the reason;
+    the set returned has passed the checks of every modal set (:func:`_validated`)."""
     if units is None or not str(units).strip():
         refuse(source, "units", "missing; the file states no unit system (pass units='SI' if it is SI: kg, m, s)", file)
     if not str(units).strip().upper().startswith("SI"):
         refuse(source, "units", f"is {units!r}; only SI (kg, m, s) is read — convert first", file)
-    mass, stiffness = np.asarray(mass, float), np.asarray(stiffness, float)
-    table = np.asarray(table).astype(np.int64).reshape(-1, 2)
+    table = _dof_table(source, table, file)
     n_dof = table.shape[0]
-    for key, a in (("mass", mass), ("stiffness", stiffness)):
-        if a.shape != (n_dof, n_dof) or not np.all(np.isfinite(a)):
-            refuse(source, key, f"has shape {a.shape}; expected finite ({n_dof}, {n_dof}) matching the DOF table", file)
+    mass, stiffness = (_real_matrix(source, k, a, n_dof, file) for k, a in (("mass", mass), ("stiffness", stiffness)))
+    point_a = _point(source, point_a, file)
     spoint = table[:, 1] == 0
     grids = np.unique(table[~spoint, 0])
     if grids.size != 1:
@@ -170,14 +229,14 @@ def from_craig_bampton(mass, stiffness, table, *, source: str, body: str, units,
     M_AE = M[q, b] * s[:, None]
     M_AR = 0.5 * (M[b, b] + M[b, b].T)
     if damping is not None:
-        c = np.asarray(damping, float)[np.ix_(order, order)][q, q]
+        c = _real_matrix(source, "damping", damping, n_dof, file)[np.ix_(order, order)][q, q]
         notes["damping_ratio"] = (np.diag(c) * s**2 / (2.0 * np.sqrt(lam))).tolist()
     by_frequency = np.argsort(lam, kind="stable")
     ids = table[order[N_BOUNDARY:], 0][by_frequency]
     notes.update({"format": source, "modal_dof_ids": ids.tolist(), "interface_grid": int(grids[0]), "units": str(units)})
     omega = np.sqrt(lam[by_frequency])
     M_AE = M_AE[by_frequency]
-    return ModalSet(
+    return _validated(source, ModalSet(
         name=f"{body}.{source}", body=body, model=IMPORT_MODEL, source=source,
         frequencies_hz=omega / (2.0 * np.pi), generalized_mass=np.ones(n), generalized_stiffness=omega**2,
         M_AE=M_AE, M_AR=M_AR, mode_types=(IMPORTED_MODE_TYPE,) * n,
@@ -185,4 +244,4 @@ def from_craig_bampton(mass, stiffness, table, *, source: str, body: str, units,
         effective_mass_fraction=effective_mass_fraction(M_AE, M_AR),
         attachment={"interface_dofs": [{"index": i, "dof": d, "node": "A"} for i, d in enumerate(DOF_NAMES)]},
         provenance=notes,
-    )
+    ), file)

@@ -55,7 +55,9 @@ def read_mat(path, *, body: str | None = None, units=None, point_a=None, normali
     BAA, POINTA, units, body; else the arguments of the same names)."""
     try:
         found = scipy.io.loadmat(str(path))
-    except (OSError, ValueError, TypeError) as e:
+    except NotImplementedError:  # scipy reads MAT 4 to 7.2, not the HDF5-based 7.3
+        refuse("mat", "file", "is a MATLAB 7.3 (HDF5) file; allowed: MAT versions 4 to 7.2 (save with -v7)", path)
+    except (OSError, ValueError, TypeError, scipy.io.matlab.MatReadError) as e:
         refuse("mat", "file", f"not a readable MAT file ({e})", path)
     for key in ("MAA", "KAA"):
         if key not in found:
@@ -69,6 +71,6 @@ def read_mat(path, *, body: str | None = None, units=None, point_a=None, normali
     point = np.ravel(found["POINTA"]) if "POINTA" in found else point_a
     if point is None:
         refuse("mat", "POINTA", "missing: no POINTA variable and no point_a given (A's coordinates, m)", path)
-    return from_craig_bampton(found["MAA"], found["KAA"], np.rint(found["DOFTAB"]), source="mat", body=body,
+    return from_craig_bampton(found["MAA"], found["KAA"], found["DOFTAB"], source="mat", body=body,
                               units=units, point_a=point, damping=found.get("BAA"), normalize=normalize, file=path,
                               provenance={"file": Path(path).name})

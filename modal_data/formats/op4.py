@@ -107,8 +107,8 @@ def read_op4(path, *, body: str, units=None, point_a=None, dof_table=None, norma
     op4 = pyyeti_module("nastran.op4")
     try:
         found = {k.upper(): v for k, v in op4.read(str(path), into="dct").items()}
-    except (OSError, ValueError, struct.error, EOFError, IndexError, KeyError) as e:
-        refuse("op4", "file", f"not a readable OUTPUT4 file ({e})", path)
+    except (OSError, ValueError, RuntimeError, struct.error, EOFError, IndexError, KeyError) as e:
+        refuse("op4", "file", f"not a readable OUTPUT4 file ({e})", path)  # RuntimeError: pyyeti's empty file
     for key in ("MAA", "KAA"):
         if key not in found:
             refuse("op4", key, f"not in the file (matrices found: {sorted(found)}); expected MAA and KAA", path)
@@ -119,6 +119,6 @@ def read_op4(path, *, body: str, units=None, point_a=None, dof_table=None, norma
     point = found["POINTA"].ravel() if "POINTA" in found else point_a
     if point is None:
         refuse("op4", "point_a", "missing: no POINTA matrix in the file and no point_a given (A's coordinates, m)", path)
-    return from_craig_bampton(found["MAA"], found["KAA"], np.rint(np.asarray(table, float)), source="op4", body=body,
+    return from_craig_bampton(found["MAA"], found["KAA"], table, source="op4", body=body,
                               units=units, point_a=point, damping=found.get("BAA"), normalize=normalize, file=path,
                               provenance={"file": Path(path).name})

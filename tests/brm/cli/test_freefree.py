@@ -2,7 +2,6 @@
 OP4 / DMIG / .mat and imported again gives the same free-free roots over α; the thesis
 collection gives Figure 17's seven real roots; bad input exits 2 with one line."""
 
-import dataclasses
 import importlib.util
 import subprocess
 import sys
@@ -16,9 +15,10 @@ from brm.__main__ import main
 from brm_dyn.freefree.fe_case import fe_free_free
 from brm_dyn.freefree.eigen import default_alpha_grid
 from brm_dyn.freefree.thesis_case import thesis_free_free
-from modal_data import effective_mass_fraction, write_collection, write_modal_set
+from modal_data import write_collection, write_modal_set
 from modal_data.formats import export, read_set
 from modal_data.thesis_sets import THESIS_DESCRIPTION, thesis_modal_sets
+from tests.fixtures.trusses import as_beam_set
 
 REPO = Path(__file__).resolve().parents[3]
 FIGURE17_REAL_RAD_S = (6.947, 8.349, 11.374, 13.737, 17.299, 17.426, 26.411)
@@ -30,10 +30,7 @@ needs_pyyeti = pytest.mark.skipif(importlib.util.find_spec("pyyeti") is None,
 @pytest.fixture(scope="module")
 def files(tmp_path_factory, truss_sets):
     d = tmp_path_factory.mktemp("sets")
-    # as a writable FE set (the schema knows beam/shell/solid): same numbers, another label
-    writable = {b: dataclasses.replace(s, name=f"{b}.beam", model="beam",
-                                       effective_mass_fraction=effective_mass_fraction(s.M_AE, s.M_AR))
-                for b, s in truss_sets.items()}
+    writable = {b: as_beam_set(s) for b, s in truss_sets.items()}
     out = {"json": {b: write_modal_set(d, s) for b, s in writable.items()}}
     for fmt in ("op4", "dmig", "mat"):
         paths = {b: export(s, fmt, d) for b, s in truss_sets.items()}

@@ -20,9 +20,10 @@ from brm_dyn.sweeps.sweep import (FIGURES_OF_MERIT, GROWTH_LIMIT, TIMING_COLUMNS
 from brm_dyn.sweeps.cases import figure19_cases, free_free_rad_s, modal_set_refs, table_cases
 from brm.report.sweep_output import write_sweep
 from brm_dyn.sweeps import sweep
-from modal_data import effective_mass_fraction, write_modal_set
+from modal_data import write_modal_set
 from brm_kernel.thesis import FIGURE18_GAIN, FIGURE19_ROWS, FIGURE20_ROWS as FIGURE20
 from modal_data.thesis_sets import thesis_modal_sets
+from tests.fixtures.trusses import as_beam_set
 
 THESIS = ModalSetRef()
 _real_run_case = sweep._run_case
@@ -110,9 +111,8 @@ def _write_layout(layout, path):
 
 
 def test_fe_pair_from_files_and_the_cli_writes_readable_tables(tmp_path, truss_sets, truss_layout):
-    for b, s in truss_sets.items():  # written as a "beam" (the writer knows FE families only)
-        write_modal_set(tmp_path, dataclasses.replace(s, name=f"{b}.beam", model="beam",
-                                                      effective_mass_fraction=effective_mass_fraction(s.M_AE, s.M_AR)))
+    for s in truss_sets.values():
+        write_modal_set(tmp_path, as_beam_set(s))
     _write_layout(truss_layout, tmp_path / "layout.toml")
     ref = ModalSetRef(str(tmp_path / "transmitter.beam.json"), str(tmp_path / "receiver.beam.json"),
                       n_modes=3, layout=str(tmp_path / "layout.toml"))

@@ -218,3 +218,110 @@ def test_pyyeti_import_leaves_numpy_print_options(tmp_path):
     before = np.get_printoptions()
     pyyeti_module("cb")
     assert np.get_printoptions() == before
+
+
+# ------------------------- issue 22 item 8: an import passes the checks of our sets or is refused
+
+def _mat_file(tmp_path, cb, name, **changes):
+    from modal_data.formats.matlab import mat_variables
+    variables = {**mat_variables(cb), **changes}
+    path = tmp_path / f"{name}.mat"
+    scipy.io.savemat(path, variables)
+    return path
+
+
+def _op4_file(tmp_path, cb, name, **changes):
+    from modal_data.formats.op4 import _matrices
+    path = tmp_path / f"{name}.op4"
+    path.write_bytes(ascii_op4({**_matrices(cb), **changes}))
+    return path
+
+
+def _coupling_x10(cb):
+    m = cb.mass.copy()
+    m[6:, :6] *= 10.0
+    m[:6, 6:] *= 10.0
+    return m
+
+
+def _nan_in_table(cb):
+    t = cb.dof_table.astype(float)
+    t[7, 0] = np.nan
+    return t
+
+
+def _odd_table(cb):
+    return np.r_[cb.dof_table.ravel(), 7.0][None, :].astype(float)
+
+
+IMPORT_CASES = {  # name: (changes from the good model, key named, words of the reason)
+    "M_AE x10": (lambda cb: {"MAA": _coupling_x10(cb)}, "M_AE", "Σ effective mass exceeds M_AR"),
+    "NaN in DOFTAB": (lambda cb: {"DOFTAB": _nan_in_table(cb)}, "dof_table", "row 8 is [nan, 0.0]"),
+    "POINTA of 2": (lambda cb: {"POINTA": np.array([[0.0, 0.0]])}, "point_a", "3 finite coordinates"),
+    "DOFTAB odd": (lambda cb: {"DOFTAB": _odd_table(cb)}, "dof_table", "(id, component) pairs"),
+}
+MAT_ONLY_CASES = {
+    "complex MAA": (lambda cb: {"MAA": cb.mass + 1e-3j * np.eye(cb.mass.shape[0])}, "mass", "is complex"),
+    "MAA a string": (lambda cb: {"MAA": "hello"}, "mass", "expected a real"),
+    "MAA a struct": (lambda cb: {"MAA": {"a": 1.0}}, "mass", "expected a real"),
+}
+
+
+@pytest.mark.parametrize("case", list(IMPORT_CASES) + list(MAT_ONLY_CASES))
+def test_a_bad_mat_import_is_refused_naming_the_check(tmp_path, cb, case):
+    change, key, reason = {**IMPORT_CASES, **MAT_ONLY_CASES}[case]
+    path = _mat_file(tmp_path, cb, "bad", **change(cb))
+    with _no_warnings():
+        with pytest.raises(ModalDataError) as info:
+            read_set(path, body=cb.body, units="SI")
+    assert info.value.key == f"mat.{key}" and reason in str(info.value) and "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("case", list(IMPORT_CASES))
+def test_a_bad_op4_import_is_refused_naming_the_check(tmp_path, cb, case):
+    change, key, reason = IMPORT_CASES[case]
+    path = _op4_file(tmp_path, cb, "bad", **change(cb))
+    with _no_warnings():
+        with pytest.raises(ModalDataError) as info:
+            read_set(path, body=cb.body, units="SI")
+    assert info.value.key == f"op4.{key}" and reason in str(info.value)
+
+
+def _no_warnings():
+    import warnings
+    from contextlib import contextmanager
+
+    @contextmanager
+    def block():
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # a numpy warning on stderr is not a refusal
+            yield
+    return block()
+
+
+def test_a_sparse_mat_import_reads_as_the_dense_one(tmp_path, cb):
+    import scipy.sparse
+    dense = read_set(_mat_file(tmp_path, cb, "dense"), body=cb.body, units="SI")
+    sparse = read_set(_mat_file(tmp_path, cb, "sparse", MAA=scipy.sparse.csc_matrix(cb.mass)), body=cb.body, units="SI")
+    np.testing.assert_array_equal(sparse.M_AE, dense.M_AE)
+
+
+@pytest.mark.parametrize("content, reason", [
+    (lambda good: good[:300], "not a readable MAT file"),
+    (lambda good: b"MATLAB 7.3 MAT-file, HDF5 schema 1.00 .".ljust(116) + b"\0" * 8 + b"\x00\x02IM" + b"\0" * 600,
+     "MATLAB 7.3 (HDF5)"),
+])
+def test_a_truncated_or_hdf5_mat_is_refused(tmp_path, cb, content, reason):
+    good = _mat_file(tmp_path, cb, "good").read_bytes()
+    path = tmp_path / "bad.mat"
+    path.write_bytes(content(good))
+    with pytest.raises(ModalDataError) as info:
+        read_set(path, body=cb.body, units="SI")
+    assert reason in str(info.value)
+
+
+def test_an_empty_op4_is_refused(tmp_path, cb):
+    path = tmp_path / "empty.op4"
+    path.write_bytes(b"")
+    with pytest.raises(ModalDataError, match="op4.file: not a readable OUTPUT4 file"):
+        read_set(path, body=cb.body, units="SI")
