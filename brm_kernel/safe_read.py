@@ -12,12 +12,18 @@ header (shape, dtype) is read and checked first: no object dtype, the data size 
 claims equal to the member's stored size, every member and the total at most
 ``MAX_ARRAY_BYTES`` uncompressed, a compressed member at most ``MAX_COMPRESSION_RATIO`` times
 its compressed size (a zip bomb is refused before it is inflated).
+
+TOML (:func:`read_toml`, the config and the layout): at most ``MAX_TOML_BYTES`` (checked on
+the file's size before it is read), strict UTF-8, nesting the parser can follow (a file nested
+tens of thousands deep is refused, not a RecursionError).
 """
 
 import io
 import json
 import re
+import tomllib
 import zipfile
+from pathlib import Path
 
 import numpy as np
 
@@ -27,6 +33,7 @@ MAX_INT_DIGITS = 19  # |int| < 10^19: counts and indices (int64)
 MAX_NPZ_BYTES = 8 * 2**30  # a 1e6-node, 50-mode solid holds ~1.3 GB of shapes
 MAX_ARRAY_BYTES = 8 * 2**30
 MAX_COMPRESSION_RATIO = 200  # float arrays deflate ~1.1-5:1, all-zero ones up to ~1030:1
+MAX_TOML_BYTES = 2**20  # a config or layout is a few hundred bytes
 
 _STRING = re.compile(rb'"(?:[^"\\]|\\.)*"', re.DOTALL)
 _BRACKET = re.compile(rb"[\[\]{}]")
@@ -142,3 +149,20 @@ def npz_arrays(data: bytes) -> dict:
                 raise
             raise SafeReadError(f"not a readable npz archive ({e})") from None
     return out
+
+
+def read_toml(path) -> dict:
+    """The TOML file ``path`` parsed under the limits of the module doc; SafeReadError (the
+    reason) for a file too large, not UTF-8, nested too deep or not valid TOML. OSError passes."""
+    path = Path(path)
+    size = path.stat().st_size
+    if size > MAX_TOML_BYTES:
+        raise SafeReadError(f"{size} bytes; at most {MAX_TOML_BYTES} allowed")
+    try:
+        return tomllib.loads(path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as e:
+        raise SafeReadError(f"not UTF-8 text ({e})") from None
+    except tomllib.TOMLDecodeError as e:
+        raise SafeReadError(f"not valid TOML ({e})") from None
+    except RecursionError:
+        raise SafeReadError("nested deeper than the TOML parser follows; a config or layout nests 3 deep") from None

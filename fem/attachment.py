@@ -24,6 +24,7 @@ Regions:
   K_AA = Gᵀ K_s G with G the rigid-body field of all nodes (:func:`fem.model.rigid_body_field`).
 """
 
+import dataclasses
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -206,15 +207,30 @@ class Partition:
 
 
 def region_from_config(kind: str, **params):
-    """``"base"`` → :class:`BaseRegion`; ``"side"`` → :class:`SidePatch` (params as its fields)."""
-    require(kind in ("base", "side"), "attachment", kind, "'base' or 'side'")
-    return BaseRegion(**params) if kind == "base" else SidePatch(**params)
+    """``"base"`` → :class:`BaseRegion`; ``"side"`` → :class:`SidePatch` (params as its
+    fields); a missing or unknown field is FEInputError naming it."""
+    require(isinstance(kind, str) and kind in ("base", "side"), "attachment", kind, "'base' or 'side'")
+    cls = BaseRegion if kind == "base" else SidePatch
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    for name in params:
+        require(name in fields, f"attachment.{name}", params[name], f"a field of a {kind} region: {sorted(fields)}")
+    for name, f in fields.items():
+        missing = f.default is dataclasses.MISSING and name not in params
+        require(not missing, f"attachment.{name}", None, f"a number (a {kind} region needs {name})")
+    return cls(**params)
 
 
 def partition(model: FEModel, region, point=(0.0, 0.0, 0.0)) -> Partition:
     """Eliminate the region DOF exactly (RBE2 slaving to A at ``point``, body frame, m) and
     return the Eq 11 blocks; an :class:`ElasticPatch` eliminates nothing and adds its springs
-    to A. Raises FEInputError if the region catches no node or no wall."""
+    to A. Raises FEInputError if the region catches no node or no wall, or ``point`` is not 3
+    finite numbers."""
+    try:
+        p = np.asarray(point, dtype=float)
+    except (TypeError, ValueError):
+        p = np.array([])
+    require(p.shape == (3,) and bool(np.all(np.isfinite(p))), "point", point, "A's 3 finite coordinates (m)")
+    point = p
     if isinstance(region, ElasticPatch):
         k_s = wall_springs(model, region)
         g = rigid_body_field(model.mesh.points, model.dofs_per_node, point)

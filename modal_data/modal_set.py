@@ -25,6 +25,18 @@ SCHEMA_VERSION = 1
 DOF_NAMES = ("tx", "ty", "tz", "rx", "ry", "rz")
 
 
+# The range of the thesis's "flexibility factor" (it used 0.1) that every CLI, the config and
+# ModalSet.with_frequency_scale accept: ω² stays finite and the dynamics' step sizes sane.
+FREQUENCY_SCALE_RANGE = (1e-3, 1e3)
+FREQUENCY_SCALE_ALLOWED = f"a number {FREQUENCY_SCALE_RANGE[0]:g}..{FREQUENCY_SCALE_RANGE[1]:g}"
+
+
+def frequency_scale_ok(scale) -> bool:
+    """Whether ``scale`` is a real number in :data:`FREQUENCY_SCALE_RANGE`."""
+    lo, hi = FREQUENCY_SCALE_RANGE
+    return isinstance(scale, (int, float, np.floating)) and not isinstance(scale, bool) and lo <= scale <= hi
+
+
 @dataclass(frozen=True)
 class Coupling:
     """Where and how M_AE is given: about ``point`` (label + coordinates in ``frame``, m),
@@ -88,9 +100,9 @@ class ModalSet:
     def with_frequency_scale(self, scale: float) -> "ModalSet":
         """The set with every ω multiplied by ``scale`` (the thesis's "flexibility factor": it
         divided the NASTRAN frequencies by ten, scale = 0.1, to get Figure 13) and nothing
-        else changed: shapes, couplings and masses stay as computed. Provenance records it."""
-        require(isinstance(scale, (int, float)) and np.isfinite(scale) and scale > 0.0, "frequency scale", scale,
-                "a finite number > 0")
+        else changed: shapes, couplings and masses stay as computed. Provenance records it.
+        ``scale`` in :data:`FREQUENCY_SCALE_RANGE` (else ModalDataError)."""
+        require(frequency_scale_ok(scale), "frequency scale", scale, FREQUENCY_SCALE_ALLOWED)
         return dataclasses.replace(
             self, frequencies_hz=self.frequencies_hz * scale,
             generalized_stiffness=self.generalized_stiffness * scale**2,

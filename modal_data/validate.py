@@ -375,14 +375,16 @@ def _finite_array(node, shape):
 
 
 def _positive_numbers(rep, doc, table, keys):
-    """[doc[table][k] for k in keys] when each is a finite number > 0; else an error naming the
-    first that is not (the check needing them fails, it is not skipped) and None."""
+    """[doc[table][k] for k in keys] when each is a finite number > 0 (≥ 0 for the inner
+    diameter: a solid rod); else an error naming the first that is not (the check needing them
+    fails, it is not skipped) and None."""
     block = doc.get(table)
     for k in keys:
         v = block.get(k) if isinstance(block, dict) else None
-        if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and 0 < v <= MAX_MAGNITUDE):
-            rep.add(f"{table}.{k}", f"is {v!r}; an FE set states it as a finite number > 0 (M_AR is checked against "
-                                    "density × the hollow cylinder's volume)")
+        lowest = 0.0 if k == "inner_diameter" else math.ulp(0.0)
+        if not (isinstance(v, (int, float)) and not isinstance(v, bool) and lowest <= v <= MAX_MAGNITUDE):
+            rep.add(f"{table}.{k}", f"is {v!r}; an FE set states it as a finite number > 0 (inner_diameter ≥ 0; M_AR is "
+                                    "checked against density × the hollow cylinder's volume)")
             return None
     return [float(block[k]) for k in keys]
 

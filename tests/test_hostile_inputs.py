@@ -292,3 +292,106 @@ def test_bad_layout_is_refused_before_any_solve(tmp_path, capsys, no_fe_work, te
     assert pipeline.main(["--out", str(tmp_path / "out"), "--quiet", "--config", str(cfg)]) == 2
     line = _one_line(capsys)
     assert "lay.toml" in line and fragment in line, line
+
+
+# ---------------------------------------------------- issue 22: every CLI's ranges, one line each
+
+CLI_RANGES = [  # (CLI argv before --out, the option named)
+    (["brm_dyn", "simulate", "--gain", "1e300"], "--gain"),
+    (["brm_dyn", "simulate", "--gain", "5e6", "--tau", "1e300"], "--tau"),
+    (["brm_dyn", "simulate", "--gain", "5e6", "--frequency-scale", "1e300"], "--frequency-scale"),
+    (["brm_dyn", "simulate", "--gain", "5e6", "--frequency-scale", "1e-5"], "--frequency-scale"),
+    (["brm_dyn", "simulate", "--gain", "5e6", "--duration", "1e300"], "--duration"),
+    (["brm_dyn", "simulate", "--gain", "5e6", "--n-output", "1000000000"], "--n-output"),
+    (["brm_dyn", "sweep", "--table", "18", "--frequency-scales", "1e300"], "--frequency-scales"),
+    (["brm_dyn", "sweep", "--table", "18", "--duration", "1e300"], "--duration"),
+    (["brm_dyn", "freefree", "--transmitter", "{thesis}", "--receiver", "{thesis}", "--frequency-scale", "1e300"],
+     "--frequency-scale"),
+    (["brm_dyn", "freefree", "--transmitter", "{thesis}", "--receiver", "{thesis}", "--alpha-points", "1000000000000"],
+     "n_alpha"),
+    (["pipeline", "--frequency-scale", "1e300"], "--frequency-scale"),
+]
+
+
+@pytest.fixture
+def thesis_json(tmp_path):
+    from modal_data import write_collection
+    from modal_data.thesis_sets import THESIS_DESCRIPTION, thesis_modal_sets
+    return write_collection(tmp_path / "thesis.json", THESIS_DESCRIPTION, thesis_modal_sets())
+
+
+def _cli_main(name):
+    import importlib
+    return importlib.import_module({"brm_dyn": "brm_dyn.__main__", "pipeline": "pipeline"}[name]).main
+
+
+@pytest.mark.parametrize("argv, option", CLI_RANGES, ids=[" ".join(a[1:3]) + " " + o for a, o in CLI_RANGES])
+def test_every_cli_applies_the_pipelines_ranges(tmp_path, capsys, thesis_json, argv, option):
+    """--frequency-scale 1e300 in freefree/simulate/sweep and simulate --gain 1e300 were an
+    OverflowError or ZeroDivisionError (exit 70); the ranges have one home each."""
+    args = [a.replace("{thesis}", str(thesis_json)) for a in argv[1:]]
+    assert _cli_main(argv[0])([*args, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and option in err[0] and "Traceback" not in err[0], err
+
+
+@pytest.mark.parametrize("argv", [["brm_dyn", "simulate", "--gain", "5e6", "--duration", "0.1"],
+                                  ["brm_dyn", "sweep", "--table", "18"],
+                                  ["brm_dyn", "freefree", "--transmitter", "{thesis}", "--receiver", "{thesis}"]],
+                         ids=["simulate", "sweep", "freefree"])
+def test_a_too_long_out_is_one_line_in_every_cli(tmp_path, capsys, thesis_json, argv):
+    """An --out component over 255 bytes (ENAMETOOLONG) was exit 1 with a traceback."""
+    args = [a.replace("{thesis}", str(thesis_json)) for a in argv[1:]]
+    assert _cli_main(argv[0])([*args, "--out", str(tmp_path / ("x" * 300))]) == 74
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "File name too long (ENAMETOOLONG)" in err[0], err
+
+
+def _public_api_cases():
+    import numpy as np
+
+    from brm_dyn.freefree.eigen import default_alpha_grid
+    from brm_dyn.spacecraft.layout import side_by_side_layout
+    from fem.attachment import region_from_config
+    from fem.body import preset
+    from fem.model import build_model
+    from fem.modes import cantilever_modes
+    from tests.modal_data.conftest import build_fe_set
+    return {
+        "cantilever_modes(point='abc')": (lambda: cantilever_modes(build_model(preset("transmitter"), "beam", "coarse"),
+                                                                   point="abc"), "point"),
+        "region_from_config('side')": (lambda: region_from_config("side"), "attachment.z_centre"),
+        "region_from_config('base', z_centre=1)": (lambda: region_from_config("base", z_centre=1), "attachment.z_centre"),
+        "default_alpha_grid(10**12)": (lambda: default_alpha_grid(10**12), "n_alpha"),
+        "with_frequency_scale(1e300)": (lambda: build_fe_set().with_frequency_scale(1e300), "frequency scale"),
+        "side_by_side_layout(zero masses)": (lambda: side_by_side_layout({"transmitter": 0.0, "receiver": 0.0},
+                                                                         {b: np.zeros(3) for b in ("transmitter",
+                                                                                                   "receiver")}),
+                                             "masses['transmitter']"),
+    }
+
+
+@pytest.mark.parametrize("case", list(_public_api_cases()))
+def test_public_api_bad_arguments_raise_the_documented_input_error(case):
+    """These raised TypeError/ValueError/ZeroDivisionError/MemoryError from deep inside."""
+    from brm_kernel.errors import InputError
+    call, name = _public_api_cases()[case]
+    with pytest.raises(InputError) as info:
+        call()
+    assert str(info.value).startswith(f"{name} = ")
+
+
+@pytest.mark.parametrize("depth", [50_000, 100_000])
+@pytest.mark.parametrize("kind", ["config", "layout"])
+def test_deeply_nested_toml_is_bad_input(tmp_path, capsys, kind, depth):
+    """A config or layout nested 50 000-100 000 deep was a RecursionError (exit 70)."""
+    toml = tmp_path / "deep.toml"
+    toml.write_text("a = " + "[" * depth + "]" * depth + "\n")
+    if kind == "config":
+        import pipeline
+        code = pipeline.main(["--config", str(toml), "--out", str(tmp_path / "o"), "--models", "beam"])
+    else:
+        from brm_dyn.__main__ import main
+        code = main(["simulate", "--gain", "5e6", "--layout", str(toml), "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "nested deeper" in err[0], err

@@ -40,6 +40,7 @@ from modal_data import ModalDataError
 from brm_kernel.atomic import output_set
 from brm_kernel.cli import EXIT_CHECK_FAILED, EXIT_OK
 from modal_data.formats import read_set
+from modal_data.modal_set import FREQUENCY_SCALE_ALLOWED, frequency_scale_ok
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -67,6 +68,9 @@ def _case(sets: dict) -> str:
 
 def solve(args):
     """(label, result, sets, case) of the free-free problem the arguments describe."""
+    if not frequency_scale_ok(args.frequency_scale):
+        raise ModalDataError("--frequency-scale", f"{args.frequency_scale!r} is not allowed; allowed: "
+                                                  f"{FREQUENCY_SCALE_ALLOWED}")
     layout = load_layout(args.layout)
     alpha = default_alpha_grid() if args.alpha_points is None else default_alpha_grid(args.alpha_points)
     sets = {b: read_set(getattr(args, b), body=b, units=args.units,

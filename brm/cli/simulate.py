@@ -28,6 +28,9 @@ import math
 from pathlib import Path
 
 from brm.cli.common import add_formulation_options, bad_option, fe_pair
+from brm_dyn.control.laws import GAIN_RANGE_N_M, TIME_CONSTANT_RANGE_S
+from brm_dyn.simulation.engagement import DURATION_RANGE_S, MAX_OUTPUT_SAMPLES
+from modal_data.modal_set import FREQUENCY_SCALE_ALLOWED, frequency_scale_ok
 
 import numpy as np
 
@@ -80,10 +83,15 @@ def _configuration(args):
     from brm_dyn.simulation.scenario import InitialState
     from brm_dyn.sweeps.sweep import ModalSetRef, build_plant
 
-    for name, value in (("--duration", args.duration), ("--gain", args.gain), ("--tau", args.tau),
-                        ("--frequency-scale", args.frequency_scale)):
-        if not 0 < value < math.inf:
-            raise bad_option(name, value, "a finite number > 0")
+    for name, value, (lo, hi), unit in (("--duration", args.duration, DURATION_RANGE_S, "s"),
+                                        ("--gain", args.gain, GAIN_RANGE_N_M, "N·m"),
+                                        ("--tau", args.tau, TIME_CONSTANT_RANGE_S, "s")):
+        if not lo < value <= hi:
+            raise bad_option(name, value, f"a number {lo:g} < value ≤ {hi:g} {unit}")
+    if not frequency_scale_ok(args.frequency_scale):
+        raise bad_option("--frequency-scale", args.frequency_scale, FREQUENCY_SCALE_ALLOWED)
+    if not 2 <= args.n_output <= MAX_OUTPUT_SAMPLES:
+        raise bad_option("--n-output", args.n_output, f"an integer 2..{MAX_OUTPUT_SAMPLES}")
     if not (math.isfinite(args.initial_error) and abs(args.initial_error) < 0.1):
         raise bad_option("--initial-error", args.initial_error, "|value| < 0.1 rad")
     if args.layout is not None and not Path(args.layout).is_file():

@@ -22,6 +22,7 @@ import sys
 from pathlib import Path
 
 from brm.cli.common import add_formulation_options, bad_option, fe_pair
+from modal_data.modal_set import FREQUENCY_SCALE_ALLOWED, frequency_scale_ok
 
 PROG = "python -m brm_dyn sweep"
 
@@ -51,8 +52,8 @@ def _scales(text: str) -> tuple[float, ...]:
         scales = tuple(float(s) for s in text.split(","))
     except ValueError:
         scales = ()
-    if not scales or not all(0 < s < float("inf") for s in scales):
-        raise bad_option("--frequency-scales", text, "comma-separated finite numbers > 0")
+    if not scales or not all(frequency_scale_ok(s) for s in scales):
+        raise bad_option("--frequency-scales", text, f"comma-separated numbers, each {FREQUENCY_SCALE_ALLOWED}")
     return scales
 
 
@@ -60,8 +61,13 @@ def _cases(args):
     from brm_dyn.sweeps.sweep import build_plant
     from brm_dyn.sweeps.cases import TABLES, modal_set_refs, table_cases
 
-    for name, value in (("--duration", args.duration), ("--timeout", args.timeout),
-                        ("--sample-period", args.sample_period), ("--fixed-step", args.fixed_step)):
+    from brm_dyn.simulation.engagement import DURATION_RANGE_S
+
+    lo, hi = DURATION_RANGE_S
+    if not lo < args.duration <= hi:
+        raise bad_option("--duration", args.duration, f"a number {lo:g} < value ≤ {hi:g} s")
+    for name, value in (("--timeout", args.timeout), ("--sample-period", args.sample_period),
+                        ("--fixed-step", args.fixed_step)):
         if value is not None and not 0 < value < float("inf"):
             raise bad_option(name, value, "a finite number of seconds > 0")
     if not 0 <= args.loop_delay < float("inf") or (args.loop_delay > 0 and args.sample_period is None):

@@ -31,13 +31,15 @@ the message names the key, the value and the allowed range, and for mesh sizes t
 and a memory estimate.
 """
 
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from fem.body import preset
 from fem.model import family_names, mesh_counts, model_size
+from brm_dyn.freefree.eigen import MAX_ALPHA_POINTS
 from brm_kernel.errors import InputError
+from brm_kernel.safe_read import SafeReadError, read_toml as safe_read_toml
+from modal_data.modal_set import FREQUENCY_SCALE_ALLOWED, frequency_scale_ok
 
 MESH_LEVELS = ("coarse", "default", "fine")
 BODY_KEYS = ("inner_diameter", "outer_diameter", "length", "youngs_modulus", "poisson_ratio", "density")
@@ -46,8 +48,7 @@ SIDE_KEYS = ("z_centre", "z_length", "angular_width_deg", "azimuth_deg")
 # of the transmitter in the default layout), 1 m long and a quarter of the circumference.
 DEFAULT_SIDE_PATCH = {"z_centre": 2.0, "z_length": 1.0, "angular_width_deg": 90.0, "azimuth_deg": 0.0}
 N_MODES_RANGE = (5, 50)
-ALPHA_POINTS_RANGE = (2, 3601)  # 0.05° steps on [0, π]; each angle holds an N × N eigenproblem
-FREQUENCY_SCALE_RANGE = (1e-3, 1e3)  # the thesis used 0.1
+ALPHA_POINTS_RANGE = (2, MAX_ALPHA_POINTS)  # the report's curves over α need two angles
 # Ranges a structural engineer accepts for a telescope tube (SI): from a thin film to a
 # building, from foams to tungsten, from rubber-like to diamond stiffness.
 BODY_RANGES = {
@@ -139,11 +140,9 @@ def read_toml(path: Path, option: str = "--config") -> dict:
     UTF-8 or not TOML."""
     _require(path.is_file(), option, str(path), "an existing TOML file")
     try:
-        return tomllib.loads(path.read_bytes().decode("utf-8"))
-    except UnicodeDecodeError as e:
-        raise ConfigError(f"{option} {path}: not UTF-8 text ({e}); allowed: a UTF-8 TOML file") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{option} {path}: not valid TOML ({e})") from None
+        return safe_read_toml(path)
+    except SafeReadError as e:
+        raise ConfigError(f"{option} {path}: {e}; allowed: a UTF-8 TOML file") from None
 
 
 def _from_toml(path: Path) -> dict:
@@ -239,9 +238,8 @@ def load_config(args) -> RunConfig:
     lo, hi = ALPHA_POINTS_RANGE
     _require(_is_int(cfg.alpha_points) and lo <= cfg.alpha_points <= hi, name("alpha_points"), cfg.alpha_points,
              f"an integer {lo}..{hi}")
-    lo, hi = FREQUENCY_SCALE_RANGE
-    _require(_is_number(cfg.frequency_scale) and lo <= cfg.frequency_scale <= hi,
-             name("frequency_scale"), cfg.frequency_scale, f"a number {lo:g}..{hi:g}")
+    _require(frequency_scale_ok(cfg.frequency_scale), name("frequency_scale"), cfg.frequency_scale,
+             FREQUENCY_SCALE_ALLOWED)
     if cfg.attachment["kind"] == "side":
         z0, half = cfg.attachment["z_centre"], 0.5 * cfg.attachment["z_length"]
         for body in ("transmitter", "receiver"):

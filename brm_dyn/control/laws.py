@@ -57,11 +57,20 @@ def _finite(value, name: str) -> float:
     return float(value)
 
 
+# Eq 8's gain k and time constant τ: the thesis's gains are 1e6..1e8 N·m (critical gains are
+# scanned up to 1e11, brm_dyn.control.linear); above these bounds the products overflow, not the physics.
+GAIN_RANGE_N_M = (0.0, 1e12)
+TIME_CONSTANT_RANGE_S = (0.0, 1e3)
+UPPER = {"gain": GAIN_RANGE_N_M[1], "time_constant": TIME_CONSTANT_RANGE_S[1]}
+
+
 def _per_axis_positive(value, name: str, unit: str) -> np.ndarray:
-    """(3,) from a scalar or one value per axis, each finite and > 0."""
+    """(3,) from a scalar or one value per axis, each > 0 and, for a gain or time constant, at
+    most its bound (:data:`GAIN_RANGE_N_M`, :data:`TIME_CONSTANT_RANGE_S`)."""
     v = np.asarray(value, dtype=float)
-    ok = v.shape in ((), (3,)) and bool(np.all(np.isfinite(v)) and np.all(v > 0))
-    check(ok, ControlInputError, name, v.tolist(), f"finite numbers > 0 ({unit}), scalar or one per axis")
+    hi = UPPER.get(name, math.inf)
+    ok = v.shape in ((), (3,)) and bool(np.all(np.isfinite(v)) and np.all(v > 0) and np.all(v <= hi))
+    check(ok, ControlInputError, name, v.tolist(), f"finite numbers 0 < value ≤ {hi:g} ({unit}), scalar or one per axis")
     return np.broadcast_to(v, (3,)).copy()
 
 

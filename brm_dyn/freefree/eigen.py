@@ -44,6 +44,7 @@ from threadpoolctl import ThreadpoolController
 from brm_dyn.errors import FreeFreeInputError, check
 
 DEFAULT_N_ALPHA = 181
+MAX_ALPHA_POINTS = 3601  # 0.05° steps on [0, π]; each angle holds an N × N eigenproblem
 RIGID_TOL = 1e-8
 SYMMETRY_RTOL = 1e-12  # Eq 24's M is symmetric by construction; eigh would read one triangle only
 OMEGA_MAX = 1e100  # rad/s; ω² must stay finite (any structure is below 1e7)
@@ -58,8 +59,10 @@ def _blas_controller() -> ThreadpoolController:
 
 
 def default_alpha_grid(n: int = DEFAULT_N_ALPHA) -> np.ndarray:
-    """The thesis's family of joint angles α ∈ [0, π] (rad), ``n`` points."""
-    check(isinstance(n, int) and n >= 1, FreeFreeInputError, "n_alpha", n, "an integer ≥ 1")
+    """The thesis's family of joint angles α ∈ [0, π] (rad), ``n`` points (an integer
+    1..:data:`MAX_ALPHA_POINTS`; 1 is α = 0 alone), else FreeFreeInputError."""
+    check(isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= MAX_ALPHA_POINTS, FreeFreeInputError,
+          "n_alpha", n, f"an integer 1..{MAX_ALPHA_POINTS}")
     return np.linspace(0.0, np.pi, n)
 
 

@@ -43,6 +43,9 @@ CHUNK_STEPS = 20000
 # The thesis reads its figures of merit "at 20 seconds" off a plotted history: the rate error is
 # the largest |ω_c − ω| of the three axes over the last second (its envelope there).
 RATE_WINDOW_S = 1.0
+# Bounds of one run (the thesis's is 20 s): the histories are n_output × (13 + states) floats
+DURATION_RANGE_S = (0.0, 1e4)
+MAX_OUTPUT_SAMPLES = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -348,9 +351,11 @@ def simulate(plant: Plant, controller: Controller | None = None, profile: Comman
     -------
     SimulationResult with the time histories and ``figures_of_merit()``.
     """
-    check(np.isfinite(duration_s) and duration_s > 0, SimulationInputError, "duration_s", duration_s, "> 0 s")
+    lo, hi = DURATION_RANGE_S
+    check(lo < duration_s <= hi, SimulationInputError, "duration_s", duration_s, f"{lo:g} < value ≤ {hi:g} s")
     check(method in METHODS, SimulationInputError, "method", method, f"one of {METHODS}")
-    check(isinstance(n_output, int) and n_output >= 2, SimulationInputError, "n_output", n_output, "an integer ≥ 2")
+    check(isinstance(n_output, int) and 2 <= n_output <= MAX_OUTPUT_SAMPLES, SimulationInputError, "n_output",
+          n_output, f"an integer 2..{MAX_OUTPUT_SAMPLES}")
     check(0 < rtol < 1 and atol > 0, SimulationInputError, "rtol, atol", (rtol, atol), "0 < rtol < 1, atol > 0")
     if fixed_step_s is not None:
         check(np.isfinite(fixed_step_s) and 0 < fixed_step_s <= duration_s, SimulationInputError, "fixed_step_s",

@@ -22,7 +22,6 @@ and B* stays at the origin by construction), or the user's file checked against 
 """
 
 import math
-import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -30,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from brm_dyn.errors import LayoutError, check
+from brm_kernel.safe_read import SafeReadError, read_toml
 
 BODIES = ("transmitter", "receiver")
 GIMBAL_AXES = ("t1",)
@@ -137,7 +137,7 @@ def layout_from_dict(data: dict, source: str = "<dict>") -> Layout:
 
 
 def load_layout(path=None) -> Layout:
-    """Read a layout TOML with tomllib.
+    """Read a layout TOML (brm_kernel.safe_read.read_toml: size, UTF-8, nesting refused first).
 
     Parameters
     ----------
@@ -151,11 +151,10 @@ def load_layout(path=None) -> Layout:
     path = default_layout_path() if path is None else Path(path)
     check(path.is_file(), LayoutError, "layout path", str(path), "an existing TOML file")
     try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise LayoutError(f"layout path = {str(path)!r} is not valid UTF-8 TOML ({exc}); allowed: a TOML "
-                          "file with [transmitter] and [receiver] tables") from exc
+        data = read_toml(path)
+    except SafeReadError as exc:
+        raise LayoutError(f"layout path = {str(path)!r} is not allowed: {exc}; allowed: a UTF-8 TOML "
+                          "file with [transmitter] and [receiver] tables") from None
     return layout_from_dict(data, source=str(path))
 
 
@@ -166,6 +165,10 @@ def side_by_side_layout(masses: dict, cm_offsets: dict, spacing_m: float = 3.0,
     ``cm_offsets``: {body: CM − A in the body frame, m}; ``attachments``: {body: A, m}."""
     check(math.isfinite(spacing_m) and spacing_m > 0, LayoutError, "spacing_m", spacing_m, "> 0 m")
     attachments = attachments or {b: np.zeros(3) for b in BODIES}
+    for b in BODIES:
+        m = masses.get(b) if isinstance(masses, dict) else None
+        check(isinstance(m, (int, float, np.floating)) and not isinstance(m, bool) and 0 < m < math.inf, LayoutError,
+              f"masses[{b!r}]", m, "a finite mass > 0 kg")
     m_t, m_r = masses["transmitter"], masses["receiver"]
     x = {"transmitter": -spacing_m * m_r / (m_t + m_r), "receiver": spacing_m * m_t / (m_t + m_r)}
     placements = {b: BodyPlacement(np.array([x[b], 0.0, 0.0]) - np.asarray(attachments[b], float)

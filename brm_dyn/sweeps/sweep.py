@@ -50,6 +50,7 @@ from brm_dyn.simulation.scenario import THESIS_DURATION_S, THESIS_INITIAL, THESI
 from brm_dyn.simulation.engagement import RATE_WINDOW_S, StopRule, simulate
 from modal_data import read_modal_set
 from brm_kernel.atomic import worker_init
+from modal_data.modal_set import FREQUENCY_SCALE_ALLOWED, frequency_scale_ok
 
 GROWTH_SPAN_S = 5.0
 GROWTH_LIMIT = 10.0
@@ -80,8 +81,8 @@ class ModalSetRef:
         check((self.transmitter is None) == (self.receiver is None), SimulationInputError,
               "modal set (transmitter, receiver)", (self.transmitter, self.receiver),
               "both None (the thesis set) or both modal-set JSON paths")
-        check(math.isfinite(self.frequency_scale) and self.frequency_scale > 0, SimulationInputError,
-              "frequency_scale", self.frequency_scale, "a finite number > 0")
+        check(frequency_scale_ok(self.frequency_scale), SimulationInputError, "frequency_scale",
+              self.frequency_scale, FREQUENCY_SCALE_ALLOWED)
         check(0 <= self.coupling_fraction < 1, SimulationInputError, "coupling_fraction",
               self.coupling_fraction, "[0, 1) of the largest physical Figure 14 scale")
 
