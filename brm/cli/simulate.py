@@ -3,7 +3,7 @@ histories and a three-panel plot like the thesis's Figures 21–49, and the line
 
     python -m brm_dyn simulate --gain K [--tau S] [--filter SPEC ...]
         [--modal-set T.json,R.json | DIR:MODEL] [--frequency-scale S] [--n-modes N] [--layout TOML]
-        [--feedforward none|transmitter|full] [--sample-period T_s] [--loop-delay D]
+        [--feedforward none|transmitter|full] [--sample-period T_s] [--loop-delay D] [--discretization zoh|tustin]
         [--fixed-step H] [--duration S] [--initial-error RAD] [--rtol R] --out DIR
 
 Defaults are the thesis's Figure 18 runs (brm.studies.thesis_control): the thesis preset plant
@@ -28,7 +28,7 @@ import math
 from pathlib import Path
 
 from brm.cli.common import add_formulation_options, bad_option, fe_pair
-from brm_dyn.control.laws import GAIN_RANGE_N_M, TIME_CONSTANT_RANGE_S
+from brm_dyn.control.laws import DISCRETIZATIONS, GAIN_RANGE_N_M, TIME_CONSTANT_RANGE_S
 from brm_dyn.simulation.engagement import DURATION_RANGE_S, MAX_OUTPUT_SAMPLES
 from modal_data.modal_set import FREQUENCY_SCALE_ALLOWED, frequency_scale_ok
 
@@ -54,10 +54,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--n-modes", type=int, dest="n_modes", help="first N modes of each FE set (default: all)")
     p.add_argument("--layout", help="layout TOML (default: brm_dyn's default layout)")
     add_formulation_options(p)
+    p.add_argument("--discretization", default="zoh", choices=DISCRETIZATIONS,
+                   help="the compensators' discrete equivalents with --sample-period: zoh (default) or tustin")
     p.add_argument("--duration", type=float, default=20.0, help="simulated time, s (default 20)")
     p.add_argument("--initial-error", type=float, default=1e-8, dest="initial_error",
                    help="initial attitude error about t1, rad (default 1e-8, the thesis's 10 nrad)")
-    p.add_argument("--rtol", type=float, default=1e-9, help="DOP853 relative tolerance (default 1e-9)")
+    p.add_argument("--rtol", type=float, default=1e-9,
+                   help="relative tolerance of the compiled Dormand–Prince 5(4) (dopri5) integrator (default 1e-9; "
+                        "--fixed-step replaces it by RK4)")
     p.add_argument("--n-output", type=int, default=2001, dest="n_output", help="output times (default 2001)")
     p.add_argument("--out", required=True, help="output directory")
 
@@ -101,7 +105,7 @@ def _configuration(args):
                                     layout=args.layout))
     compensators = tuple(parse_filter(s) for s in args.filters)
     controller = Controller(args.gain, args.tau, compensators, Feedforward(args.feedforward), args.sample_period,
-                            args.loop_delay)
+                            args.loop_delay, discretization=args.discretization)
     return plant, controller, InitialState(attitude_error_rad=(args.initial_error, 0.0, 0.0))
 
 
@@ -155,6 +159,7 @@ def _run(args, out: Path) -> int:
     k_crit = critical_gains(plant, controller, n_scan=30)
     summary = {"plant": plant.name, "gain_N_m": args.gain, "time_constant_s": args.tau, "filters": args.filters,
                "feedforward": args.feedforward, "sample_period_s": args.sample_period, "loop_delay_s": args.loop_delay,
+               "discretization": args.discretization,
                "fixed_step_s": args.fixed_step, "duration_s": args.duration, "rhs_evaluations": result.n_rhs,
                "stop_reason": result.stop_reason,
                "figures_of_merit": {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in fm.as_dict().items()},

@@ -91,6 +91,11 @@ def control_structure_interaction(inp: ReportInputs, d: Path) -> str:
         f"{growth(g_lo)} at {lo} × the linear K_crit,t1 and {growth(g_hi)} at {hi} ×.",
         f"- Figure 19's NMP-notch row (K = 5.1e7, notches at the preset's first three free-free frequencies, "
         f"ζ_z = −1e-5, ζ_p = 1) is unstable on the continuous linear model, max Re λ = {study.nmp_notch_measure:.3g} /s, "
-        "where the thesis reports it stable.\n",
+        "where the thesis reports it stable. In the sampled loop at that T_s it is unstable at every gain too "
+        "(the notches' slow roots); the fast rate-loop root leaves the unit circle at "
+        f"K = {study.nmp_notch_thresholds['zoh']:.3g} N·m with the compensators' ZOH equivalents (brm_dyn's "
+        f"default, as the simulation runs them) and at {study.nmp_notch_thresholds['tustin']:.3g} N·m with Tustin "
+        "ones (`--discretization tustin`; the PD's own threshold): the choice of discretization moves that "
+        "threshold, not the PD's.\n",
     ]
     return "\n".join(lines)

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from brm_dyn.control.laws import Controller
+from brm_dyn.control.laws import DISCRETIZATIONS, Controller
 from brm_dyn.control.linear import critical_gains
 from brm_dyn.plant import Plant, thesis_preset_plant
 from brm_dyn.simulation.scenario import THESIS_DURATION_S, THESIS_INITIAL, THESIS_PROFILE
@@ -136,6 +136,9 @@ class ControlStudy:
     fe_growth_per_s : {label: ln(max |z|)/T_s (1/s)} of that loop at 1e5 N·m on every axis.
     nmp_notch_measure : max Re λ (1/s) of Figure 19's NMP-notch row (K = 5.1e7, notches at the
         preset's first three free-free frequencies, ζ_z = −1e-5, ζ_p = 1) on the linear model.
+    nmp_notch_thresholds : {"zoh", "tustin"}: N·m, brm_dyn.linear.rate_loop_threshold of axis t1
+        of that row's notches in the sampled loop at the "zoh" hypothesis's T_s, the compensators
+        discretized each way.
     """
 
     figure18: list
@@ -145,6 +148,7 @@ class ControlStudy:
     fe_critical_gains: dict
     fe_growth_per_s: dict
     nmp_notch_measure: float
+    nmp_notch_thresholds: dict
 
 
 def _growth_at(plant: Plant, gain_t1: float, sample_period_s: float) -> float:
@@ -161,7 +165,7 @@ def _growth_at(plant: Plant, gain_t1: float, sample_period_s: float) -> float:
 def control_study(fe_plants: dict | None = None) -> ControlStudy:
     """Run the study (ControlStudy) on the thesis preset and the FE plants {label: Plant}."""
     from brm_dyn.control.laws import nmp_notch
-    from brm_dyn.control.linear import clamped_axis_frequencies, closed_loop
+    from brm_dyn.control.linear import clamped_axis_frequencies, closed_loop, rate_loop_threshold
 
     plant = thesis_preset_plant()
     hyp = {m: sample_period_hypothesis(plant, m) for m in ("zoh", "rk4")}
@@ -176,5 +180,7 @@ def control_study(fe_plants: dict | None = None) -> ControlStudy:
     free = clamped_axis_frequencies(plant, 0)[0]
     notches = tuple(nmp_notch(float(w), -1e-5, 1.0) for w in free[:3])
     nmp = closed_loop(plant, Controller.thesis(5.1e7, notches)).stability_measure()
+    nmp_sampled = {m: rate_loop_threshold(plant, Controller.thesis(1e5, notches, sample_period_s=T, discretization=m),
+                                          rtol=1e-5) for m in DISCRETIZATIONS}
     return ControlStudy(figure18_rows(plant), critical_gains(plant, Controller.thesis(1e5), n_scan=25, k_high=1e11),
-                        hyp, growth, fe, fe_growth, nmp)
+                        hyp, growth, fe, fe_growth, nmp, nmp_sampled)

@@ -62,6 +62,9 @@ def _finite(value, name: str) -> float:
 GAIN_RANGE_N_M = (0.0, 1e12)
 TIME_CONSTANT_RANGE_S = (0.0, 1e3)
 UPPER = {"gain": GAIN_RANGE_N_M[1], "time_constant": TIME_CONSTANT_RANGE_S[1]}
+# how a sampled controller's continuous parts are discretized (Controller.discretization): the
+# ZOH equivalent (exact for a held input) or the bilinear (Tustin) one
+DISCRETIZATIONS = ("zoh", "tustin")
 
 
 def _per_axis_positive(value, name: str, unit: str) -> np.ndarray:
@@ -72,6 +75,16 @@ def _per_axis_positive(value, name: str, unit: str) -> np.ndarray:
     ok = v.shape in ((), (3,)) and bool(np.all(np.isfinite(v)) and np.all(v > 0) and np.all(v <= hi))
     check(ok, ControlInputError, name, v.tolist(), f"finite numbers 0 < value ≤ {hi:g} ({unit}), scalar or one per axis")
     return np.broadcast_to(v, (3,)).copy()
+
+
+def bilinear(A, B, C, D, T: float) -> tuple:
+    """(A_d, B_d, C_d, D_d), the bilinear (Tustin) equivalent of sample period T (s), s ←
+    (2/T)(z − 1)/(z + 1): with W = (1 − A T/2)⁻¹, A_d = W (1 + A T/2), B_d = W B T, C_d = C W,
+    D_d = D + C W B T/2 (scipy.signal.cont2discrete's "bilinear" realization). B (n, m), C (p, n)."""
+    n = A.shape[0]
+    W = np.linalg.inv(np.eye(n) - 0.5 * T * A)
+    Bd = W @ B * T
+    return W @ (np.eye(n) + 0.5 * T * A), Bd, C @ W, D + 0.5 * C @ Bd
 
 
 @dataclass(frozen=True)
@@ -130,6 +143,15 @@ class StateSpace:
         sample period T_s (s), by the block exponential expm([[A, B], [0, 0]] T_s)."""
         phi, gamma = hold_transition(self.A, self.B[:, None], sample_period_s)
         return StateSpace(phi, gamma[:, 0], self.C, self.D)
+
+    def tustin(self, sample_period_s: float) -> "StateSpace":
+        """The bilinear (Tustin) equivalent of sample period T_s (s) (:func:`bilinear`)."""
+        A, B, C, D = bilinear(self.A, self.B[:, None], self.C[None, :], np.array([[self.D]]), sample_period_s)
+        return StateSpace(A, B[:, 0], C[0], float(D[0, 0]))
+
+    def discretized(self, sample_period_s: float, method: str) -> "StateSpace":
+        """The discrete equivalent by ``method`` (one of :data:`DISCRETIZATIONS`)."""
+        return {"zoh": self.zero_order_hold, "tustin": self.tustin}[method](sample_period_s)
 
     def transfer(self, s) -> np.ndarray:
         """C (s1 − A)⁻¹ B + D at the complex points ``s``."""
@@ -389,6 +411,17 @@ class ControlBlock:
         phi, gamma = hold_transition(self.A, self.B, sample_period_s)
         return replace(self, A=phi, B=gamma, sample_period_s=sample_period_s)
 
+    def tustin(self, sample_period_s: float) -> "ControlBlock":
+        """The bilinear (Tustin) discrete block of sample period T_s (s) of a continuous one."""
+        check(not self.is_discrete, ControlInputError, "ControlBlock.sample_period_s", self.sample_period_s,
+              "None (only a continuous block is discretized)")
+        A, B, C, D = bilinear(self.A, self.B, self.C, self.D, sample_period_s)
+        return replace(self, A=A, B=B, C=C, D=D, sample_period_s=sample_period_s)
+
+    def discretized(self, sample_period_s: float, method: str) -> "ControlBlock":
+        """The discrete block by ``method`` (one of :data:`DISCRETIZATIONS`)."""
+        return {"zoh": self.zero_order_hold, "tustin": self.tustin}[method](sample_period_s)
+
     def transfer(self, s) -> np.ndarray:
         """(3, 6) complex: (C (s1 − A)⁻¹ B + D) W at one complex s (or z for a discrete block)."""
         K = self.D.astype(complex)
@@ -457,11 +490,11 @@ class Controller:
     ``compensators``: one tuple of SecondOrderFilter per axis (t1, t2, t3) or a single tuple used
     for every axis, in series after the PD; ``feedforward`` (Eq 5). Sampled-data options:
     ``sample_period_s`` T_s (None: continuous) samples the state and holds ḣ_W over each period
-    (zero-order hold; the compensators are then their ZOH equivalents), ``loop_delay_s`` applies
-    each sample's output that much later (needs a sample period). ``law``: a registered law
-    (register_law; the built-in "pd" is Eq 8 with ``time_constant``), given ``gain`` and the
-    ``parameters`` ((name, value) pairs or a dict) as keywords; ``block()`` is what every model
-    of the loop uses."""
+    (zero-order hold), its continuous parts then run as their ``discretization`` equivalents
+    (``"zoh"``, the default, or ``"tustin"``); ``loop_delay_s`` applies each sample's output that
+    much later (needs a sample period). ``law``: a registered law (register_law; the built-in
+    "pd" is Eq 8 with ``time_constant``), given ``gain`` and the ``parameters`` ((name, value)
+    pairs or a dict) as keywords; ``block()`` is what every model of the loop uses."""
 
     gain: object = 5000.0
     time_constant: object = 0.3
@@ -471,10 +504,13 @@ class Controller:
     loop_delay_s: float = 0.0
     law: str = PD_LAW
     parameters: tuple = ()
+    discretization: str = "zoh"
 
     def __post_init__(self):
         check(isinstance(self.feedforward, Feedforward), ControlInputError, "feedforward",
               self.feedforward, f"one of {[f.value for f in Feedforward]}")
+        check(self.discretization in DISCRETIZATIONS, ControlInputError, "discretization", self.discretization,
+              f"one of {list(DISCRETIZATIONS)}")
         if self.sample_period_s is not None:
             _positive(self.sample_period_s, "sample_period_s", "s")
         d = self.loop_delay_s
@@ -494,8 +530,9 @@ class Controller:
 
     def block(self) -> ControlBlock:
         """The controller as one LTI block: the law's block, the compensators in series (their
-        states named filter_t<axis>_<j>), ZOH-discretized at ``sample_period_s`` if the loop is
-        sampled (a law may return a discrete block itself, at the controller's sample period)."""
+        states named filter_t<axis>_<j>), discretized at ``sample_period_s`` by
+        ``discretization`` if the loop is sampled (a law may return a discrete block itself, at
+        the controller's sample period)."""
         params = dict(self.parameters)
         if self.law == PD_LAW:
             params.setdefault("time_constant", self.time_constant)
@@ -505,11 +542,11 @@ class Controller:
               f"law {self.law!r} sample_period_s", law.sample_period_s, f"the controller's ({T} s)")
         filters = self.per_axis_filters()
         if law.is_discrete:
-            filters = tuple(f.zero_order_hold(T) for f in filters)
+            filters = tuple(f.discretized(T, self.discretization) for f in filters)
         names = tuple(f"filter_t{i + 1}_{j + 1}" for i, f in enumerate(filters) for j in range(f.n_states))
         A2, B2, C2, D2 = block_diagonal(filters)
         out = law.followed_by(A2, B2, C2, np.diag(D2), names)
-        return out if T is None or out.is_discrete else out.zero_order_hold(T)
+        return out if T is None or out.is_discrete else out.discretized(T, self.discretization)
 
     def per_axis_filters(self) -> tuple:
         """(H_1, H_2, H_3): each axis's compensators in series (IDENTITY where there are none)."""

@@ -18,7 +18,8 @@ Control: the controller block of ``Controller.block()`` (brm_dyn.control.laws.Co
 registered law; the built-in is Eq 8, ḣ_W,i = H_i[k_i (θ_i/2 + τ_i θ̇_i)] with compensators H_i
 in series) on the linearized measurement m = (θ/2, θ̇) (q_iE q_4E ≈ θ_i/2, ω_E ≈ θ̇), the same
 block the nonlinear simulation integrates. Continuous, or sampled-data: plant ZOH-discretized
-at T_s (exact), the block's ZOH equivalent (the same as the nonlinear simulation's), and an
+at T_s (exact), the block's discrete equivalent (Controller.discretization: ZOH by default, or
+Tustin; the same as the nonlinear simulation's), and an
 optional loop delay 0 ≤ d ≤ T_s (the output of sample k acts from t_k + d: one extra held input).
 
 Models are :class:`LinearModel` (A, B, C, D with state, input and output names and units);
@@ -266,6 +267,28 @@ def critical_gains(plant: Plant, controller: Controller, alpha: float = 0.0, zet
     return out
 
 
+def rate_loop_threshold(plant: Plant, controller: Controller, axis: int = 0, alpha: float = 0.0, zeta=0.0, *,
+                        k_low: float = 1e6, k_high: float = 1e10, other_gain: float = REFERENCE_GAIN,
+                        rtol: float = 1e-7) -> float:
+    """The lowest gain k_i (N·m) on ``axis``, the other axes at ``other_gain``, at which one more
+    closed-loop root leaves the stability region than at ``k_low``: for a loop unstable at every
+    gain (Figure 19's NMP notches keep slow roots outside), where the fast sampled rate loop goes
+    unstable, i.e. :func:`critical_gains`'s threshold with those slow roots set aside. Bisected
+    to ``rtol``; inf if the count does not rise up to ``k_high``."""
+    def count(kk):
+        model = closed_loop(plant, _with_axis_gain(controller, axis, kk, other_gain), alpha, zeta)
+        lam = np.linalg.eigvals(model.A)
+        return int(np.sum((np.abs(lam) - 1.0 if model.is_discrete else lam.real) > MARGINAL))
+    base = count(k_low)
+    if count(k_high) == base:
+        return math.inf
+    lo, hi = k_low, k_high
+    while hi / lo - 1.0 > rtol:
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if count(mid) == base else (lo, mid)
+    return hi
+
+
 def clamped_axis_frequencies(plant: Plant, axis: int, alpha: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """(poles, zeros) in rad/s, ascending, of the collocated θ_i/u_i (undamped): the free-free
     frequencies of the spacecraft (rigid zeros dropped) and those with θ_i held at zero (the
@@ -314,7 +337,8 @@ def loop_crossings(plant: Plant, controller: Controller, axis: int, alpha: float
                    omega_rad_s=None) -> list:
     """All gain crossovers (|L_i| = 1, with the phase margin) and phase crossovers (∠L_i = −180°
     mod 360°, with the gain margin 1/|L_i|) of ``loop_transfer`` on the grid ``omega_rad_s``
-    (default 1e-3…1e4 rad/s, 20 000 log points), gain crossovers refined by bisection. With
+    (default 1e-3…1e4 rad/s, 20 000 log points), gain crossovers refined by bisection; the
+    180° phase flips at undamped poles and zeros are not phase crossovers. With
     undamped modes |L_i| is unbounded at every mode the axis sees, so there is a crossover on
     both sides of each: the list is the honest answer (python-control's ``margin`` returns one
     meaningless number here), and the eigenvalue gain margin (``critical_gains``) is the one
@@ -334,6 +358,9 @@ def loop_crossings(plant: Plant, controller: Controller, axis: int, alpha: float
         phase = np.angle(loop_transfer(plant, controller, axis, lo, alpha, zeta)[0])
         out.append(LoopCrossing("gain", float(lo), float(180.0 + math.degrees(phase))))
     turns = np.floor((ph + np.pi) / (2.0 * np.pi))
-    for i in np.nonzero(np.diff(turns))[0]:
+    # an undamped pole or zero flips the phase by 180° between two grid points: a sign change
+    # through |L| = ∞ or 0, not a crossing of the negative real axis (its "margin" is the grid's)
+    flips = np.abs(np.diff(ph)) > 0.5 * np.pi
+    for i in np.nonzero((np.diff(turns) != 0) & ~flips)[0]:
         out.append(LoopCrossing("phase", float(w[i]), float(1.0 / mag[i])))
     return sorted(out, key=lambda c: c.omega_rad_s)

@@ -44,3 +44,11 @@ def test_outputs_replaced_whole_and_leftovers_cleaned(tmp_path):
     base = ["simulate", "--duration", "0.2", "--n-output", "21"]
     check_one_transaction(main, "brm_dyn.__main__", tmp_path / "o", [*base, "--gain", "5.12e6"],
                           [*base, "--gain", "4e6"], [f for f in OUTPUTS if f != "simulation.png"])
+
+
+def test_rtol_help_names_the_integrator_that_runs(capsys):
+    """--rtol's help named DOP853; the integrator is the compiled dopri5 (Dormand–Prince 5(4))."""
+    with pytest.raises(SystemExit):
+        main(["simulate", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "DOP853" not in text and "compiled Dormand–Prince 5(4) (dopri5) integrator" in text

@@ -27,6 +27,9 @@ def test_section_tables_and_prose_come_from_the_study(study, tmp_path):
     assert text.startswith("## Control–structure interaction") and f"{n_ok} of 4 well-damped rows" in text
     assert f"T_s = {1e3 * study.hypotheses['zoh'].period_s:.2f} ms" in text
     assert study.nonlinear_growth[0.97] < 1.0 and np.isinf(study.nonlinear_growth[1.03])
+    # issue 22: the discretization choice and the sampled NMP-notch threshold it moves
+    np.testing.assert_allclose([study.nmp_notch_thresholds[m] for m in ("zoh", "tustin")], [3.68e7, 5.04e7], rtol=2e-3)
+    assert f"K = {study.nmp_notch_thresholds['zoh']:.3g} N·m with the compensators' ZOH equivalents" in text
 
 
 def test_no_study_no_section(tmp_path):

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from brm_dyn.control.laws import (ControlInputError, PDLaw, SecondOrderFilter, cascade, critical_gain,
+from brm_dyn.control.laws import (Controller, ControlInputError, PDLaw, SecondOrderFilter, cascade, critical_gain,
                              lead_lag, lead_lag_max_phase, max_real_pole, nmp_notch, notch,
                              notch_phase_extrema, single_axis_loop)
 
@@ -108,3 +108,30 @@ def test_bad_input_names_the_parameter(make, kwargs):
 def test_loop_rejects_a_nonphysical_coupling():
     with pytest.raises(ControlInputError, match="coupling"):
         single_axis_loop(100.0, [20.0], [7.0], 1e4, 0.3)
+
+
+COMPENSATORS = {"lead": lead_lag(14.0, 6.0, 1.0, 1.5), "notch": notch(12.0, 0.05, 0.7),
+                "nmp notch": nmp_notch(12.0, -1e-5, 1.0)}
+
+
+@pytest.mark.parametrize("method, scipy_method", [("zoh", "zoh"), ("tustin", "bilinear")])
+@pytest.mark.parametrize("name", [*COMPENSATORS, "cascade"])
+def test_each_discretized_compensator_is_scipys_cont2discrete(name, method, scipy_method):
+    """Issue 22: the ZOH input matrix replaced by B·T went unnoticed; each compensator's discrete
+    equivalent (both methods) against scipy.signal.cont2discrete of the same realization."""
+    import scipy.signal
+    ss = cascade(tuple(COMPENSATORS.values())) if name == "cascade" else COMPENSATORS[name].state_space()
+    T = 0.0177
+    d = ss.discretized(T, method)
+    Ad, Bd, Cd, Dd, _ = scipy.signal.cont2discrete((ss.A, ss.B[:, None], ss.C[None, :], np.array([[ss.D]])), T,
+                                                   method=scipy_method)
+    for ours, ref in ((d.A, Ad), (d.B, Bd[:, 0]), (d.C, Cd[0]), (d.D, Dd[0, 0])):
+        np.testing.assert_allclose(ours, ref, rtol=1e-12, atol=1e-14 * np.abs(ref).max())
+
+
+def test_the_controller_runs_the_discretization_it_names():
+    ctrl = Controller.thesis(1e5, (COMPENSATORS["notch"],), sample_period_s=0.02, discretization="tustin")
+    tustin = cascade((COMPENSATORS["notch"],)).tustin(0.02)
+    np.testing.assert_allclose(ctrl.block().A[:2, :2], tustin.A, rtol=1e-14)  # axis t1's two filter states
+    with pytest.raises(ControlInputError, match="discretization"):
+        Controller.thesis(1e5, discretization="euler")

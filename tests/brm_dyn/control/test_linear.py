@@ -2,6 +2,7 @@
 nonlinear simulation (small-angle responses and stability thresholds), and a .mat reader."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -143,3 +144,89 @@ def test_exports_keep_names_and_matrices(preset, tmp_path):
     assert sys.dt == 0.02 and list(sys.input_labels) == list(model.inputs)
     np.testing.assert_array_equal(sys.A, model.A)
     assert isinstance(sys, control.StateSpace)
+
+
+def _sampled_theta(model, n_steps, every):
+    """θ of x_{k+1} = A x_k from θ(0) = THETA0 at every ``every``-th sample."""
+    x = np.zeros(model.A.shape[0])
+    x[:3] = THETA0
+    out = []
+    for k in range(n_steps + 1):
+        if k % every == 0:
+            out.append(x[:3].copy())
+        x = model.A @ x
+    return np.array(out)
+
+
+def test_delayed_linear_model_matches_the_nonlinear_simulation_with_a_delay(preset):
+    """Issue 22: dropping the loop delay from the linear ZOH model went unnoticed (it moves the
+    5 ms critical gain ×2.2). θ at the samples of a 10 ms loop with a 5 ms delay, linear against
+    nonlinear to 1e-6 of the peak; the undelayed model is 100× further off."""
+    T, d = 0.01, 0.005
+    ctrl = Controller((2e5, 3e5, 2.5e5), 0.3, (), Feedforward.NONE, sample_period_s=T, loop_delay_s=d)
+    t, theta = _nonlinear_theta(preset, ctrl, 3.0, 31)
+    lin = _sampled_theta(closed_loop(preset, ctrl), 300, 10)
+    tol = 1e-6 * np.abs(theta).max()
+    np.testing.assert_allclose(theta, lin, rtol=0, atol=tol)
+    undelayed = _sampled_theta(closed_loop(preset, replace(ctrl, loop_delay_s=0.0)), 300, 10)
+    assert np.abs(theta - undelayed).max() > 100 * tol
+
+
+def _independent_critical_gain(plant, T, other_gain=REFERENCE_GAIN, tau=0.01):
+    """Axis t1's lowest unstable gain of the sampled PD loop built here from scipy's ZOH of the
+    plant (not brm_dyn's hold_transition), bisected on max |z| = 1 (+ the same 1e-9 margin)."""
+    import scipy.signal
+    P = plant_model(plant)
+    Ad, Bd, *_ = scipy.signal.cont2discrete((P.A, P.B, P.C, P.D), T, method="zoh")
+
+    def unstable(k1):
+        k = np.array([k1, other_gain, other_gain])
+        E = np.diag(0.5 * k) @ P.C[:3] + np.diag(k * tau) @ P.C[3:]
+        return np.abs(np.linalg.eigvals(Ad - Bd @ E)).max() > 1.0 + 1e-9
+    lo, hi = 1e6, 1e9
+    assert not unstable(lo) and unstable(hi)
+    while hi / lo - 1.0 > 1e-8:
+        mid = math.sqrt(lo * hi)
+        lo, hi = (lo, mid) if unstable(mid) else (mid, hi)
+    return hi
+
+
+# the ZOH sample period at which the preset's axis t1 loses stability at the thesis's 5.04e7 N·m
+# (brm_dyn.thesis_control.sample_period_hypothesis, rounded)
+HYPOTHESIS_T_S = 0.0177050792
+
+
+def test_sampled_critical_gain_is_pinned_to_1e_minus_4(preset):
+    """Issue 22: moving the discrete stability boundary to |z| = 1.01 moved K_crit by 0.28 %,
+    enough to call 5.04e7 stable (the thesis's rows are 0.2 % apart)."""
+    ours = critical_gains(preset, Controller.thesis(1e5, sample_period_s=HYPOTHESIS_T_S), axes=(0,), n_scan=30,
+                          k_low=1e5)[0]
+    np.testing.assert_allclose(ours, _independent_critical_gain(preset, HYPOTHESIS_T_S), rtol=1e-5)
+    np.testing.assert_allclose(ours, 5.04e7, rtol=1e-4)
+
+
+def test_zoh_compensators_lower_the_sampled_nmp_notch_threshold(preset):
+    """Figure 19's NMP notches (at the first three free-free frequencies, ζ_z = −1e-5, ζ_p = 1)
+    in the sampled loop: unstable at every gain (their slow roots), the fast rate-loop root
+    leaves the unit circle at 3.68e7 N·m with ZOH compensators and at the PD's own 5.04e7 with
+    Tustin ones."""
+    from brm_dyn.control import nmp_notch
+    from brm_dyn.linear import rate_loop_threshold
+    notches = tuple(nmp_notch(float(w), -1e-5, 1.0) for w in clamped_axis_frequencies(preset, 0)[0][:3])
+    zoh = rate_loop_threshold(preset, Controller.thesis(1e5, notches, sample_period_s=HYPOTHESIS_T_S))
+    tustin = rate_loop_threshold(preset, Controller.thesis(1e5, notches, sample_period_s=HYPOTHESIS_T_S,
+                                                           discretization="tustin"))
+    np.testing.assert_allclose([zoh, tustin], [3.6817e7, 5.0400e7], rtol=1e-4)
+
+
+def test_loop_crossings_lists_no_phase_crossover_at_an_undamped_zero(preset):
+    """Issue 22: the 180° phase flip at each undamped zero of the collocated loop was listed as
+    a phase crossover (with the grid's |L| as its "gain margin"); a continuous crossing, here
+    the −360° of a wide NMP notch at 300 rad/s above every mode, is still found, once."""
+    from brm_dyn.control import nmp_notch
+    zeros = clamped_axis_frequencies(preset, 0)[1]
+    phase = [c for c in loop_crossings(preset, Controller.thesis(5e6), 0) if c.kind == "phase"]
+    assert not [c for c in phase if np.min(np.abs(zeros / c.omega_rad_s - 1.0)) < 1e-2], phase
+    notched = [c for c in loop_crossings(preset, Controller.thesis(5e6, (nmp_notch(300.0, -0.5, 1.0),)), 0)
+               if c.kind == "phase"]
+    assert len(notched) == 1 and 50.0 < notched[0].omega_rad_s < 300.0, notched
