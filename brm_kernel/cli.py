@@ -86,8 +86,9 @@ def run_cli(prog: str, body, *, input_errors: tuple = (), log_dir=None) -> int:
     except OSError as e:
         print(f"{prog}: I/O error: {describe_os_error(e)}", file=sys.stderr)
         return EXIT_IO
-    except MemoryError:
-        print(f"{prog}: environment error: out of memory (reduce the mesh, modes or angles)", file=sys.stderr)
+    except MemoryError as e:
+        why = _first_line(e) if str(e).strip() else "reduce the mesh, modes or angles"
+        print(f"{prog}: environment error: out of memory: {why}", file=sys.stderr)
         return EXIT_IO
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)

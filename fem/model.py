@@ -16,6 +16,7 @@ solid    fem.mesh.solid (hex20)        fem.element.hex20            3
 =======  ============================  ==========================  =============
 """
 
+import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
@@ -141,6 +142,22 @@ def _counts(family: str, level: str, counts: dict) -> dict:
     require(not unknown, f"{family} mesh count", unknown[0] if unknown else None,
             f"one of {sorted(base) + list(BREAK_KEYS)}")
     return {**base, **counts}
+
+
+def usable_memory_bytes() -> int | None:
+    """The memory a run may use: the smaller of the machine's physical memory and the process's
+    address-space limit (RLIMIT_AS); None where neither is known."""
+    import resource
+
+    limits = []
+    try:
+        limits.append(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        pass
+    soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+    if soft != resource.RLIM_INFINITY:
+        limits.append(soft)
+    return min(limits) if limits else None
 
 
 def model_size(family: str, level: str = "default", **counts) -> tuple[int, int]:

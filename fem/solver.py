@@ -202,12 +202,17 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
 
         return Factor(method, solve, lambda b: f.solve_L(b[perm], use_LDLt_decomposition=False), backward)
     a = sp.csc_matrix(a)
-    if method == "superlu-mmd":
-        lu = spla.splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-    elif method == "superlu-colamd":
-        lu = spla.splu(a)
-    else:
+    if method not in ("superlu-mmd", "superlu-colamd"):
         raise FEInputError.bad_value("factorization method", method, f"auto, {', '.join(METHODS)}")
+    try:
+        if method == "superlu-mmd":
+            lu = spla.splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+        else:
+            lu = spla.splu(a)
+    except (MemoryError, RuntimeError) as e:
+        if isinstance(e, RuntimeError) and "MALLOC" not in str(e).upper():
+            raise
+        raise MemoryError(factor_memory_message(method, a)) from None  # an environment failure: exit 74
 
     def solve_lu(b):  # column by column: SuperLU's multi-column solve is slower (docs/MEASUREMENTS.md)
         b = np.asarray(b, dtype=float)
@@ -230,6 +235,14 @@ def default_method() -> str:
     if chosen not in METHODS:
         raise FEInputError(not_allowed("BRM_FACTORIZATION", chosen, f"one of {', '.join(METHODS)}"))
     return chosen
+
+
+def factor_memory_message(method: str, a) -> str:
+    """The out-of-memory line of a factorization of ``a``: the memory it needs, by the estimate
+    of fem.model (a factor of about five times K's nonzeros, 12 bytes each)."""
+    need = 5 * a.nnz * 12
+    return (f"the {method} factorization of the {a.shape[0]}-DOF stiffness ({a.nnz} nonzeros) could not allocate its "
+            f"factor, roughly {need / 2**30:.3g} GiB; free memory, raise the address-space limit or use a coarser mesh")
 
 
 def available_methods() -> list:

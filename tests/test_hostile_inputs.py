@@ -305,6 +305,7 @@ CLI_RANGES = [  # (CLI argv before --out, the option named)
     (["brm_dyn", "simulate", "--gain", "5e6", "--n-output", "1000000000"], "--n-output"),
     (["brm_dyn", "sweep", "--table", "18", "--frequency-scales", "1e300"], "--frequency-scales"),
     (["brm_dyn", "sweep", "--table", "18", "--duration", "1e300"], "--duration"),
+    (["brm_dyn", "sweep", "--table", "18", "--workers", "100000"], "--workers"),
     (["brm_dyn", "freefree", "--transmitter", "{thesis}", "--receiver", "{thesis}", "--frequency-scale", "1e300"],
      "--frequency-scale"),
     (["brm_dyn", "freefree", "--transmitter", "{thesis}", "--receiver", "{thesis}", "--alpha-points", "1000000000000"],
@@ -395,3 +396,29 @@ def test_deeply_nested_toml_is_bad_input(tmp_path, capsys, kind, depth):
         code = main(["simulate", "--gain", "5e6", "--layout", str(toml), "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "nested deeper" in err[0], err
+
+
+def test_a_superlu_allocation_failure_is_exit_74_naming_the_memory(tmp_path, capsys, monkeypatch):
+    """Near the DOF cap under a 6 GB address-space limit SuperLU's SUPERLU_MALLOC RuntimeError was
+    exit 70 after 114 s; it is an environment failure naming the memory the factor needs."""
+    import scipy.sparse.linalg
+
+    from fem import solver
+
+    def no_memory(*a, **k):
+        raise RuntimeError("SUPERLU_MALLOC fails for buf in intCalloc() at line 41 in file ../memory.c")
+    monkeypatch.setattr(scipy.sparse.linalg, "splu", no_memory)
+    monkeypatch.setattr(solver, "available_methods", lambda: ["superlu-mmd"])
+    monkeypatch.setattr(solver, "_resolve", lambda method: "superlu-mmd")
+    assert pipeline.main(["--out", str(tmp_path / "out"), *SMALL]) == 74
+    line = _one_line(capsys)
+    assert "out of memory: the superlu-mmd factorization of the" in line and "GiB" in line
+
+
+def test_the_mesh_cap_follows_the_machines_memory(tmp_path, capsys, monkeypatch):
+    """A mesh the machine cannot hold is refused before any work, naming the memory it needs."""
+    import brm_report.config
+    monkeypatch.setattr(brm_report.config, "usable_memory_bytes", lambda: 1000)  # bytes; the beam needs ~0.2 MB
+    assert pipeline.main(["--out", str(tmp_path / "out"), *SMALL]) == 2
+    line = _one_line(capsys)
+    assert "a model within this machine's memory (9.31e-07 GiB" in line and "need roughly" in line

@@ -25,6 +25,7 @@ from brm.cli.common import add_formulation_options, bad_option, fe_pair
 from modal_data.modal_set import FREQUENCY_SCALE_ALLOWED, frequency_scale_ok
 
 PROG = "python -m brm_dyn sweep"
+MAX_WORKERS = 256  # local processes; each holds a plant and numba's compiled code (~150 MB)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -72,8 +73,8 @@ def _cases(args):
             raise bad_option(name, value, "a finite number of seconds > 0")
     if not 0 <= args.loop_delay < float("inf") or (args.loop_delay > 0 and args.sample_period is None):
         raise bad_option("--loop-delay", args.loop_delay, "a finite number of seconds ≥ 0, > 0 only with --sample-period")
-    if args.workers is not None and args.workers < 1:
-        raise bad_option("--workers", args.workers, "an integer ≥ 1")
+    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
+        raise bad_option("--workers", args.workers, f"an integer 1..{MAX_WORKERS}")
     if args.layout is not None and not Path(args.layout).is_file():
         raise bad_option("--layout", args.layout, "an existing layout TOML file")
     pairs = [fe_pair(s) for s in args.modal_sets]

@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from fem.body import preset
-from fem.model import family_names, mesh_counts, model_size
+from fem.model import family_names, mesh_counts, model_size, usable_memory_bytes
 from brm_dyn.freefree.eigen import MAX_ALPHA_POINTS
 from brm_kernel.errors import InputError
 from brm_kernel.safe_read import SafeReadError, read_toml as safe_read_toml
@@ -252,4 +252,8 @@ def load_config(args) -> RunConfig:
         _require(n_dof <= MAX_DOF, f"meshes.{m}" if m in cfg.meshes else name("mesh"), counts,
                  f"at most {MAX_DOF} DOF per body model; these counts give {n_dof} DOF, roughly "
                  f"{n_bytes / 2**30:.3g} GiB for K, M and the factor")
+        usable = usable_memory_bytes()
+        _require(usable is None or n_bytes <= usable, f"meshes.{m}" if m in cfg.meshes else name("mesh"), counts,
+                 f"a model within this machine's memory ({(usable or 0) / 2**30:.3g} GiB: physical memory or the "
+                 f"address-space limit); these counts need roughly {n_bytes / 2**30:.3g} GiB for K, M and the factor")
     return cfg

@@ -53,7 +53,8 @@ def model_form(sets: dict) -> pd.DataFrame:
             if (t, k) in theirs:
                 rows.append({"body": body, "model": model, "mode": f"{t} {k}", "ours_hz": f,
                              "solid_hz": theirs[(t, k)], "diff_vs_solid_pct": 100 * (f / theirs[(t, k)] - 1)})
-    return pd.DataFrame(rows)
+    # the header row even without a solid (a beam-only run): a CSV pandas reads as an empty table
+    return pd.DataFrame(rows, columns=["body", "model", "mode", "ours_hz", "solid_hz", "diff_vs_solid_pct"])
 
 
 def convergence(results: dict, level: str, solve) -> pd.DataFrame:
@@ -61,8 +62,8 @@ def convergence(results: dict, level: str, solve) -> pd.DataFrame:
     next coarser level (``solve(model, level)`` → cantilever result); empty for ``coarse``."""
     coarser = {"default": "coarse", "fine": "default"}.get(level)
     rows = []
-    if coarser is None:
-        return pd.DataFrame(rows)
+    if coarser is None:  # the header row alone: a CSV pandas reads as an empty table
+        return pd.DataFrame(rows, columns=["model", "distinct_mode", f"{level}_hz", "change_pct", f"{level}_dof"])
     for model, res in results.items():
         other = solve(model, coarser)
         f, fc = distinct_frequencies(res.frequencies_hz, 6), distinct_frequencies(other.frequencies_hz, 6)

@@ -16,10 +16,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from brm_kernel.errors import ModalDataError
-from brm_kernel.safe_read import SafeReadError, parse_json
+from brm_kernel.safe_read import MAX_JSON_BYTES, SafeReadError, parse_json
 from modal_data.collection import COLLECTION_SCHEMA, read_collection
 from modal_data.formats import dmig, exudyn, matlab, mbdyn, op4, uff, vtu
 from modal_data.io import read_modal_set
+
+# an imported Craig–Bampton file: its MAX_DOF-row model in ASCII stays far below; refused by
+# its size before any byte is read
+MAX_IMPORT_BYTES = 2**30
 
 
 @dataclass(frozen=True)
@@ -141,6 +145,10 @@ def read_set(path, *, body: str, units=None, point_a=None):
         raise ModalDataError("path", "does not exist", file=path)
     suffixes = import_suffixes()
     fmt = next((suffixes[s] for s in sorted(suffixes, key=len, reverse=True) if path.name.lower().endswith(s)), None)
+    limit = MAX_IMPORT_BYTES if fmt is not None else MAX_JSON_BYTES
+    if path.stat().st_size > limit:
+        raise ModalDataError("path", f"is {path.stat().st_size} bytes; at most {limit} allowed (refused before "
+                                     "reading)", file=path)
     if fmt is not None:
         return FORMATS[fmt].read(path, body=body, units=units, point_a=point_a)
     if path.suffix.lower() != ".json":

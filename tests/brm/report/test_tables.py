@@ -38,3 +38,17 @@ def test_timing_summary_total():
     # an indented key is a part of the stage above it: shown, not added to the total again
     text = tables.timing_summary({"truth": 3.0, "  full FE free-free, solid, α = 0°": 2.0})
     assert text.splitlines()[-1].split() == ["total", "3.00"] and "  full FE" in text
+
+
+def test_empty_tables_keep_their_header_row(tmp_path):
+    """A beam-only coarse run wrote 1-byte model_form_vs_solid.csv and convergence.csv that
+    pandas cannot read (EmptyDataError)."""
+    import pandas as pd
+
+    from brm_report import tables
+    from brm_report.markdown import write_table_csv
+    for name, df in (("model_form", tables.model_form({})),
+                     ("convergence", tables.convergence({}, "coarse", None))):
+        write_table_csv(df, tmp_path / f"{name}.csv")
+        back = pd.read_csv(tmp_path / f"{name}.csv")
+        assert back.empty and list(back.columns) == list(df.columns) and len(df.columns) >= 4

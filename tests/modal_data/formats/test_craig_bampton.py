@@ -325,3 +325,14 @@ def test_an_empty_op4_is_refused(tmp_path, cb):
     path.write_bytes(b"")
     with pytest.raises(ModalDataError, match="op4.file: not a readable OUTPUT4 file"):
         read_set(path, body=cb.body, units="SI")
+
+
+@pytest.mark.parametrize("suffix", [".op4", ".mat", ".dmig", ".json"])
+def test_a_huge_file_is_refused_by_its_size_before_reading(tmp_path, suffix):
+    """A 4 GiB file was read whole and reported as unreadable; it is refused by size first
+    (a sparse file: no disk is used)."""
+    path = tmp_path / f"huge{suffix}"
+    with open(path, "wb") as f:
+        f.truncate(4 * 2**30)
+    with pytest.raises(ModalDataError, match=r"is 4294967296 bytes; at most \d+ allowed \(refused before reading\)"):
+        read_set(path, body="transmitter", units="SI")
