@@ -323,7 +323,7 @@ def thesis_json(tmp_path):
 
 def _cli_main(name):
     import importlib
-    return importlib.import_module({"brm_dyn": "brm_dyn.__main__", "pipeline": "pipeline"}[name]).main
+    return importlib.import_module({"brm_dyn": "brm.__main__", "pipeline": "pipeline"}[name]).main
 
 
 @pytest.mark.parametrize("argv, option", CLI_RANGES, ids=[" ".join(a[1:3]) + " " + o for a, o in CLI_RANGES])
@@ -357,7 +357,7 @@ def _public_api_cases():
     from fem.body import preset
     from fem.model import build_model
     from fem.modes import cantilever_modes
-    from tests.modal_data.conftest import build_fe_set
+    from tests.fixtures.modal_sets import build_fe_set
     return {
         "cantilever_modes(point='abc')": (lambda: cantilever_modes(build_model(preset("transmitter"), "beam", "coarse"),
                                                                    point="abc"), "point"),
@@ -392,7 +392,7 @@ def test_deeply_nested_toml_is_bad_input(tmp_path, capsys, kind, depth):
         import pipeline
         code = pipeline.main(["--config", str(toml), "--out", str(tmp_path / "o"), "--models", "beam"])
     else:
-        from brm_dyn.__main__ import main
+        from brm.__main__ import main
         code = main(["simulate", "--gain", "5e6", "--layout", str(toml), "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "nested deeper" in err[0], err
@@ -417,8 +417,8 @@ def test_a_superlu_allocation_failure_is_exit_74_naming_the_memory(tmp_path, cap
 
 def test_the_mesh_cap_follows_the_machines_memory(tmp_path, capsys, monkeypatch):
     """A mesh the machine cannot hold is refused before any work, naming the memory it needs."""
-    import brm_report.config
-    monkeypatch.setattr(brm_report.config, "usable_memory_bytes", lambda: 1000)  # bytes; the beam needs ~0.2 MB
+    import brm.report.config
+    monkeypatch.setattr(brm.report.config, "usable_memory_bytes", lambda: 1000)  # bytes; the beam needs ~0.2 MB
     assert pipeline.main(["--out", str(tmp_path / "out"), *SMALL]) == 2
     line = _one_line(capsys)
     assert "a model within this machine's memory (9.31e-07 GiB" in line and "need roughly" in line

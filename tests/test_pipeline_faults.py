@@ -89,14 +89,14 @@ def _one_line(stderr: str) -> str:
     return lines[0]
 
 
-# kill -9 at the k-th call of each step the writers take (a run of NEW over the old tree made 47
+# kill -9 at the k-th call of each step the writers take (a run of NEW over the old tree made 43
 # fsyncs, 12 replaces, 1 rename, 1 symlink). The whole run is one generation (OUT/current):
 # fsync 1-15 stage the set files (replace 1-11 move them into the generation's modal/), the
-# report's CSVs and PNGs are written (to_csv, savefig), fsync 16-46 flush the generation,
-# rename 1 names it, symlink 1 + replace 12 swap OUT/current, fsync 47 flushes OUT.
+# report's CSVs and PNGs are written (to_csv, savefig), fsync 16-42 flush the generation,
+# rename 1 names it, symlink 1 + replace 12 swap OUT/current, fsync 43 flushes OUT.
 KILL_POINTS = ["os.fsync@1", "os.replace@3", "os.replace@9", "os.fsync@20", "pandas.DataFrame.to_csv@4",
                "matplotlib.figure.Figure.savefig@2", "os.fsync@35", "os.rename@1", "os.symlink@1",
-               "os.replace@12", "os.fsync@47"]
+               "os.replace@12", "os.fsync@43"]
 
 
 @pytest.mark.parametrize("kill", KILL_POINTS)

@@ -136,7 +136,7 @@ class ControlStudy:
     fe_growth_per_s : {label: ln(max |z|)/T_s (1/s)} of that loop at 1e5 N·m on every axis.
     nmp_notch_measure : max Re λ (1/s) of Figure 19's NMP-notch row (K = 5.1e7, notches at the
         preset's first three free-free frequencies, ζ_z = −1e-5, ζ_p = 1) on the linear model.
-    nmp_notch_thresholds : {"zoh", "tustin"}: N·m, brm_dyn.linear.rate_loop_threshold of axis t1
+    nmp_notch_thresholds : {"zoh", "tustin"}: N·m, brm_dyn.control.linear.rate_loop_threshold of axis t1
         of that row's notches in the sampled loop at the "zoh" hypothesis's T_s, the compensators
         discretized each way.
     """

@@ -50,5 +50,5 @@ def test_export_replaced_whole_and_leftovers_cleaned(written_fe_set, tmp_path):
     from tests.fault_injection import check_one_transaction
     stem = written_fe_set.stem
     base = ["export", str(written_fe_set), "--format", "op4,dmig,mat"]
-    check_one_transaction(main, "modal_data.__main__", tmp_path / "x", [*base, "--damping-ratio", "0.01"],
+    check_one_transaction(main, "brm.__main__", tmp_path / "x", [*base, "--damping-ratio", "0.01"],
                           [*base, "--damping-ratio", "0.02"], [f"{stem}.{s}" for s in ("op4", "dmig", "mat")])

@@ -126,7 +126,7 @@ def test_outputs_replaced_whole_under_the_lock(tmp_path, thesis_json, capsys):
     from tests.fault_injection import check_one_transaction
     base = ["freefree", "--transmitter", str(thesis_json), "--receiver", str(thesis_json)]
     out = tmp_path / "o"
-    check_one_transaction(main, "brm_dyn.__main__", out, [*base, "--alpha-points", "3"],
+    check_one_transaction(main, "brm.__main__", out, [*base, "--alpha-points", "3"],
                           [*base, "--alpha-points", "5"], [f"freefree_thesis.{s}" for s in ("csv", "md")])
     capsys.readouterr()
     with exclusive_lock(out):

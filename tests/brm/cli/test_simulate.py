@@ -42,7 +42,7 @@ def test_outputs_replaced_whole_and_leftovers_cleaned(tmp_path):
     from brm.cli.simulate import OUTPUTS
     from tests.fault_injection import check_one_transaction
     base = ["simulate", "--duration", "0.2", "--n-output", "21"]
-    check_one_transaction(main, "brm_dyn.__main__", tmp_path / "o", [*base, "--gain", "5.12e6"],
+    check_one_transaction(main, "brm.__main__", tmp_path / "o", [*base, "--gain", "5.12e6"],
                           [*base, "--gain", "4e6"], [f for f in OUTPUTS if f != "simulation.png"])
 
 

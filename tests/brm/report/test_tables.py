@@ -45,8 +45,8 @@ def test_empty_tables_keep_their_header_row(tmp_path):
     pandas cannot read (EmptyDataError)."""
     import pandas as pd
 
-    from brm_report import tables
-    from brm_report.markdown import write_table_csv
+    from brm.report import tables
+    from brm.report.markdown import write_table_csv
     for name, df in (("model_form", tables.model_form({})),
                      ("convergence", tables.convergence({}, "coarse", None))):
         write_table_csv(df, tmp_path / f"{name}.csv")

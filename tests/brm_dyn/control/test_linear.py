@@ -192,7 +192,7 @@ def _independent_critical_gain(plant, T, other_gain=REFERENCE_GAIN, tau=0.01):
 
 
 # the ZOH sample period at which the preset's axis t1 loses stability at the thesis's 5.04e7 N·m
-# (brm_dyn.thesis_control.sample_period_hypothesis, rounded)
+# (brm.studies.thesis_control.sample_period_hypothesis, rounded)
 HYPOTHESIS_T_S = 0.0177050792
 
 
@@ -210,8 +210,8 @@ def test_zoh_compensators_lower_the_sampled_nmp_notch_threshold(preset):
     in the sampled loop: unstable at every gain (their slow roots), the fast rate-loop root
     leaves the unit circle at 3.68e7 N·m with ZOH compensators and at the PD's own 5.04e7 with
     Tustin ones."""
-    from brm_dyn.control import nmp_notch
-    from brm_dyn.linear import rate_loop_threshold
+    from brm_dyn.control.laws import nmp_notch
+    from brm_dyn.control.linear import rate_loop_threshold
     notches = tuple(nmp_notch(float(w), -1e-5, 1.0) for w in clamped_axis_frequencies(preset, 0)[0][:3])
     zoh = rate_loop_threshold(preset, Controller.thesis(1e5, notches, sample_period_s=HYPOTHESIS_T_S))
     tustin = rate_loop_threshold(preset, Controller.thesis(1e5, notches, sample_period_s=HYPOTHESIS_T_S,
@@ -223,7 +223,7 @@ def test_loop_crossings_lists_no_phase_crossover_at_an_undamped_zero(preset):
     """Issue 22: the 180° phase flip at each undamped zero of the collocated loop was listed as
     a phase crossover (with the grid's |L| as its "gain margin"); a continuous crossing, here
     the −360° of a wide NMP notch at 300 rad/s above every mode, is still found, once."""
-    from brm_dyn.control import nmp_notch
+    from brm_dyn.control.laws import nmp_notch
     zeros = clamped_axis_frequencies(preset, 0)[1]
     phase = [c for c in loop_crossings(preset, Controller.thesis(5e6), 0) if c.kind == "phase"]
     assert not [c for c in phase if np.min(np.abs(zeros / c.omega_rad_s - 1.0)) < 1e-2], phase
