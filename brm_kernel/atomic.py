@@ -34,7 +34,6 @@ import fcntl
 import os
 import re
 import shutil
-import signal
 import stat
 import sys
 import tempfile
@@ -348,14 +347,13 @@ def exclusive_lock(directory, notify=_notify):
             os.close(fd)
 
 
-_PR_SET_PDEATHSIG = 1
-
-
 def worker_init() -> None:
     """Initializer of a worker process forked by a run (``ProcessPoolExecutor(initializer=…)``):
     close the run's inherited lock descriptors (the lock ends with the run, not with its
-    workers) and, on Linux, have the kernel kill the worker when its parent dies
-    (``prctl(PR_SET_PDEATHSIG, SIGKILL)``)."""
+    workers) and have the kernel kill the worker when its parent dies
+    (brm_kernel.process.die_with_parent)."""
+    from brm_kernel.process import die_with_parent
+
     parent = os.getppid()
     for fd in list(_HELD):
         try:
@@ -363,10 +361,6 @@ def worker_init() -> None:
         except OSError:
             pass
     _HELD.clear()
-    if sys.platform.startswith("linux"):
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-        if os.getppid() != parent:  # the parent died before the request took effect
-            os._exit(1)
+    die_with_parent()
+    if os.getppid() != parent:  # the parent died before the request took effect
+        os._exit(1)
