@@ -32,11 +32,13 @@ WALL_TIME = re.compile(rb"## \d+\. Wall time")  # report.md's only run-dependent
 
 
 def _snapshot(d: Path) -> dict:
-    """{file name: bytes} of a directory (report.md without its wall-time section)."""
+    """{file name: bytes} of a directory (report.md and index.html without their wall-time section,
+    the only run-dependent part: index.html's last "Wall time" is that section's heading)."""
     snap = {}
     for p in sorted(d.iterdir()):
         data = p.read_bytes()
-        snap[p.name] = WALL_TIME.split(data)[0] if p.name == "report.md" else data
+        snap[p.name] = (WALL_TIME.split(data)[0] if p.name == "report.md" else
+                        data.rsplit(b"Wall time", 1)[0] if p.name == "index.html" else data)
     return snap
 
 
@@ -89,14 +91,14 @@ def _one_line(stderr: str) -> str:
     return lines[0]
 
 
-# kill -9 at the k-th call of each step the writers take (a run of NEW over the old tree made 43
+# kill -9 at the k-th call of each step the writers take (a run of NEW over the old tree made 44
 # fsyncs, 12 replaces, 1 rename, 1 symlink). The whole run is one generation (OUT/current):
 # fsync 1-15 stage the set files (replace 1-11 move them into the generation's modal/), the
-# report's CSVs and PNGs are written (to_csv, savefig), fsync 16-42 flush the generation,
-# rename 1 names it, symlink 1 + replace 12 swap OUT/current, fsync 43 flushes OUT.
+# report's CSVs, PNGs and index.html are written (to_csv, savefig), fsync 16-43 flush the generation,
+# rename 1 names it, symlink 1 + replace 12 swap OUT/current, fsync 44 flushes OUT.
 KILL_POINTS = ["os.fsync@1", "os.replace@3", "os.replace@9", "os.fsync@20", "pandas.DataFrame.to_csv@4",
                "matplotlib.figure.Figure.savefig@2", "os.fsync@35", "os.rename@1", "os.symlink@1",
-               "os.replace@12", "os.fsync@43"]
+               "os.replace@12", "os.fsync@44"]
 
 
 @pytest.mark.parametrize("kill", KILL_POINTS)
@@ -124,10 +126,11 @@ def test_a_run_after_a_kill_cleans_up_and_succeeds(tmp_path, versions):
 
 @pytest.fixture
 def tmpfs(tmp_path):
-    """A 1 MiB tmpfs at tmp_path/mnt (skipped where mounting is not allowed)."""
+    """A 16 MiB tmpfs at tmp_path/mnt (the old tree, with the web report, is ~11 MB; skipped where
+    mounting is not allowed)."""
     mnt = tmp_path / "mnt"
     mnt.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(mnt)],
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16m", "tmpfs", str(mnt)],
                       capture_output=True).returncode != 0:
         pytest.skip("cannot mount a tmpfs here")
     yield mnt

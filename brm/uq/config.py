@@ -46,10 +46,10 @@ from pathlib import Path
 from brm.uq.distributions import Distribution, distribution_from_table
 from brm_dyn.control.laws import THESIS_TIME_CONSTANT_S
 from brm_dyn.spacecraft.layout import BODIES, DEFAULT_CM_SPACING_M
-from brm.report.config import (BODY_RANGES, DEFAULT_SIDE_PATCH, FREQUENCY_SCALE_RANGE, MESH_LEVELS,
-                               N_MODES_RANGE, SIDE_KEYS, SIDE_RANGES, ConfigError, _is_int, _is_number,
-                               parse_models, read_toml)
+from brm.report.config import (BODY_RANGES, DEFAULT_SIDE_PATCH, MESH_LEVELS, N_MODES_RANGE, SIDE_KEYS,
+                               SIDE_RANGES, ConfigError, _is_int, _is_number, parse_models, read_toml)
 from fem.body import preset
+from modal_data.modal_set import FREQUENCY_SCALE_ALLOWED, frequency_scale_ok
 from fem.modes import MAX_MODES
 
 METHODS = ("montecarlo", "sobol")
@@ -287,9 +287,8 @@ def load_uq_config(path, samples: int | None = None, seed: int | None = None) ->
                  f"a list of 1..{MAX_ANGLES} distinct angles 0 <= α <= 180 (deg)")
         values["alpha_deg"] = tuple(float(x) for x in a)
     if "frequency_scale" in data:
-        lo, hi = FREQUENCY_SCALE_RANGE
         v = data["frequency_scale"]
-        _require(_is_number(v) and lo <= v <= hi, "frequency_scale", v, f"a number {lo:g}..{hi:g}")
+        _require(frequency_scale_ok(v), "frequency_scale", v, FREQUENCY_SCALE_ALLOWED)
         values["frequency_scale"] = float(v)
     if "attachment" in data:
         values["attachment"] = _attachment(data["attachment"])
