@@ -9,6 +9,9 @@ Craig–Bampton damping matrix (default 0). ``N``, ``M``: the NASTRAN ids of A's
 1's SPOINT in the OP4/DMIG/.mat/external-superelement files (default GRID 1, SPOINT 1001…), for
 an assembly that already uses those ids. ``NAME``: the unit system of those files, SI (default),
 mm-t-s or in-lbf-s (``modal_data.formats.units`` states the conversion; the files say which).
+Craig–Bampton damping matrix (default 0). The files of one export replace the previous export's
+together, whole or not at all, under the lock of DIR: each is a link into ``DIR/.export``, the
+export's generation (``brm_kernel.atomic.output_set``).
 
 Exit codes (``brm_kernel.cli``): 0 written; 2 bad input (one line naming the option, file or
 key); 74 a file could not be read or written; 70 an internal error (traceback in a log file).
@@ -17,6 +20,7 @@ key); 74 a file could not be read or written; 70 an internal error (traceback in
 import argparse
 from pathlib import Path
 
+from brm_kernel.atomic import exclusive_lock, output_set
 from brm_kernel.cli import EXIT_OK, run_cli
 from brm_kernel.errors import ModalDataError
 from modal_data.formats import (UNIT_SYSTEMS, add_layout_options, export, format_names, formats_help, layout_from_options,
@@ -59,9 +63,12 @@ def _export(args) -> int:
     layout = layout_from_options(args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    for s in sets:
-        for fmt in formats:
-            for written in export(s, fmt, out, damping_ratio=args.damping_ratio, layout=layout, units=args.units):
-                print(written)
+    written = []
+    with exclusive_lock(out), output_set(out, ".export") as g:
+        for s in sets:
+            for fmt in formats:
+                written += [out / p.relative_to(g) for p in export(s, fmt, g, damping_ratio=args.damping_ratio, layout=layout,
+                                                                  units=args.units)]
+    print("\n".join(map(str, written)))
     return EXIT_OK
 

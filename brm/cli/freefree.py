@@ -17,8 +17,9 @@ the body frame, six columns) run the FE case (``fe_case``: 6 rigid DOF at B*); t
 sets (about B*, rotations only) run the thesis case (``thesis_case``: the Figure 11 rigid
 inertia). Writes ``DIR/freefree_<model>.csv`` and ``.png`` (``brm.report.freefree_output``, the
 one home of that table, so the CSV is the pipeline's byte for byte) and
-``DIR/freefree_<model>.md``, a short summary (the three replace their old versions together, whole or
-not at all). ``--frequency-scale`` multiplies every ω as
+``DIR/freefree_<model>.md``, a short summary: the three replace their old versions together, whole or
+not at all, under the lock of DIR (each a link into ``DIR/.freefree_<model>``, that model's
+generation, swapped in one step: brm_kernel.atomic.output_set). ``--frequency-scale`` multiplies every ω as
 ``pipeline.py --frequency-scale`` does. ``--damping-ratio ZETA`` (FE sets) also writes
 ``DIR/freefree_<model>_damped.csv``: the damped roots with modal damping 2ζω on every body mode
 (``brm_dyn.freefree.eigen.damped_free_free_roots``), per angle the natural frequency |s|/2π (Hz)
@@ -35,7 +36,6 @@ of ``brm_kernel.cli``.
 
 import argparse
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -46,10 +46,11 @@ from brm_dyn.spacecraft.layout import BODIES, load_layout
 from brm_dyn.freefree.thesis_case import thesis_free_free
 from brm.report.freefree_output import plot_frequencies, write_frequency_csv
 from modal_data import ModalDataError
-from brm_kernel.atomic import staged_files
-from brm.cli.common import bad_option
-from brm_kernel.cli import EXIT_CHECK_FAILED, EXIT_OK, run_cli
+from brm.cli.common import bad_option, run_in_directory
+from brm_kernel.atomic import output_set
+from brm_kernel.cli import EXIT_CHECK_FAILED, EXIT_OK
 from modal_data.formats import add_layout_options, layout_from_options, read_set
+from modal_data.modal_set import FREQUENCY_SCALE_ALLOWED, frequency_scale_ok
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -82,6 +83,9 @@ def _case(sets: dict) -> str:
 
 def solve(args):
     """(label, result, sets, case) of the free-free problem the arguments describe."""
+    if not frequency_scale_ok(args.frequency_scale):
+        raise ModalDataError("--frequency-scale", f"{args.frequency_scale!r} is not allowed; allowed: "
+                                                  f"{FREQUENCY_SCALE_ALLOWED}")
     layout = load_layout(args.layout)
     alpha = default_alpha_grid() if args.alpha_points is None else default_alpha_grid(args.alpha_points)
     dof_layout = layout_from_options(args)
@@ -127,22 +131,20 @@ def summary(label: str, result, sets: dict, case: str, checks: list) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run(args) -> int:
-    out = Path(args.out)
+def run(args, out: Path) -> int:
+    """Solve and write into the locked directory ``out``; returns the exit code."""
     label, result, sets, case = solve(args)
     checks = self_checks(result)
-    out.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=out, prefix=".freefree.") as tmp:  # the three files replace theirs together
-        draft = Path(tmp)
-        write_frequency_csv(result, draft / f"freefree_{label}.csv")
-        plot_frequencies(result, draft / f"freefree_{label}.png", title=f"Free-free {label}",
+    stem = f"freefree_{label}"
+    entries = (f"{stem}.csv", f"{stem}.png", f"{stem}.md") + ((f"{stem}_damped.csv",) if args.damping_ratio is not None
+                                                              else ())
+    with output_set(out, f".{stem}", entries) as g:
+        write_frequency_csv(result, g / f"{stem}.csv")
+        plot_frequencies(result, g / f"{stem}.png", title=f"Free-free {label}",
                          reference_hz={f"{b} cantilever": sets[b].frequencies_hz for b in BODIES})
-        (draft / f"freefree_{label}.md").write_text(summary(label, result, sets, case, checks))
+        (g / f"{stem}.md").write_text(summary(label, result, sets, case, checks))
         if args.damping_ratio is not None:
-            _damped_csv(args, sets, case, result, draft / f"freefree_{label}_damped.csv")
-        with staged_files(out) as stage:
-            for f in sorted(draft.iterdir()):
-                stage(f.name, f.read_bytes())
+            _damped_csv(args, sets, case, result, g / f"{stem}_damped.csv")
     print(f"free-free: {out / f'freefree_{label}.csv'}")
     failed = [c["check"] for c in checks if not c["passed"]]
     if failed:
@@ -168,5 +170,6 @@ def _damped_csv(args, sets: dict, case: str, result, path: Path) -> None:
 
 
 def main(args) -> int:
-    """Run with parsed ``args``; the exit code of the module doc (``brm_kernel.cli.run_cli``)."""
-    return run_cli("brm_dyn freefree", lambda: run(args), log_dir=args.out)
+    """Run with parsed ``args`` in the locked ``--out``; the exit code of the module doc
+    (``brm_kernel.cli.run_cli``)."""
+    return run_in_directory("brm_dyn freefree", args.out, lambda out: run(args, out))

@@ -4,7 +4,7 @@ histories and a three-panel plot like the thesis's Figures 21–49, and the line
     python -m brm_dyn simulate --gain K [--tau S] [--filter SPEC ...]
         [--modal-set T.json,R.json | DIR:MODEL] [--frequency-scale S] [--n-modes N] [--layout TOML]
         [--damping-ratio ZETA|Z1,Z2,…]
-        [--feedforward none|transmitter|full] [--sample-period T_s] [--loop-delay D]
+        [--feedforward none|transmitter|full] [--sample-period T_s] [--loop-delay D] [--discretization zoh|tustin]
         [--fixed-step H] [--duration S] [--initial-error RAD] [--rtol R] --out DIR
 
 Defaults are the thesis's Figure 18 runs (brm.studies.thesis_control): the thesis preset plant
@@ -17,7 +17,8 @@ Writes DIR/simulation.csv (t_s; q_E1..q_E4; rate_error_t1..t3_rad_s = ω_c − �
 the full angle; t2_pointing_error_rad), DIR/simulation.png (quaternion error, rate error,
 pointing angle), DIR/figures_of_merit.json (FiguresOfMerit, why a diverged run stopped, the linear model's critical gains
 and stability measure) and DIR/closed_loop.mat (brm_dyn.control.linear: A, B, C, D, Ts, names), all
-replaced together or not at all. Exit codes as brm_kernel.cli.run_cli: 0 done, 2 bad input,
+replaced together or not at all, under the lock of DIR: each is a link into DIR/.simulate, the
+run's generation, swapped in one step (brm_kernel.atomic.output_set). Exit codes as brm_kernel.cli.run_cli: 0 done, 2 bad input,
 74 I/O, 70 internal error (traceback in a log file in DIR).
 """
 
@@ -28,6 +29,9 @@ import math
 from pathlib import Path
 
 from brm.cli.common import add_formulation_options, bad_option, damping_ratio, fe_pair
+from brm_dyn.control.laws import DISCRETIZATIONS, GAIN_RANGE_N_M, TIME_CONSTANT_RANGE_S
+from brm_dyn.simulation.engagement import DURATION_RANGE_S, MAX_OUTPUT_SAMPLES
+from modal_data.modal_set import FREQUENCY_SCALE_ALLOWED, frequency_scale_ok
 
 import numpy as np
 
@@ -35,6 +39,8 @@ PROG = "python -m brm_dyn simulate"
 # a run whose rate error passes this has diverged (1e9 × Figure 18's last stable rate error):
 # it stops there and the files say so (stop_reason), instead of following the blow-up
 DIVERGED_RATE_RAD_S = 1.0
+# the files of one run: links into DIR/.simulate, the run's generation (brm_kernel.atomic.output_set)
+OUTPUTS = ("simulation.csv", "simulation.png", "figures_of_merit.json", "closed_loop.mat")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -52,10 +58,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="modal damping ratio ζ of every mode, or one per mode (transmitter first): the 2ζω η̇ "
                         "term of Eq 22 in the simulation and the linear model (default 0, as the thesis)")
     add_formulation_options(p)
+    p.add_argument("--discretization", default="zoh", choices=DISCRETIZATIONS,
+                   help="the compensators' discrete equivalents with --sample-period: zoh (default) or tustin")
     p.add_argument("--duration", type=float, default=20.0, help="simulated time, s (default 20)")
     p.add_argument("--initial-error", type=float, default=1e-8, dest="initial_error",
                    help="initial attitude error about t1, rad (default 1e-8, the thesis's 10 nrad)")
-    p.add_argument("--rtol", type=float, default=1e-9, help="DOP853 relative tolerance (default 1e-9)")
+    p.add_argument("--rtol", type=float, default=1e-9,
+                   help="relative tolerance of the compiled Dormand–Prince 5(4) (dopri5) integrator (default 1e-9; "
+                        "--fixed-step replaces it by RK4)")
     p.add_argument("--n-output", type=int, default=2001, dest="n_output", help="output times (default 2001)")
     p.add_argument("--out", required=True, help="output directory")
 
@@ -81,10 +91,15 @@ def _configuration(args):
     from brm_dyn.simulation.scenario import InitialState
     from brm_dyn.sweeps.sweep import ModalSetRef, build_plant
 
-    for name, value in (("--duration", args.duration), ("--gain", args.gain), ("--tau", args.tau),
-                        ("--frequency-scale", args.frequency_scale)):
-        if not 0 < value < math.inf:
-            raise bad_option(name, value, "a finite number > 0")
+    for name, value, (lo, hi), unit in (("--duration", args.duration, DURATION_RANGE_S, "s"),
+                                        ("--gain", args.gain, GAIN_RANGE_N_M, "N·m"),
+                                        ("--tau", args.tau, TIME_CONSTANT_RANGE_S, "s")):
+        if not lo < value <= hi:
+            raise bad_option(name, value, f"a number {lo:g} < value ≤ {hi:g} {unit}")
+    if not frequency_scale_ok(args.frequency_scale):
+        raise bad_option("--frequency-scale", args.frequency_scale, FREQUENCY_SCALE_ALLOWED)
+    if not 2 <= args.n_output <= MAX_OUTPUT_SAMPLES:
+        raise bad_option("--n-output", args.n_output, f"an integer 2..{MAX_OUTPUT_SAMPLES}")
     if not (math.isfinite(args.initial_error) and abs(args.initial_error) < 0.1):
         raise bad_option("--initial-error", args.initial_error, "|value| < 0.1 rad")
     if args.layout is not None and not Path(args.layout).is_file():
@@ -94,7 +109,7 @@ def _configuration(args):
                                     layout=args.layout))
     compensators = tuple(parse_filter(s) for s in args.filters)
     controller = Controller(args.gain, args.tau, compensators, Feedforward(args.feedforward), args.sample_period,
-                            args.loop_delay)
+                            args.loop_delay, discretization=args.discretization)
     return plant, controller, InitialState(attitude_error_rad=(args.initial_error, 0.0, 0.0))
 
 
@@ -137,7 +152,7 @@ def _run(args, out: Path) -> int:
     from brm_dyn.control.linear import closed_loop, critical_gains
     from brm_dyn.simulation.scenario import THESIS_PROFILE
     from brm_dyn.simulation.engagement import StopRule, simulate
-    from brm_kernel.atomic import staged_files
+    from brm_kernel.atomic import output_set
 
     plant, controller, initial = _configuration(args)
     zeta = damping_ratio(args.damping_ratio)
@@ -150,6 +165,7 @@ def _run(args, out: Path) -> int:
     k_crit = critical_gains(plant, controller, zeta=zeta, n_scan=30)
     summary = {"plant": plant.name, "gain_N_m": args.gain, "time_constant_s": args.tau, "filters": args.filters,
                "feedforward": args.feedforward, "sample_period_s": args.sample_period, "loop_delay_s": args.loop_delay,
+               "discretization": args.discretization,
                "fixed_step_s": args.fixed_step, "duration_s": args.duration, "rhs_evaluations": result.n_rhs,
                "modal_damping_ratio": zeta_modes.tolist(),
                "stop_reason": result.stop_reason,
@@ -162,11 +178,11 @@ def _run(args, out: Path) -> int:
     title = (f"{plant.name}: k = {args.gain:g} N·m, τ = {args.tau:g} s"
              + (f", T_s = {args.sample_period:g} s" if args.sample_period else "") + (", " + " + ".join(args.filters)
                                                                                      if args.filters else ""))
-    with staged_files(out) as stage:
-        stage("simulation.csv", _histories_csv(result))
-        stage("simulation.png", writer=lambda tmp: plot_histories(result, title, tmp))
-        stage("figures_of_merit.json", (json.dumps(summary, indent=2, allow_nan=True) + "\n").encode())
-        stage("closed_loop.mat", writer=lambda tmp: model.save_mat(tmp))
+    with output_set(out, ".simulate", OUTPUTS) as g:
+        (g / "simulation.csv").write_bytes(_histories_csv(result))
+        plot_histories(result, title, g / "simulation.png")
+        (g / "figures_of_merit.json").write_text(json.dumps(summary, indent=2, allow_nan=True) + "\n")
+        model.save_mat(g / "closed_loop.mat")
     if result.stop_reason:
         print(f"diverged: {result.stop_reason}")
     print(f"rate error (max |ω_c − ω|, last 1 s) {fm.rate_error_rad_s:.3e} rad/s; angle error {fm.angle_error_rad:.3e} "

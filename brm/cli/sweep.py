@@ -18,13 +18,14 @@ traceback in a log file in DIR), as brm_kernel.cli.run_cli.
 """
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
 from brm.cli.common import add_formulation_options, bad_option, fe_pair
+from modal_data.modal_set import FREQUENCY_SCALE_ALLOWED, frequency_scale_ok
 
 PROG = "python -m brm_dyn sweep"
+MAX_WORKERS = 256  # local processes; each holds a plant and numba's compiled code (~150 MB)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -55,8 +56,8 @@ def _scales(text: str) -> tuple[float, ...]:
         scales = tuple(float(s) for s in text.split(","))
     except ValueError:
         scales = ()
-    if not scales or not all(0 < s < float("inf") for s in scales):
-        raise bad_option("--frequency-scales", text, "comma-separated finite numbers > 0")
+    if not scales or not all(frequency_scale_ok(s) for s in scales):
+        raise bad_option("--frequency-scales", text, f"comma-separated numbers, each {FREQUENCY_SCALE_ALLOWED}")
     return scales
 
 
@@ -64,14 +65,19 @@ def _cases(args):
     from brm_dyn.sweeps.sweep import build_plant
     from brm_dyn.sweeps.cases import TABLES, modal_set_refs, table_cases
 
-    for name, value in (("--duration", args.duration), ("--timeout", args.timeout),
-                        ("--sample-period", args.sample_period), ("--fixed-step", args.fixed_step)):
+    from brm_dyn.simulation.engagement import DURATION_RANGE_S
+
+    lo, hi = DURATION_RANGE_S
+    if not lo < args.duration <= hi:
+        raise bad_option("--duration", args.duration, f"a number {lo:g} < value ≤ {hi:g} s")
+    for name, value in (("--timeout", args.timeout), ("--sample-period", args.sample_period),
+                        ("--fixed-step", args.fixed_step)):
         if value is not None and not 0 < value < float("inf"):
             raise bad_option(name, value, "a finite number of seconds > 0")
     if not 0 <= args.loop_delay < float("inf") or (args.loop_delay > 0 and args.sample_period is None):
         raise bad_option("--loop-delay", args.loop_delay, "a finite number of seconds ≥ 0, > 0 only with --sample-period")
-    if args.workers is not None and args.workers < 1:
-        raise bad_option("--workers", args.workers, "an integer ≥ 1")
+    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
+        raise bad_option("--workers", args.workers, f"an integer 1..{MAX_WORKERS}")
     if args.layout is not None and not Path(args.layout).is_file():
         raise bad_option("--layout", args.layout, "an existing layout TOML file")
     pairs = [fe_pair(s) for s in args.modal_sets]
@@ -90,13 +96,11 @@ def _cases(args):
 
 
 def _executor(args, stack):
-    from concurrent.futures import ProcessPoolExecutor
-
-    from brm_dyn.sweeps.sweep import dask_executor
+    from brm_dyn.sweeps.sweep import dask_executor, default_executor
 
     if args.dask:
         return stack.enter_context(dask_executor(args.dask))
-    return stack.enter_context(ProcessPoolExecutor(max_workers=args.workers or os.cpu_count()))
+    return stack.enter_context(default_executor(args.workers))
 
 
 def _run(args, out: Path) -> int:

@@ -16,12 +16,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from brm_kernel.errors import ModalDataError
-from brm_kernel.safe_read import SafeReadError, parse_json
+from brm_kernel.safe_read import MAX_JSON_BYTES, SafeReadError, parse_json
 from modal_data.collection import COLLECTION_SCHEMA, read_collection
 from modal_data.formats import dmig, exudyn, matlab, mbdyn, nastran_se, op4, uff, vtu
 from modal_data.formats.craig_bampton import DofLayout
 from modal_data.formats.units import UNIT_SYSTEMS, unit_system
 from modal_data.io import read_modal_set
+
+# an imported Craig–Bampton file: its MAX_DOF-row model in ASCII stays far below; refused by
+# its size before any byte is read
+MAX_IMPORT_BYTES = 2**30
 
 
 @dataclass(frozen=True)
@@ -162,8 +166,12 @@ def read_set(path, *, body: str, units=None, point_a=None, dof_layout=None):
     if not path.is_file():
         raise ModalDataError("path", "does not exist", file=path)
     suffixes = import_suffixes()
-    fmt = external_superelement_refinement(
-        path, next((suffixes[s] for s in sorted(suffixes, key=len, reverse=True) if path.name.lower().endswith(s)), None))
+    fmt = next((suffixes[s] for s in sorted(suffixes, key=len, reverse=True) if path.name.lower().endswith(s)), None)
+    limit = MAX_IMPORT_BYTES if fmt is not None else MAX_JSON_BYTES
+    if path.stat().st_size > limit:
+        raise ModalDataError("path", f"is {path.stat().st_size} bytes; at most {limit} allowed (refused before "
+                                     "reading)", file=path)
+    fmt = external_superelement_refinement(path, fmt)
     if fmt is not None:
         extra = {"dof_layout": dof_layout} if dof_layout is not None and "dof_layout" in FORMATS[fmt].options else {}
         return FORMATS[fmt].read(path, body=body, units=units, point_a=point_a, **extra)

@@ -58,12 +58,15 @@ def read_mat(path, *, body: str | None = None, units=None, point_a=None, dof_lay
     without DOFTAB, as :func:`~modal_data.formats.op4.read_op4`)."""
     try:
         found = scipy.io.loadmat(str(path))
-    except (OSError, ValueError, TypeError) as e:
+    except NotImplementedError:  # scipy reads MAT 4 to 7.2, not the HDF5-based 7.3
+        refuse("mat", "file", "is a MATLAB 7.3 (HDF5) file; allowed: MAT versions 4 to 7.2 (save with -v7)", path)
+    except (OSError, ValueError, TypeError, scipy.io.matlab.MatReadError) as e:
         refuse("mat", "file", f"not a readable MAT file ({e})", path)
     for key in ("MAA", "KAA"):
         if key not in found:
             refuse("mat", key, f"not in the file (variables: {sorted(k for k in found if not k.startswith('__'))})", path)
-    table = file_dof_table("mat", found.get("DOFTAB"), dof_layout, np.shape(found["MAA"])[0], path)
+    shape = np.shape(found["MAA"])  # a text or struct MAA is refused by from_craig_bampton, not here
+    table = file_dof_table("mat", found.get("DOFTAB"), dof_layout, shape[0] if len(shape) == 2 else 0, path)
     units = _text(found, "units") or units
     body = _text(found, "body") or body
     if not body:

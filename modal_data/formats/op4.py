@@ -111,8 +111,8 @@ def read_op4(path, *, body: str, units=None, point_a=None, dof_layout=None, norm
     op4 = pyyeti_module("nastran.op4")
     try:
         found = {k.upper(): v for k, v in op4.read(str(path), into="dct").items()}
-    except (OSError, ValueError, struct.error, EOFError, IndexError, KeyError) as e:
-        refuse("op4", "file", f"not a readable OUTPUT4 file ({e})", path)
+    except (OSError, ValueError, RuntimeError, struct.error, EOFError, IndexError, KeyError) as e:
+        refuse("op4", "file", f"not a readable OUTPUT4 file ({e})", path)  # RuntimeError: pyyeti's empty file
     for key in ("MAA", "KAA"):
         if key not in found:
             refuse("op4", key, f"not in the file (matrices found: {sorted(found)}); expected MAA and KAA", path)

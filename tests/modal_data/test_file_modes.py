@@ -9,14 +9,15 @@ import sys
 
 import pytest
 
-from brm_kernel.atomic import replaced_directory
+from brm_kernel.atomic import output_set
 from tests.brm_kernel.test_atomic import _assert_umask_modes, umask  # noqa: F401 (fixture)
 
 
 def test_modal_set_files_get_the_umask_mode(tmp_path, umask, fe_set):
     from modal_data.io import write_modal_set
     write_modal_set(tmp_path, fe_set)
-    with replaced_directory(tmp_path / "gen") as d:
+    (tmp_path / "run").mkdir()
+    with output_set(tmp_path / "run") as d:
         write_modal_set(d, fe_set)
     _assert_umask_modes(tmp_path, umask)
 

@@ -126,7 +126,7 @@ CORRUPTIONS = [
      "this reader knows only 'Hz'"),
     ("conventions", lambda p: edit_json(p, _set("conventions", "normalization", "max component = 1")), "json",
      "conventions.normalization", "knows only"),
-    ("source", lambda p: edit_json(p, _set("source", "nastran")), "json", "source", r"allowed: \['fem', 'thesis', 'op4', 'dmig', 'mat'\]"),
+    ("source", lambda p: edit_json(p, _set("source", "nastran")), "json", "source", r"allowed: \['fem', 'thesis', 'op4', 'dmig', 'mat', 'extse'\]"),
     ("model", lambda p: edit_json(p, _set("model", "membrane")), "json", "model", "mesh.family is .beam."),
     ("dofs_per_node", lambda p: edit_json(p, _set("mesh", "dofs_per_node", 3)), "npz", "phi_E",
      r"shape \(4, 6, 6\); expected \(4, 6, 3\)"),

@@ -17,7 +17,7 @@ REPO = Path(__file__).resolve().parents[3]
 def test_export_all_formats_of_a_set(written_fe_set, tmp_path, capsys):
     assert main(["export", str(written_fe_set), "--format", "all", "--out", str(tmp_path / "x"),
                  "--damping-ratio", "0.01"]) == 0
-    names = sorted(p.name for p in (tmp_path / "x").iterdir())
+    names = sorted(p.name for p in (tmp_path / "x").iterdir() if not p.name.startswith("."))  # not the lock, generation
     stem = written_fe_set.stem
     assert names == sorted(f"{stem}.{s}" for s in ("op4", "binary.op4", "dmig", "mat", "extse.asm", "extse.pch",
                                                    "extse.op4", "fem", "uff", "pvd", "modes"))
@@ -53,3 +53,12 @@ def test_a_craig_bampton_file_is_pointed_to_the_right_tool(tmp_path, written_fe_
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "takes a modal-set or collection JSON, not a .op4 file" in err[0]
     assert "python -m brm freefree" in err[0] and "UTF-8" not in err[0]
+
+
+def test_export_replaced_whole_and_leftovers_cleaned(written_fe_set, tmp_path):
+    """Issue 22 item 4: an export killed between its renames left new files beside old ones."""
+    from tests.fault_injection import check_one_transaction
+    stem = written_fe_set.stem
+    base = ["export", str(written_fe_set), "--format", "op4,dmig,mat"]
+    check_one_transaction(main, "brm.__main__", tmp_path / "x", [*base, "--damping-ratio", "0.01"],
+                          [*base, "--damping-ratio", "0.02"], [f"{stem}.{s}" for s in ("op4", "dmig", "mat")])

@@ -21,6 +21,7 @@ from modal_data.formats import export, read_set
 from modal_data.formats._pyyeti import pyyeti_module
 from modal_data.formats.craig_bampton import DofLayout, craig_bampton
 from modal_data.thesis_sets import THESIS_DESCRIPTION, thesis_modal_sets
+from tests.fixtures.trusses import as_beam_set
 
 REPO = Path(__file__).resolve().parents[3]
 FIGURE17_REAL_RAD_S = (6.947, 8.349, 11.374, 13.737, 17.299, 17.426, 26.411)
@@ -32,10 +33,7 @@ needs_pyyeti = pytest.mark.skipif(importlib.util.find_spec("pyyeti") is None,
 @pytest.fixture(scope="module")
 def files(tmp_path_factory, truss_sets):
     d = tmp_path_factory.mktemp("sets")
-    # as a writable FE set (the schema knows beam/shell/solid): same numbers, another label
-    writable = {b: dataclasses.replace(s, name=f"{b}.beam", model="beam",
-                                       effective_mass_fraction=effective_mass_fraction(s.M_AE, s.M_AR))
-                for b, s in truss_sets.items()}
+    writable = {b: as_beam_set(s) for b, s in truss_sets.items()}
     out = {"json": {b: write_modal_set(d, s) for b, s in writable.items()}}
     for fmt in ("op4", "dmig", "mat"):
         paths = {b: export(s, fmt, d) for b, s in truss_sets.items()}
@@ -199,3 +197,23 @@ def test_cli_nastran_op4_takes_the_layout_from_options_or_a_pch(truss_sets, trus
     np.testing.assert_allclose(b[cols].to_numpy(float), ours, rtol=1e-8)
     assert _cli(tmp_path / "c", *common, "--interface-grid", 5000, "--spoint-start", 5000) == 2
     assert "--spoint-start" in capsys.readouterr().err
+
+
+@pytest.fixture
+def thesis_json(tmp_path):
+    return write_collection(tmp_path / "thesis.json", THESIS_DESCRIPTION, thesis_modal_sets())
+
+
+def test_outputs_replaced_whole_under_the_lock(tmp_path, thesis_json, capsys):
+    """Issue 22 item 4: the three files were replaced one by one, a killed run's .freefree.*
+    draft stayed, and freefree took no lock."""
+    from brm_kernel.atomic import exclusive_lock
+    from tests.fault_injection import check_one_transaction
+    base = ["freefree", "--transmitter", str(thesis_json), "--receiver", str(thesis_json)]
+    out = tmp_path / "o"
+    check_one_transaction(main, "brm.__main__", out, [*base, "--alpha-points", "3"],
+                          [*base, "--alpha-points", "5"], [f"freefree_thesis.{s}" for s in ("csv", "md")])
+    capsys.readouterr()
+    with exclusive_lock(out):
+        assert main([*base, "--out", str(out)]) == 2
+    assert "is in use by pid" in capsys.readouterr().err

@@ -69,3 +69,21 @@ def test_swapped_modal_sets_are_named(tmp_path, capsys):
                  "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "given as the transmitter, holds the receiver's set" in err[0], err
+
+
+def test_outputs_replaced_whole_and_leftovers_cleaned(tmp_path):
+    """Issue 22 item 4: a kill between the renames left new CSV beside old PNG/JSON/.mat, and
+    its .tmp files stayed."""
+    from brm.cli.simulate import OUTPUTS
+    from tests.fault_injection import check_one_transaction
+    base = ["simulate", "--duration", "0.2", "--n-output", "21"]
+    check_one_transaction(main, "brm.__main__", tmp_path / "o", [*base, "--gain", "5.12e6"],
+                          [*base, "--gain", "4e6"], [f for f in OUTPUTS if f != "simulation.png"])
+
+
+def test_rtol_help_names_the_integrator_that_runs(capsys):
+    """--rtol's help named DOP853; the integrator is the compiled dopri5 (Dormand–Prince 5(4))."""
+    with pytest.raises(SystemExit):
+        main(["simulate", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "DOP853" not in text and "compiled Dormand–Prince 5(4) (dopri5) integrator" in text

@@ -21,9 +21,10 @@ from brm_dyn.sweeps.sweep import (FIGURES_OF_MERIT, GROWTH_LIMIT, TIMING_COLUMNS
 from brm_dyn.sweeps.cases import figure19_cases, free_free_rad_s, modal_set_refs, table_cases
 from brm.report.sweep_output import write_sweep
 from brm_dyn.sweeps import sweep
-from modal_data import effective_mass_fraction, write_modal_set
+from modal_data import write_modal_set
 from brm_kernel.thesis import FIGURE18_GAIN, FIGURE19_ROWS, FIGURE20_ROWS as FIGURE20
 from modal_data.thesis_sets import thesis_modal_sets
+from tests.fixtures.trusses import as_beam_set
 
 THESIS = ModalSetRef()
 _real_run_case = sweep._run_case
@@ -111,9 +112,8 @@ def _write_layout(layout, path):
 
 
 def test_fe_pair_from_files_and_the_cli_writes_readable_tables(tmp_path, truss_sets, truss_layout):
-    for b, s in truss_sets.items():  # written as a "beam" (the writer knows FE families only)
-        write_modal_set(tmp_path, dataclasses.replace(s, name=f"{b}.beam", model="beam",
-                                                      effective_mass_fraction=effective_mass_fraction(s.M_AE, s.M_AR)))
+    for s in truss_sets.values():
+        write_modal_set(tmp_path, as_beam_set(s))
     _write_layout(truss_layout, tmp_path / "layout.toml")
     ref = ModalSetRef(str(tmp_path / "transmitter.beam.json"), str(tmp_path / "receiver.beam.json"),
                       n_modes=3, layout=str(tmp_path / "layout.toml"))
@@ -201,3 +201,44 @@ def test_modal_damping_reaches_the_run_the_linear_columns_and_the_table():
     assert case_columns(damped)["modal_damping_ratio"] == 0.02 and "modal_damping_ratio" not in case_columns(base)
     with pytest.raises(SimulationInputError, match="damping_ratio"):
         dataclasses.replace(base, damping_ratio=-0.1)
+
+
+POOL_HOLDER = """
+import os, sys, time
+from brm_dyn.sweeps.sweep import default_executor
+from brm_kernel.atomic import exclusive_lock
+with exclusive_lock(sys.argv[1]):
+    pool = default_executor(2)
+    print(*sorted({f.result() for f in [pool.submit(os.getpid) for _ in range(4)]}), flush=True)
+    time.sleep(60)
+"""
+
+
+def test_sweep_workers_die_with_their_parent_and_leave_the_lock_free(tmp_path):
+    """Issue 22 item 6: a sweep whose main process was killed left its workers running and
+    holding the lock, and the next sweep was refused naming a dead pid."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    from brm_kernel.atomic import exclusive_lock
+    from tests.fault_injection import REPO
+    p = subprocess.Popen([sys.executable, "-c", POOL_HOLDER, str(tmp_path)], stdout=subprocess.PIPE, text=True,
+                         env={**os.environ, "PYTHONPATH": str(REPO)})
+    workers = [int(w) for w in p.stdout.readline().split()]
+    assert workers and p.pid not in workers
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    deadline = time.monotonic() + 10
+    alive = set(workers)
+    while alive and time.monotonic() < deadline:
+        for w in list(alive):
+            try:
+                os.kill(w, 0)
+            except ProcessLookupError:
+                alive.discard(w)
+        time.sleep(0.05)
+    assert not alive, f"workers {alive} outlived their parent"
+    messages = []
+    with exclusive_lock(tmp_path, notify=messages.append):
+        assert messages == []  # free, not taken over
