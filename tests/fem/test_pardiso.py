@@ -31,7 +31,9 @@ def test_factor_solves_and_reads_only_the_upper_triangle():
     x = pardiso.PardisoCholesky(sp.triu(a, format="csr")).solve(b)
     assert np.linalg.norm(a @ x - b) / np.linalg.norm(b) < 1e-12
     x1 = pardiso.PardisoCholesky(a).solve(b[:, 0])
-    assert x1.shape == (a.shape[0],) and np.allclose(x1, x[:, 0], rtol=1e-12, atol=0)
+    # one right-hand side against four: MKL's threaded solve may differ in the last bits, so the scale
+    # is the solution's, not each entry's (an entry near zero has no 12 digits to agree on)
+    assert x1.shape == (a.shape[0],) and np.allclose(x1, x[:, 0], rtol=0, atol=1e-12 * np.abs(x).max())
 
 
 def test_not_positive_definite_is_refused_with_the_reason():
