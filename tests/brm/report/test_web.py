@@ -28,6 +28,8 @@ from modal_data import read_modal_set
 RUN = ["--models", "shell", "--mesh", "coarse", "--alpha-points", "5", "--only", "truth,control", "--no-cache",
        "--quiet"]  # truth angles on the grid
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+# the browser tests build a run and drive chromium: .ci/run's second tier (pytest -m slow)
+BROWSER = pytest.mark.slow
 TIMEOUT_MS = 180_000  # a shared 2-core machine renders software WebGL slowly
 
 
@@ -117,6 +119,7 @@ def _plot_data(pg, div_id, trace=0, key="x"):
     return pg.evaluate(f"Array.from(document.getElementById({div_id!r}).data[{trace}][{key!r}])")
 
 
+@BROWSER
 def test_loads_with_no_console_error_and_no_request(page):
     for fig in page.evaluate("Array.from(document.querySelectorAll('.brm-figure')).map(f => f.id)"):
         _show(page, f"#{fig}")
@@ -125,6 +128,7 @@ def test_loads_with_no_console_error_and_no_request(page):
     assert set(page.requests) == {page.url_}  # the page itself, nothing else
 
 
+@BROWSER
 def test_every_figure_of_the_report_is_drawn(page, run_dir):
     md = (run_dir / "report" / "report.md").read_text()
     images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
@@ -136,6 +140,7 @@ def test_every_figure_of_the_report_is_drawn(page, run_dir):
         assert page.locator(f"#{fig} canvas, #{fig} svg.main-svg").count() > 0, fig
 
 
+@BROWSER
 def test_mode_choice_changes_the_viewer_and_it_animates(page, run_dir, tmp_path):
     _show(page, "#cantilever-viewer")
     first = _plot_data(page, "cv-plot", key="intensity")
@@ -158,6 +163,7 @@ def test_mode_choice_changes_the_viewer_and_it_animates(page, run_dir, tmp_path)
     print(f"screenshot: {tmp_path / 'cantilever_viewer.png'}")
 
 
+@BROWSER
 def test_alpha_slider_changes_the_assembled_shape(page, tmp_path):
     _show(page, "#assembled-viewer")
     state = "window.brmPage.viewers.assembled.state"
@@ -170,6 +176,7 @@ def test_alpha_slider_changes_the_assembled_shape(page, tmp_path):
     print(f"screenshot: {tmp_path / 'assembled_viewer.png'}")
 
 
+@BROWSER
 def test_synthesis_shape_is_the_full_models_at_a_truth_angle(page, tmp_path):
     """The page's Eq 15–18 shape (its own linear combination of the shipped Φ_R, Φ_E with the
     coefficients of brm_dyn.freefree.expansion) against the full FE model's mode it ships beside it:
@@ -191,6 +198,7 @@ def test_synthesis_shape_is_the_full_models_at_a_truth_angle(page, tmp_path):
     page.locator("#av-plot").screenshot(path=tmp_path / "assembled_viewer_full_model.png")
 
 
+@BROWSER
 def test_clicking_a_free_free_point_opens_that_mode(page):
     fig = page.evaluate("Array.from(document.querySelectorAll('.brm-figure')).find(f => f.dataset.source.startsWith('freefree_')).id")
     _show(page, f"#{fig}")
@@ -210,6 +218,7 @@ def test_clicking_a_free_free_point_opens_that_mode(page):
     assert page.evaluate("window.brmPage.data.assembled.shell.roots")[state["root"]] == 3
 
 
+@BROWSER
 def test_a_table_number_equals_the_csv(page, run_dir):
     checks = pd.read_csv(run_dir / "report" / "checks.csv")
     table = page.locator("h2:has-text('Self-checks') ~ .table-wrap table").first
@@ -225,6 +234,7 @@ def test_a_table_number_equals_the_csv(page, run_dir):
     assert sorted_cells == sorted(float(format(v, ".3g")) for v in checks["value"])
 
 
+@BROWSER
 def test_screenshot_of_each_viewer(page, tmp_path):
     for viewer in ("cantilever-viewer", "assembled-viewer"):
         _show(page, f"#{viewer}")
