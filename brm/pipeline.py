@@ -20,7 +20,7 @@ import multiprocessing
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from typing import Callable
 from pathlib import Path
@@ -297,7 +297,7 @@ def run_stages(results: dict, stages=STAGES) -> dict:
             if st.background:
                 pending[st] = (workers.submit(_in_worker, st.run, {n: results[n] for n in st.needs}), key)
                 continue
-            with timer.stage(st.label) if st.label else _untimed():
+            with timer.stage(st.label) if st.label else nullcontext():
                 values = st.run(results)
             if key is not None:
                 cache.store(st.name, key, values)
@@ -348,11 +348,6 @@ class _Workers:
         if self.pool is not None:
             self.pool.shutdown(wait=exc[0] is None, cancel_futures=True)
         return False
-
-
-@contextmanager
-def _untimed():
-    yield
 
 
 def _run_locked(cfg, exports, export_options: dict, run_dir: Path) -> tuple:
