@@ -1,7 +1,8 @@
 """The two speed targets of issue 21 for ``python -m brm uq`` on this machine (print, not asserted):
 
-- ``scaled``: N = 2000 samples of inputs that need no FE solve (E, ρ_t, ρ_r, spacing, gain) on the
-  coarse solid, with the controller (per-axis sampled-data critical gains): target ≤ 60 s;
+- ``scaled``: examples/uq_scaled.toml, N = 2000 samples of inputs that need no FE solve (E, ρ_t,
+  ρ_r, spacing, gain) on the coarse solid, with the controller (per-axis sampled-data critical
+  gains, the control bandwidth): target ≤ 60 s;
 - ``geometry``: N = 200 samples of R_i, R_o, L, each an FE solve of the coarse solid (no
   controller: the FE cost is the subject): target ≤ 5 min on the process pool.
 
@@ -17,18 +18,21 @@ Run: nice -n 5 python bench/uq_speed.py [--study scaled|geometry|both] [--dask l
 import argparse
 import dataclasses
 import os
+import resource
 import time
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 from threadpoolctl import threadpool_limits
 
-from brm.uq.config import UQConfig
+from brm.uq.config import UQConfig, load_uq_config
 from brm.uq.distributions import distribution_from_table
 from brm.uq.model import run_study, run_task, tasks
 from brm.uq.sampling import design
 from brm_dyn.sweeps.sweep import dask_executor
 
 N_BASELINE = 4
+REPO = Path(__file__).resolve().parents[1]
 
 
 def _d(**table):
@@ -36,18 +40,18 @@ def _d(**table):
 
 
 STUDIES = {
-    "scaled": (UQConfig(inputs={"E": _d(distribution="lognormal", median=1e8, sigma_ln=0.1),
-                                "rho_transmitter": _d(distribution="normal", mean=233.23, std=10.0),
-                                "rho_receiver": _d(distribution="normal", mean=100.01, std=5.0),
-                                "spacing": _d(distribution="uniform", low=2.8, high=3.4),
-                                "gain": _d(distribution="lognormal", median=5e6, sigma_ln=0.5)},
-                        samples=2000, seed=1, frequency_scale=0.1,
-                        controller={"gain": 5e6, "tau": 0.01, "sample_period": 0.02, "control_modes": 5}), 60.0),
+    "scaled": (load_uq_config(REPO / "examples" / "uq_scaled.toml"), 60.0),
     "geometry": (UQConfig(inputs={"inner_radius": _d(distribution="normal", mean=0.7865, std=0.01),
                                   "outer_radius": _d(distribution="normal", mean=1.18, std=0.01),
                                   "length": _d(distribution="normal", mean=4.0, std=0.05)},
                           samples=200, seed=1), 300.0),
 }
+
+
+def _cpu_seconds() -> float:
+    """User + system CPU time of this process and of its reaped children (s)."""
+    me, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + children.ru_utime + children.ru_stime
 
 
 def _serial_per_evaluation(cfg: UQConfig) -> float:
@@ -70,13 +74,14 @@ def main():
     for name in (("scaled", "geometry") if args.study == "both" else (args.study,)):
         cfg, target = STUDIES[name]
         per = _serial_per_evaluation(cfg)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), _cpu_seconds()
         with ProcessPoolExecutor(os.cpu_count()) as pool:
             table = run_study(cfg, pool, progress=False)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, _cpu_seconds() - c0  # the pool's workers are reaped by now
         n_ok = int((table["status"] == "ok").sum())
         print(f"{name}: N = {cfg.n_evaluations} on the pool: {wall:.1f} s wall (target ≤ {target:g} s: "
-              f"{'met' if wall <= target else 'NOT met'}), {n_ok} ok; serial {per * 1e3:.1f} ms per evaluation, "
+              f"{'met' if wall <= target else 'NOT met'}), {cpu:.1f} s CPU (this process and its workers), "
+              f"{n_ok} ok; serial {per * 1e3:.1f} ms per evaluation, "
               f"so wall / serial total = {wall / (per * cfg.n_evaluations):.2f} "
               f"(0.5 = perfect on 2 cores); load average now {os.getloadavg()[0]:.1f}")
         if args.dask:

@@ -48,16 +48,12 @@ def _executor(args, stack):
 def _run(cfg, args, out: Path) -> int:
     from contextlib import ExitStack
 
-    from brm.uq import convergence, run_study, sobol_indices, summary, write_outputs
-    from brm.uq.output import summary_outputs
+    from brm.uq import run_study, write_outputs
+    from brm.uq.output import study_statistics
 
     with ExitStack() as stack:
         table = run_study(cfg, _executor(args, stack), progress=not args.quiet)
-    outputs = summary_outputs(cfg)
-    stats = summary(table, outputs, cfg.seed)
-    conv = convergence(table, outputs, len(cfg.inputs) + 2 if cfg.method == "sobol" else 1)
-    sobol, skipped = sobol_indices(table, outputs, cfg.names, cfg.seed) if cfg.method == "sobol" else (None, {})
-    paths = write_outputs(out, cfg, table, stats, conv, sobol, skipped)
+    paths = write_outputs(out, cfg, table, *study_statistics(cfg, table))
     n_failed = int((table["status"] != "ok").sum())
     print(f"{len(table)} evaluations, {n_failed} failed: {paths[-1]}")
     if n_failed:

@@ -15,14 +15,15 @@ types of each body; the spacecraft coupling bound ratio of the n modes (largest 
 study's angles, brm_dyn.freefree.coupling.bound_ratio: < 1 physical); the free-free roots at each angle, from the
 n-mode synthesis, with the stated error of brm.studies.truth.convergence_estimate (n vs 2n
 modes; NaN where the root is outside the converged leading band), × ``frequency_scale``. With a
-controller: the per-axis critical gain of the sampled-data linear closed loop at α = 0 on the
-first model (brm_dyn.control.linear.critical_gains: each axis in turn, the others at its reference
-gain), and the gain margin k_crit / k. The nominal plant's k₀ is scanned in ``KCRIT_SCAN`` log
-steps over [1e3, 1e11] N·m and bisected to ``KCRIT_RTOL``; a sample's is bisected to the same
-tolerance inside [k₀ / KCRIT_BRACKET, KCRIT_BRACKET k₀] when its loop is stable at the lower end
-and unstable at the upper one, else scanned like k₀ (without a compensator the stable gains
-of these loops are one interval from 0, so both searches find the same crossing; a test
-compares them).
+controller, on every model: the per-axis critical gain of the sampled-data linear closed loop
+at α = 0 (brm_dyn.control.linear.sampled_critical_gains: each axis in turn, the others at its
+reference gain; the gains where a closed-loop eigenvalue crosses the unit circle, from one
+generalized eigenproblem per axis, equal to critical_gains' bisection to its tolerance — a
+test compares them), the gain margin k_crit / k, and at each angle the control bandwidth
+(brm_dyn.control.linear.rigid_body_crossover: the largest over the axes of the PD's gain
+crossover on the rigid spacecraft, Hz) and whether the lowest free-free root lies below it
+(1.0 / 0.0; NaN where that root is not converged), and whether it does at some angle (NaN
+where no angle says so and some angle is undecided).
 
 Samples run as tasks on any ``concurrent.futures`` executor (brm_dyn.sweeps.sweep.run_tasks): chunks
 of ``CHUNK`` scaled samples sharing one nominal solve, or one FE sample per task. A sample that
@@ -45,7 +46,7 @@ from brm_dyn.freefree.fe_case import N_RIGID, fe_system
 from brm_dyn.freefree.eigen import free_free_eigen
 from brm_dyn.spacecraft.inertia import rigid_body_from_mass_matrix
 from brm_dyn.spacecraft.layout import BODIES, side_by_side_layout
-from brm_dyn.control.linear import AXES, critical_gains
+from brm_dyn.control.linear import AXES, rigid_body_crossover, sampled_critical_gains
 from brm_dyn.plant import fe_plant
 from brm_dyn.sweeps.sweep import run_tasks
 from brm.studies.truth import convergence_estimate
@@ -56,8 +57,6 @@ from fem.model import build_model
 from fem.scaling import cantilever_modes_shared, scaled_modal_quantities
 
 CHUNK = 25  # scaled samples per task
-KCRIT_SCAN, KCRIT_RTOL = 17, 1e-5  # half-decade scan of [1e3, 1e11] N·m, then bisection
-KCRIT_BRACKET = 1.5  # a sample's search: [k₀ / 1.5, 1.5 k₀] about the nominal plant's k₀
 
 
 def sample_values(cfg: UQConfig, row: dict | None = None) -> dict:
@@ -125,9 +124,25 @@ def output_columns(cfg: UQConfig) -> dict:
     extra += [f"freefree_{m}_a{_deg(a)}_r{k}_err_pct" for m in cfg.models for a in cfg.alpha_deg
               for k in range(1, cfg.n_roots + 1)]
     if cfg.controller is not None:
-        contract += [f"kcrit_{a}_N_m" for a in AXES]
-        extra += [f"gain_margin_{a}" for a in AXES]
+        contract += [kcrit_column(cfg, m, a) for m in cfg.models for a in AXES]
+        extra += [margin_column(cfg, m, a) for m in cfg.models for a in AXES]
+        extra += [f"{q}_{m}_a{_deg(a)}{unit}" for m in cfg.models for q, unit in (("bandwidth", "_hz"),
+                                                                                  ("below_bandwidth", ""))
+                  for a in cfg.alpha_deg]
+        extra += [f"below_bandwidth_{m}_any" for m in cfg.models]
     return {"contract": contract, "extra": extra}
+
+
+def kcrit_column(cfg: UQConfig, model: str, axis: str) -> str:
+    """The critical gain's column: ``kcrit_t<i>_N_m`` (the file contract) when the study has one
+    model, ``kcrit_<model>_t<i>_N_m`` when it has several."""
+    return f"kcrit_{axis}_N_m" if len(cfg.models) == 1 else f"kcrit_{model}_{axis}_N_m"
+
+
+def margin_column(cfg: UQConfig, model: str, axis: str) -> str:
+    """The gain margin k_crit / k's column, named like :func:`kcrit_column` (``gain_margin_t<i>``
+    or ``gain_margin_<model>_t<i>``)."""
+    return f"gain_margin_{axis}" if len(cfg.models) == 1 else f"gain_margin_{model}_{axis}"
 
 
 def _free_free(sets: dict, layout, alpha_rad: np.ndarray, n: int, n_roots: int) -> tuple:
@@ -148,63 +163,65 @@ def _free_free(sets: dict, layout, alpha_rad: np.ndarray, n: int, n_roots: int) 
     return np.where(keep, hz[n][:, :n_roots], np.nan), np.where(keep, stated[:, :n_roots], np.nan), max(bound)
 
 
-def sample_critical_gains(plant, controller, k_nominal=None) -> np.ndarray:
-    """(3,) per-axis critical gains (N·m) of ``plant`` under ``controller`` at α = 0: the full
-    scan without ``k_nominal``, else the bracket about it (module docstring)."""
-    if k_nominal is None:
-        return critical_gains(plant, controller, 0.0, n_scan=KCRIT_SCAN, rtol=KCRIT_RTOL)
-    out = np.full(3, np.nan)
-    for axis, k0 in enumerate(k_nominal):
-        if np.isfinite(k0):
-            out[axis] = critical_gains(plant, controller, 0.0, k_low=k0 / KCRIT_BRACKET, k_high=k0 * KCRIT_BRACKET,
-                                       n_scan=2, rtol=KCRIT_RTOL, axes=(axis,))[axis]
-        if not np.isfinite(out[axis]):  # the crossing is outside the bracket, or there is none
-            out[axis] = critical_gains(plant, controller, 0.0, n_scan=KCRIT_SCAN, rtol=KCRIT_RTOL,
-                                       axes=(axis,))[axis]
-    return out
+def sample_spacecraft(cfg: UQConfig, sets: dict, values: dict, model: str) -> tuple:
+    """({body: ModalSet at the sample's E and ρ}, its layout, {body: those sets × frequency_scale})
+    of ``model``: ``sets`` from :func:`solve_sets`, ``values`` from :func:`sample_values`; the
+    layout places both CMs on t1 ``spacing`` apart from the scaled sets' masses."""
+    s = {b: scaled_set(sets[model][b], values[f"E_{b}"], values[f"rho_{b}"]) for b in BODIES}
+    rigid = {b: rigid_body_from_mass_matrix(s[b].M_AR, f"{b}.M_AR") for b in BODIES}
+    layout = side_by_side_layout({b: rigid[b].mass_kg for b in BODIES}, {b: rigid[b].cm_offset_m for b in BODIES},
+                                 values["spacing"])
+    return s, layout, {b: s[b].with_frequency_scale(cfg.frequency_scale) for b in BODIES}
 
 
-def evaluate(cfg: UQConfig, sets: dict, values: dict, k_nominal=None) -> dict:
+def sample_plant(cfg: UQConfig, sets: dict, values: dict, model: str):
+    """The linear model's plant (brm_dyn.plant.fe_plant, ``control_modes`` per body) of one sample."""
+    _, layout, scaled = sample_spacecraft(cfg, sets, values, model)
+    return fe_plant(scaled, layout, cfg.controller["control_modes"])
+
+
+def evaluate(cfg: UQConfig, sets: dict, values: dict) -> dict:
     """The outputs (:func:`output_columns`) of one sample: ``sets`` from :func:`solve_sets` (for
     the sample, or the nominal solve when only scaled inputs vary), ``values`` from
-    :func:`sample_values`, ``k_nominal`` the nominal critical gains (:func:`sample_critical_gains`)."""
+    :func:`sample_values`."""
     out = {}
     alpha = np.radians(cfg.alpha_deg)
     n = cfg.n_modes
-    for j, m in enumerate(cfg.models):
-        s = {b: scaled_set(sets[m][b], values[f"E_{b}"], values[f"rho_{b}"]) for b in BODIES}
+    for m in cfg.models:
+        s, layout, scaled = sample_spacecraft(cfg, sets, values, m)
         for b in BODIES:
             for k in range(n):
                 out[f"{b}_{m}_f{k + 1}_hz"] = float(s[b].frequencies_hz[k])
                 out[f"{b}_{m}_f{k + 1}_type"] = s[b].mode_types[k]
-        rigid = {b: rigid_body_from_mass_matrix(s[b].M_AR, f"{b}.M_AR") for b in BODIES}
-        layout = side_by_side_layout({b: rigid[b].mass_kg for b in BODIES}, {b: rigid[b].cm_offset_m for b in BODIES},
-                                     values["spacing"])
-        scaled = {b: s[b].with_frequency_scale(cfg.frequency_scale) for b in BODIES}
         hz, err, out[f"{m}_bound_ratio"] = _free_free(scaled, layout, alpha, n, cfg.n_roots)
         for i, a in enumerate(cfg.alpha_deg):
             for k in range(cfg.n_roots):
                 out[f"freefree_{m}_a{_deg(a)}_r{k + 1}_hz"] = hz[i, k]
                 out[f"freefree_{m}_a{_deg(a)}_r{k + 1}_err_pct"] = err[i, k]
-        if j == 0 and cfg.controller is not None:
-            c = cfg.controller
-            controller = Controller(values["gain"], values["tau"], (), Feedforward.NONE, c["sample_period"])
-            k_crit = sample_critical_gains(fe_plant(scaled, layout, c["control_modes"]), controller, k_nominal)
-            for axis, k in zip(AXES, k_crit):
-                out[f"kcrit_{axis}_N_m"] = float(k)
-                out[f"gain_margin_{axis}"] = float(k) / values["gain"]
+        if cfg.controller is not None:
+            controller = Controller(values["gain"], values["tau"], (), Feedforward.NONE,
+                                    cfg.controller["sample_period"])
+            plant = fe_plant(scaled, layout, cfg.controller["control_modes"])
+            for axis, k in zip(AXES, sampled_critical_gains(plant, controller, 0.0)):
+                out[kcrit_column(cfg, m, axis)] = float(k)
+                out[margin_column(cfg, m, axis)] = float(k) / values["gain"]
+            for i, a in enumerate(cfg.alpha_deg):
+                f_bw = float(rigid_body_crossover(plant, controller, alpha[i]).max()) / (2 * np.pi)
+                out[f"bandwidth_{m}_a{_deg(a)}_hz"] = f_bw
+                out[f"below_bandwidth_{m}_a{_deg(a)}"] = float(hz[i, 0] < f_bw) if np.isfinite(hz[i, 0]) else np.nan
+            below = np.array([out[f"below_bandwidth_{m}_a{_deg(a)}"] for a in cfg.alpha_deg])
+            out[f"below_bandwidth_{m}_any"] = 1.0 if np.any(below == 1.0) else (0.0 if np.all(below == 0.0) else np.nan)
     return out
 
 
 @dataclass(frozen=True)
 class Task:
-    """Samples ((index, values), …) of one task, the sets they share (None: each sample is
-    solved, :func:`solve_sets`) and the nominal critical gains (None: no controller)."""
+    """Samples ((index, values), …) of one task and the sets they share (None: each sample is
+    solved, :func:`solve_sets`)."""
 
     cfg: UQConfig
     samples: tuple
     sets: dict | None = None
-    k_nominal: tuple | None = None
 
 
 def run_task(task: Task) -> list:
@@ -216,7 +233,7 @@ def run_task(task: Task) -> list:
             try:
                 sets = task.sets if task.sets is not None else solve_sets(task.cfg, values)
                 rows.append({"sample": i, "status": "ok", "reason": "",
-                             **evaluate(task.cfg, sets, values, task.k_nominal)})
+                             **evaluate(task.cfg, sets, values)})
             except Exception as e:  # noqa: BLE001 — recorded with its reason, the study goes on
                 rows.append({"sample": i, "status": "failed", "reason": f"{type(e).__name__}: {e}"})
     return rows
@@ -224,16 +241,12 @@ def run_task(task: Task) -> list:
 
 def tasks(cfg: UQConfig, table: pd.DataFrame) -> list:
     """The tasks of the design ``table`` (brm.uq.sampling.design): one FE sample each when the
-    study needs FE solves, else chunks of CHUNK sharing the nominal solve; the nominal solve
-    (where a task shares it or a controller needs k₀) and its critical gains are computed here."""
+    study needs FE solves, else chunks of CHUNK sharing the nominal solve (computed here)."""
     samples = [(int(r["sample"]), sample_values(cfg, r)) for r in table.to_dict("records")]
-    nominal = solve_sets(cfg, sample_values(cfg)) if not cfg.needs_fe or cfg.controller is not None else None
-    k0 = None
-    if cfg.controller is not None:
-        k0 = tuple(evaluate(cfg, nominal, sample_values(cfg))[f"kcrit_{a}_N_m"] for a in AXES)
     if cfg.needs_fe:
-        return [Task(cfg, (s,), None, k0) for s in samples]
-    return [Task(cfg, tuple(samples[i:i + CHUNK]), nominal, k0) for i in range(0, len(samples), CHUNK)]
+        return [Task(cfg, (s,)) for s in samples]
+    nominal = solve_sets(cfg, sample_values(cfg))
+    return [Task(cfg, tuple(samples[i:i + CHUNK]), nominal) for i in range(0, len(samples), CHUNK)]
 
 
 def run_study(cfg: UQConfig, executor=None, *, progress: bool = True) -> pd.DataFrame:

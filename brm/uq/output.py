@@ -5,9 +5,14 @@ Markdown summary last; brm_kernel.atomic.staged_files):
   NAME, SI), ``status`` (ok / failed), ``reason``, then ``<body>_<model>_f<k>_hz`` (cantilever
   mode k, 1-based, FE values), ``freefree_<model>_a<deg>_r<k>_hz`` (free-free root k in sort
   order at α = deg, × frequency_scale; empty where not converged), ``kcrit_t<i>_N_m`` (with a
-  controller); then the extras: ``<body>_<model>_f<k>_type`` (mode type), ``<model>_bound_ratio``,
-  ``freefree_<model>_a<deg>_r<k>_err_pct`` (its stated error, %), ``gain_margin_t<i>``
-  (k_crit / k), ``seed``. Floats are written in full (repr) precision.
+  controller: the sampled-data critical gain of axis t<i>, N·m; with more than one model
+  ``kcrit_<model>_t<i>_N_m``, one per model); then the extras: ``<body>_<model>_f<k>_type``
+  (mode type), ``<model>_bound_ratio``, ``freefree_<model>_a<deg>_r<k>_err_pct`` (its stated
+  error, %), ``gain_margin_t<i>`` (k_crit / k; ``gain_margin_<model>_t<i>`` with several models),
+  ``bandwidth_<model>_a<deg>_hz`` (the control bandwidth, brm.uq.model),
+  ``below_bandwidth_<model>_a<deg>`` and ``below_bandwidth_<model>_any`` (1 / 0: the lowest
+  free-free root below it; empty where undecided), ``seed``. Floats are written in full (repr)
+  precision.
 - ``uq_summary.csv``: ``output, mean, std, q05, q50, q95, mean_ci_low, mean_ci_high`` then ``n``
   and the 5 % / 95 % quantiles' intervals (brm.uq.statistics.summary).
 - ``uq_convergence.csv``: the estimates on 1/16 … all of the samples (statistics.convergence).
@@ -23,7 +28,9 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from brm.uq.config import INPUTS, UQConfig
-from brm.uq.model import output_columns
+from brm.uq.model import kcrit_column, margin_column, output_columns
+from brm.uq.statistics import CONFIDENCE, convergence, sobol_indices, summary, wilson_interval
+from brm_dyn.control.linear import AXES, REFERENCE_GAIN
 from brm_dyn.spacecraft.layout import BODIES
 from brm.report.markdown import md_table
 from brm_kernel.atomic import staged_files
@@ -33,10 +40,29 @@ N_SHOWN_MODES = 3  # leading cantilever modes and free-free roots in the histogr
 
 
 def summary_outputs(cfg: UQConfig) -> list:
-    """The numeric outputs that are summarized: the contract's columns, the bound ratios and
-    the gain margins (not the mode types or the stated errors)."""
+    """The numeric outputs that are summarized: the contract's columns, the bound ratios, the
+    gain margins, the control bandwidths and the 0/1 "root below the bandwidth" outputs (not
+    the mode types or the stated errors)."""
     cols = output_columns(cfg)
-    return cols["contract"] + [c for c in cols["extra"] if c.endswith("_bound_ratio") or c.startswith("gain_margin")]
+    return cols["contract"] + [c for c in cols["extra"] if c.endswith("_bound_ratio")
+                               or c.startswith(("gain_margin", "bandwidth_", "below_bandwidth_"))]
+
+
+def binary_outputs(cfg: UQConfig) -> list:
+    """The 0/1 outputs (a root below the control bandwidth): their mean is a probability, its
+    interval Wilson's."""
+    return [c for c in output_columns(cfg)["extra"] if c.startswith("below_bandwidth_")]
+
+
+def study_statistics(cfg: UQConfig, table: pd.DataFrame) -> tuple:
+    """(summary, convergence, sobol or None, {output: why it has no Sobol indices}) of a study's
+    sample table (brm.uq.statistics), as ``python -m brm uq`` and the main job's uq stage
+    write them."""
+    outputs = summary_outputs(cfg)
+    stats = summary(table, outputs, cfg.seed, binary=binary_outputs(cfg))
+    conv = convergence(table, outputs, len(cfg.inputs) + 2 if cfg.method == "sobol" else 1)
+    sobol, skipped = sobol_indices(table, outputs, cfg.names, cfg.seed) if cfg.method == "sobol" else (None, {})
+    return stats, conv, sobol, skipped
 
 
 def leading_outputs(cfg: UQConfig) -> list:
@@ -47,7 +73,7 @@ def leading_outputs(cfg: UQConfig) -> list:
     out += [f"freefree_{m}_a{cfg.alpha_deg[0]:g}_r{k}_hz" for k in range(1, min(N_SHOWN_MODES, cfg.n_roots) + 1)]
     out.append(f"{m}_bound_ratio")
     if cfg.controller is not None:
-        out += [f"kcrit_t{i}_N_m" for i in (1, 2, 3)]
+        out += [kcrit_column(cfg, mm, a) for mm in cfg.models for a in AXES]
     return out
 
 
@@ -116,6 +142,42 @@ def _sobol_bars(sobol: pd.DataFrame, outputs: list, path) -> None:
     fig.savefig(path, format="png", **SAVE)
 
 
+def _control_markdown(cfg: UQConfig, table: pd.DataFrame, summary: pd.DataFrame) -> list:
+    """uq.md's lines on the loop: the probability of an unstable loop at the sample's gain, and of
+    a free-free root below the control bandwidth, each with its Wilson interval."""
+    ok = table[table["status"] == "ok"]
+    s = summary.set_index("output")
+    pct = f"{100 * CONFIDENCE:g} %"
+    out = ["## The loop: stability and bandwidth\n",
+           "Probability that the sampled-data loop is unstable at the sample's own gain on some axis (k_crit ≤ k, or "
+           f"no stable gain), per model, with its {pct} Wilson interval:\n"]
+    rows = []
+    for m in cfg.models:
+        margins = ok[[margin_column(cfg, m, a) for a in AXES]].to_numpy(float)
+        unstable = int(np.sum(~(margins.min(axis=1) > 1.0)))
+        lo, hi = wilson_interval(unstable, len(margins))
+        rows.append({"model": m, "P(unstable)": unstable / len(margins), "ci_low": lo, "ci_high": hi,
+                     "n": len(margins)})
+    out.append(md_table(pd.DataFrame(rows), ".4g") + "\n")
+    out.append("**Control bandwidth** f_bw (Hz): the largest over the three axes of the PD's gain crossover on the "
+               "rigid spacecraft, |k (1/2 + jωτ) / (I_ii(α) ω²)| = 1 with I_ii(α) the sample's inertia about B* "
+               "(brm_dyn.control.linear.rigid_body_crossover; the flexible modes and the sample-and-hold left out). "
+               "A root *crosses the control bandwidth* when the lowest free-free elastic root at α lies below f_bw(α) "
+               "(samples where that root is not converged are left out, n). P is the fraction of samples, with its "
+               f"{pct} Wilson interval; `any` is some angle of the study.\n")
+    rows = []
+    for m in cfg.models:
+        for a in [*(f"a{x:g}" for x in cfg.alpha_deg), "any"]:
+            r = s.loc[f"below_bandwidth_{m}_{a}"]
+            bw = s.loc[f"bandwidth_{m}_{a}_hz", "q50"] if a != "any" else np.nan
+            f1 = s.loc[f"freefree_{m}_{a}_r1_hz", "q50"] if a != "any" else np.nan
+            rows.append({"model": m, "alpha_deg": a[1:] if a != "any" else "any", "P(f1 < f_bw)": r["mean"],
+                         "ci_low": r["mean_ci_low"], "ci_high": r["mean_ci_high"], "n": int(r["n"]),
+                         "median f_bw (Hz)": bw, "median f1 (Hz)": f1})
+    out.append(md_table(pd.DataFrame(rows), ".4g") + "\n")
+    return out
+
+
 def _markdown(cfg: UQConfig, table, summary, sobol, skipped, files) -> str:
     n_ok = int((table["status"] == "ok").sum())
     failed = table[table["status"] != "ok"]
@@ -144,20 +206,17 @@ def _markdown(cfg: UQConfig, table, summary, sobol, skipped, files) -> str:
                + ("No controller evaluated." if cfg.controller is None else
                   f"Controller: sample period {cfg.controller['sample_period']:g} s, no compensator, "
                   f"{cfg.controller['control_modes']} modes per body in the linear model, critical gains at α = 0 "
-                  f"on the {cfg.models[0]} model.") + "\n")
+                  f"on every model (each axis in turn, the other two at {REFERENCE_GAIN:g} N·m).") + "\n")
     out += ["## Leading outputs\n",
             "Mean, standard deviation, 5/50/95 % quantiles over the finite values (n), and 95 % bootstrap intervals of the "
             "mean (i.i.d. resampling; all outputs in `uq_summary.csv`, their convergence with N in "
             "`uq_convergence.csv`). Free-free roots are counted only where converged (stated error ≤ 0.5 %, "
-            "n vs 2n modes); a critical gain is empty (NaN) where no scanned gain is stable.\n",
+            "n vs 2n modes); a critical gain is empty (NaN) where no gain in [1e3, 1e11] N·m is stable.\n",
             md_table(summary[summary["output"].isin(leading_outputs(cfg))][["output", "n", "mean", "std", "q05", "q50",
                                                                           "q95", "mean_ci_low", "mean_ci_high"]],
                      ".5g") + "\n"]
     if cfg.controller is not None and n_ok:
-        margins = table.loc[table["status"] == "ok", [f"gain_margin_t{i}" for i in (1, 2, 3)]].to_numpy(float)
-        p = np.mean(~(margins.min(axis=1) > 1.0))
-        out.append(f"Probability that the sampled-data loop is unstable at the sample's gain on some axis (k_crit ≤ k, "
-                   f"or no stable gain): {p:.4g} ({len(margins)} samples).\n")
+        out += _control_markdown(cfg, table, summary)
     if sobol is not None:
         out.append("## Sobol indices\n")
         top = sobol.loc[sobol.groupby("output")["ST"].idxmax()] if len(sobol) else sobol

@@ -4,7 +4,8 @@ estimates' convergence with N, and Sobol indices (SALib's Saltelli / Jansen esti
 Each output is summarized over the rows where it is finite (a failed sample, or a free-free
 root outside the converged band, is left out and counted: column ``n``). Confidence intervals
 are percentile bootstraps at ``CONFIDENCE`` over ``N_BOOTSTRAP`` resamples of those rows,
-seeded with the study's seed (the same table gives the same intervals). In a Sobol design
+seeded with the study's seed (the same table gives the same intervals); a 0/1 output (a root
+below the control bandwidth) has the Wilson interval of its probability. In a Sobol design
 every row is marginally a draw of the inputs (A, B and each AB_i column-wise), so the summary
 uses them all; its rows are correlated in blocks of D + 2, which the bootstrap ignores (it is
 the i.i.d. interval, stated in uq.md).
@@ -16,8 +17,11 @@ is left out (and named, :func:`sobol_indices`) where some row has no finite valu
 estimator needs every row) or where it does not vary.
 """
 
+import math
+
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 from brm.uq.sampling import salib, salib_problem
 
@@ -36,10 +40,27 @@ def _finite(table: pd.DataFrame, output: str) -> np.ndarray:
     return x[np.isfinite(x)]
 
 
-def summary(table: pd.DataFrame, outputs, seed: int) -> pd.DataFrame:
+def wilson_interval(successes: int, n: int, confidence: float = CONFIDENCE) -> tuple:
+    """(low, high) Wilson score interval of a binomial proportion: successes of n trials at
+    ``confidence`` (two-sided), p̂ = s/n, z the normal quantile,
+    (p̂ + z²/2n ± z √(p̂(1 − p̂)/n + z²/4n²)) / (1 + z²/n); (nan, nan) for n = 0. Unlike the
+    bootstrap it stays inside [0, 1] and is not empty at p̂ = 0 or 1."""
+    if n == 0:
+        return math.nan, math.nan
+    z = stats.norm.ppf(0.5 + confidence / 2)
+    p = successes / n
+    centre, half = p + z * z / (2 * n), z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    low = 0.0 if successes == 0 else (centre - half) / (1 + z * z / n)  # exactly 0 (1) there, not rounded
+    high = 1.0 if successes == n else (centre + half) / (1 + z * z / n)
+    return low, high
+
+
+def summary(table: pd.DataFrame, outputs, seed: int, binary=()) -> pd.DataFrame:
     """One row per output (SUMMARY_COLUMNS; the first eight are uq_summary.csv's contract):
     mean, standard deviation (ddof 1), 5/50/95 % quantiles (linear interpolation), bootstrap
-    intervals of the mean and of the 5 % and 95 % quantiles, and the count of finite values."""
+    intervals of the mean and of the 5 % and 95 % quantiles, and the count of finite values.
+    For the 0/1 outputs in ``binary`` the mean is a probability and its interval the Wilson
+    score interval (:func:`wilson_interval`) instead of the bootstrap's."""
     rng = np.random.default_rng(seed)
     lo_q, hi_q = 100 * (1 - CONFIDENCE) / 2, 100 * (1 + CONFIDENCE) / 2
     rows = []
@@ -54,6 +75,8 @@ def summary(table: pd.DataFrame, outputs, seed: int) -> pd.DataFrame:
             bq = np.quantile(boot, [QUANTILES[0], QUANTILES[2]], axis=1)
             row["q05_ci_low"], row["q05_ci_high"] = np.percentile(bq[0], [lo_q, hi_q])
             row["q95_ci_low"], row["q95_ci_high"] = np.percentile(bq[1], [lo_q, hi_q])
+            if name in binary:
+                row["mean_ci_low"], row["mean_ci_high"] = wilson_interval(int(np.sum(x == 1.0)), x.size)
         rows.append(row)
     return pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
 

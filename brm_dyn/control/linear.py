@@ -25,7 +25,8 @@ optional loop delay 0 ≤ d ≤ T_s (the output of sample k acts from t_k + d: o
 Models are :class:`LinearModel` (A, B, C, D with state, input and output names and units);
 ``to_control()`` gives a python-control StateSpace (optional extra ``control``), ``save_mat``
 a MATLAB/Simulink .mat. Stability: max Re λ < 0 (continuous) or max |z| < 1 (discrete);
-``critical_gains`` bisects on it per axis.
+``critical_gains`` bisects on it per axis; ``sampled_critical_gains`` finds the same gains of a
+sampled loop directly, where an eigenvalue of A0 + k u c crosses the unit circle.
 """
 
 import functools
@@ -37,7 +38,7 @@ import numpy as np
 import scipy.io
 import scipy.linalg
 
-from brm_dyn.control.laws import Controller, hold_transition
+from brm_dyn.control.laws import PD_LAW, Controller, hold_transition
 from brm_dyn.errors import ControlInputError, check
 from brm_dyn.plant import Plant
 from brm_kernel.atomic import replace_file
@@ -265,6 +266,87 @@ def critical_gains(plant: Plant, controller: Controller, alpha: float = 0.0, zet
     return out
 
 
+def gain_linear_loop(plant: Plant, controller: Controller, alpha: float = 0.0, zeta=0.0, *,
+                     other_gain: float = REFERENCE_GAIN, axes=(0, 1, 2)) -> dict:
+    """{axis: (A0, u, c)}: ``closed_loop``'s A at gain k on ``axis``, the other axes at
+    ``other_gain``, is A0 + k u c (u a column, c a row). The gain enters through the axis's law
+    output only, so the change is rank one (checked: ControlInputError for a law whose
+    states depend on its gain). From ``closed_loop`` at every axis at ``other_gain`` and at
+    2 ``other_gain`` on one axis (large gains: the difference keeps its digits)."""
+    k1 = float(other_gain)
+    A1 = closed_loop(plant, _with_axis_gain(controller, 0, k1, k1), alpha, zeta).A
+    out = {}
+    for axis in axes:
+        D = (closed_loop(plant, _with_axis_gain(controller, axis, 2.0 * k1, k1), alpha, zeta).A - A1) / k1
+        U, s, Vt = np.linalg.svd(D)
+        check(s[1] <= 1e-9 * s[0], ControlInputError, "controller.law", controller.law,
+              f"a law linear in its gain (the loop's change with k_{AXES[axis]} has singular values "
+              f"{s[0]:.3g}, {s[1]:.3g}: not rank one)")
+        out[axis] = (A1 - k1 * D, U[:, :1] * s[0], Vt[:1])
+    return out
+
+
+def unit_circle_gains(A0: np.ndarray, u: np.ndarray, c: np.ndarray, *, tol: float = 1e-6) -> np.ndarray:
+    """The gains k > 0 (ascending) at which the discrete loop A0 + k u c has an eigenvalue on
+    the unit circle. With L(z) = c (zI − A0)⁻¹ u, z is an eigenvalue iff k L(z) = 1; on |z| = 1,
+    L(1/z) = conj L(z), so the crossings are the zeros of L(z) − L(1/z) with k = 1 / L(z) real.
+    Those zeros are the finite eigenvalues of one (2n + 1) pencil (the system matrix of
+    L(z) − L(1/z), the second term realized by (I − zA0) w = z u s):
+
+        [zI − A0   0        −u ] [x]
+        [0         I − zA0  −zu] [w] = 0
+        [c         −c        0 ] [s]
+
+    Kept: eigenvalues within ``tol`` of the unit circle whose L is real to ``tol`` (modes the
+    axis cannot see, and z = 1 where L has its pole, give none); k = 1 / Re L(z/|z|)."""
+    n = A0.shape[0]
+    I, Z = np.eye(n), np.zeros((n, n))
+    u = u.reshape(n, 1)
+    c = c.reshape(1, n)
+    P0 = np.block([[-A0, Z, -u], [Z, I, np.zeros((n, 1))], [c, -c, np.zeros((1, 1))]])
+    P1 = np.block([[I, Z, np.zeros((n, 1))], [Z, -A0, -u], [np.zeros((1, 2 * n + 1))]])
+    z = scipy.linalg.eigvals(P0, -P1, check_finite=False)
+    z = z[np.isfinite(z) & (np.abs(np.abs(z) - 1.0) < tol) & (z.imag >= -tol)]
+    gains = []
+    for zz in z / np.abs(z):
+        try:
+            L = (c @ np.linalg.solve(zz * I - A0, u))[0, 0]
+        except np.linalg.LinAlgError:  # z is a pole of L (the axis's rigid z = 1): k = 0
+            continue
+        if np.isfinite(L) and abs(L.imag) <= tol * abs(L) and L.real > 0:
+            gains.append(1.0 / L.real)
+    return np.unique(np.array(gains, float))
+
+
+def sampled_critical_gains(plant: Plant, controller: Controller, alpha: float = 0.0, zeta=0.0, *,
+                           k_low: float = 1e3, k_high: float = 1e11, other_gain: float = REFERENCE_GAIN,
+                           axes=(0, 1, 2)) -> np.ndarray:
+    """(3,) :func:`critical_gains` of a sampled-data loop without its scan and bisection: the
+    gains where a closed-loop eigenvalue crosses the unit circle (:func:`unit_circle_gains` on
+    :func:`gain_linear_loop`) split [k_low, k_high] into intervals of one stability each,
+    decided by the eigenvalues at each interval's geometric middle; k_i is the upper end of the
+    first stable interval (inf: it reaches k_high; nan: none is stable, and for axes not in
+    ``axes``). Exact up to the eigenvalues' rounding, where the bisection stops at its rtol."""
+    check(controller.sample_period_s is not None, ControlInputError, "controller.sample_period_s", None,
+          "a sample period (s): sampled_critical_gains takes the sampled-data loop")
+    out = np.full(3, np.nan)
+    for axis, (A0, u, c) in gain_linear_loop(plant, controller, alpha, zeta, other_gain=other_gain,
+                                             axes=axes).items():
+        k = unit_circle_gains(A0, u, c)
+        edges = np.concatenate([[k_low], k[(k > k_low) & (k < k_high)], [k_high]])
+        stable_seen = False
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            rho = np.max(np.abs(np.linalg.eigvals(A0 + math.sqrt(lo * hi) * (u @ c)))) - 1.0
+            if rho <= MARGINAL:
+                stable_seen = True
+            elif stable_seen:
+                out[axis] = lo
+                break
+        else:
+            out[axis] = np.inf if stable_seen else np.nan
+    return out
+
+
 def rate_loop_threshold(plant: Plant, controller: Controller, axis: int = 0, alpha: float = 0.0, zeta=0.0, *,
                         k_low: float = 1e6, k_high: float = 1e10, other_gain: float = REFERENCE_GAIN,
                         rtol: float = 1e-7) -> float:
@@ -285,6 +367,25 @@ def rate_loop_threshold(plant: Plant, controller: Controller, axis: int = 0, alp
         mid = math.sqrt(lo * hi)
         lo, hi = (mid, hi) if count(mid) == base else (lo, mid)
     return hi
+
+
+def rigid_body_crossover(plant: Plant, controller: Controller, alpha: float = 0.0) -> np.ndarray:
+    """(3,) the control bandwidth per axis (rad/s): the gain crossover |L_i(jω)| = 1 of the Eq 8
+    PD on the rigid spacecraft, L_i(s) = k_i (1/2 + τ_i s) / (I_ii s²) with I_ii the axis's
+    inertia I_S(α) about B* (kg·m²; the modes and the sample-and-hold left out, the definition
+    of the loop's bandwidth a design starts from):
+
+        ω_c² = (k² τ² + √(k⁴ τ⁴ + k² I_ii²)) / (2 I_ii²)
+
+    The built-in PD law without compensators only (ControlInputError otherwise)."""
+    check(controller.law == PD_LAW and not controller.compensators, ControlInputError, "controller",
+          f"law {controller.law!r}, compensators {controller.compensators!r}",
+          "the built-in Eq 8 PD without compensators (its rigid-body crossover has this closed form)")
+    k = np.broadcast_to(np.asarray(controller.gain, float), (3,))
+    tau = np.broadcast_to(np.asarray(controller.time_constant, float), (3,))
+    inertia = np.diag(plant.inertia(alpha)[0])
+    kt2 = (k * tau) ** 2
+    return np.sqrt((kt2 + np.sqrt(kt2 ** 2 + (k * inertia) ** 2)) / (2.0 * inertia ** 2))
 
 
 def clamped_axis_frequencies(plant: Plant, axis: int, alpha: float = 0.0) -> tuple[np.ndarray, np.ndarray]:

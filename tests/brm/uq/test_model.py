@@ -13,6 +13,8 @@ from brm.uq import model as uq_model
 from brm.uq.config import load_uq_config
 from brm.uq.model import evaluate, run_study, sample_values, scaled_set, solve_sets
 from brm.uq.statistics import sobol_indices
+from brm_dyn.control.laws import Controller, Feedforward
+from brm_dyn.control.linear import critical_gains, sampled_critical_gains
 from brm_dyn.spacecraft.layout import BODIES
 from fem.body import HollowCylinder, preset
 from fem.model import build_model
@@ -118,15 +120,70 @@ def test_a_failed_sample_is_recorded_with_its_reason_and_the_others_return(write
     assert list(table["sample"]) == list(range(6))
 
 
-def test_bracketed_critical_gains_equal_the_full_scan(write_study):
-    """A sample's k_crit searched about the nominal k₀ equals critical_gains' full scan to its
-    bisection tolerance (brm.uq.model docstring), for samples near and far from nominal."""
-    cfg = load_uq_config(write_study({**BEAM, "frequency_scale": 0.1, "controller": {}, "samples": 3, "seed": 0,
-                                      "inputs": {"E": {"distribution": "lognormal", "median": 1e8,
-                                                       "sigma_ln": 0.5}}}))
-    task = uq_model.tasks(cfg, uq_model.design(cfg.inputs, 3, cfg.method, cfg.seed))[0]
+def test_direct_critical_gains_equal_the_bisection(write_study):
+    """The unit-circle crossings of the gain-linear loop (sampled_critical_gains, one generalized
+    eigenproblem per axis) give critical_gains' bisection to 1e-7 relative (its rtol 1e-9) on
+    random samples of E, both densities, the spacing, the gain and τ, on two models."""
+    cfg = load_uq_config(write_study({**BEAM, "models": ["beam", "shell"], "frequency_scale": 0.1, "samples": 4,
+                                      "seed": 3, "controller": {"control_modes": 4},
+                                      "inputs": {"E": {"distribution": "lognormal", "median": 1e8, "sigma_ln": 0.5},
+                                                 "rho_transmitter": {"distribution": "uniform", "low": 150.0,
+                                                                     "high": 300.0},
+                                                 "spacing": {"distribution": "uniform", "low": 2.8, "high": 4.0},
+                                                 "tau": {"distribution": "uniform", "low": 0.005, "high": 0.05}}}))
+    task = uq_model.tasks(cfg, uq_model.design(cfg.inputs, 4, cfg.method, cfg.seed))[0]
+    compared = 0
     for _, values in task.samples:
-        bracketed = evaluate(cfg, task.sets, values, task.k_nominal)
-        full = evaluate(cfg, task.sets, values)
-        for axis in ("t1", "t2", "t3"):
-            assert bracketed[f"kcrit_{axis}_N_m"] == pytest.approx(full[f"kcrit_{axis}_N_m"], rel=2 * uq_model.KCRIT_RTOL)
+        controller = Controller(values["gain"], values["tau"], (), Feedforward.NONE, cfg.controller["sample_period"])
+        for m in cfg.models:
+            plant = uq_model.sample_plant(cfg, task.sets, values, m)
+            direct = sampled_critical_gains(plant, controller)
+            bisected = critical_gains(plant, controller, n_scan=17, rtol=1e-9)
+            np.testing.assert_allclose(direct, bisected, rtol=1e-7)
+            compared += int(np.isfinite(bisected).sum())
+    assert compared == 4 * 2 * 3  # every axis of every sample has a finite crossing to compare
+
+
+def test_critical_gains_on_every_model_and_the_bandwidth(write_study):
+    """Each model gets its own critical gains (columns kcrit_<model>_t<i>_N_m with two models);
+    the control bandwidth is the PD's rigid-body crossover |k (1/2 + jωτ) / (I ω²)| = 1."""
+    cfg = load_uq_config(write_study({**BEAM, "models": ["beam", "shell"], "frequency_scale": 0.1, "samples": 2,
+                                      "seed": 1, "controller": {"control_modes": 4},
+                                      "inputs": {"gain": {"distribution": "lognormal", "median": 5e6,
+                                                          "sigma_ln": 0.3}}}))
+    task = uq_model.tasks(cfg, uq_model.design(cfg.inputs, 2, cfg.method, cfg.seed))[0]
+    _, values = task.samples[0]
+    out = evaluate(cfg, task.sets, values)
+    assert set(uq_model.output_columns(cfg)["contract"]) >= {f"kcrit_{m}_t{i}_N_m" for m in cfg.models for i in (1, 2, 3)}
+    controller = Controller(values["gain"], values["tau"], (), Feedforward.NONE, cfg.controller["sample_period"])
+    decided = 0
+    for m in cfg.models:
+        plant = uq_model.sample_plant(cfg, task.sets, values, m)
+        k = [out[f"kcrit_{m}_t{i}_N_m"] for i in (1, 2, 3)]
+        np.testing.assert_allclose(k, sampled_critical_gains(plant, controller), rtol=1e-12)
+        for a in cfg.alpha_deg:
+            inertia = np.diag(plant.inertia(math.radians(a))[0])
+            w = 2 * math.pi * out[f"bandwidth_{m}_a{a:g}_hz"]
+            loop = np.abs(values["gain"] * (0.5 + 1j * w * values["tau"]) / (inertia * w ** 2))
+            assert loop.max() == pytest.approx(1.0, rel=1e-12)  # the widest axis crosses over there
+            f1, below = out[f"freefree_{m}_a{a:g}_r1_hz"], out[f"below_bandwidth_{m}_a{a:g}"]
+            assert np.isnan(below) if np.isnan(f1) else below == float(f1 < w / (2 * math.pi))
+            decided += np.isfinite(below)
+    assert decided >= 2 and out["kcrit_beam_t1_N_m"] != out["kcrit_shell_t1_N_m"]
+
+
+def test_scaled_inputs_share_one_nominal_solve(write_study, monkeypatch):
+    """E, ρ, the spacing and the gain need no FE solve: one cantilever solve per study (the
+    nominal, scaled per sample by fem.scaling), however many samples."""
+    calls = []
+    real = uq_model.cantilever_modes_shared
+    monkeypatch.setattr(uq_model, "cantilever_modes_shared", lambda *a, **k: calls.append(1) or real(*a, **k))
+    cfg = load_uq_config(write_study({**BEAM, "samples": 60, "seed": 2, "controller": {"control_modes": 4},
+                                      "inputs": {"E": {"distribution": "lognormal", "median": 1e8, "sigma_ln": 0.1},
+                                                 "rho_receiver": {"distribution": "normal", "mean": 100.0, "std": 5.0},
+                                                 "spacing": {"distribution": "uniform", "low": 2.8, "high": 3.4},
+                                                 "gain": {"distribution": "lognormal", "median": 5e6,
+                                                          "sigma_ln": 0.5}}}))
+    with ThreadPoolExecutor(2) as ex:
+        table = run_study(cfg, ex, progress=False)
+    assert (table["status"] == "ok").all() and len(calls) == 1

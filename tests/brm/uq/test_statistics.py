@@ -1,15 +1,17 @@
 """brm.uq.statistics: the Sobol plumbing (design → model → SALib) on the Ishigami function,
-whose indices are known in closed form, and the summary against direct numpy estimates."""
+whose indices are known in closed form, the summary against direct numpy estimates, the
+Wilson interval against scipy's."""
 
 import math
 
 import numpy as np
 import pandas as pd
 import pytest
+from scipy import stats
 
 from brm.uq.distributions import distribution_from_table
 from brm.uq.sampling import design
-from brm.uq.statistics import SUMMARY_COLUMNS, convergence, sobol_indices, summary
+from brm.uq.statistics import SUMMARY_COLUMNS, convergence, sobol_indices, summary, wilson_interval
 
 A, B = 7.0, 0.1  # the Ishigami constants of Saltelli et al. (2008)
 
@@ -54,3 +56,16 @@ def test_summary_matches_numpy_and_skips_failed_and_empty_values():
     assert s.loc["y", "q05_ci_low"] < s.loc["y", "q05"] < s.loc["y", "q05_ci_high"]
     c = convergence(table, ["y"])
     assert list(c["n_base"]) == [250, 500, 1000, 2000, 4000] and c["mean_ci_half"].is_monotonic_decreasing
+
+
+@pytest.mark.parametrize("successes, n", [(0, 10), (5, 10), (10, 10), (37, 2000), (1999, 2000)])
+def test_wilson_interval_matches_scipy(successes, n):
+    ref = stats.binomtest(successes, n).proportion_ci(confidence_level=0.95, method="wilson")
+    np.testing.assert_allclose(wilson_interval(successes, n), (ref.low, ref.high), rtol=1e-12, atol=1e-15)
+
+
+def test_a_binary_output_gets_the_wilson_interval_of_its_probability():
+    x = np.r_[np.ones(30), np.zeros(170), np.full(5, np.nan)]
+    row = summary(pd.DataFrame({"hit": x}), ["hit"], seed=0, binary=["hit"]).iloc[0]
+    assert row["n"] == 200 and row["mean"] == pytest.approx(0.15)
+    assert (row["mean_ci_low"], row["mean_ci_high"]) == wilson_interval(30, 200)
