@@ -4,7 +4,7 @@ keyed by the digest of everything it is computed from, so a rerun with unchanged
 The key (:func:`study_key`) is the SHA-256 of: the study's name; the code version (the bytes of
 every source file of the project's packages, :func:`code_version`); the run's configuration
 (every field of ``RunConfig`` but the output directory and the display options, plus the bytes
-of a layout file it names); the ``content_sha256`` of every modal set the run wrote; and the
+of a layout file it names; the ``[uq]`` table keys the uq study only); the ``content_sha256`` of every modal set the run wrote; and the
 factorization method the FE solves use. Any change of any of these makes another key.
 
 One entry per study, ``OUT/.cache/<study>.npz``, replaced whole (brm_kernel.atomic): a JSON
@@ -36,6 +36,7 @@ CODE_PACKAGES = ("brm", "brm_kernel", "fem", "modal_data", "brm_dyn")
 PROJECT_MODULES = tuple(f"{p}." for p in CODE_PACKAGES) + CODE_PACKAGES
 CACHE_DIR = ".cache"
 _NOT_KEYED = ("out", "quiet", "skip", "use_cache")  # RunConfig fields that do not change a study's result
+_OWN_FIELDS = {"uq": "uq"}  # RunConfig fields that key only the study of that name (the [uq] table: the uq stage)
 
 
 class Uncacheable(TypeError):
@@ -53,8 +54,9 @@ def code_version() -> str:
     return h.hexdigest()
 
 
-def _config_fields(cfg) -> dict:
-    fields = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg) if f.name not in _NOT_KEYED}
+def _config_fields(cfg, study: str) -> dict:
+    fields = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)
+              if f.name not in _NOT_KEYED and _OWN_FIELDS.get(f.name, study) == study}
     if fields.get("layout") is not None:
         fields["layout_bytes_sha256"] = hashlib.sha256(Path(fields["layout"]).read_bytes()).hexdigest()
     return fields
@@ -63,7 +65,7 @@ def _config_fields(cfg) -> dict:
 def study_key(study: str, cfg, set_digests: dict, method: str, code: str) -> str:
     """The cache key of ``study`` (module doc). ``set_digests``: {set name: content_sha256};
     ``method``: the factorization method; ``code``: :func:`code_version`."""
-    doc = {"study": study, "code": code, "config": _config_fields(cfg), "sets": dict(sorted(set_digests.items())),
+    doc = {"study": study, "code": code, "config": _config_fields(cfg, study), "sets": dict(sorted(set_digests.items())),
            "factorization": method}
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
 

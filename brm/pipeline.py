@@ -3,7 +3,8 @@
 
 Each :class:`Stage` names what it ``needs`` and what it ``makes`` (keys of one results dict); the
 run executes :data:`STAGES` in order. The studies (:data:`STUDIES`: ``convergence``,
-``attachment-fit``, ``calculix``, ``control``, ``truth``) may be left out with ``--skip`` or
+``attachment-fit``, ``calculix``, ``control``, ``truth``, and ``uq`` where the config has a
+``[uq]`` table) may be left out with ``--skip`` or
 chosen with ``--only``; a study left out makes None (its report section says it was skipped and
 how to run it) and no stage that runs may need it. Options and exit codes: ``brm.cli.run``.
 
@@ -41,6 +42,7 @@ from brm.studies.attachment_fit import fit as fit_attachment
 from brm.report.config import ConfigError
 from brm.report.inputs import ReportInputs
 from brm.studies.truth import free_free_truth, solve_times
+from brm.uq.stage import main_job_study
 from fem.attachment import SidePatch, patch_breaks, region_from_config
 from fem.calculix_check import calculix_cross_check, ccx_available
 from fem.body import HollowCylinder, preset
@@ -210,7 +212,7 @@ def _report(r):
         cfg=cfg, sets=r["sets"], convergence=r["convergence"], attachment=r["attachment"],
         freefree=r["freefree"], fig17=r["fig17"], sensitivity=r["sensitivity"], coupling=r["coupling"],
         calculix=r["calculix"], checks=checks, times=r["timer"].times, layout=r["layout"], control=r["control"],
-        truth=r["truth"] or {}, skipped=r["skipped"], cache_notes=r["cache"].notes)
+        truth=r["truth"] or {}, skipped=r["skipped"], cache_notes=r["cache"].notes, uq=r["uq"])
     report_dir = r["run_dir"] / "report"
     report_dir.mkdir()
     report.write(report_dir, inputs)
@@ -236,10 +238,13 @@ STAGES = (
           ("scaled", "alpha", "freefree", "fig17", "sensitivity", "coupling"), _alpha_sweep, "α sweep"),
     Stage("control", ("cfg", "scaled", "layout"), ("control",), _control, "control study", study=True,
           background=True),
+    Stage("uq", ("cfg",), ("uq",), main_job_study, "uq study", study=True, when=lambda cfg: cfg.uq is not None,
+          background=True),
     Stage("truth", ("cfg", "models", "region", "layout", "alpha"), ("truth",), _truth, "free-free truth",
           study=True),
     Stage("report", ("cfg", "sets", "freefree", "fig17", "sensitivity", "coupling", "convergence", "attachment",
-                     "calculix", "control", "truth", "skipped", "cache", "run_dir"), ("checks",), _report, "report"),
+                     "calculix", "control", "truth", "uq", "skipped", "cache", "run_dir"), ("checks",), _report,
+          "report"),
 )
 STUDIES = tuple(s.name for s in STAGES if s.study)
 

@@ -25,6 +25,12 @@ TOML keys (all optional)::
     density = 233.23
     [meshes.solid]                   # explicit division counts instead of the named level
     n_theta = 32                     # the run's models at most MAX_DOF DOF each
+    [uq]                             # an uncertainty study run as the main job's stage "uq": the keys
+    samples = 500                    # of a `python -m brm uq` TOML (brm/uq/config.py), its own
+    [uq.inputs.E]                    # models, mesh and nominal values (Figure 11, not [bodies])
+    distribution = "lognormal"
+    median = 1e8
+    sigma_ln = 0.1
 
 Every size and value is checked here, before the FE stage starts (keys of models not run too):
 the message names the key, the value and the allowed range, and for mesh sizes the DOF count
@@ -63,7 +69,7 @@ SIDE_RANGES = {"z_centre": (0.0, 1000.0), "z_length": (1e-3, 1000.0), "angular_w
                "azimuth_deg": (-360.0, 360.0)}
 MAX_DOF = 2_000_000  # per body model (the solver bench reaches 1e5 on 2 cores)
 TOP_KEYS = ("models", "mesh", "n_modes", "alpha_points", "frequency_scale", "layout", "attachment",
-            "bodies", "meshes", "truth_models", "truth_angles_deg")
+            "bodies", "meshes", "truth_models", "truth_angles_deg", "uq")
 
 
 class ConfigError(InputError):
@@ -92,6 +98,7 @@ class RunConfig:
     truth_angles_deg: tuple = (0.0, 45.0, 90.0, 180.0)
     skip: tuple = ()  # studies left out (--skip/--only; names in brm.pipeline.STUDIES)
     use_cache: bool = True  # reuse a study's result from OUT/.cache when its inputs are unchanged (brm.cache)
+    uq: object = None  # the [uq] table's study (brm.uq.config.UQConfig), or None: no uq stage
 
 
 def _is_int(v) -> bool:
@@ -177,6 +184,10 @@ def _from_toml(path: Path) -> dict:
         _require(isinstance(v, list) and len(v) >= 1 and all(_is_number(a) and 0.0 <= a <= 180.0 for a in v),
                  f"{path.name}: truth_angles_deg", v, "a non-empty list of angles 0 <= α <= 180 (deg)")
         out["truth_angles_deg"] = tuple(float(a) for a in v)
+    if "uq" in data:
+        from brm.uq.config import main_job_uq_config  # brm.uq builds on this module
+
+        out["uq"] = main_job_uq_config(data["uq"], f"{path.name}: uq")
     for table, allowed_keys in (("bodies", BODY_KEYS), ("meshes", None)):
         if table not in data:
             continue

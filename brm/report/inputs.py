@@ -32,6 +32,7 @@ class ReportInputs:
     truth : {model: brm.studies.truth.ModelTruth}, the free-free convergence study (empty: not run).
     skipped : the studies left out of this run (``--skip``/``--only``; brm.pipeline.STUDIES).
     cache_notes : {study: what the study cache did with it} (brm.cache.StudyCache.notes).
+    uq : brm.uq.stage.UQResult of the config's [uq] table, or None (no uq section).
     """
 
     cfg: object
@@ -50,6 +51,7 @@ class ReportInputs:
     truth: dict = field(default_factory=dict)
     skipped: tuple = ()
     cache_notes: dict = field(default_factory=dict)
+    uq: object = None
 
     def skipped_note(self, stage: str) -> str | None:
         """The report's line for a study this run left out, or None when it was not left out."""

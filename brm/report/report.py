@@ -23,6 +23,7 @@ from brm.report.control_section import control_structure_interaction
 from brm.report.freefree_output import plot_frequencies, write_frequency_csv
 from brm.report.inputs import ReportInputs
 from brm.report.markdown import count_words, md_table, write_table_csv
+from brm.report.uq_section import uq_section
 from brm.studies.truth import free_free_truth_section
 from fem.attachment import region_extent
 from modal_data import degenerate_groups
@@ -305,7 +306,7 @@ def wall_time(inp: ReportInputs, d: Path) -> str:
 # The report, top to bottom. A new section: one function as above, one entry here.
 SECTIONS = (run_summary, cantilever_vs_nastran, attachment_fit_section, model_form_and_convergence,
             coupling_vs_figure14, figure17_reproduced, free_free_over_alpha, free_free_truth_section,
-            calculix_crosscheck, control_structure_interaction, self_checks, wall_time)
+            calculix_crosscheck, control_structure_interaction, uq_section, self_checks, wall_time)
 
 
 def write(report_dir: Path, inputs: ReportInputs) -> Path:

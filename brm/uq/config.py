@@ -48,6 +48,7 @@ from brm_dyn.control.laws import THESIS_TIME_CONSTANT_S
 from brm_dyn.spacecraft.layout import BODIES, DEFAULT_CM_SPACING_M
 from brm.report.config import (BODY_RANGES, DEFAULT_SIDE_PATCH, MESH_LEVELS, N_MODES_RANGE, SIDE_KEYS,
                                SIDE_RANGES, ConfigError, _is_int, _is_number, parse_models, read_toml)
+from brm_kernel.errors import InputError
 from fem.body import preset
 from modal_data.modal_set import FREQUENCY_SCALE_ALLOWED, frequency_scale_ok
 from fem.modes import MAX_MODES
@@ -244,7 +245,22 @@ def _check_feasible(cfg: UQConfig) -> None:
 def load_uq_config(path, samples: int | None = None, seed: int | None = None) -> UQConfig:
     """The validated study of the TOML ``path`` (module docstring); ``samples`` / ``seed``
     (the command line's --samples, --seed) override the file's."""
-    data = read_toml(Path(path))
+    return uq_config_from_table(read_toml(Path(path)), samples, seed)
+
+
+def main_job_uq_config(table, where: str) -> UQConfig:
+    """The validated study of the main job's ``[uq]`` table (the keys of a uq TOML, module
+    docstring); a bad key raises ConfigError naming it as ``<where>.<key>`` (e.g.
+    ``run.toml: uq.inputs.E``)."""
+    _require(isinstance(table, dict), where, table, "a table with the keys of a uq study (brm/uq/config.py)")
+    try:
+        return uq_config_from_table(dict(table))
+    except InputError as e:
+        raise ConfigError(f"{where}.{e}") from None
+
+
+def uq_config_from_table(data: dict, samples: int | None = None, seed: int | None = None) -> UQConfig:
+    """The validated study of the TOML table ``data`` (:func:`load_uq_config`)."""
     unknown = sorted(set(data) - set(TOP_KEYS))
     _require(not unknown, unknown[0] if unknown else "", data.get(unknown[0]) if unknown else None,
              f"a top-level key, one of {', '.join(TOP_KEYS)}")

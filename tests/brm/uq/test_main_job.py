@@ -1,0 +1,103 @@
+"""The main job with a [uq] table: the stage ``uq`` runs the study, the report (report.md and
+index.html) has its section stating N, the seed, the intervals and what was held fixed, its
+files are in report/uq/ and read back; a rerun reuses the cached study, ``--skip uq`` leaves
+it out, a bad [uq] key is refused before any work naming uq.<key>."""
+
+import csv
+import html
+
+import pytest
+
+import pipeline
+
+STAGES = ["--quiet", "--skip", "control,truth,convergence"]  # only what the uq section needs
+MAIN = """models = ["beam"]
+mesh = "coarse"
+n_modes = 5
+alpha_points = 3
+truth_models = []
+"""
+UQ = """[uq]
+samples = 30
+seed = 7
+models = ["beam"]
+n_modes = 5
+alpha_deg = [0, 90]
+frequency_scale = 0.1
+[uq.controller]
+control_modes = 4
+[uq.inputs.E]
+distribution = "lognormal"
+median = 1.0e8
+sigma_ln = 0.1
+[uq.inputs.gain]
+distribution = "lognormal"
+median = 5.0e6
+sigma_ln = 0.3
+"""
+TITLE = "Uncertainty and sensitivity (the [uq] table)"
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """The same run twice (the second from the cache) and once with --skip uq: {name: OUT}."""
+    d = tmp_path_factory.mktemp("uq_main")
+    config = d / "run.toml"
+    config.write_text(MAIN + UQ)
+    out = d / "out"
+    assert pipeline.main(["--out", str(out), "--config", str(config), *STAGES]) == 0
+    first = (out / "report" / "uq" / "uq_samples.csv").read_bytes()
+    assert pipeline.main(["--out", str(out), "--config", str(config), *STAGES]) == 0
+    skipped = d / "skipped"
+    assert pipeline.main(["--out", str(skipped), "--config", str(config), *STAGES[:-1], "control,truth,convergence,uq"]) == 0
+    return {"out": out, "first_samples": first, "skipped": skipped}
+
+
+def test_the_report_section_states_n_seed_intervals_and_what_was_held_fixed(runs):
+    report = (runs["out"] / "report" / "report.md").read_text()
+    section = report[report.index(TITLE):report.index("Self-checks")]
+    for fragment in ("N = 30, seed = 7", "Held fixed", "95 % bootstrap intervals of the mean", "Wilson interval",
+                     "Control bandwidth", "kcrit_t1_N_m", "nu = 0.3", "P(f1 < f_bw)"):
+        assert fragment in section, fragment
+    page = html.unescape((runs["out"] / "report" / "index.html").read_text())
+    assert TITLE in page and "P(f1 < f_bw)" in page and "N = 30, seed = 7" in page
+
+
+def test_the_files_read_back_and_the_rerun_reuses_the_cached_study(runs):
+    path = runs["out"] / "report" / "uq" / "uq_samples.csv"
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 30 and all(r["status"] == "ok" and r["seed"] == "7" for r in rows)
+    assert all(float(r["kcrit_t1_N_m"]) > 0 for r in rows)
+    assert path.read_bytes() == runs["first_samples"]  # the cached study writes the same file
+    report = (runs["out"] / "report" / "report.md").read_text()
+    assert "- uq: reused (inputs unchanged)" in report
+
+
+def test_skip_uq_leaves_the_study_out_and_says_so(runs):
+    report = (runs["skipped"] / "report" / "report.md").read_text()
+    assert TITLE in report and "`--skip uq`" in report
+    assert not (runs["skipped"] / "report" / "uq").exists()
+
+
+def test_a_bad_uq_key_exits_2_naming_it(tmp_path, capsys):
+    config = tmp_path / "run.toml"
+    config.write_text(MAIN + UQ.replace("[uq.inputs.gain]", "[uq.inputs.gian]"))
+    assert pipeline.main(["--out", str(tmp_path / "out"), "--config", str(config), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "run.toml: uq.inputs.gian" in err[0] and "an input name, one of" in err[0]
+    assert not (tmp_path / "out" / "report").exists()
+
+
+def test_the_uq_table_keys_only_the_uq_study(tmp_path):
+    """A change of [uq] recomputes the uq study and no other (brm.cache.study_key)."""
+    from brm.cache import study_key
+    from brm.report.config import RunConfig
+    from brm.uq.config import main_job_uq_config
+
+    table = {"samples": 30, "inputs": {"E": {"distribution": "lognormal", "median": 1e8, "sigma_ln": 0.1}}}
+    a, b = (RunConfig(out=tmp_path, uq=main_job_uq_config({**table, "seed": s}, "uq")) for s in (1, 2))
+    key = {(study, c): study_key(study, cfg, {}, "superlu", "code") for study in ("uq", "truth")
+           for c, cfg in (("a", a), ("b", b), ("none", RunConfig(out=tmp_path)))}
+    assert key[("uq", "a")] != key[("uq", "b")]
+    assert key[("truth", "a")] == key[("truth", "b")] == key[("truth", "none")]
