@@ -319,12 +319,15 @@ def write(report_dir: Path, inputs: ReportInputs) -> Path:
 
     Returns
     -------
-    Path of ``report.md``: the Markdown of every section of :data:`SECTIONS` in order, ``## ``
+    Path of ``report.md``: the Markdown of every section of :data:`SECTIONS` that applies to the run
+    (one returning "" does not), in order, ``## ``
     headings numbered."""
     d = Path(report_dir)
     parts, number = [], 0
     for section in SECTIONS:
         text = section(inputs, d)
+        if not text:  # a section that does not apply to this run (e.g. uq without a [uq] table)
+            continue
         if text.startswith("## "):
             number += 1
             text = f"## {number}. {text[3:]}"
