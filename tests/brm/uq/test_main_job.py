@@ -4,11 +4,18 @@ files are in report/uq/ and read back; a rerun reuses the cached study, ``--skip
 it out, a bad [uq] key is refused before any work naming uq.<key>."""
 
 import csv
+import dataclasses
 import html
+import tomllib
 
 import pytest
 
 import pipeline
+from brm.cache import study_key
+from brm.report.config import RunConfig
+from brm.report.inputs import ReportInputs
+from brm.report.uq_section import uq_section
+from brm.uq.config import main_job_uq_config
 
 STAGES = ["--quiet", "--skip", "control,truth,convergence"]  # only what the uq section needs
 MAIN = """models = ["beam"]
@@ -40,7 +47,7 @@ TITLE = "Uncertainty and sensitivity (the [uq] table)"
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    """The same run twice (the second from the cache) and once with --skip uq: {name: OUT}."""
+    """The same run twice (the second from the cache): {"out": OUT, "first_samples": bytes}."""
     d = tmp_path_factory.mktemp("uq_main")
     config = d / "run.toml"
     config.write_text(MAIN + UQ)
@@ -48,9 +55,7 @@ def runs(tmp_path_factory):
     assert pipeline.main(["--out", str(out), "--config", str(config), *STAGES]) == 0
     first = (out / "report" / "uq" / "uq_samples.csv").read_bytes()
     assert pipeline.main(["--out", str(out), "--config", str(config), *STAGES]) == 0
-    skipped = d / "skipped"
-    assert pipeline.main(["--out", str(skipped), "--config", str(config), *STAGES[:-1], "control,truth,convergence,uq"]) == 0
-    return {"out": out, "first_samples": first, "skipped": skipped}
+    return {"out": out, "first_samples": first}
 
 
 def test_the_report_section_states_n_seed_intervals_and_what_was_held_fixed(runs):
@@ -74,10 +79,16 @@ def test_the_files_read_back_and_the_rerun_reuses_the_cached_study(runs):
     assert "- uq: reused (inputs unchanged)" in report
 
 
-def test_skip_uq_leaves_the_study_out_and_says_so(runs):
-    report = (runs["skipped"] / "report" / "report.md").read_text()
-    assert TITLE in report and "`--skip uq`" in report
-    assert not (runs["skipped"] / "report" / "uq").exists()
+def test_skip_uq_leaves_the_study_out_and_says_so(tmp_path):
+    """With --skip uq the stage makes None and the section says how to run it (the section alone:
+    brm.pipeline's skipping is the other studies' and tested with them)."""
+    cfg = RunConfig(out=tmp_path, uq=main_job_uq_config(tomllib.loads(UQ)["uq"], "uq"), skip=("uq",))
+    inputs = ReportInputs(cfg=cfg, sets={}, convergence=None, attachment=None, freefree={}, fig17={},
+                          sensitivity=None, coupling={}, calculix=None, checks=None, times={}, layout=None,
+                          skipped=cfg.skip)
+    text = uq_section(inputs, tmp_path)
+    assert text.startswith("## " + TITLE) and "`--skip uq`" in text and not (tmp_path / "uq").exists()
+    assert uq_section(dataclasses.replace(inputs, cfg=RunConfig(out=tmp_path)), tmp_path) == ""  # no [uq]: no section
 
 
 def test_a_bad_uq_key_exits_2_naming_it(tmp_path, capsys):
@@ -91,10 +102,6 @@ def test_a_bad_uq_key_exits_2_naming_it(tmp_path, capsys):
 
 def test_the_uq_table_keys_only_the_uq_study(tmp_path):
     """A change of [uq] recomputes the uq study and no other (brm.cache.study_key)."""
-    from brm.cache import study_key
-    from brm.report.config import RunConfig
-    from brm.uq.config import main_job_uq_config
-
     table = {"samples": 30, "inputs": {"E": {"distribution": "lognormal", "median": 1e8, "sigma_ln": 0.1}}}
     a, b = (RunConfig(out=tmp_path, uq=main_job_uq_config({**table, "seed": s}, "uq")) for s in (1, 2))
     key = {(study, c): study_key(study, cfg, {}, "superlu", "code") for study in ("uq", "truth")
