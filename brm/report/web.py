@@ -433,7 +433,7 @@ def write(report_dir: Path, inputs: ReportInputs) -> Path:
         return out
 
     body, headings = markdown_html((d / "report.md").read_text(), figure)
-    if not assembled_placed:
+    if not assembled_placed and data["assembled"]:  # no viewer without a full model's shapes (truth not run)
         body += _assembled_html()
     control = control_figure(inputs)
     if control is not None:

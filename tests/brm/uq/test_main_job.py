@@ -6,6 +6,7 @@ it out, a bad [uq] key is refused before any work naming uq.<key>."""
 import csv
 import dataclasses
 import html
+import shutil
 import tomllib
 
 import pytest
@@ -108,3 +109,33 @@ def test_the_uq_table_keys_only_the_uq_study(tmp_path):
            for c, cfg in (("a", a), ("b", b), ("none", RunConfig(out=tmp_path)))}
     assert key[("uq", "a")] != key[("uq", "b")]
     assert key[("truth", "a")] == key[("truth", "b")] == key[("truth", "none")]
+
+
+@pytest.mark.slow  # drives chromium (software WebGL on the shared cores): .ci/run's second tier
+def test_the_section_is_on_the_web_page_in_a_browser(runs):
+    """index.html in Chromium: the section is in the table of contents and on the page, its
+    probability table a sortable table whose P equals uq_summary.csv's, no console error."""
+    sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright for Python not installed")
+    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    if chromium is None:
+        pytest.skip("no chromium on the PATH")
+    summary = {r["output"]: r for r in csv.DictReader((runs["out"] / "report" / "uq" / "uq_summary.csv").open())}
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=chromium, args=["--enable-unsafe-swiftshader"])
+        page = browser.new_page()
+        page.set_default_timeout(180_000)
+        errors = []
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.goto((runs["out"] / "report" / "index.html").resolve().as_uri())
+        page.wait_for_function("window.brmPage !== undefined")
+        assert page.locator("#toc a", has_text=TITLE).count() == 1
+        heading = page.locator("h2", has_text=TITLE)
+        heading.scroll_into_view_if_needed()
+        assert heading.is_visible()
+        table = page.locator("table.sortable", has=page.locator("th", has_text="P(f1 < f_bw)"))
+        cells = table.locator("tbody tr").first.locator("td").all_inner_texts()
+        browser.close()
+    assert cells[:2] == ["beam", "0"]
+    assert float(cells[2]) == pytest.approx(float(summary["below_bandwidth_beam_a0"]["mean"]), rel=1e-3)
+    assert float(cells[4]) == pytest.approx(float(summary["below_bandwidth_beam_a0"]["mean_ci_high"]), rel=1e-3)
+    assert errors == []
