@@ -164,7 +164,10 @@ def _control_markdown(cfg: UQConfig, table: pd.DataFrame, summary: pd.DataFrame)
                "(brm_dyn.control.linear.rigid_body_crossover; the flexible modes and the sample-and-hold left out). "
                "A root *crosses the control bandwidth* when the lowest free-free elastic root at α lies below f_bw(α) "
                "(samples where that root is not converged are left out, n). P is the fraction of samples, with its "
-               f"{pct} Wilson interval; `any` is some angle of the study.\n")
+               f"{pct} Wilson interval; `any` is some angle of the study."
+               + (" The Wilson intervals take the rows as independent; a Sobol design's rows are correlated in "
+                  "blocks of D + 2, so there they are narrower than the truth." if cfg.method == "sobol" else "")
+               + "\n")
     rows = []
     for m in cfg.models:
         for a in [*(f"a{x:g}" for x in cfg.alpha_deg), "any"]:
