@@ -286,19 +286,20 @@ def gain_linear_loop(plant: Plant, controller: Controller, alpha: float = 0.0, z
     return out
 
 
-def unit_circle_gains(A0: np.ndarray, u: np.ndarray, c: np.ndarray, *, tol: float = 1e-6) -> np.ndarray:
-    """The gains k > 0 (ascending) at which the discrete loop A0 + k u c has an eigenvalue on
-    the unit circle. With L(z) = c (zI − A0)⁻¹ u, z is an eigenvalue iff k L(z) = 1; on |z| = 1,
-    L(1/z) = conj L(z), so the crossings are the zeros of L(z) − L(1/z) with k = 1 / L(z) real.
-    Those zeros are the finite eigenvalues of one (2n + 1) pencil (the system matrix of
-    L(z) − L(1/z), the second term realized by (I − zA0) w = z u s):
+def unit_circle_gains(A0: np.ndarray, u: np.ndarray, c: np.ndarray, *, tol: float = 1e-6) -> tuple:
+    """(k, z): the gains k > 0 (ascending) at which the discrete loop A0 + k u c has an eigenvalue
+    z on the unit circle, and those z. With L(z) = c (zI − A0)⁻¹ u, z is an eigenvalue iff
+    k L(z) = 1; on |z| = 1, L(1/z) = conj L(z), so the crossings are the zeros of L(z) − L(1/z)
+    with k = 1 / L(z) real. Those zeros are the finite eigenvalues of one (2n + 1) pencil (the
+    system matrix of L(z) − L(1/z), the second term realized by (I − zA0) w = z u s):
 
         [zI − A0   0        −u ] [x]
         [0         I − zA0  −zu] [w] = 0
         [c         −c        0 ] [s]
 
     Kept: eigenvalues within ``tol`` of the unit circle whose L is real to ``tol`` (modes the
-    axis cannot see, and z = 1 where L has its pole, give none); k = 1 / Re L(z/|z|)."""
+    axis cannot see, and z = 1 where L has its pole, give none); k = 1 / Re L(z/|z|), to the
+    pencil's accuracy (:func:`refined_crossing_gain` refines one)."""
     n = A0.shape[0]
     I, Z = np.eye(n), np.zeros((n, n))
     u = u.reshape(n, 1)
@@ -307,7 +308,7 @@ def unit_circle_gains(A0: np.ndarray, u: np.ndarray, c: np.ndarray, *, tol: floa
     P1 = np.block([[I, Z, np.zeros((n, 1))], [Z, -A0, -u], [np.zeros((1, 2 * n + 1))]])
     z = scipy.linalg.eigvals(P0, -P1, check_finite=False)
     z = z[np.isfinite(z) & (np.abs(np.abs(z) - 1.0) < tol) & (z.imag >= -tol)]
-    gains = []
+    gains, on_circle = [], []
     for zz in z / np.abs(z):
         try:
             L = (c @ np.linalg.solve(zz * I - A0, u))[0, 0]
@@ -315,7 +316,32 @@ def unit_circle_gains(A0: np.ndarray, u: np.ndarray, c: np.ndarray, *, tol: floa
             continue
         if np.isfinite(L) and abs(L.imag) <= tol * abs(L) and L.real > 0:
             gains.append(1.0 / L.real)
-    return np.unique(np.array(gains, float))
+            on_circle.append(zz)
+    gains, first = np.unique(np.array(gains, float), return_index=True)
+    return gains, np.array(on_circle, complex)[first]
+
+
+def refined_crossing_gain(A0: np.ndarray, u: np.ndarray, c: np.ndarray, z: complex, *, iterations: int = 6) -> float:
+    """The crossing gain k = 1 / L(e^{jθ}) of :func:`unit_circle_gains` from its z, θ refined by
+    Newton on Im L(e^{jθ}) = 0 (L and dL/dθ = −j z c (zI − A0)⁻² u by one LU of zI − A0): the
+    pencil's eigenvalue carries the conditioning of a (2n + 1) pencil, the LU solves that of
+    zI − A0 only."""
+    n = A0.shape[0]
+    u, c = u.reshape(n, 1), c.reshape(1, n)
+    theta = float(np.angle(z))
+    for _ in range(iterations):
+        zz = np.exp(1j * theta)
+        lu = scipy.linalg.lu_factor(zz * np.eye(n) - A0, check_finite=False)
+        x = scipy.linalg.lu_solve(lu, u, check_finite=False)
+        L, dL = (c @ x)[0, 0], -1j * zz * (c @ scipy.linalg.lu_solve(lu, x, check_finite=False))[0, 0]
+        if dL.imag == 0.0:
+            break
+        step = L.imag / dL.imag
+        theta -= step
+        if abs(step) <= 1e-15:
+            break
+    zz = np.exp(1j * theta)
+    return float(1.0 / (c @ np.linalg.solve(zz * np.eye(n) - A0, u))[0, 0].real)
 
 
 def sampled_critical_gains(plant: Plant, controller: Controller, alpha: float = 0.0, zeta=0.0, *,
@@ -325,22 +351,25 @@ def sampled_critical_gains(plant: Plant, controller: Controller, alpha: float = 
     gains where a closed-loop eigenvalue crosses the unit circle (:func:`unit_circle_gains` on
     :func:`gain_linear_loop`) split [k_low, k_high] into intervals of one stability each,
     decided by the eigenvalues at each interval's geometric middle; k_i is the upper end of the
-    first stable interval (inf: it reaches k_high; nan: none is stable, and for axes not in
-    ``axes``). Exact up to the eigenvalues' rounding, where the bisection stops at its rtol."""
+    first stable interval (:func:`refined_crossing_gain`; inf: it reaches k_high; nan: none is
+    stable, and for axes not in ``axes``). The crossing itself, where the bisection stops at its
+    rtol above the MARGINAL stability measure."""
     check(controller.sample_period_s is not None, ControlInputError, "controller.sample_period_s", None,
           "a sample period (s): sampled_critical_gains takes the sampled-data loop")
     out = np.full(3, np.nan)
     for axis, (A0, u, c) in gain_linear_loop(plant, controller, alpha, zeta, other_gain=other_gain,
                                              axes=axes).items():
-        k = unit_circle_gains(A0, u, c)
-        edges = np.concatenate([[k_low], k[(k > k_low) & (k < k_high)], [k_high]])
+        k, z = unit_circle_gains(A0, u, c)
+        inside = (k > k_low) & (k < k_high)
+        k, z = k[inside], z[inside]
+        edges = np.concatenate([[k_low], k, [k_high]])
         stable_seen = False
-        for lo, hi in zip(edges[:-1], edges[1:]):
+        for i, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
             rho = np.max(np.abs(np.linalg.eigvals(A0 + math.sqrt(lo * hi) * (u @ c)))) - 1.0
             if rho <= MARGINAL:
                 stable_seen = True
             elif stable_seen:
-                out[axis] = lo
+                out[axis] = refined_crossing_gain(A0, u, c, z[i - 1])
                 break
         else:
             out[axis] = np.inf if stable_seen else np.nan

@@ -10,7 +10,8 @@ import scipy.io
 
 from brm_dyn.control.laws import Controller, Feedforward
 from brm_dyn.control.linear import (REFERENCE_GAIN, clamped_axis_frequencies, closed_loop, critical_gains, loop_crossings,
-                            loop_model, loop_transfer, plant_model, rk4_step_model)
+                            loop_model, loop_transfer, plant_model, refined_crossing_gain, rk4_step_model,
+                            sampled_critical_gains, unit_circle_gains)
 from brm_dyn.plant import fe_plant, thesis_plant, thesis_preset_plant
 from brm_dyn.simulation.quaternion import rotation_vector
 from brm_dyn.simulation.scenario import HOLD, InitialState
@@ -268,3 +269,28 @@ def test_loop_crossings_lists_no_phase_crossover_at_an_undamped_zero(preset):
     notched = [c for c in loop_crossings(preset, Controller.thesis(5e6, (nmp_notch(300.0, -0.5, 1.0),)), 0)
                if c.kind == "phase"]
     assert len(notched) == 1 and 50.0 < notched[0].omega_rad_s < 300.0, notched
+
+
+def test_unit_circle_gains_closed_forms():
+    """x⁺ = (a − k b) x leaves the unit circle at z = −1, k = (1 + a)/b; the companion loop
+    z² − z + (1/2 + k) has |z|² = 1/2 + k, a complex pair on the circle at k = 1/2."""
+    k, z = unit_circle_gains(np.array([[0.5]]), np.array([[-0.25]]), np.array([[1.0]]))
+    np.testing.assert_allclose(k, [6.0], rtol=1e-12)
+    np.testing.assert_allclose(z, [-1.0], atol=1e-12)
+    A0, u, c = np.array([[0.0, 1.0], [-0.5, 1.0]]), np.array([[0.0], [1.0]]), np.array([[-1.0, 0.0]])
+    k, z = unit_circle_gains(A0, u, c)
+    np.testing.assert_allclose(k, [0.5], rtol=1e-12)
+    np.testing.assert_allclose(z, [0.5 + 0.5j * math.sqrt(3.0)], atol=1e-12)  # z² − z + 1 = 0
+    assert refined_crossing_gain(A0, u, c, z[0] * np.exp(1e-6j)) == pytest.approx(0.5, rel=1e-14)
+
+
+@pytest.mark.parametrize("options", [{"sample_period_s": 0.02}, {"sample_period_s": 0.02, "loop_delay_s": 0.005},
+                                     {"sample_period_s": 0.02, "discretization": "tustin"}])
+def test_direct_sampled_critical_gains_equal_the_bisection(preset, options):
+    """The unit-circle crossings give critical_gains' scan and bisection to 1e-7 (its rtol 1e-9; the
+    two differ by ~1e-8, the eigenvalues' own rounding at the crossing) on the thesis plant, with a
+    loop delay and with the Tustin equivalent too."""
+    controller = Controller.thesis(1e5, **options)
+    direct = sampled_critical_gains(preset, controller)
+    assert np.all(np.isfinite(direct))
+    np.testing.assert_allclose(direct, critical_gains(preset, controller, rtol=1e-9), rtol=1e-7)
