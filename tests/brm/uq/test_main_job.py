@@ -1,7 +1,8 @@
 """The main job with a [uq] table: the stage ``uq`` runs the study, the report (report.md and
 index.html) has its section stating N, the seed, the intervals and what was held fixed, its
 files are in report/uq/ and read back; a rerun reuses the cached study, ``--skip uq`` leaves
-it out, a bad [uq] key is refused before any work naming uq.<key>."""
+it out, a bad [uq] key is refused before any work naming uq.<key>. The tests that run the main
+job are in the second tier (slow)."""
 
 import csv
 import dataclasses
@@ -59,6 +60,7 @@ def runs(tmp_path_factory):
     return {"out": out, "first_samples": first}
 
 
+@pytest.mark.slow  # two main-job runs (~18 s on the shared cores): .ci/run's second tier
 def test_the_report_section_states_n_seed_intervals_and_what_was_held_fixed(runs):
     report = (runs["out"] / "report" / "report.md").read_text()
     section = report[report.index(TITLE):report.index("Self-checks")]
@@ -69,6 +71,7 @@ def test_the_report_section_states_n_seed_intervals_and_what_was_held_fixed(runs
     assert TITLE in page and "P(f1 < f_bw)" in page and "N = 30, seed = 7" in page
 
 
+@pytest.mark.slow  # two main-job runs (~18 s on the shared cores): .ci/run's second tier
 def test_the_files_read_back_and_the_rerun_reuses_the_cached_study(runs):
     path = runs["out"] / "report" / "uq" / "uq_samples.csv"
     with path.open(newline="") as f:
