@@ -34,14 +34,34 @@ METHODS = tuple(m for m in available_methods() if m != "superlu-colamd")
 
 CHILD = r"""
 import json, resource, sys, time
+import fem.modes
 from fem.body import transmitter
 from fem.model import build_model
 from fem.modes import cantilever_modes
 family, counts, method = sys.argv[1], json.loads(sys.argv[2]), sys.argv[3]
-t0 = time.perf_counter(); model = build_model(transmitter(), family, **counts); t1 = time.perf_counter()
-res = cantilever_modes(model, n_modes=10, factor_method=method); t2 = time.perf_counter()
-print(json.dumps({"n_dof": model.n_dof, "assemble": t1 - t0, "solve": t2 - t1, "f1": res.frequencies_hz[0],
-                  "peak_gib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}))
+phases = {}
+
+
+def timed(name, fn):  # wall and process-CPU (all threads) time of each call of a solve phase
+    def run(*args, **kwargs):
+        w, c = time.perf_counter(), time.process_time()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            old = phases.get(name, (0.0, 0.0))
+            phases[name] = (old[0] + time.perf_counter() - w, old[1] + time.process_time() - c)
+    return run
+
+
+fem.modes.factorize = timed("factorize", fem.modes.factorize)
+fem.modes.lowest_modes = timed("eigen", fem.modes.lowest_modes)
+t0, c0 = time.perf_counter(), time.process_time()
+model = build_model(transmitter(), family, **counts)
+t1 = time.perf_counter()
+res = cantilever_modes(model, n_modes=10, factor_method=method)
+t2, c2 = time.perf_counter(), time.process_time()
+print(json.dumps({"n_dof": model.n_dof, "assemble": t1 - t0, "solve": t2 - t1, "cpu": c2 - c0, "phases": phases,
+                  "f1": res.frequencies_hz[0], "peak_gib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}))
 """
 
 
@@ -54,7 +74,8 @@ def run_case(family, counts, method):
 
 
 def run_calculix(counts):
-    """Wall time of ccx on the same base-clamped hex20 mesh, 10 modes."""
+    """(wall s, process CPU s of ccx and its threads, peak GiB) of ccx on the same base-clamped
+    hex20 mesh, 10 modes."""
     from fem.attachment import BaseRegion
     from fem.body import transmitter
     from fem.model import build_mesh
@@ -74,7 +95,7 @@ def run_calculix(counts):
         if status != 0:
             raise RuntimeError(f"ccx failed with status {status}")
         peak = usage.ru_maxrss / 2**20
-    return wall, peak
+    return wall, usage.ru_utime + usage.ru_stime, peak
 
 
 def main(quick: bool) -> None:
@@ -94,7 +115,7 @@ def main(quick: bool) -> None:
                       f"{r['solve']:8.2f} {total:8.2f} {r['peak_gib']:8.2f}  {r['f1']:.5f}", flush=True)
     if shutil.which("ccx"):
         counts = CASES["solid"][1] if quick else TARGET
-        wall, peak = run_calculix(counts)
+        wall, _, peak = run_calculix(counts)
         print(f"\nCalculiX ccx, same hex20 mesh {counts}: {wall:.1f} s wall, peak {peak:.2f} GiB")
         for method in METHODS:
             ours = totals.get(("solid", json.dumps(counts), method))
@@ -105,22 +126,36 @@ def main(quick: bool) -> None:
 
 
 def target(rounds: int) -> None:
+    """N interleaved rounds on the target mesh. Besides the wall times (what the target is about),
+    each side's process CPU time (all threads) and the load average when the round started: other
+    jobs on this shared machine slow ccx and us by different factors, so a wall ratio that moves
+    while the CPU ratio stays is the machine, not the code."""
     counts = TARGET
     fast = [m for m in METHODS if not m.startswith("superlu")]
     ratios = {m: [] for m in fast}
-    print(f"target mesh {counts}: assemble + solve (s), peak (GiB), ratio to CalculiX in the same round")
+    cpu_ratios = {m: [] for m in fast}
+    print(f"target mesh {counts}, {os.cpu_count()} cores: assemble + solve (s), peak (GiB), ratio to CalculiX in "
+          f"the same round (wall; process CPU in brackets), our phases factorize / eigen as wall (CPU) s")
     for k in range(rounds):
-        wall, peak = run_calculix(counts)
-        line = f"round {k + 1}: CalculiX {wall:.1f} s {peak:.2f} GiB"
+        load = os.getloadavg()[0]
+        wall, cpu, peak = run_calculix(counts)
+        line = f"round {k + 1} (load {load:.1f}): CalculiX {wall:.1f} s ({cpu:.1f} s CPU) {peak:.2f} GiB"
         for m in fast:
             r = run_case("solid", counts, m)
+            if "error" in r:
+                line += f" | {m} failed: {r['error']}"
+                continue
             total = r["assemble"] + r["solve"]
             ratios[m].append(total / wall)
-            line += (f" | {m} {r['assemble']:.2f} + {r['solve']:.2f} = {total:.2f} s {r['peak_gib']:.2f} GiB "
-                     f"{total / wall:.2f}x")
+            cpu_ratios[m].append(r["cpu"] / cpu)
+            split = " / ".join(f"{w:.2f} ({c:.2f})" for w, c in (r["phases"][p] for p in ("factorize", "eigen")))
+            line += (f" | {m} {r['assemble']:.2f} + {r['solve']:.2f} = {total:.2f} s ({r['cpu']:.1f} s CPU) "
+                     f"{r['peak_gib']:.2f} GiB {total / wall:.2f}x ({r['cpu'] / cpu:.2f}x); {split}")
         print(line, flush=True)
     for m, rs in ratios.items():
-        print(f"{m}: median ratio {sorted(rs)[len(rs) // 2]:.2f}x CalculiX (target 10 s / 40 s = 0.25x)")
+        if rs:
+            print(f"{m}: median ratio {sorted(rs)[len(rs) // 2]:.2f}x CalculiX wall, "
+                  f"{sorted(cpu_ratios[m])[len(rs) // 2]:.2f}x CPU (target 0.25x wall)")
 
 
 if __name__ == "__main__":
