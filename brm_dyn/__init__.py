@@ -28,26 +28,32 @@ Modules (SI units throughout; frames {B} = t frame at B*, ρ = t rotated by α a
   pandas and tqdm stay out of ``import brm_dyn``).
 This package reads modal sets (``modal_data``) only; it never imports ``fem``. The public API
 is :data:`__all__` (re-exported here).
+The names are loaded on first use (PEP 562 ``__getattr__``): ``import brm_dyn`` or a submodule
+(``brm_dyn.simulation.engagement``) does not import every other part, so a command pays only for
+what it runs.
 """
 
-from brm_dyn.control.laws import Controller
-from brm_dyn.freefree.coupling import CouplingComparison, compare_coupling
-from brm_dyn.errors import BrmDynError, IntegrationError, SimulationTimeout
-from brm_dyn.freefree.fe_case import fe_free_free
-from brm_dyn.freefree.eigen import FreeFreeResult, default_alpha_grid, free_free_eigen
-from brm_dyn.spacecraft.inertia import RigidBody, SpacecraftInertia, rigid_body_from_mass_matrix, spacecraft_inertia
-from brm_dyn.spacecraft.layout import Layout, load_layout
-from brm_dyn.control.linear import LinearModel, closed_loop, critical_gains, plant_model
-from brm_dyn.plant import Plant, fe_plant, thesis_plant, thesis_preset_plant
-from brm_dyn.simulation.engagement import SimulationResult, simulate
-from brm_dyn.freefree.thesis_case import thesis_free_free, thesis_sensitivity
-from brm_dyn.spacecraft.transforms import transform_to_body
+from brm_kernel.lazy import lazy_exports
 
-__all__ = [
-    "BrmDynError", "Controller", "CouplingComparison", "FreeFreeResult", "IntegrationError", "Layout",
-    "LinearModel", "Plant", "RigidBody", "SimulationResult", "SimulationTimeout", "SpacecraftInertia",
-    "closed_loop", "compare_coupling", "critical_gains", "default_alpha_grid", "fe_free_free", "fe_plant",
-    "free_free_eigen", "load_layout", "plant_model", "rigid_body_from_mass_matrix", "simulate",
-    "spacecraft_inertia", "thesis_free_free", "thesis_plant", "thesis_preset_plant", "thesis_sensitivity",
-    "transform_to_body",
-]
+# public name -> the module that defines it
+_HOMES = {
+    "Controller": "brm_dyn.control.laws",
+    "CouplingComparison": "brm_dyn.freefree.coupling", "compare_coupling": "brm_dyn.freefree.coupling",
+    "BrmDynError": "brm_dyn.errors", "IntegrationError": "brm_dyn.errors", "SimulationTimeout": "brm_dyn.errors",
+    "fe_free_free": "brm_dyn.freefree.fe_case",
+    "FreeFreeResult": "brm_dyn.freefree.eigen", "default_alpha_grid": "brm_dyn.freefree.eigen",
+    "free_free_eigen": "brm_dyn.freefree.eigen",
+    "RigidBody": "brm_dyn.spacecraft.inertia", "SpacecraftInertia": "brm_dyn.spacecraft.inertia",
+    "rigid_body_from_mass_matrix": "brm_dyn.spacecraft.inertia", "spacecraft_inertia": "brm_dyn.spacecraft.inertia",
+    "Layout": "brm_dyn.spacecraft.layout", "load_layout": "brm_dyn.spacecraft.layout",
+    "LinearModel": "brm_dyn.control.linear", "closed_loop": "brm_dyn.control.linear",
+    "critical_gains": "brm_dyn.control.linear", "plant_model": "brm_dyn.control.linear",
+    "Plant": "brm_dyn.plant", "fe_plant": "brm_dyn.plant", "thesis_plant": "brm_dyn.plant",
+    "thesis_preset_plant": "brm_dyn.plant",
+    "SimulationResult": "brm_dyn.simulation.engagement", "simulate": "brm_dyn.simulation.engagement",
+    "thesis_free_free": "brm_dyn.freefree.thesis_case", "thesis_sensitivity": "brm_dyn.freefree.thesis_case",
+    "transform_to_body": "brm_dyn.spacecraft.transforms",
+}
+__all__ = sorted(_HOMES)
+
+__getattr__ = lazy_exports(__name__, globals(), _HOMES)

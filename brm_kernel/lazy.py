@@ -1,0 +1,18 @@
+"""A package's re-exported names loaded on first use (PEP 562): ``import pkg`` or one of its
+submodules then costs only that submodule's imports, not every name the package offers."""
+
+import importlib
+
+
+def lazy_exports(package: str, namespace: dict, homes: dict):
+    """The ``__getattr__`` of package ``package`` (its ``globals()`` is ``namespace``) that imports
+    ``homes[name]`` (a module path) when ``name`` is first asked for and keeps the value there."""
+
+    def __getattr__(name: str):
+        if name not in homes:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}")
+        value = getattr(importlib.import_module(homes[name]), name)
+        namespace[name] = value
+        return value
+
+    return __getattr__
