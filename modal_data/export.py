@@ -82,8 +82,8 @@ def write_vtu(path, modal_set: ModalSet) -> None:
     write_vtu_mesh(path, vtu_mesh(modal_set), field_data_xml(modal_set))
 
 
-def mode_table(modal_set: ModalSet) -> "pd.DataFrame":
-    """One row per mode: mode, frequency_hz, omega_rad_s, type, fractions and cumulative."""
+def mode_columns(modal_set: ModalSet) -> dict:
+    """The columns of :func:`mode_table`, in order: name -> one value per mode (no pandas)."""
     table = {
         "mode": np.arange(1, modal_set.n_modes + 1),
         "frequency_hz": modal_set.frequencies_hz,
@@ -97,8 +97,13 @@ def mode_table(modal_set: ModalSet) -> "pd.DataFrame":
         values = np.asarray(emf[part])
         for j, dof in enumerate(modal_set.coupling.columns):
             table[f"{prefix}_{dof}"] = values[:, j]
+    return table
+
+
+def mode_table(modal_set: ModalSet) -> "pd.DataFrame":
+    """One row per mode: mode, frequency_hz, omega_rad_s, type, fractions and cumulative."""
     import pandas as pd  # imported on use
-    return pd.DataFrame(table)
+    return pd.DataFrame(mode_columns(modal_set))
 
 
 def csv_bytes(modal_set: ModalSet) -> bytes:

@@ -615,20 +615,20 @@ def _check_exports_agree(rep: _Report, base: Path, doc: dict, arrays: dict) -> N
     still disagrees with them. Called on a set with no error finding."""
     import meshio
 
-    from modal_data.export import field_data_xml, mode_table, vtu_mesh
+    from modal_data.export import field_data_xml, mode_columns, vtu_mesh
     from modal_data.io import _modal_set
 
     ms = _modal_set(doc, arrays)
     exports = doc["exports"]
     shown = {k: Path(rep.json_file).parent / exports[k]["file"] for k in EXPORTS}
-    want = mode_table(ms)
+    want = mode_columns(ms)  # the CSV's columns, without pandas (reading a set is on every command's path)
     try:
         rows = list(csv.reader(io.StringIO((base / exports["csv"]["file"]).read_text(encoding="utf-8"))))
         got = np.array(rows[1:], dtype=object)
-        same = (rows[0] == list(want.columns) and got.shape == want.shape
-                and list(got[:, list(want.columns).index("type")]) == list(want["type"])
-                and all(np.allclose(got[:, j].astype(float), want[col].to_numpy(float), rtol=1e-12, atol=0.0)
-                        for j, col in enumerate(want.columns) if col != "type"))
+        same = (rows[0] == list(want) and got.shape == (len(want["mode"]), len(want))
+                and list(got[:, list(want).index("type")]) == list(want["type"])
+                and all(np.allclose(got[:, j].astype(float), np.asarray(want[col], float), rtol=1e-12, atol=0.0)
+                        for j, col in enumerate(want) if col != "type"))
     except (OSError, UnicodeDecodeError, IndexError, ValueError):
         same = False
     if not same:

@@ -40,7 +40,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg
-import scipy.optimize
 
 from brm_dyn.errors import ControlInputError, check
 
@@ -332,6 +331,8 @@ def critical_gain(loop, k_low, k_high, rtol=1e-6) -> float:
     s_lo, s_hi = max_real_pole(loop(lo)), max_real_pole(loop(hi))
     check(s_lo < 0 < s_hi, ControlInputError, "k_low, k_high", (lo, hi),
           f"a bracket with max Re λ < 0 at k_low (got {s_lo:.3e}) and > 0 at k_high (got {s_hi:.3e})")
+    import scipy.optimize  # on use: a simulation needs none of it
+
     return float(scipy.optimize.brentq(lambda k: max_real_pole(loop(k)), lo, hi, rtol=rtol))
 
 

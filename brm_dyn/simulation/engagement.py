@@ -24,7 +24,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.integrate
 
 from brm_dyn.control.laws import MEASUREMENT, ControlBlock, Controller, Feedforward
 from brm_dyn.simulation.dynamics import (CONTROL_CONTINUOUS, CONTROL_HELD, CONTROL_OFF, angular_momentum,
@@ -310,6 +309,8 @@ def _adaptive(eq, y, t0, t1, t_inside, out, method, rtol, atol, control, held, f
     """Step scipy's ``method`` from t0 to t1, writing the dense output at ``t_inside`` into
     ``out`` and calling ``watch(t, y)`` after every step; returns (y(t1), the last step size,
     to start the next interval with)."""
+    import scipy.integrate  # on use: the default compiled dopri5 needs none of it
+
     solver = getattr(scipy.integrate, method)(lambda t, z: eq(t, z, control, held), t0, y, t1, rtol=rtol,
                                               atol=atol, first_step=None if first_step is None else min(first_step, t1 - t0))
     k = 0

@@ -36,9 +36,7 @@ from concurrent.futures import BrokenExecutor, Executor, ProcessPoolExecutor, Th
 from dataclasses import dataclass
 
 import numpy as np
-import pandas as pd
 from threadpoolctl import threadpool_limits
-from tqdm import tqdm
 
 from brm_dyn.control.laws import PD_LAW, THESIS_TIME_CONSTANT_S, Controller, Feedforward, SecondOrderFilter
 from brm_dyn.errors import ControlInputError, SimulationInputError, SimulationTimeout, check
@@ -309,8 +307,10 @@ def case_columns(case: Case) -> dict:
 TIMING_COLUMNS = ("wall_s",)
 
 
-def sweep_table(cases, results) -> pd.DataFrame:
+def sweep_table(cases, results) -> "pandas.DataFrame":
     """One row per case, in case order: the case's columns, then its result's."""
+    import pandas as pd  # on use: building a plant (``simulate``) needs no pandas
+
     return pd.DataFrame([{**case_columns(c), **r} for c, r in zip(cases, results)])
 
 
@@ -338,6 +338,8 @@ def run_tasks(fn, items, executor: Executor | None = None, *, progress: bool = T
     when a worker process dies (a process pool breaks: every pending future fails with it), the
     items it took down are rerun each in a process of its own, so only the one that kills its
     worker stays failed."""
+    from tqdm import tqdm
+
     items = list(items)
     own = executor is None
     executor = default_executor() if own else executor
@@ -364,7 +366,7 @@ def run_tasks(fn, items, executor: Executor | None = None, *, progress: bool = T
     return results
 
 
-def run_sweep(cases, executor: Executor | None = None, *, progress: bool = True) -> pd.DataFrame:
+def run_sweep(cases, executor: Executor | None = None, *, progress: bool = True) -> "pandas.DataFrame":
     """Run ``cases`` with :func:`run_case` through :func:`run_tasks` (a failed or killed case is
     recorded as failed with the reason) and return :func:`sweep_table` in case order."""
     cases = list(cases)

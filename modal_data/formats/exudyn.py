@@ -21,7 +21,6 @@ them), our mode shapes (Exudyn recomputes its own Hurty/Craig–Bampton basis).
 from pathlib import Path
 
 import numpy as np
-import scipy.sparse as sp
 
 from brm_kernel.atomic import replace_file
 from brm_kernel.errors import ModalDataError, require
@@ -35,6 +34,8 @@ def write_fe_matrices(path, *, name: str, K, M, points, interface_nodes, point_a
     ``interface_nodes`` 0-based, ``point_a`` (3,) m; refuses ``dofs_per_node`` ≠ 3."""
     require(dofs_per_node == DOFS_PER_NODE, f"{name}: dofs_per_node", dofs_per_node,
             "3 (Exudyn's FEMinterface takes 3 translational DOF per node: the solid model only)")
+    import scipy.sparse as sp  # on use: the format registry is read by every command
+
     points = np.asarray(points, float)
     n = points.shape[0]
     arrays = {"points": points, "interface_nodes": np.asarray(interface_nodes, np.int64),
@@ -56,6 +57,8 @@ def write_set(modal_set, out_dir, *, damping_ratio=None, fe_matrices=None) -> li
 
 def read_fe_matrices(path) -> dict:
     """The arrays of a file written by :func:`write_fe_matrices`, with ``K`` and ``M`` as CSR."""
+    import scipy.sparse as sp
+
     try:
         with np.load(path, allow_pickle=False) as d:
             out = {k: d[k] for k in d.files}

@@ -14,7 +14,6 @@ What it cannot carry: mode shapes and mode types (as in OP4 and DMIG).
 from pathlib import Path
 
 import numpy as np
-import scipy.io
 
 from brm_kernel.atomic import replace_file
 from modal_data.formats.craig_bampton import CraigBampton, craig_bampton, file_dof_table, from_craig_bampton, refuse
@@ -36,6 +35,8 @@ def mat_variables(cb: CraigBampton) -> dict:
 
 def write_mat(path, cb: CraigBampton) -> Path:
     """Write :func:`mat_variables` of ``cb`` to ``path`` (replaced whole); returns the path."""
+    import scipy.io  # on use: the format registry is read by every command
+
     return replace_file(path, writer=lambda tmp: scipy.io.savemat(tmp, mat_variables(cb), do_compression=False,
                                                                    oned_as="row"))
 
@@ -56,6 +57,8 @@ def read_mat(path, *, body: str | None = None, units=None, point_a=None, dof_lay
     """A :class:`ModalSet` (source ``mat``) from a ``.mat`` with MAA, KAA, DOFTAB (optional
     BAA, POINTA, units, body; else the arguments of the same names; ``dof_layout`` for a file
     without DOFTAB, as :func:`~modal_data.formats.op4.read_op4`)."""
+    import scipy.io
+
     try:
         found = scipy.io.loadmat(str(path))
     except NotImplementedError:  # scipy reads MAT 4 to 7.2, not the HDF5-based 7.3

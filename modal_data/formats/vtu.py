@@ -15,7 +15,6 @@ the frequency cannot be the time).
 
 from pathlib import Path
 
-import meshio
 import numpy as np
 
 from brm_kernel.atomic import staged_files
@@ -45,6 +44,8 @@ def write_mode_series(out_dir, modal_set: ModalSet) -> list[Path]:
     into the existing directory ``out_dir``; returns the paths (pvd first)."""
     s = modal_set.shapes
     require(s is not None, "modal_set.shapes", None, "ModeShapes (a VTU series needs the mesh and the shapes)")
+    import meshio  # on use: reading a set through the format registry needs no meshio
+
     out_dir = Path(out_dir)
     sub = out_dir / f"{modal_set.name}.modes"
     sub.mkdir(exist_ok=True)
