@@ -105,3 +105,10 @@ def test_library_import_loads_no_heavy_dependency(statement):
 def test_doctests(module):
     result = doctest.testmod(importlib.import_module(module))
     assert result.attempted > 0 and result.failed == 0
+
+
+@pytest.mark.parametrize("statement", ["import brm.cli.simulate", "import brm.cli.freefree"])
+def test_small_command_import_loads_no_heavy_dependency(statement):
+    """A small command's module loads matplotlib only when it writes a plot and numba only when it
+    integrates (docs/MEASUREMENTS.md, CLI latency): importing it loads none of the heavy ones."""
+    test_library_import_loads_no_heavy_dependency(statement)

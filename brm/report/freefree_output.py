@@ -12,7 +12,6 @@ import csv
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from brm_dyn.freefree.eigen import FreeFreeResult
 
@@ -47,6 +46,8 @@ def plot_frequencies(result: FreeFreeResult, path, title: str = "Free-free frequ
     """PNG of f (Hz) vs α (deg) for the real elastic roots (module docstring); ``reference_hz``
     ({label: frequencies}, e.g. each body's cantilever modes) is drawn as dotted lines at the
     right edge, for comparison."""
+    from matplotlib.figure import Figure  # on use: importing the CSV writer loads no matplotlib
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     f = np.where(result.unstable, np.nan, result.frequencies_hz.real)  # imaginary: not drawn

@@ -87,3 +87,21 @@ def test_rtol_help_names_the_integrator_that_runs(capsys):
         main(["simulate", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert "DOP853" not in text and "compiled Dormand–Prince 5(4) (dopri5) integrator" in text
+
+
+def test_a_run_loads_only_what_it_uses(tmp_path):
+    """The default run (compiled dopri5, one plot) imports none of the sweep's pandas and tqdm,
+    scipy's optimizers and integrators, and compiles or loads no RK4 (docs/MEASUREMENTS.md, CLI latency)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = ("import sys; from brm.__main__ import main; "
+            f"assert main(['simulate', '--gain', '5.03e7', '--duration', '0.1', '--out', {str(tmp_path)!r}]) == 0; "
+            "from brm_dyn.simulation import compiled; "
+            "print(sorted(m for m in ('pandas', 'tqdm', 'scipy.optimize', 'scipy.integrate') if m in sys.modules)); "
+            "print(len(compiled.rk4.overloads), len(compiled.dopri5.overloads))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600,
+                       cwd=Path(__file__).resolve().parents[3])
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split("\n")[-3:-1] == ["[]", "0 1"]
