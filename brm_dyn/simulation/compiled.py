@@ -111,7 +111,8 @@ def dopri5(t0, t1, y0, t_out, out, rtol, atol, h, max_steps, rate_limit, a):
             rejected = False
             h = max(h, hs * factor) if landing else hs * factor
             if landing and k < t_out.size:
-                out[k] = y
+                for j in range(y.size):  # not out[k] = y: see dynamics._put
+                    out[k, j] = y[j]
                 k += 1
             if _rate_error(y) > rate_limit:
                 return y, t, h, k, calls, RATE_LIMIT

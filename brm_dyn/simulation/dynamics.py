@@ -80,6 +80,13 @@ def _mm(A, B):
     return out
 
 
+def _put(dst, start, src):
+    """dst[start:start + n] = src (n = len(src)) as a loop: numba compiles a slice assignment with
+    the formatting of its shape-mismatch message, seconds of a first run's compile (docs/MEASUREMENTS.md)."""
+    for i in range(src.shape[0]):
+        dst[start + i] = src[i]
+
+
 def _solve3(M, b):
     """M⁻¹ b for a 3 × 3 M by its adjugate (here the effective inertia, symmetric positive definite)."""
     c00 = M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]
@@ -103,7 +110,7 @@ def _cross(a, b):
 def _quaternion_rate(q, w):
     """q̇ = ½ (q4 ω − ω × q_v, −ω·q_v) of the scalar-last q (4,) at the body rate ω (3,) rad/s."""
     out = np.empty(4)
-    out[:3] = 0.5 * (q[3] * w - _cross(w, q[:3]))
+    _put(out, 0, 0.5 * (q[3] * w - _cross(w, q[:3])))
     out[3] = -0.5 * (w[0] * q[0] + w[1] * q[1] + w[2] * q[2])
     return out
 
@@ -120,7 +127,7 @@ def attitude_measurement(y):
     e4 = c1 * q1 + c2 * q2 + c3 * q3 + c4 * q4
     m = np.empty(N_MEASUREMENT)
     m[0], m[1], m[2] = e1 * e4, e2 * e4, e3 * e4
-    m[3:] = y[OMEGA:OMEGA + 3] - y[OMEGA_C:OMEGA_C + 3]
+    _put(m, 3, y[OMEGA:OMEGA + 3] - y[OMEGA_C:OMEGA_C + 3])
     return m
 
 
@@ -174,7 +181,7 @@ def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, c_tau, c_rho, C_tau, C_tilde_
         e = _mv(Wk, attitude_measurement(y))
         xk = y[o_k:].copy()
         h_dot = _mv(Ck, xk) + _mv(Dk, e)
-        dy[o_k:] = _mv(Ak, xk) + _mv(Bk, e)
+        _put(dy, o_k, _mv(Ak, xk) + _mv(Bk, e))
         if feedforward != _FF_NONE:
             m_ff = _mv(I_S, w_c_dot) + _cross(w_c, _mv(I_S, w_c) + h)
             if feedforward == _FF_FULL:
@@ -195,20 +202,20 @@ def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, c_tau, c_rho, C_tau, C_tilde_
     rhs_w = torque + _mtv(C_tau, f_tau) + _mtv(C_rho, f_rho)
     w_dot = _solve3(I_S - _mm(C_tau.T, C_tau) - _mm(C_rho.T, C_rho), rhs_w)
     # Eq 23 first row for each body
-    dy[o_ed:o_ed + n_t] = -_mv(C_tau, w_dot) - f_tau
-    dy[o_ed + n_t:o_k] = -_mv(C_rho, w_dot) - f_rho
-    dy[N_RIGID:o_ed] = eta_d
+    _put(dy, o_ed, -_mv(C_tau, w_dot) - f_tau)
+    _put(dy, o_ed + n_t, -_mv(C_rho, w_dot) - f_rho)
+    _put(dy, N_RIGID, eta_d)
     # quaternion kinematics, for the attitude and the command
-    dy[Q:Q + 4] = _quaternion_rate(y[Q:Q + 4], w)
-    dy[OMEGA:OMEGA + 3] = w_dot
+    _put(dy, Q, _quaternion_rate(y[Q:Q + 4], w))
+    _put(dy, OMEGA, w_dot)
     dy[ALPHA] = a_d
     dy[ALPHA_RATE] = a_dd
-    dy[WHEEL:WHEEL + 3] = h_dot
-    dy[Q_C:Q_C + 4] = _quaternion_rate(y[Q_C:Q_C + 4], w_c)
-    dy[OMEGA_C:OMEGA_C + 3] = w_c_dot
+    _put(dy, WHEEL, h_dot)
+    _put(dy, Q_C, _quaternion_rate(y[Q_C:Q_C + 4], w_c))
+    _put(dy, OMEGA_C, w_c_dot)
     return dy
 
 
 # The small kernels ``derivative`` calls: brm_dyn.simulation.compiled registers them with numba
 # (register_jitable) before compiling ``derivative``, so this module imports no numba.
-KERNELS = (_mv, _mtv, _mm, _solve3, _cross, _quaternion_rate, attitude_measurement, angular_momentum)
+KERNELS = (_mv, _mtv, _mm, _put, _solve3, _cross, _quaternion_rate, attitude_measurement, angular_momentum)
