@@ -170,7 +170,8 @@ def derivative(t, y, I_tau, J_rho, w2_tau, w2_rho, c_tau, c_rho, C_tau, C_tilde_
     if rotates:
         R, dR = Cr, dCr * a_d
     else:
-        R, dR = np.eye(3), np.zeros((3, 3))
+        # the identity as a literal like Cr's: np.eye would be one more numba implementation to compile
+        R, dR = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]), np.zeros((3, 3))
     C_rho = _mm(C_tilde_rho, R)
     w_rho = w.copy()
     w_rho[0] += a_d
