@@ -12,8 +12,8 @@ right-hand side and the integrator). CPU is the child's user + system time (os.w
 number a loaded machine disturbs least; wall is what the user feels. Targets (issue 23): simulate
 warm ≤ 3 s wall, freefree ≤ 2 s. Printed, not asserted; compare rows of one run of this script.
 
-Run: python bench/cli_latency.py [--repeat N] [--cold-repeat M] [--no-cold]
-     (about 1 min warm; each cold run adds the numba compile, 20–40 s)
+Run: python bench/cli_latency.py [--repeat N] [--cold-repeat M] [--no-cold] [--baseline-repo DIR]
+     (16 min wall with --baseline-repo at load 18; a cold run is ~20 s of CPU)
 """
 
 import argparse
