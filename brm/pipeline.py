@@ -41,7 +41,7 @@ from brm.report import report, tables, web
 from brm.studies.attachment_fit import fit as fit_attachment
 from brm.report.config import ConfigError
 from brm.report.inputs import ReportInputs
-from brm.studies.truth import free_free_truth, solve_times
+from brm.studies.truth import free_free_truth, reference_modes, solve_times
 from brm.uq.stage import main_job_study
 from fem.attachment import SidePatch, patch_breaks, region_from_config
 from fem.calculix_check import calculix_cross_check, ccx_available
@@ -132,7 +132,17 @@ def _assembly(r):
 
 
 def _eigen_solves(r):
-    return cantilever_modes_shared(r["models"], r["region"], r["cfg"].n_modes)  # receiver scaled from transmitter
+    """(n-mode results, the same solves with the truth's 2n modes or None): one solve serves the
+    modal sets and, where the truth runs, its reference synthesis (the first n modes of a 2n-mode
+    solve are what an n-mode solve returns)."""
+    cfg, models = r["cfg"], r["models"]
+    truth = "truth" not in r["skipped"]
+    solved = {}
+    for m in cfg.models:  # receiver scaled from transmitter
+        pair = {j: models[j] for j in r["jobs"] if j[1] == m}
+        solved.update(cantilever_modes_shared(
+            pair, r["region"], reference_modes(cfg.n_modes, pair.values()) if truth else cfg.n_modes))
+    return {j: res.leading(cfg.n_modes) for j, res in solved.items()}, solved if truth else None
 
 
 def _modal_files(r):
@@ -199,7 +209,8 @@ def _control(r):
 def _truth(r):
     cfg = r["cfg"]
     truth = {m: free_free_truth({b: r["models"][(b, m)] for b in BODIES}, r["region"], r["layout"], cfg.n_modes,
-                                r["alpha"], cfg.truth_angles_deg if m in cfg.truth_models else (), m)
+                                r["alpha"], cfg.truth_angles_deg if m in cfg.truth_models else (), m,
+                                solved={b: r["reference"][(b, m)] for b in BODIES})
              for m in r["timer"].bar(cfg.models, "free-free truth")}
     return truth
 
@@ -226,21 +237,22 @@ STAGES = (
           when=lambda cfg: "solid" in cfg.models, background=True),
     Stage("meshing", ("cfg", "bodies", "jobs", "breaks"), ("meshes",), _meshing, "meshing"),
     Stage("assembly", ("cfg", "bodies", "jobs", "meshes"), ("models",), _assembly, "assembly"),
-    Stage("eigen-solves", ("cfg", "models", "region"), ("results",), _eigen_solves, "eigen solves"),
+    Stage("eigen-solves", ("cfg", "jobs", "models", "region", "skipped"), ("results", "reference"), _eigen_solves,
+          "eigen solves"),
     Stage("modal-files", ("cfg", "jobs", "results", "models", "exports", "export_options", "run_dir"),
           ("sets", "thesis", "set_digests"), _modal_files,
           "modal files"),
     Stage("convergence", ("cfg", "bodies", "region", "breaks", "results"), ("convergence",), _convergence,
           "comparisons", study=True),
     Stage("calculix", ("cfg", "results", "sets"), ("calculix",), _calculix, "CalculiX check", study=True,
-          when=lambda cfg: "solid" in cfg.models and ccx_available()),
+          when=lambda cfg: "solid" in cfg.models and ccx_available(), background=True),
     Stage("alpha-sweep", ("cfg", "jobs", "sets", "thesis", "layout"),
           ("scaled", "alpha", "freefree", "fig17", "sensitivity", "coupling"), _alpha_sweep, "α sweep"),
     Stage("control", ("cfg", "scaled", "layout"), ("control",), _control, "control study", study=True,
           background=True),
     Stage("uq", ("cfg",), ("uq",), main_job_study, "uq study", study=True, when=lambda cfg: cfg.uq is not None,
           background=True),
-    Stage("truth", ("cfg", "models", "region", "layout", "alpha"), ("truth",), _truth, "free-free truth",
+    Stage("truth", ("cfg", "models", "reference", "region", "layout", "alpha"), ("truth",), _truth, "free-free truth",
           study=True),
     Stage("report", ("cfg", "sets", "freefree", "fig17", "sensitivity", "coupling", "convergence", "attachment",
                      "calculix", "control", "truth", "uq", "skipped", "cache", "run_dir"), ("checks",), _report,

@@ -14,14 +14,14 @@ their span to a deterministic orientation, then each mode's sign is fixed (large
 component positive, :func:`modal_data.mode_signs`), so results repeat across machines.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from fem.attachment import BaseRegion, Partition, partition
 from fem.errors import require
 from fem.model import FEModel
-from fem.solver import factorize, lowest_modes
+from fem.solver import Factor, factorize, lowest_modes
 from modal_data import degenerate_groups, effective_mass_fraction, mode_signs
 from modal_data.mac import PAIR_RTOL, SIGN_TIE_RTOL
 from modal_data.mode_types import classify_modes
@@ -62,6 +62,14 @@ class CantileverModes:
     def effective_mass_fraction(self) -> np.ndarray:
         """(n, 6): effective mass (diagonal of M_AE,kᵀ M_AE,k) as a fraction of M_AR's diagonal."""
         return effective_mass_fraction(self.M_AE, self.M_AR)["per_mode"]
+
+    def leading(self, n_modes: int) -> "CantileverModes":
+        """The first ``n_modes`` modes, the rest of the result unchanged: what a solve for
+        n_modes returns (each solve orients a degenerate pair whole before cutting it)."""
+        require(isinstance(n_modes, (int, np.integer)) and 1 <= n_modes <= self.n_modes, "n_modes", n_modes,
+                f"an integer in 1..{self.n_modes} (the modes solved)")
+        return replace(self, omega2=self.omega2[:n_modes], phi_E=self.phi_E[:, :n_modes], M_AE=self.M_AE[:n_modes],
+                       mode_types=self.mode_types[:n_modes])
 
     def expand(self, vectors: np.ndarray, a_part: np.ndarray) -> np.ndarray:
         """Interior vectors (n_I × k) plus A motions (6 × k) → node arrays (k, n_nodes, dpn)."""
@@ -123,7 +131,7 @@ def _fix_signs(phi: np.ndarray, m_ae: np.ndarray):
 
 def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0, 0.0, 0.0),
                      dense: bool = False, factor_method: str = "auto", ordering=None,
-                     keep_factor: bool = False) -> CantileverModes:
+                     keep_factor: bool = False, factor: Factor | None = None) -> CantileverModes:
     """Fixed-interface normal modes of ``model`` clamped at A (Eq 11–13).
 
     Parameters
@@ -139,6 +147,8 @@ def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0,
     ordering : a :func:`fem.solver.fill_ordering` of K_II's pattern to reuse (the same region
         kind on the same mesh).
     keep_factor : return the factorization of K_II with the modes (for further solves with it).
+    factor : a factorization of this K_II to reuse (a kept factor of the same model, region and
+        point), instead of factorizing.
 
     Returns
     -------
@@ -154,7 +164,7 @@ def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0,
     else:
         require(1 <= n_modes <= min(MAX_MODES, n_free - 1), "n_modes", n_modes,
                 f"1 <= n_modes <= {min(MAX_MODES, n_free - 1)} (at most {MAX_MODES}, fewer than the {n_free} free DOFs)")
-    factor = factorize(part.K_II, factor_method, model.dofs_per_node, ordering)
+    factor = factor or factorize(part.K_II, factor_method, model.dofs_per_node, ordering)
     # A degenerate pair cut by n_modes is solved with its partner, so that it is oriented as a pair.
     omega2, phi = lowest_modes(part.K_II, part.M_II, n_modes, factor=factor, dense=dense,
                                group_rtol=(1.0 + PAIR_RTOL) ** 2 - 1.0)

@@ -191,16 +191,26 @@ def _truth_at(layout, models, res, sets, n, alpha_deg, region, q_grid, ids_grid,
     return rows, sorted_err, solve_s, am.n_dof, checks, shapes
 
 
+def reference_modes(n_modes: int, models) -> int:
+    """The cantilever modes per body of the study's reference synthesis: 2n, at most MAX_MODES
+    and below every model's free DOF (``models``: FEModels)."""
+    return min(2 * n_modes, MAX_MODES, *(m.n_dof - 7 for m in models))
+
+
 def free_free_truth(models: dict, region, layout, n_modes: int, alpha_rad, truth_angles_deg=(),
-                    model: str = "") -> ModelTruth:
+                    model: str = "", solved: dict | None = None) -> ModelTruth:
     """The convergence study of one model (module docstring): cantilever modes with 2n per body
-    (one solve, the other body scaled where only the density differs: :mod:`fem.scaling`), the
-    n- and 2n-mode CMS over ``alpha_rad``, tracking, and the full model at ``truth_angles_deg``
-    (each body's interior factored once for all angles, each angle solved through B*:
-    :class:`fem.assembled.InteriorFactors`). ``models``: {body: FEModel}; ``region``: the
-    attachment region."""
-    n2 = min(2 * n_modes, MAX_MODES, *(m.n_dof - 7 for m in models.values()))
-    res = cantilever_modes_shared(models, region, n2)
+    (:func:`reference_modes`; one solve, the other body scaled where only the density differs:
+    :mod:`fem.scaling`), the n- and 2n-mode CMS over ``alpha_rad``, tracking, and the full model
+    at ``truth_angles_deg`` (each body's interior factored once for all angles, each angle solved
+    through B*: :class:`fem.assembled.InteriorFactors`). ``models``: {body: FEModel}; ``region``:
+    the attachment region; ``solved``: {body: CantileverModes} of those models on that region
+    with at least 2n modes, already solved (e.g. the main job's), else they are solved here."""
+    n2 = reference_modes(n_modes, models.values())
+    if solved is None:
+        res = cantilever_modes_shared(models, region, n2)
+    else:
+        res = {b: solved[b].leading(n2) for b in BODIES}
     sets = {b: as_modal_set(res[b], checks={}) for b in BODIES}
     alpha = np.asarray(alpha_rad, dtype=float)
     cms_n = fe_free_free(sets, layout, alpha, n_modes=n_modes)

@@ -67,6 +67,24 @@ def test_pair_cut_by_n_modes_is_solved_and_oriented_whole(dense):
     assert np.allclose(one.M_AE, six.M_AE[:1], rtol=0, atol=1e-7 * np.abs(six.M_AE[0]).max())
 
 
+def test_leading_modes_of_a_larger_solve_are_the_smaller_solve_and_a_kept_factor_is_reused():
+    """The main job's modal sets are the first n modes of the truth's 2n-mode solve: they must be
+    what an n-mode solve returns (a pair cut at n oriented whole); and a kept factor handed back
+    gives the same modes as factorizing again."""
+    model = build_model(transmitter(), "beam", n_elements=20)
+    five, twelve = cantilever_modes(model, n_modes=5), cantilever_modes(model, n_modes=12, keep_factor=True)
+    cut = twelve.leading(5)
+    assert cut.n_modes == 5 and cut.mode_types == five.mode_types and cut.phi_R is twelve.phi_R
+    np.testing.assert_allclose(cut.omega2, five.omega2, rtol=1e-12)
+    np.testing.assert_allclose(cut.phi_E, five.phi_E, rtol=0, atol=1e-9 * np.abs(five.phi_E).max())
+    np.testing.assert_allclose(cut.M_AE, five.M_AE, rtol=0, atol=1e-9 * np.abs(five.M_AE).max())
+    with pytest.raises(FEInputError, match="n_modes"):
+        twelve.leading(13)
+    again = cantilever_modes(model, n_modes=12, factor=twelve.factor)
+    np.testing.assert_array_equal(again.omega2, twelve.omega2)
+    np.testing.assert_array_equal(again.phi_E, twelve.phi_E)
+
+
 def test_modal_set_fields(beam_small):
     ms = as_modal_set(cantilever_modes(beam_small, n_modes=5))
     assert ms.name == "transmitter.beam" and ms.M_AE.shape == (5, 6) and ms.M_AR.shape == (6, 6)

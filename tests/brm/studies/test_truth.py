@@ -95,3 +95,17 @@ def test_study_checks_pass_and_converged_roots_are_within_tolerance(tiny):
         assert np.all(err[conv] <= TOLERANCE_PCT)
     paired = t.truth[t.truth["cms_root"].isin(conv + 1)]
     assert paired["mac"].min() > 0.99
+
+
+def test_study_on_the_main_jobs_solves_is_the_study_on_its_own(tiny):
+    """The main job hands the study its 2n-mode cantilever solves (more modes than 2n allowed):
+    the same roots, errors and truth as the study solving them itself."""
+    from fem.scaling import cantilever_modes_shared
+    models, layout = tiny
+    alpha = np.radians([0.0, 90.0])
+    own = free_free_truth(models, None, layout, 6, alpha, (90.0,), "solid")
+    given = free_free_truth(models, None, layout, 6, alpha, (90.0,), "solid",
+                            solved=cantilever_modes_shared(models, None, 14))
+    np.testing.assert_allclose(given.hz, own.hz, rtol=1e-10)
+    np.testing.assert_allclose(given.stated_error_pct, own.stated_error_pct, rtol=1e-6, atol=1e-8)
+    np.testing.assert_allclose(given.truth_sorted_pct[90.0], own.truth_sorted_pct[90.0], rtol=1e-6, atol=1e-8)
