@@ -5,7 +5,7 @@
    naive one (mesh, assembly and ordering redone for every patch), and one evaluation of the
    reduced model (fem.reduced, a basis of the springs-free modes and one checked patch), on the
    ``level`` mesh.
-2. The whole fit at ``level`` (starts on coarse, polish on ``level``, the finer re-solve, the
+2. The whole fit at ``level`` (starts on coarse, polish on ``level``, the comparison re-solve, the
    sensitivity, the clamped rectangle) twice in one run: every objective evaluation a full solve
    (old, ``fit(reduced=False)``), then on the reduced model (new): time, full solves and
    reduced evaluations per mesh, the reduced model's checks, both results and their difference.

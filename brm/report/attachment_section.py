@@ -1,7 +1,7 @@
 """Report section 1, second part: which attachment reproduces Figure 12 (the model updating of
 :mod:`brm.studies.attachment_fit`), every number with the mesh it was computed on.
 
-Writes ``attachment_fit_modes.csv`` (per mode, fit mesh and one level finer),
+Writes ``attachment_fit_modes.csv`` (per mode, fit mesh and its comparison mesh),
 ``attachment_fit_sensitivity.csv``, ``attachment_fit_starts.csv`` (coarse mesh),
 ``attachment_fit_prediction.csv`` (modes 6–10, not fitted) and ``attachment_rigid_patch.csv``
 (the clamp of the same rectangle with the extent of its selected nodes).
@@ -80,7 +80,12 @@ def attachment_fit_section(inp: ReportInputs, d: Path) -> str:
            f"{TYPE_WEIGHT:g} × (1 − share of the named type in the effective mass) for modes 1–3; bounded "
            f"least squares (scipy `least_squares`, trf) from {len(fit.starts)} starts on the coarse mesh, "
            + (f"the best polished on the `{level}` mesh" if level != "coarse" else "the fit mesh")
-           + f", the optimum re-solved on the `{finer}` mesh. K and M are assembled once per mesh, only the springs "
+           + f", the optimum re-solved on the `{finer}` mesh ("
+           + ("one level finer" if finer != "default" or level == "coarse" else
+              "one level coarser: a re-solve on the next finer mesh, 90 240 DOF, takes minutes on the SuperLU path; "
+              "fine → 64×4×24 moves the base clamp's modes < 0.07 %, default → fine < 0.19 %, so the mesh error "
+              "below is overstated")
+           + "). K and M are assembled once per mesh, only the springs "
            f"change ({work}; {fit.seconds:.0f} s in all).\n" + _reduced_model(fit, level),
            f"**Fitted (mesh `{level}`):** wall z = {z_lo:.3f}–{z_hi:.3f} m (z_c = {x[0]:.3f} m, ℓ = {x[1]:.3f} m, "
            f"clipped to the tube), w = {x[2]:.1f}°, k = {patch.stiffness:.3g} N/m³ (the wall's own E/t is "

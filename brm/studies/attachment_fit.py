@@ -21,7 +21,8 @@ share is the fraction of the mode's effective mass (about the centre of mass, as
 and 2, torsion (rz) for mode 3. A share is continuous where a hard type label would flip between
 meshes on a mixed torsion–bending mode; the labels are reported alongside. Bounded trust-region
 least squares (scipy.optimize.least_squares, ``trf``) from several starts on the coarse mesh,
-the best polished on the fit mesh, then the optimum re-solved one level finer (the mesh error).
+the best polished on the fit mesh, then the optimum re-solved one level finer (the mesh error;
+the fine fit one level coarser, :data:`COMPARISON`).
 Sensitivity: how far each parameter alone can move (both ways) before the frequency RMS rises by
 one percentage point, from the Gauss–Newton model of the residuals at the optimum, each end then
 evaluated.
@@ -33,7 +34,7 @@ responses to a step of each parameter. Each least-squares run starts from a full
 checked by one where it stops (:meth:`ReducedEvaluator.check`); it is resumed from there on the
 enriched basis until every residual component agrees with the full solve's to RESIDUAL_TOL. The
 reduced frequencies are upper bounds of the full solve's (Courant–Fischer), exact at the checked
-patches. The starts' end points, the optimum on each mesh and the finer mesh are full solves;
+patches. The starts' end points, the optimum on each mesh and the comparison mesh are full solves;
 the sensitivity is evaluated on the reduced model of the fit mesh (its ends within RESIDUAL_TOL of
 the full solve's: this module's tests on the coarse mesh, and 4e-7 at the fit's own ends there).
 ``fit(..., reduced=False)`` runs every evaluation as a full solve (the baseline of
@@ -63,8 +64,11 @@ TYPE_WEIGHT = 0.1  # a mode wholly of another type costs as much as a 10 % frequ
 N_SOLVED = N_TARGET  # modes solved per evaluation (cantilever_modes solves a cut pair whole)
 PARAMS = ("z_centre_m", "z_length_m", "angular_width_deg", "log10_stiffness")
 MODEL = "solid"
-# the next finer mesh of each level, for the mesh error at the optimum (64×4×24: bench/refinement_study.py)
-FINER = {"coarse": ("default", {}), "default": ("fine", {}), "fine": ("fine", {"n_theta": 64, "n_r": 4, "n_z": 24})}
+# The mesh each fit level's optimum is re-solved on for its mesh error: the next finer level, and
+# for fine the next coarser (a re-solve on the 90 240-DOF 64×4×24 mesh takes minutes on SuperLU;
+# bench/refinement_study.py: fine → 64×4×24 moves the base clamp's modes < 0.07 %, default → fine
+# < 0.19 %, so the fine fit's mesh error is overstated, not understated).
+COMPARISON = {"coarse": "default", "default": "fine", "fine": "default"}
 RMS_STEP = 0.01  # sensitivity: +1 percentage point of RMS
 # The reduced objective (fem.reduced) is checked by a full solve where each least-squares run
 # stops, and resumed on the enriched basis until every residual component agrees with the full
@@ -136,15 +140,19 @@ class Evaluator(_Residuals):
     type_weight: float = TYPE_WEIGHT
     ordering: object = None
     cache: dict = field(default_factory=dict)
+    kept: tuple = (None, None)  # (patch key, Factor of K_II) of the last solve that kept its factor
 
     def solve(self, x, keep_factor: bool = False):
         """The full solve of patch x (:func:`fem.modes.cantilever_modes`, N_SOLVED modes), cached
-        as :meth:`modes` returns it."""
+        as :meth:`modes` returns it; ``keep_factor``: the result holds its factor of K_II, also
+        kept here for :meth:`factor_at` until the next such solve."""
         t0 = time.perf_counter()
         if self.ordering is None:  # K's pattern holds every spring's (node pairs of one wall face)
             self.ordering = fill_ordering(self.model.K, "auto", self.model.dofs_per_node)
         res = cantilever_modes(self.model, patch_of(x), N_SOLVED, ordering=self.ordering, keep_factor=keep_factor)
         self.cache[_key(x)] = _summary(res)
+        if keep_factor:
+            self.kept = (_key(x), res.factor)
         self.n_evaluations += 1
         self.seconds += time.perf_counter() - t0
         return res
@@ -155,6 +163,14 @@ class Evaluator(_Residuals):
         if key not in self.cache:
             self.solve(x)
         return self.cache[key]
+
+    def factor_at(self, x):
+        """The kept factor of K_II at patch x (see :meth:`solve`), or None."""
+        key, factor = self.kept
+        return factor if key == _key(x) else None
+
+    def __getstate__(self):  # a Factor holds the solver's handles: a pickled copy (another process) has none
+        return {**self.__dict__, "kept": (None, None)}
 
 
 @dataclass
@@ -300,7 +316,7 @@ def fit(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_
     Each of ``starts`` ((z_c m, ℓ m, w deg, log10 k) vectors) is solved on the coarse mesh (at
     most ``max_nfev`` residual evaluations besides the Jacobians), the best (least objective;
     its mirror image z_c → L − z_c if that is nearer A, which the symmetric tube cannot tell
-    apart) polished on ``level`` (``polish_nfev``) and re-solved on the next finer mesh (FINER).
+    apart) polished on ``level`` (``polish_nfev``) and re-solved on its COMPARISON mesh.
     ``reduced``: evaluate the objective on the reduced model (see the module's docstring), else
     by a full solve each.
     ``log10_stiffness``: hold k at 10**value N/m³ instead of fitting it (e.g. 12, a clamp).
@@ -327,18 +343,18 @@ def fit(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_
     if isinstance(evs[level], ReducedEvaluator):
         evs[level].check(x)  # a no-op where a run stopped; a mirrored coarse optimum is solved here
     fit_ev = full_solver(evs[level])
-    finer_level, finer_counts = FINER[level]
-    finer_label = finer_level if not finer_counts else "x".join(str(v) for v in finer_counts.values())
-    finer = Evaluator(build_model(body, MODEL, finer_level, **finer_counts), target, finer_label)
+    other = COMPARISON[level]
+    compared = Evaluator(build_model(body, MODEL, other), target, other)
     sens = sensitivity(evs[level], x, lo, hi, free)
-    modes = pd.concat([mode_table(ev.label, target, *ev.modes(x)) for ev in (fit_ev, finer)], ignore_index=True)
-    rigid, extent = rigid_patch(body, x, ((level, level, {}), (finer_label, finer_level, finer_counts)), target)
+    modes = pd.concat([mode_table(ev.label, target, *ev.modes(x)) for ev in (fit_ev, compared)], ignore_index=True)
+    rigid, extent = rigid_patch(body, x, (level, other), target)
     base = cantilever_modes(fit_ev.model, BaseRegion(), N_SOLVED)
-    all_ten = cantilever_modes(fit_ev.model, patch_of(x), len(target_hz), ordering=fit_ev.ordering)
-    full = {**{k: full_solver(ev) for k, ev in evs.items()}, finer_label: finer}
+    all_ten = cantilever_modes(fit_ev.model, patch_of(x), len(target_hz), ordering=fit_ev.ordering,
+                               factor=fit_ev.factor_at(x))
+    full = {**{k: full_solver(ev) for k, ev in evs.items()}, other: compared}
     reduced_evs = {k: ev for k, ev in evs.items() if isinstance(ev, ReducedEvaluator)}
     return AttachmentFit(
-        x=x, starts=start_df, modes=modes, sensitivity=sens, levels=(level, finer_label), rigid=rigid, extent=extent,
+        x=x, starts=start_df, modes=modes, sensitivity=sens, levels=(level, other), rigid=rigid, extent=extent,
         base=mode_table(level, target, *_summary(base)),
         prediction=pd.DataFrame({"mesh": level, "mode": np.arange(1, len(target_hz) + 1),
                                  "figure12_hz": np.asarray(target_hz, float), "our_hz": all_ten.frequencies_hz,
@@ -358,9 +374,9 @@ class AttachmentFit:
 
     x : the optimum (z_c m, ℓ m, w deg, log10 k with k in N/m³).
     starts : one row per start (its end point, objective, RMS, full solves).
-    modes : per-mode table of the optimum on the fit mesh and the finer mesh.
+    modes : per-mode table of the optimum on the fit mesh and its COMPARISON mesh.
     sensitivity : the objective at each parameter's ends of its range around x.
-    levels : (fit mesh, finer mesh) labels.
+    levels : (fit mesh, COMPARISON mesh) labels.
     rigid, extent : the clamped (RBE2) patch of the same rectangle on both meshes, and its
         selected nodes' extent and element size.
     base : the base clamp on the fit mesh, per mode.
@@ -442,16 +458,16 @@ def element_edges(mesh) -> dict:
     return {"max_axial_edge_m": float(dz.max()), "max_angular_edge_deg": float(dth.max())}
 
 
-def rigid_patch(body, x, meshes, target) -> tuple:
-    """The clamped (RBE2) patch of the fitted rectangle on each of ``meshes`` ((label, level,
-    counts)), each built with rings and meridians on the patch's edges: (per-mode table, the
-    extent of the selected nodes and the element size per mesh)."""
+def rigid_patch(body, x, levels, target) -> tuple:
+    """The clamped (RBE2) patch of the fitted rectangle on each mesh level of ``levels``, each
+    mesh built with rings and meridians on the patch's edges: (per-mode table, the extent of the
+    selected nodes and the element size per mesh)."""
     patch = patch_of(x).patch
     tables, extents = [], []
-    for label, level, counts in meshes:
-        mesh = build_mesh(body, MODEL, level, **counts, **patch_breaks(patch))
+    for level in levels:
+        mesh = build_mesh(body, MODEL, level, **patch_breaks(patch))
         res = cantilever_modes(assemble_model(body, mesh, MODEL, level), patch, N_SOLVED)
-        tables.append(mode_table(label, target, *_summary(res)))
-        extents.append({"mesh": label, **region_extent(mesh, res.part.region_nodes, patch.azimuth_deg),
+        tables.append(mode_table(level, target, *_summary(res)))
+        extents.append({"mesh": level, **region_extent(mesh, res.part.region_nodes, patch.azimuth_deg),
                         **element_edges(mesh)})
     return pd.concat(tables, ignore_index=True), pd.DataFrame(extents)
