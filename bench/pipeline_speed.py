@@ -1,12 +1,15 @@
 """The main job's wall time per stage on each factorization path, with numba's cache cold and warm.
 
-For each path (SuperLU always; PARDISO and CHOLMOD where installed; forced through the
-environment's BRM_FACTORIZATION), runs `python -m brm run ARGS` in a fresh process into a new
-`--out` twice: first with an empty numba cache (NUMBA_CACHE_DIR, a new temporary directory: the
-first run on a fresh clone), then with that cache filled (a second run into another new --out:
-the study cache is per --out, so it is not reused). Prints each run's whole wall time and the
-report's stage table side by side. Prints, asserts nothing (the machine's speed drifts: compare
-columns of one run of this script, not against numbers from another day).
+For each path (SuperLU, the plain install's, and the fastest installed one, PARDISO or CHOLMOD,
+where there is one; forced through the environment's BRM_FACTORIZATION), runs `python -m brm run
+ARGS` in a fresh process into a new `--out` twice: first with an empty numba cache
+(NUMBA_CACHE_DIR, a new temporary directory: the first run on a fresh clone), then with that
+cache filled (a second run into another new --out: the study cache is per --out, so it is not
+reused). Prints each run's whole wall time, its CPU time over all its processes (the workers
+included; half of it is the least wall time two idle cores could reach) and the report's stage
+table side by side, and the load average before and after (the machine is shared). Prints,
+asserts nothing (the machine's speed drifts: compare columns of one run of this script, not
+against numbers from another day).
 
 Run: python bench/pipeline_speed.py [ARGS for python -m brm run, default: none = the default job]
      e.g. python bench/pipeline_speed.py --mesh fine
@@ -14,6 +17,7 @@ Run: python bench/pipeline_speed.py [ARGS for python -m brm run, default: none =
 
 import os
 import re
+import resource
 import subprocess
 import sys
 import tempfile
@@ -36,32 +40,42 @@ def stage_times(report: Path) -> dict:
 
 def run(args, method: str, numba_dir: str, out: Path) -> tuple:
     env = {**os.environ, "BRM_FACTORIZATION": method, "NUMBA_CACHE_DIR": numba_dir}
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), _children_cpu()
     r = subprocess.run([sys.executable, "-m", "brm", "run", "--quiet", "--out", str(out), *args], cwd=REPO, env=env,
                        capture_output=True, text=True)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, _children_cpu() - cpu0
     if r.returncode not in (0, 1):
         raise SystemExit(f"{method}: exit {r.returncode}: {r.stderr.strip()}")
-    return wall, stage_times(out / "report" / "report.md")
+    return wall, cpu, stage_times(out / "report" / "report.md")
+
+
+def _children_cpu() -> float:
+    """User + system CPU time (s) of this process's finished children and their descendants."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 def main():
     args = sys.argv[1:]
-    methods = ["superlu-mmd"] + [m for m in available_methods() if m in ("pardiso", "cholmod")]
-    columns, walls = {}, {}
+    methods = ["superlu-mmd"] + [m for m in available_methods()[:1] if m in ("pardiso", "cholmod")]
+    columns, walls, cpus = {}, {}, {}
+    load = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
         for method in methods:
             numba_dir = tempfile.mkdtemp(dir=tmp)
             for state in ("cold", "warm"):
                 label = f"{method} {state}"
-                walls[label], columns[label] = run(args, method, numba_dir, Path(tmp) / label.replace(" ", "_"))
-                print(f"{label}: {walls[label]:.1f} s wall", flush=True)
+                walls[label], cpus[label], columns[label] = run(args, method, numba_dir,
+                                                                Path(tmp) / label.replace(" ", "_"))
+                print(f"{label}: {walls[label]:.1f} s wall, {cpus[label]:.1f} s CPU", flush=True)
     stages = list(dict.fromkeys(s for col in columns.values() for s in col))
-    print(f"\npython -m brm run {' '.join(args)}  ({os.cpu_count()} cores)")
+    print(f"\npython -m brm run {' '.join(args)}  ({os.cpu_count()} cores; load average 1/5/15 min "
+          f"{'/'.join(f'{v:.1f}' for v in load)} before, {'/'.join(f'{v:.1f}' for v in os.getloadavg())} after)")
     print(f"{'stage':42s}" + "".join(f"{c:>20s}" for c in columns))
     for s in stages:
         print(f"{s:42s}" + "".join(f"{columns[c].get(s, float('nan')):20.2f}" for c in columns))
     print(f"{'whole process (wall)':42s}" + "".join(f"{walls[c]:20.2f}" for c in columns))
+    print(f"{'CPU, all its processes':42s}" + "".join(f"{cpus[c]:20.2f}" for c in columns))
     for method in methods:
         cold, warm = walls[f"{method} cold"], walls[f"{method} warm"]
         print(f"{method}: numba's first-run cost ≈ {cold - warm:.1f} s (cold {cold:.1f} s − warm {warm:.1f} s)")
