@@ -11,13 +11,12 @@ table side by side, and the load average before and after (the machine is shared
 asserts nothing (the machine's speed drifts: compare columns of one run of this script, not
 against numbers from another day).
 
-Run: python bench/pipeline_speed.py [ARGS for python -m brm run, default: none = the default job]
-     e.g. python bench/pipeline_speed.py --mesh fine
+Run: python bench/pipeline_speed.py [--paths a,b] [ARGS for python -m brm run, default: none = the default job]
+     e.g. python bench/pipeline_speed.py --mesh fine; --paths superlu-mmd: that path only
 """
 
 import os
 import re
-import resource
 import subprocess
 import sys
 import tempfile
@@ -29,6 +28,8 @@ from fem.solver import available_methods
 REPO = Path(__file__).resolve().parents[1]
 ROW = re.compile(r"^(\S.*?)\s{2,}([0-9.]+)$")
 WALL_TIME = re.compile(r"^## (\d+\. )?Wall time", re.M)
+SAMPLE_S = 0.5  # how often the run's process tree is read for its CPU time
+CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
 
 
 def stage_times(report: Path) -> dict:
@@ -39,25 +40,45 @@ def stage_times(report: Path) -> dict:
 
 
 def run(args, method: str, numba_dir: str, out: Path) -> tuple:
+    """(wall s, CPU s of the run's process tree, {stage: s}) of one run."""
     env = {**os.environ, "BRM_FACTORIZATION": method, "NUMBA_CACHE_DIR": numba_dir}
-    t0, cpu0 = time.perf_counter(), _children_cpu()
-    r = subprocess.run([sys.executable, "-m", "brm", "run", "--quiet", "--out", str(out), *args], cwd=REPO, env=env,
-                       capture_output=True, text=True)
-    wall, cpu = time.perf_counter() - t0, _children_cpu() - cpu0
-    if r.returncode not in (0, 1):
-        raise SystemExit(f"{method}: exit {r.returncode}: {r.stderr.strip()}")
-    return wall, cpu, stage_times(out / "report" / "report.md")
+    t0, cpu = time.perf_counter(), {}
+    with subprocess.Popen([sys.executable, "-m", "brm", "run", "--quiet", "--out", str(out), *args], cwd=REPO,
+                          env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) as p:
+        while p.poll() is None:
+            _tree_cpu(p.pid, cpu)
+            time.sleep(SAMPLE_S)
+        stderr = p.stderr.read()
+    wall = time.perf_counter() - t0
+    if p.returncode not in (0, 1):
+        raise SystemExit(f"{method}: exit {p.returncode}: {stderr.strip()}")
+    return wall, sum(cpu.values()), stage_times(out / "report" / "report.md")
 
 
-def _children_cpu() -> float:
-    """User + system CPU time (s) of this process's finished children and their descendants."""
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
+def _tree_cpu(root: int, seen: dict) -> None:
+    """Update ``seen`` {pid: user + system CPU s} for ``root`` and its descendants, read from
+    /proc (the worker processes are the forkserver's children, which no rusage of ours counts;
+    the last SAMPLE_S of each process is missed)."""
+    procs = {}
+    for name in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            fields = Path(f"/proc/{name}/stat").read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        procs[int(name)] = (int(fields[1]), (int(fields[11]) + int(fields[12])) / CLOCK_TICKS)
+    tree, grew = {root}, True
+    while grew:
+        more = {pid for pid, (ppid, _) in procs.items() if ppid in tree} - tree
+        tree, grew = tree | more, bool(more)
+    for pid in tree & procs.keys():
+        seen[pid] = max(seen.get(pid, 0.0), procs[pid][1])
 
 
 def main():
     args = sys.argv[1:]
     methods = ["superlu-mmd"] + [m for m in available_methods()[:1] if m in ("pardiso", "cholmod")]
+    if args[:1] == ["--paths"]:  # e.g. --paths superlu-mmd: only those
+        methods, args = args[1].split(","), args[2:]
     columns, walls, cpus = {}, {}, {}
     load = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
