@@ -99,7 +99,9 @@ def main():
     print(f"{'CPU, all its processes':42s}" + "".join(f"{cpus[c]:20.2f}" for c in columns))
     for method in methods:
         cold, warm = walls[f"{method} cold"], walls[f"{method} warm"]
-        print(f"{method}: numba's first-run cost ≈ {cold - warm:.1f} s (cold {cold:.1f} s − warm {warm:.1f} s)")
+        cpu_cold, cpu_warm = cpus[f"{method} cold"], cpus[f"{method} warm"]
+        print(f"{method}: numba's first-run cost ≈ {cold - warm:.1f} s wall (cold {cold:.1f} s − warm {warm:.1f} s), "
+              f"{cpu_cold - cpu_warm:.1f} s CPU")
 
 
 if __name__ == "__main__":
