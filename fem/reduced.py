@@ -23,19 +23,17 @@ exact), the springs-free body's lowest elastic modes (:func:`springs_free_modes`
 of sampled patches (full solves), M-orthonormalized with directions dependent to RANK_RTOL dropped.
 """
 
-import functools
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
-from threadpoolctl import ThreadpoolController
 
 from fem.attachment import ElasticPatch, wall_springs
 from fem.errors import require, require_count
 from fem.model import FEModel, rigid_body_field
 from fem.modes import orient_pairs
-from fem.solver import factorize, lowest_modes
+from fem.solver import factorize, lowest_modes, one_blas_thread
 from modal_data.mode_types import classify_modes
 
 # A new direction is kept when its M-norm after removing span V is above RANK_RTOL of its own.
@@ -43,14 +41,6 @@ RANK_RTOL = 1e-8
 # Shift σ (rad²/s²) of the springs-free solve, K + σ M being singular at σ = 0 (the rigid motions):
 # (2π · 1 Hz)², below the tube's first elastic free-free mode (32 Hz on the transmitter).
 SPRINGS_FREE_SHIFT = (2.0 * np.pi) ** 2
-
-
-@functools.cache
-def _one_blas_thread():
-    """A context limiting the BLAS pools to one thread (the dense m × m work is small, and two
-    pools on two shared cores oversubscribe), from threadpoolctl's scan of the loaded libraries
-    made once (threadpool_limits rescans them on every call, a measurable part of an evaluation)."""
-    return functools.partial(ThreadpoolController().limit, limits=1, user_api="blas")
 
 
 def _m_orthonormal(x: np.ndarray, m: sp.spmatrix, v: np.ndarray | None = None) -> np.ndarray:
@@ -143,7 +133,7 @@ class RitzBasis:
     def enriched(self, vectors: np.ndarray, full_solves: int = 1) -> "RitzBasis":
         """This basis with the directions of ``vectors`` (n_dof × k) it lacks added, counting
         ``full_solves`` more full solves."""
-        with _one_blas_thread()():
+        with one_blas_thread()():
             new = _m_orthonormal(np.asarray(vectors, dtype=float), self.model.M, self.V if self.size else None)
             k_new = self.model.K @ new
             k_cross = self.V.T @ k_new
@@ -165,7 +155,7 @@ class RitzBasis:
         v_w = self.V[rows]
         g_w = self.G[rows]
         k_ww = k_s[rows][:, rows]
-        with _one_blas_thread()():
+        with one_blas_thread()():
             k_sv = k_ww @ v_w
             k_ii = self.K_r + 0.5 * (v_w.T @ k_sv + k_sv.T @ v_w)
             # one more Ritz value than wanted, so that a degenerate pair cut by n_modes is oriented whole

@@ -14,18 +14,23 @@ first, unless the environment's ``BRM_FACTORIZATION`` names one):
   graph dofs_per_node² times smaller. Lanczos then runs in standard mode on the symmetric
   C = L⁻¹ P M Pᵀ L⁻ᵀ (eigenvalues 1/λ, φ = Pᵀ L⁻ᵀ z): one M product per vector;
 - otherwise SuperLU with the symmetric ``MMD_AT_PLUS_A`` ordering and no partial pivoting
-  (``diag_pivot_thresh=0``, valid for SPD matrices) in symmetric mode; Lanczos in ARPACK's
-  shift-invert mode. ``superlu-colamd`` (scipy's default) is kept as the baseline.
+  (``diag_pivot_thresh=0``, valid for SPD matrices) in symmetric mode, solving all columns of a
+  block in one call. An LU factor has no half solves, so Lanczos runs on the shift-invert
+  operator S = K⁻¹ M, self-adjoint in the M inner product ⟨x, y⟩_M = xᵀ M y (eigenvalues 1/λ,
+  eigenvectors φ themselves): one solve and one M product per vector. ``superlu-colamd``
+  (scipy's default) is kept as the baseline. A :class:`Factor` with only ``solve`` from elsewhere
+  (:mod:`fem.assembled`'s block elimination) takes the same path.
 
-On C the recurrence is block Lanczos (block size ``BLOCK_SIZE``, full reorthogonalization,
+Either way the recurrence is block Lanczos (block size ``BLOCK_SIZE``, full reorthogonalization,
 thick restart: Golub & Van Loan, Matrix Computations, 4th ed., ch. 10, with Stewart's
-Krylov–Schur restart, SIAM J. Matrix Anal. Appl. 23 (2002) 601). A block of b ≥ 2 random
-vectors holds both copies of each exactly degenerate pair of the axisymmetric tube directly
-(single-vector ARPACK sees the second copy only through round-off), and the triangular solves
-cost less per vector on a block. It stops when the wanted modes have converged and every
-further Ritz value is either converged or provably outside the group window of the last wanted
-one (``group_rtol``): a pair cut by ``n_modes`` is returned whole, and no extra mode is
-converged for nothing.
+Krylov–Schur restart, SIAM J. Matrix Anal. Appl. 23 (2002) 601), on C in the Euclidean inner
+product or on S in the M one. A block of b ≥ 2 random vectors holds both copies of each exactly
+degenerate pair of the axisymmetric tube directly (single-vector ARPACK sees the second copy
+only through round-off), and a solve costs less per vector on a block. It stops when the wanted
+modes have converged and every further Ritz value is either converged or provably outside the
+group window of the last wanted one (``group_rtol``; the Ritz residual in the operator's own
+inner product bounds the distance to an eigenvalue): a pair cut by ``n_modes`` is returned
+whole, and no extra mode is converged for nothing. If it stagnates, ARPACK on the same operator.
 
 The same factor is reused for Φ_R = −K_II⁻¹ K_IA (Eq 12). The factorization uses every core;
 the Lanczos phase runs with every BLAS pool at one thread (two pools on two cores oversubscribe).
@@ -41,22 +46,24 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController, threadpool_limits
 
 from fem import pardiso
 from brm_kernel.errors import not_allowed
 from fem.errors import FEInputError, SolverError
 
-# ARPACK tolerance (SuperLU path) on the Ritz residual relative to the Ritz value: machine
+# ARPACK tolerance (the fallback) on the Ritz residual relative to the Ritz value: machine
 # precision, since a looser one let ARPACK skip the partner of a degenerate pair.
 LANCZOS_TOL = 0.0
-# Block Lanczos on C (Cholesky paths): block size, and the Ritz residual ‖C z − μ z‖ allowed
-# relative to μ: 1e-10 leaves the eigen residual well inside the 1e-8 the self-checks require
-# (docs/MEASUREMENTS.md).
+# Block Lanczos: block size, and the Ritz residual allowed relative to the Ritz value μ = 1/λ,
+# chosen to leave the eigen residual ‖Kφ − λMφ‖/‖Kφ‖ well inside the 1e-8 the self-checks
+# require (docs/MEASUREMENTS.md): ‖C z − μ z‖ on C (Cholesky paths, the residual's K-norm in φ)
+# to BLOCK_TOL, ‖S φ − μ φ‖_M on S = K⁻¹M (LU paths, the weaker M-norm) to BLOCK_TOL_M.
 BLOCK_SIZE = 6
 BLOCK_TOL = 1e-10
+BLOCK_TOL_M = 1e-12
 # Block applications after which block Lanczos gives up (the 90k-DOF tube needs 12) and the
-# solve falls back to ARPACK on C: a stagnating residual must not hang the run.
+# solve falls back to ARPACK on the same operator: a stagnating residual must not hang the run.
 BLOCK_MAX_STEPS = 200
 
 
@@ -214,16 +221,20 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
             raise
         raise MemoryError(factor_memory_message(method, a)) from None  # an environment failure: exit 74
 
-    def solve_lu(b):  # column by column: SuperLU's multi-column solve is slower (docs/MEASUREMENTS.md)
-        b = np.asarray(b, dtype=float)
-        if b.ndim == 1:
-            return lu.solve(b)
-        x = np.empty_like(b)
-        for j in range(b.shape[1]):
-            x[:, j] = lu.solve(b[:, j])
-        return x
+    def solve_lu(b):  # all columns at once, on one BLAS thread (docs/MEASUREMENTS.md)
+        with one_blas_thread()():
+            return lu.solve(np.asarray(b, dtype=float))
 
     return Factor(method, solve_lu)
+
+
+@functools.cache
+def one_blas_thread():
+    """A context limiting the BLAS pools to one thread, from threadpoolctl's scan of the loaded
+    libraries made once (threadpool_limits rescans them on every call): for small dense work and
+    SuperLU's multi-column solves, where two pools on two shared cores oversubscribe. Libraries
+    loaded after the first call (MKL, CHOLMOD's OpenBLAS) are not limited by it."""
+    return functools.partial(ThreadpoolController().limit, limits=1, user_api="blas")
 
 
 def default_method() -> str:
@@ -253,46 +264,57 @@ def available_methods() -> list:
 
 def _block_lanczos(apply: Callable[[np.ndarray], np.ndarray], n: int, n_wanted: int,
                    block: int = BLOCK_SIZE, tol: float = BLOCK_TOL, group_rtol: float = 0.0,
-                   max_dim: int | None = None, max_steps: int | None = None):
-    """(μ descending, z) the ``n_wanted`` largest eigenpairs of the symmetric n × n operator
-    ``apply`` (an (n, b) block → its image), by block Lanczos from a seeded random block, plus
-    the further eigenpairs within ``group_rtol`` (relative) of the n_wanted-th, so that a
-    degenerate group is never cut.
+                   max_dim: int | None = None, max_steps: int | None = None,
+                   inner: Callable[[np.ndarray], np.ndarray] | None = None):
+    """(μ descending, z) the ``n_wanted`` largest eigenpairs of an n × n operator S self-adjoint
+    in the inner product ⟨x, y⟩ = xᵀ B y, by block Lanczos from a seeded random block, plus the
+    further eigenpairs within ``group_rtol`` (relative) of the n_wanted-th, so that a degenerate
+    group is never cut.
 
-    The basis V is kept orthonormal (classical Gram–Schmidt against the recurrence's blocks,
-    then once more against all of V), so C V = V H + Q R Eᵀ holds with H = Vᵀ C V formed
-    explicitly, Q the next block and E the last block of columns: the residual of a Ritz pair
-    (θ, V y) is ‖R y_last‖ without a solve. When V would exceed ``max_dim`` columns (default
-    2 n_wanted + 16 block) it is restarted on its n_wanted + 2 block leading Ritz vectors (thick
-    restart), and Q carries on. For n ≤ max_dim, C is formed column by column and solved
-    densely. Raises _NotConverged after ``max_steps`` (default BLOCK_MAX_STEPS) block
-    applications."""
+    ``inner`` is the SPD B (an (n, b) block → B times it; None: B = I), and ``apply`` maps the
+    B-image of an (n, b) block of vectors to their image under S: C itself for a symmetric C
+    (B = I), K⁻¹ for S = K⁻¹ M (B = M). The basis V is kept B-orthonormal (classical
+    Gram–Schmidt against the recurrence's blocks, then once more against all of V, with the
+    stored U = B V: one B product per vector, no more), so S V = V H + Q R Eᵀ holds with
+    H = Uᵀ S V = Vᵀ B S V formed explicitly, Q the next B-orthonormal block and E the last block
+    of columns: the B-norm residual of a Ritz pair (θ, V y) is ‖R y_last‖ without a solve, and a
+    true eigenvalue lies within it of θ (S self-adjoint in B). z is B-orthonormal. When V would
+    exceed ``max_dim`` columns (default 2 n_wanted + 16 block) it is restarted on its
+    n_wanted + 2 block leading Ritz vectors (thick restart), and Q carries on. For n ≤ max_dim,
+    S is formed column by column and solved densely. Raises _NotConverged after ``max_steps``
+    (default BLOCK_MAX_STEPS) block applications."""
     max_dim = max_dim or 2 * n_wanted + 16 * block
-    max_steps = max_steps or BLOCK_MAX_STEPS
+    max_steps = BLOCK_MAX_STEPS if max_steps is None else max_steps
     if n <= max_dim:
-        mu, z = np.linalg.eigh(apply(np.eye(n)))
+        if inner is None:
+            mu, z = np.linalg.eigh(apply(np.eye(n)))
+        else:
+            b = inner(np.eye(n))
+            a = b @ apply(b)  # B S, symmetric
+            mu, z = sla.eigh((a + a.T) / 2, b)
         mu, z = mu[::-1], z[:, ::-1]
         count = _with_partners(mu, n_wanted, group_rtol)
         return mu[:count], z[:, :count]
     keep = n_wanted + 2 * block
     v = np.empty((n, max_dim), order="F")
-    v[:, :block] = _orthonormal(np.random.default_rng(0).standard_normal((n, block)))[0]
+    u = v if inner is None else np.empty((n, max_dim), order="F")
+    v[:, :block], u[:, :block], _ = _orthonormal(np.random.default_rng(0).standard_normal((n, block)), inner)
     h = np.zeros((max_dim, max_dim))
-    # V[:, :m] have their images in H; C V[:, m:m+b] lies in span V[:, lo:] in exact arithmetic.
+    # V[:, :m] have their images in H; S V[:, m:m+b] lies in span V[:, lo:] in exact arithmetic.
     m = lo = 0
     for _ in range(max_steps):
-        w = apply(v[:, m:m + block])
+        w = apply(u[:, m:m + block])
         # The recurrence against V[:, lo:] (the last two blocks, or all columns after a restart),
-        # then one pass against the whole basis: together the coefficients of w on V.
-        g = v[:, lo:m + block].T @ w
+        # then one pass against the whole basis: together the B-coefficients of w on V.
+        g = u[:, lo:m + block].T @ w
         r = w - v[:, lo:m + block] @ g
-        c = v[:, :m + block].T @ r
+        c = u[:, :m + block].T @ r
         r -= v[:, :m + block] @ c
         c[lo:] += g
         h[:m, m:m + block], h[m:m + block, :m] = c[:m], c[:m].T
         h[m:m + block, m:m + block] = (c[m:] + c[m:].T) / 2
         lo, m = m, m + block
-        q, r = _orthonormal(r)
+        q, bq, r = _orthonormal(r, inner)
         theta, y = np.linalg.eigh(h[:m, :m])
         theta, y = theta[::-1], y[:, ::-1]
         if m >= n_wanted + block:
@@ -302,11 +324,13 @@ def _block_lanczos(apply: Callable[[np.ndarray], np.ndarray], n: int, n_wanted: 
             if count:
                 return theta[:count], v[:, :m] @ y[:, :count]
         if m + block > max_dim:
+            if u is not v:
+                u[:, :keep] = u[:, :m] @ y[:, :keep]
             v[:, :keep] = v[:, :m] @ y[:, :keep]
             h[:] = 0.0
             h[:keep, :keep] = np.diag(theta[:keep])
             lo, m = 0, keep
-        v[:, m:m + block] = q
+        v[:, m:m + block], u[:, m:m + block] = q, bq
     raise _NotConverged(f"block Lanczos: {max_steps} block steps without reaching tol {tol}")
 
 
@@ -331,32 +355,48 @@ def _converged_count(theta: np.ndarray, res: np.ndarray, n_wanted: int, tol: flo
     return _with_partners(theta, n_wanted, group_rtol)
 
 
-def _orthonormal(a: np.ndarray):
-    """Thin Householder QR (scipy's economic mode: 2–3× faster than numpy's for n × 8)."""
-    return sla.qr(a, mode="economic", check_finite=False)
+def _orthonormal(a: np.ndarray, inner: Callable[[np.ndarray], np.ndarray] | None):
+    """(q, B q, r) with a = q r and qᵀ B q = I: thin Householder QR (scipy's economic mode, 2–3×
+    faster than numpy's for n × 8; it stays orthonormal where a loses rank), then, for B ≠ I,
+    one B product and two Cholesky passes on the Gram matrix (the second one removes the first
+    one's round-off, of order ε cond(B))."""
+    q, r = sla.qr(a, mode="economic", check_finite=False)
+    if inner is None:
+        return q, q, r
+    bq = inner(q)
+    for _ in range(2):
+        g = q.T @ bq
+        c = sla.cholesky((g + g.T) / 2, lower=False, check_finite=False)
+        q = sla.solve_triangular(c, q.T, trans="T", lower=False, check_finite=False).T
+        bq = sla.solve_triangular(c, bq.T, trans="T", lower=False, check_finite=False).T
+        r = c @ r
+    return q, bq, r
 
 
 def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor, group_rtol: float):
-    """(λ, φ) unsorted, from a seeded start (ARPACK's own is random per process, and
-    byte-identical modal files across runs need identical round-off): ARPACK shift-invert on an
-    LU factor, block Lanczos on C for a Cholesky factor. ARPACK, which cannot tell where a
-    group ends, is asked for two extra modes (at most n − 1 in all)."""
+    """(λ, φ) unsorted, by block Lanczos from a seeded start (ARPACK's own is random per process,
+    and byte-identical modal files across runs need identical round-off): on C in the Euclidean
+    inner product for a Cholesky factor, on S = K⁻¹ M in the M inner product for an LU one. If
+    it stagnates, ARPACK on the same operator (shift-invert for LU), which cannot tell where a
+    group ends and is asked for two extra modes (at most n − 1 in all)."""
     n = k.shape[0]
-    n_arpack = min(n_modes + 2, n - 1)
-    v0 = np.random.default_rng(0).standard_normal(n)
     if factor.forward is None:
-        op = spla.LinearOperator((n, n), matvec=factor.solve, dtype=float)
-        return spla.eigsh(k, k=n_arpack, M=m, sigma=0.0, which="LM", OPinv=op, v0=v0, tol=LANCZOS_TOL)
-
-    def c_block(z):  # C z = L⁻¹ P M Pᵀ L⁻ᵀ z, z of shape (n, b)
-        return factor.forward(m @ factor.backward(z))
-
+        apply, inner, to_phi, tol = factor.solve, (lambda x: m @ x), None, BLOCK_TOL_M
+    else:
+        def apply(z):  # C z = L⁻¹ P M Pᵀ L⁻ᵀ z, z of shape (n, b)
+            return factor.forward(m @ factor.backward(z))
+        inner, to_phi, tol = None, factor.backward, BLOCK_TOL
     try:
-        mu, z = _block_lanczos(c_block, n, n_modes, group_rtol=group_rtol)
+        mu, z = _block_lanczos(apply, n, n_modes, tol=tol, group_rtol=group_rtol, inner=inner)
     except _NotConverged:
-        c = spla.LinearOperator((n, n), matvec=c_block, dtype=float)
+        n_arpack = min(n_modes + 2, n - 1)
+        v0 = np.random.default_rng(0).standard_normal(n)
+        if to_phi is None:
+            op = spla.LinearOperator((n, n), matvec=factor.solve, dtype=float)
+            return spla.eigsh(k, k=n_arpack, M=m, sigma=0.0, which="LM", OPinv=op, v0=v0, tol=LANCZOS_TOL)
+        c = spla.LinearOperator((n, n), matvec=apply, dtype=float)
         mu, z = spla.eigsh(c, k=n_arpack, which="LA", v0=v0, tol=LANCZOS_TOL)
-    return 1.0 / mu, factor.backward(z)
+    return 1.0 / mu, z if to_phi is None else to_phi(z)
 
 
 def lowest_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor | None = None,

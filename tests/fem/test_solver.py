@@ -13,8 +13,11 @@ from fem import solver
 from fem.attachment import BaseRegion, partition
 from fem.body import transmitter
 from fem.model import build_model
+from modal_data import degenerate_groups
+from modal_data.mac import PAIR_RTOL
 
 METHODS = solver.available_methods()
+PAIR_WINDOW = (1.0 + PAIR_RTOL) ** 2 - 1.0  # the pair window on λ = ω², as fem.assembled and fem.modes use it
 
 
 @pytest.fixture(scope="module")
@@ -34,13 +37,16 @@ def test_methods_agree_with_dense(blocks, dense, method):
     lam, phi = solver.lowest_modes(k, m, 8, factor=solver.factorize(k, method))
     assert np.allclose(lam, dense[0], rtol=1e-10)
     assert np.allclose(phi.T @ (m @ phi), np.eye(8), atol=1e-10)
+    kphi = k @ phi  # the eigen residual 10× inside the self-checks' 1e-8 (fem.checks.RESIDUAL_TOL)
+    assert np.all(np.linalg.norm(kphi - (m @ phi) * lam, axis=0) <= 1e-9 * np.linalg.norm(kphi, axis=0))
     x = np.linspace(0.0, 1.0, k.shape[0])
     assert np.allclose(k @ solver.factorize(k, method).solve(x), x, rtol=1e-8, atol=1e-10 * np.abs(x).max())
 
 
-def test_repeatable(blocks):
-    a = solver.lowest_modes(*blocks, 6)
-    b = solver.lowest_modes(*blocks, 6)
+@pytest.mark.parametrize("method", METHODS)
+def test_repeatable(blocks, method):
+    a = solver.lowest_modes(*blocks, 6, factor=solver.factorize(blocks[0], method))
+    b = solver.lowest_modes(*blocks, 6, factor=solver.factorize(blocks[0], method))
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
 
 
@@ -89,6 +95,70 @@ def test_block_lanczos_pairs_and_restart(max_dim):
     assert np.all(np.linalg.norm(a @ z - z * mu, axis=0) <= solver.BLOCK_TOL * mu)
 
 
+def _pencil(rng, lam):
+    """(K, M): a dense SPD pencil with eigenvalues ``lam`` and an M far from the identity."""
+    n = lam.size
+    m = rng.standard_normal((n, n))
+    m = m @ m.T / n + np.diag(rng.uniform(0.1, 10.0, n))
+    x = np.linalg.solve(np.linalg.cholesky(m).T, np.linalg.qr(rng.standard_normal((n, n)))[0])  # Xᵀ M X = I
+    mx = m @ x
+    return (mx * lam) @ mx.T, m
+
+
+@pytest.mark.parametrize("max_dim", [None, 40])
+def test_block_lanczos_in_the_m_inner_product(max_dim):
+    """S = K⁻¹ M, self-adjoint in ⟨x, y⟩_M (apply: the M-image of a block → K⁻¹ of it): the
+    eigenpairs of K φ = λ M φ, M-orthonormal, both copies of each exact pair, the partner of a
+    pair cut at 7 when asked to keep groups, each M-norm Ritz residual within the tolerance."""
+    rng = np.random.default_rng(4)
+    lam = np.repeat(1.0 + np.arange(150.0), 2)
+    k, m = _pencil(rng, lam)
+    k_inv = np.linalg.inv(k)
+    for group_rtol, count in ((0.0, 7), (1e-9, 8)):
+        mu, z = solver._block_lanczos(lambda bx: k_inv @ bx, 300, 7, block=4, max_dim=max_dim,
+                                      group_rtol=group_rtol, tol=solver.BLOCK_TOL_M, inner=lambda x: m @ x)
+        assert mu.size == count and np.allclose(mu, 1.0 / lam[:count], rtol=1e-12)
+        assert np.allclose(z.T @ m @ z, np.eye(count), atol=1e-12)
+        r = k_inv @ (m @ z) - z * mu
+        assert np.all(np.sqrt(np.einsum("ik,ik->k", r, m @ r)) <= solver.BLOCK_TOL_M * mu)
+        assert np.allclose(k @ z, m @ z / mu, rtol=0, atol=1e-9 * np.abs(k @ z).max())
+
+
+def test_block_lanczos_m_inner_product_dense_branch():
+    rng = np.random.default_rng(6)
+    k, m = _pencil(rng, 1.0 + np.arange(20.0))
+    mu, z = solver._block_lanczos(lambda bx: np.linalg.solve(k, bx), 20, 3, inner=lambda x: m @ x)
+    assert np.allclose(mu, [1.0, 0.5, 1.0 / 3.0], rtol=1e-12) and np.allclose(z.T @ m @ z, np.eye(3), atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def shell_default():
+    p = partition(build_model(transmitter(), "shell", "default"), BaseRegion())
+    return p.K_II, p.M_II, solver.factorize(p.K_II, "superlu-mmd")
+
+
+def test_lu_block_lanczos_is_the_arpack_solve(shell_default, monkeypatch):
+    """The SuperLU path's block Lanczos (on S = K⁻¹M) against ARPACK's shift-invert on the same
+    factor (the path it replaced, now its fallback), 20 modes of the default shell (3 072 DOF)
+    with the run's group window: the same roots to 1e-11, the same mode spaces (group MAC = 1
+    to 1e-9, both copies of every pair), Φᵀ M Φ = I, eigen residuals 100× inside the
+    self-checks' 1e-8, and the pair cut at 20 returned whole."""
+    k, m, f = shell_default
+    new = solver.lowest_modes(k, m, 20, factor=f, group_rtol=PAIR_WINDOW)
+    monkeypatch.setattr(solver, "BLOCK_MAX_STEPS", 0)
+    old = solver.lowest_modes(k, m, 20, factor=f, group_rtol=PAIR_WINDOW)
+    assert new[0].size == old[0].size == 21  # modes 20 and 21 are a pair
+    np.testing.assert_allclose(new[0], old[0], rtol=1e-11, atol=0)
+    lam, phi = new
+    assert np.abs(phi.T @ (m @ phi) - np.eye(lam.size)).max() < 1e-12
+    kphi = k @ phi
+    assert np.all(np.linalg.norm(kphi - (m @ phi) * lam, axis=0) <= 1e-10 * np.linalg.norm(kphi, axis=0))
+    groups = degenerate_groups(np.sqrt(lam))
+    assert sum(len(g) == 2 for g in groups) >= 6
+    cross = (old[1].T @ (m @ phi)) ** 2
+    np.testing.assert_allclose(np.concatenate([cross[np.ix_(g, g)].sum(axis=1) for g in groups]), 1.0, atol=1e-9)
+
+
 def test_group_window_excludes_a_close_but_distinct_mode():
     """A mode 1e-3 above the wanted one is not its partner at group_rtol 1e-6, and the solve
     stops once the residual bound separates it (it need not converge)."""
@@ -100,18 +170,19 @@ def test_group_window_excludes_a_close_but_distinct_mode():
     assert np.allclose(mu, [1.0, 0.5], rtol=1e-12)
 
 
-@pytest.mark.parametrize("dense", [False, True])
-def test_lowest_modes_keeps_a_cut_pair_whole(blocks, dense):
+@pytest.mark.parametrize("method", METHODS + ["dense"])
+def test_lowest_modes_keeps_a_cut_pair_whole(blocks, method):
     """The coarse shell's 4th and 5th modes are a pair (33.29 Hz): asked for 4 with a group
     window, the solve returns both copies; without one, exactly 4."""
     k, m = blocks
     ref = solver.lowest_modes(k, m, 8, dense=True)[0]
     assert abs(ref[4] / ref[3] - 1) < 1e-9 and abs(ref[5] / ref[4] - 1) > 1e-3  # (the premise)
-    lam, phi = solver.lowest_modes(k, m, 4, dense=dense, group_rtol=1e-6)
+    how = {"dense": True} if method == "dense" else {"factor": solver.factorize(k, method)}
+    lam, phi = solver.lowest_modes(k, m, 4, group_rtol=1e-6, **how)
     assert lam.size == 5 and np.allclose(lam, ref[:5], rtol=1e-10)
     assert np.allclose(phi.T @ (m @ phi), np.eye(5), atol=1e-10)
-    assert solver.lowest_modes(k, m, 4, dense=dense)[0].size == 4
-    assert solver.lowest_modes(k, m, 3, dense=dense, group_rtol=1e-6)[0].size == 3
+    assert solver.lowest_modes(k, m, 4, **how)[0].size == 4
+    assert solver.lowest_modes(k, m, 3, group_rtol=1e-6, **how)[0].size == 3
 
 
 def test_block_lanczos_dense_branch():
@@ -126,11 +197,10 @@ def test_block_lanczos_gives_up_instead_of_hanging(blocks, dense, monkeypatch):
     d = 1.0 / (1.0 + np.arange(400.0))
     with pytest.raises(solver._NotConverged):
         solver._block_lanczos(lambda x: d[:, None] * x, 400, 3, block=2, tol=0.0, max_dim=20, max_steps=5)
-    if solver._cholmod() is None:
-        pytest.skip("the block path needs CHOLMOD")
     monkeypatch.setattr(solver, "BLOCK_MAX_STEPS", 1)
-    lam, _ = solver.lowest_modes(*blocks, 8)
-    assert np.allclose(lam, dense[0], rtol=1e-10)
+    for method in METHODS:
+        lam, _ = solver.lowest_modes(*blocks, 8, factor=solver.factorize(blocks[0], method))
+        assert np.allclose(lam, dense[0], rtol=1e-10)
 
 
 def _fresh_python(code: str) -> str:
