@@ -6,11 +6,17 @@ Target (issue 2): the ~90 000-DOF hex20 solid, 10 modes, assembled and solved in
 ≤ 4 GiB on this 2-core machine (where CalculiX takes ~40 s: ≈ 0.25× CalculiX). Prints a table
 of times and ratios; asserts nothing.
 
-Usage: python bench/solver_speed.py [--quick | --target N]
+Usage: python bench/solver_speed.py [--quick | --target N | --lu N]
   --quick     the two smaller meshes of each family
   --target N  only the target mesh: N rounds of (CalculiX, then each fast method), interleaved
               so that every ratio compares runs minutes apart (this machine's speed drifts up
               to 2× over an hour); prints each round and the median ratio
+  --lu N      the plain install's path, old (SuperLU minimum degree, ARPACK shift-invert: the
+              fallback, forced by BLOCK_MAX_STEPS = 0) against SuperLU minimum degree with block
+              Lanczos in the M inner product, and against the new path (nested dissection,
+              block Lanczos), N interleaved rounds on the default and fine solids and the
+              90 240-DOF target (20, 20 and 10 modes): wall and process-CPU times of the
+              factorization + solve, ratios old / each, the largest frequency difference
 """
 
 import json
@@ -35,10 +41,13 @@ METHODS = tuple(m for m in available_methods() if m != "superlu-colamd")
 CHILD = r"""
 import json, resource, sys, time
 import fem.modes
+import fem.solver
 from fem.body import transmitter
 from fem.model import build_model
 from fem.modes import cantilever_modes
-family, counts, method = sys.argv[1], json.loads(sys.argv[2]), sys.argv[3]
+family, counts, method, n_modes, arpack = sys.argv[1], json.loads(sys.argv[2]), sys.argv[3], int(sys.argv[4]), sys.argv[5] == "arpack"
+if arpack:
+    fem.solver.BLOCK_MAX_STEPS = 0  # straight to the ARPACK fallback: the SuperLU path before block Lanczos
 phases = {}
 
 
@@ -57,17 +66,18 @@ fem.modes.factorize = timed("factorize", fem.modes.factorize)
 fem.modes.lowest_modes = timed("eigen", fem.modes.lowest_modes)
 t0, c0 = time.perf_counter(), time.process_time()
 model = build_model(transmitter(), family, **counts)
-t1 = time.perf_counter()
-res = cantilever_modes(model, n_modes=10, factor_method=method)
+t1, c1 = time.perf_counter(), time.process_time()
+res = cantilever_modes(model, n_modes=n_modes, factor_method=method)
 t2, c2 = time.perf_counter(), time.process_time()
-print(json.dumps({"n_dof": model.n_dof, "assemble": t1 - t0, "solve": t2 - t1, "cpu": c2 - c0, "phases": phases,
-                  "f1": res.frequencies_hz[0], "peak_gib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}))
+print(json.dumps({"n_dof": model.n_dof, "assemble": t1 - t0, "solve": t2 - t1, "cpu": c2 - c0, "solve_cpu": c2 - c1,
+                  "phases": phases, "f1": res.frequencies_hz[0], "f": res.frequencies_hz.tolist(),
+                  "peak_gib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}))
 """
 
 
-def run_case(family, counts, method):
-    out = subprocess.run([sys.executable, "-c", CHILD, family, json.dumps(counts), method],
-                         capture_output=True, text=True, check=False)
+def run_case(family, counts, method, n_modes=10, arpack=False):
+    out = subprocess.run([sys.executable, "-c", CHILD, family, json.dumps(counts), method, str(n_modes),
+                          "arpack" if arpack else "block"], capture_output=True, text=True, check=False)
     if out.returncode != 0:
         return {"error": out.stderr.strip().splitlines()[-1]}
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -158,8 +168,41 @@ def target(rounds: int) -> None:
                   f"{sorted(cpu_ratios[m])[len(rs) // 2]:.2f}x CPU (target 0.25x wall)")
 
 
+def lu_old_new(rounds: int) -> None:
+    cases = [({"level": "default"}, 20), ({"level": "fine"}, 20), (TARGET, 10)]
+    variants = [("superlu-mmd", True), ("superlu-mmd", False), ("superlu-nd", False)]
+    names = ["mmd+arpack (old)", "mmd+block", "nd+block (new)"]
+    print("SuperLU cantilever solve (factorization + eigen solve + Φ_R), each in a fresh process; "
+          "wall s / process-CPU s, ratio old / variant in wall and CPU")
+    for counts, n in cases:
+        ratios = {name: ([], []) for name in names[1:]}
+        for k in range(rounds):
+            runs = [run_case("solid", counts, method, n, arpack=arpack) for method, arpack in variants]
+            bad = [r["error"] for r in runs if "error" in r]
+            if bad:
+                print(f"solid {counts}: {bad[0]}")
+                break
+            old = runs[0]
+            line = f"solid {counts!s:34s} {old['n_dof']:6d} DOF {n} modes, round {k + 1}:"
+            for name, r in zip(names, runs):
+                m = min(len(old["f"]), len(r["f"]))
+                df = max(abs(a / b - 1) for a, b in zip(r["f"][:m], old["f"][:m]))
+                line += f" | {name} {r['solve']:.2f} / {r['solve_cpu']:.2f} s, {r['peak_gib']:.2f} GiB"
+                if r is not old:
+                    ratios[name][0].append(old["solve"] / r["solve"])
+                    ratios[name][1].append(old["solve_cpu"] / r["solve_cpu"])
+                    line += f", ×{ratios[name][0][-1]:.2f} / ×{ratios[name][1][-1]:.2f}, max |Δf|/f {df:.1e}"
+            print(line, flush=True)
+        for name, (wall, cpu) in ratios.items():
+            if wall:
+                print(f"  {name}: median old / it {sorted(wall)[len(wall) // 2]:.2f} wall, "
+                      f"{sorted(cpu)[len(cpu) // 2]:.2f} CPU")
+
+
 if __name__ == "__main__":
-    if "--target" in sys.argv:
+    if "--lu" in sys.argv:
+        lu_old_new(int(sys.argv[sys.argv.index("--lu") + 1]))
+    elif "--target" in sys.argv:
         target(int(sys.argv[sys.argv.index("--target") + 1]))
     else:
         main("--quick" in sys.argv)

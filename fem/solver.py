@@ -13,12 +13,15 @@ first, unless the environment's ``BRM_FACTORIZATION`` names one):
   (``dofs_per_node``), expanded to the DOF: the same fill as ordering the DOF graph, from a
   graph dofs_per_node² times smaller. Lanczos then runs in standard mode on the symmetric
   C = L⁻¹ P M Pᵀ L⁻ᵀ (eigenvalues 1/λ, φ = Pᵀ L⁻ᵀ z): one M product per vector;
-- otherwise SuperLU with the symmetric ``MMD_AT_PLUS_A`` ordering and no partial pivoting
-  (``diag_pivot_thresh=0``, valid for SPD matrices) in symmetric mode, solving all columns of a
-  block in one call. An LU factor has no half solves, so Lanczos runs on the shift-invert
+- otherwise SuperLU (``superlu-nd``) in the nested-dissection ordering of the node graph by
+  :mod:`fem.ordering` (scipy alone), expanded to the DOF and applied to the matrix before a
+  factorization in natural order, no partial pivoting (``diag_pivot_thresh=0``, valid for SPD
+  matrices), in symmetric mode, solving all columns of a block in one call. An LU factor has
+  no half solves, so Lanczos runs on the shift-invert
   operator S = K⁻¹ M, self-adjoint in the M inner product ⟨x, y⟩_M = xᵀ M y (eigenvalues 1/λ,
-  eigenvectors φ themselves): one solve and one M product per vector. ``superlu-colamd``
-  (scipy's default) is kept as the baseline. A :class:`Factor` with only ``solve`` from elsewhere
+  eigenvectors φ themselves): one solve and one M product per vector. ``superlu-mmd``
+  (SuperLU's own symmetric minimum degree, ``MMD_AT_PLUS_A``) and ``superlu-colamd`` (scipy's
+  default) are kept as baselines. A :class:`Factor` with only ``solve`` from elsewhere
   (:mod:`fem.assembled`'s block elimination) takes the same path.
 
 Either way the recurrence is block Lanczos (block size ``BLOCK_SIZE``, full reorthogonalization,
@@ -49,6 +52,7 @@ import scipy.sparse.linalg as spla
 from threadpoolctl import ThreadpoolController, threadpool_limits
 
 from fem import pardiso
+from fem.ordering import nested_dissection
 from brm_kernel.errors import not_allowed
 from fem.errors import FEInputError, SolverError
 
@@ -107,10 +111,12 @@ def _cholmod():
     return cholmod
 
 
-METHODS = ("pardiso", "cholmod", "superlu-mmd", "superlu-colamd")
+METHODS = ("pardiso", "cholmod", "superlu-nd", "superlu-mmd", "superlu-colamd")
 # the optional fast paths and what installs them
 OPTIONAL = {"pardiso": 'MKL (pip install -e ".[pardiso]", x86-64 only)',
             "cholmod": 'scikit-sparse (pip install -e ".[cholmod]", needs libsuitesparse-dev)'}
+# the methods whose fill-reducing ordering fill_ordering computes (and factorize can reuse)
+PRE_ORDERED = ("pardiso", "cholmod", "superlu-nd")
 
 
 @dataclass(frozen=True)
@@ -156,15 +162,18 @@ def _resolve(method: str) -> str:
 
 
 def fill_ordering(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1) -> tuple | None:
-    """(method, DOF ordering) of the Cholesky paths for ``a``'s sparsity pattern, to hand to
-    :func:`factorize` for further matrices of the same pattern (a model whose stiffness changes
-    only in value, e.g. attachment springs); None for SuperLU, which orders inside its factorization."""
+    """(method, DOF ordering) of the paths that order the node graph themselves (PARDISO, CHOLMOD,
+    ``superlu-nd``) for ``a``'s sparsity pattern, to hand to :func:`factorize` for further
+    matrices of the same pattern (a model whose stiffness changes only in value, e.g. attachment
+    springs); None for ``superlu-mmd`` and ``superlu-colamd``, which order inside SuperLU."""
     method = _resolve(method)
-    if method not in OPTIONAL:
+    if method not in PRE_ORDERED:
         return None
     graph, d = _node_graph(sp.csr_matrix(a), dofs_per_node)
     if method == "pardiso":
         return method, _expand(pardiso.nested_dissection(graph), d)
+    if method == "superlu-nd":
+        return method, _expand(nested_dissection(graph), d)
     return method, _expand(_cholmod().analyze(graph.tocsc(), mode="simplicial").P(), d)  # CHOLMOD's default ordering
 
 
@@ -174,10 +183,10 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
     Parameters
     ----------
     a : sparse symmetric positive-definite matrix (n × n).
-    method : ``auto`` (PARDISO, else CHOLMOD, where installed, else ``superlu-mmd``), or one of
-        :data:`METHODS`; ``superlu-colamd`` is scipy's default (the baseline).
+    method : ``auto`` (PARDISO, else CHOLMOD, where installed, else ``superlu-nd``), or one of
+        :data:`METHODS`; ``superlu-mmd`` and ``superlu-colamd`` (scipy's default) are baselines.
     dofs_per_node : a's DOF are node-major runs of this many (as :mod:`fem.assembly` numbers
-        them); the Cholesky paths then order the node graph.
+        them); PARDISO, CHOLMOD and ``superlu-nd`` then order the node graph.
     ordering : a :func:`fill_ordering` of a matrix with a's pattern, reused (its method then
         applies).
 
@@ -187,7 +196,7 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
 
     Raises FEInputError for an unknown or uninstalled method, SolverError if PARDISO fails."""
     method = ordering[0] if ordering is not None else _resolve(method)
-    if method in OPTIONAL:
+    if method in PRE_ORDERED:
         a = sp.csr_matrix(a)
         method, p = ordering if ordering is not None else fill_ordering(a, method, dofs_per_node)
     if method == "pardiso":
@@ -208,22 +217,30 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
             return x
 
         return Factor(method, solve, lambda b: f.solve_L(b[perm], use_LDLt_decomposition=False), backward)
-    a = sp.csc_matrix(a)
-    if method not in ("superlu-mmd", "superlu-colamd"):
+    if method not in ("superlu-nd", "superlu-mmd", "superlu-colamd"):
         raise FEInputError.bad_value("factorization method", method, f"auto, {', '.join(METHODS)}")
+    # SPD: no partial pivoting (diag_pivot_thresh = 0), the column order applied to the rows too
+    spd = {"diag_pivot_thresh": 0.0, "options": {"SymmetricMode": True}}
     try:
-        if method == "superlu-mmd":
-            lu = spla.splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+        if method == "superlu-nd":
+            lu = spla.splu(_symmetric_permutation(a, p), permc_spec="NATURAL", **spd)
+        elif method == "superlu-mmd":
+            lu = spla.splu(sp.csc_matrix(a), permc_spec="MMD_AT_PLUS_A", **spd)
         else:
-            lu = spla.splu(a)
+            lu = spla.splu(sp.csc_matrix(a))
     except (MemoryError, RuntimeError) as e:
         if isinstance(e, RuntimeError) and "MALLOC" not in str(e).upper():
             raise
         raise MemoryError(factor_memory_message(method, a)) from None  # an environment failure: exit 74
 
     def solve_lu(b):  # all columns at once, on one BLAS thread (docs/MEASUREMENTS.md)
+        b = np.asarray(b, dtype=float)
         with one_blas_thread()():
-            return lu.solve(np.asarray(b, dtype=float))
+            if method != "superlu-nd":
+                return lu.solve(b)
+            x = np.empty_like(b)
+            x[p] = lu.solve(b[p])
+            return x
 
     return Factor(method, solve_lu)
 

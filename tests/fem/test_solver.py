@@ -105,8 +105,16 @@ def _pencil(rng, lam):
     return (mx * lam) @ mx.T, m
 
 
+@pytest.fixture
+def one_blas_thread():
+    """BLAS at one thread, as lowest_modes runs the Lanczos phase (small dense products on a
+    loaded 2-core machine otherwise wait for their thread pool)."""
+    with solver.one_blas_thread()():
+        yield
+
+
 @pytest.mark.parametrize("max_dim", [None, 40])
-def test_block_lanczos_in_the_m_inner_product(max_dim):
+def test_block_lanczos_in_the_m_inner_product(max_dim, one_blas_thread):
     """S = K⁻¹ M, self-adjoint in ⟨x, y⟩_M (apply: the M-image of a block → K⁻¹ of it): the
     eigenpairs of K φ = λ M φ, M-orthonormal, both copies of each exact pair, the partner of a
     pair cut at 7 when asked to keep groups, each M-norm Ritz residual within the tolerance."""
@@ -124,7 +132,7 @@ def test_block_lanczos_in_the_m_inner_product(max_dim):
         assert np.allclose(k @ z, m @ z / mu, rtol=0, atol=1e-9 * np.abs(k @ z).max())
 
 
-def test_block_lanczos_m_inner_product_dense_branch():
+def test_block_lanczos_m_inner_product_dense_branch(one_blas_thread):
     rng = np.random.default_rng(6)
     k, m = _pencil(rng, 1.0 + np.arange(20.0))
     mu, z = solver._block_lanczos(lambda bx: np.linalg.solve(k, bx), 20, 3, inner=lambda x: m @ x)
@@ -134,7 +142,7 @@ def test_block_lanczos_m_inner_product_dense_branch():
 @pytest.fixture(scope="module")
 def shell_default():
     p = partition(build_model(transmitter(), "shell", "default"), BaseRegion())
-    return p.K_II, p.M_II, solver.factorize(p.K_II, "superlu-mmd")
+    return p.K_II, p.M_II, solver.factorize(p.K_II, "superlu-nd", 6)
 
 
 def test_lu_block_lanczos_is_the_arpack_solve(shell_default, monkeypatch):
