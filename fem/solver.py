@@ -17,9 +17,9 @@ first, unless the environment's ``BRM_FACTORIZATION`` names one):
   :mod:`fem.ordering` (scipy alone), expanded to the DOF and applied to the matrix before a
   factorization in natural order, no partial pivoting (``diag_pivot_thresh=0``, valid for SPD
   matrices), in symmetric mode, solving all columns of a block in one call. An LU factor has
-  no half solves, so Lanczos runs on the shift-invert
-  operator S = K⁻¹ M, self-adjoint in the M inner product ⟨x, y⟩_M = xᵀ M y (eigenvalues 1/λ,
-  eigenvectors φ themselves): one solve and one M product per vector. ``superlu-mmd``
+  no half solves, so Lanczos runs on the shift-invert operator S = K⁻¹ M, self-adjoint in the
+  M inner product ⟨x, y⟩_M = xᵀ M y (eigenvalues 1/λ, eigenvectors φ themselves): one solve
+  and one M product per vector. ``superlu-mmd``
   (SuperLU's own symmetric minimum degree, ``MMD_AT_PLUS_A``) and ``superlu-colamd`` (scipy's
   default) are kept as baselines. A :class:`Factor` with only ``solve`` from elsewhere
   (:mod:`fem.assembled`'s block elimination) takes the same path.
