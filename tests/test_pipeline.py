@@ -21,6 +21,7 @@ import pytest
 
 import fem.model
 import pipeline
+from tests.fixtures.extras import every_format_option
 from tests.fixtures.outputs import without_wall_time
 from brm.cli import run as run_command
 from brm.__main__ import main as brm_dyn_main
@@ -55,10 +56,10 @@ def coarse(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def small_runs(tmp_path_factory) -> dict:
-    """Two identical beam+shell runs (the first also exports every format) and one with S = 0.1:
+    """Two identical beam+shell runs (the first also exports every format this install writes) and one with S = 0.1:
     {"a", "b", "s01"} → output dir."""
     runs = {}
-    for key, extra in (("a", ["--export", "all"]), ("b", []), ("s01", ["--frequency-scale", "0.1"])):
+    for key, extra in (("a", ["--export", every_format_option()]), ("b", []), ("s01", ["--frequency-scale", "0.1"])):
         runs[key] = tmp_path_factory.mktemp(f"small_{key}")
         assert _run(runs[key], *SMALL, *extra) == 0
     return runs

@@ -23,15 +23,18 @@ def test_modal_set_files_get_the_umask_mode(tmp_path, umask, fe_set):
 
 
 def test_exports_get_the_umask_mode(tmp_path, umask, fe_set):
-    from modal_data.formats import export, format_names
-    for fmt in format_names(needs_fe_model=False):
+    from modal_data.formats import export
+    from tests.fixtures.extras import writable_formats
+    for fmt in writable_formats(needs_fe_model=False):
         export(fe_set, fmt, tmp_path, damping_ratio=0.01)
     _assert_umask_modes(tmp_path, umask)
 
 
 def test_cli_output_gets_the_umask_mode(tmp_path, umask, written_fe_set):
+    from tests.fixtures.extras import every_format_option
     out = tmp_path / "out"
-    r = subprocess.run([sys.executable, "-m", "modal_data", "export", str(written_fe_set), "--format", "all",
+    r = subprocess.run([sys.executable, "-m", "modal_data", "export", str(written_fe_set),
+                        "--format", every_format_option(needs_fe_model=False),
                         "--out", str(out)], capture_output=True, text=True, preexec_fn=lambda: os.umask(umask))
     assert r.returncode == 0, r.stderr
     _assert_umask_modes(out, umask)

@@ -10,18 +10,20 @@ import pytest
 from modal_data import write_collection
 from brm.__main__ import main
 from modal_data.thesis_sets import THESIS_DESCRIPTION, thesis_modal_sets
+from tests.fixtures.extras import HAVE_PYYETI, every_format_option
 
 REPO = Path(__file__).resolve().parents[3]
 
 
 def test_export_all_formats_of_a_set(written_fe_set, tmp_path, capsys):
-    assert main(["export", str(written_fe_set), "--format", "all", "--out", str(tmp_path / "x"),
-                 "--damping-ratio", "0.01"]) == 0
+    assert main(["export", str(written_fe_set), "--format", every_format_option(needs_fe_model=False),
+                 "--out", str(tmp_path / "x"), "--damping-ratio", "0.01"]) == 0
     names = sorted(p.name for p in (tmp_path / "x").iterdir() if not p.name.startswith("."))  # not the lock, generation
     stem = written_fe_set.stem
-    assert names == sorted(f"{stem}.{s}" for s in ("op4", "binary.op4", "dmig", "mat", "extse.asm", "extse.pch",
-                                                   "extse.op4", "fem", "uff", "pvd", "modes"))
-    assert len(capsys.readouterr().out.splitlines()) == 4 + 3 + 1 + 1 + 1 + 4  # CB, extse, fem, uff, pvd, 4 modes
+    extse = ("extse.asm", "extse.pch", "extse.op4") if HAVE_PYYETI else ()
+    assert names == sorted(f"{stem}.{s}" for s in ("op4", "binary.op4", "dmig", "mat", *extse, "fem", "uff", "pvd",
+                                                   "modes"))
+    assert len(capsys.readouterr().out.splitlines()) == 4 + len(extse) + 1 + 1 + 1 + 4  # CB, extse, fem, uff, pvd, 4 modes
 
 
 @pytest.mark.parametrize("args, text", [

@@ -3,7 +3,6 @@ OP4 / DMIG / .mat and imported again gives the same free-free roots over α; the
 collection gives Figure 17's seven real roots; bad input exits 2 with one line."""
 
 import dataclasses
-import importlib.util
 import subprocess
 import sys
 from pathlib import Path
@@ -22,12 +21,11 @@ from modal_data.formats._pyyeti import pyyeti_module
 from modal_data.formats.craig_bampton import DofLayout, craig_bampton
 from modal_data.thesis_sets import THESIS_DESCRIPTION, thesis_modal_sets
 from tests.fixtures.trusses import as_beam_set
+from tests.fixtures.extras import needs_pyyeti
 
 REPO = Path(__file__).resolve().parents[3]
 FIGURE17_REAL_RAD_S = (6.947, 8.349, 11.374, 13.737, 17.299, 17.426, 26.411)
 ALPHA = default_alpha_grid(13)
-needs_pyyeti = pytest.mark.skipif(importlib.util.find_spec("pyyeti") is None,
-                                  reason="the OP4/DMIG readers need pyyeti (extra interop)")
 
 
 @pytest.fixture(scope="module")

@@ -3,7 +3,6 @@ spacecraft's θ/u, η/u against ``ode.FreqDirect`` on linear's second-order (M, 
 body's apparent mass at A against ``cb.cbtf`` on its Craig–Bampton pair (unit base
 acceleration per DOF), both to 1e-8; the limits: M_app → M_AR as ω → 0, peaks at the cantilever ω."""
 
-import importlib.util
 
 import numpy as np
 import pytest
@@ -14,8 +13,8 @@ from brm_dyn.control.linear import _second_order
 from brm_dyn.plant import fe_plant, thesis_preset_plant
 from modal_data.formats.craig_bampton import craig_bampton
 from tests.fixtures.modal_sets import build_fe_set
+from tests.fixtures.extras import needs_pyyeti
 
-needs_pyyeti = pytest.mark.skipif(importlib.util.find_spec("pyyeti") is None, reason="needs pyyeti (extra interop)")
 W = np.geomspace(0.3, 800.0, 500)
 
 

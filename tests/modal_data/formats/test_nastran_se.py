@@ -6,7 +6,6 @@ of the ``.pch``; the OP4: pyNastran 1.4.1 lists EXTRN among its unsupported card
 EXTRN order is pyyeti's check); our reader round-trips the set; a package without its
 ``.pch`` is refused naming the file."""
 
-import importlib.util
 import io
 import json
 import os
@@ -17,8 +16,9 @@ import pytest
 
 from brm_kernel.errors import ModalDataError
 from modal_data.formats import export, read_set
+from tests.fixtures.extras import needs_pyyeti
 
-pytestmark = pytest.mark.skipif(importlib.util.find_spec("pyyeti") is None, reason="needs pyyeti (extra interop)")
+pytestmark = needs_pyyeti
 ZETA = 0.02
 
 
