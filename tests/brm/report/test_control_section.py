@@ -5,14 +5,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from brm.studies.thesis_control import control_study
 from brm.report.control_section import control_structure_interaction
 from brm.report.inputs import ReportInputs
 
 
 @pytest.fixture(scope="module")
-def study():
-    return control_study()
+def study(thesis_control_study):
+    return thesis_control_study
 
 
 def test_section_tables_and_prose_come_from_the_study(study, tmp_path):

@@ -9,7 +9,7 @@ from brm_dyn.control.laws import Controller, Feedforward
 from brm_dyn.plant import thesis_plant
 from brm_dyn.simulation.scenario import THESIS_PROFILE, CommandProfile, InitialState
 from brm_dyn.simulation.engagement import simulate
-from brm.studies.thesis_control import figure18_rows, sample_period_hypothesis, within_printed_rounding
+from brm.studies.thesis_control import within_printed_rounding
 from brm_kernel.thesis import FIGURE18_N_STABLE, THESIS_AXIS_INSTABILITY_GAINS
 
 
@@ -19,8 +19,9 @@ def test_printed_rounding():
 
 
 @pytest.fixture(scope="module")
-def figure18():
-    return figure18_rows()
+def figure18(thesis_control_study):
+    """figure18_rows() on the preset, as the shared control study computed it."""
+    return thesis_control_study.figure18
 
 
 def test_figure18_rate_column_of_the_well_damped_gains_is_reproduced(figure18):
@@ -84,12 +85,13 @@ def test_eq10_command_as_printed_and_integrated():
                                p.gimbal_amplitude / p.gimbal_frequency * (1 - np.cos(p.gimbal_frequency * r.t)), rtol=1e-9)
 
 
-def test_sample_period_hypothesis_reproduces_the_first_axis():
-    h = sample_period_hypothesis()
+def test_sample_period_hypothesis_reproduces_the_first_axis(thesis_control_study):
+    h = thesis_control_study.hypotheses["zoh"]  # sample_period_hypothesis() on the preset
     assert h.critical_gains[0] == pytest.approx(THESIS_AXIS_INSTABILITY_GAINS[0], rel=1e-3)
     assert 0.015 < h.period_s < 0.021  # the 50–60 Hz of an attitude loop; reported, not asserted as fact
 
 
+@pytest.mark.slow  # a refinement study: six 20 s runs, two of them fixed-step at 1 ms
 def test_halving_the_tolerance_or_the_step_moves_the_figures_of_merit_by_under_1_percent():
     from brm.studies.thesis_control import thesis_run
     k = 5.12e6
