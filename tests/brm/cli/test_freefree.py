@@ -21,6 +21,7 @@ from modal_data.formats._pyyeti import pyyeti_module
 from modal_data.formats.craig_bampton import DofLayout, craig_bampton
 from modal_data.thesis_sets import THESIS_DESCRIPTION, thesis_modal_sets
 from tests.fixtures.trusses import as_beam_set
+from tests.fault_injection import drive
 from tests.fixtures.extras import needs_pyyeti
 
 REPO = Path(__file__).resolve().parents[3]
@@ -128,9 +129,8 @@ def test_cli_dmig_without_the_matrices_exits_2(files, tmp_path, text, missing):
     pch = tmp_path / "empty.pch"
     pch.write_text(text)
     out = tmp_path / "not" / "yet"
-    r = subprocess.run([sys.executable, "-m", "brm_dyn", "freefree", "--transmitter", str(pch),
-                        "--receiver", str(files["dmig"]["receiver"]), "--out", str(out)],
-                       cwd=REPO, capture_output=True, text=True, timeout=120)
+    # a child process (forked from the fault-injection zygote): its whole stderr is the one line
+    r = drive("brm.__main__", ["freefree", "--transmitter", pch, "--receiver", files["dmig"]["receiver"], "--out", out])
     err = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(err) == 1 and str(pch) in err[0] and missing in err[0], r.stderr
     assert "MAAX (mass) and KAAX (stiffness)" in err[0]
