@@ -3,6 +3,16 @@ modal sets without fem (``tests.fixtures.modal_sets``) and FE-like truss sets
 (``tests.fixtures.trusses``) and the thesis control study (``tests.fixtures.studies``), available to
 every test directory."""
 
+from pathlib import Path
+
 from tests.fixtures.modal_sets import fe_set, make_fe_set, thesis_sets, written_fe_set  # noqa: F401
 from tests.fixtures.trusses import truss_layout, truss_sets, trusses  # noqa: F401
 from tests.fixtures.studies import thesis_control_study  # noqa: F401
+
+# The longest files run first: with the README's `-n 2` (--dist loadfile) each goes to one worker
+# at the start and the rest fill in around them, instead of both landing last with one worker idle.
+LONGEST_FIRST = tuple(Path(__file__).parent / name for name in ("test_pipeline.py", "test_pipeline_faults.py"))
+
+
+def pytest_collection_modifyitems(config, items):
+    items.sort(key=lambda item: item.path not in LONGEST_FIRST)  # stable: the order within each part is kept
