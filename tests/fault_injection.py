@@ -1,7 +1,7 @@
 """Fault injection for the CLI fault tests: run a CLI's ``main`` in a child process (a kill must not
 take the test process) with SIGKILL at the k-th call of a dotted callable.
 
-The children are forked from one helper process per test run (a zygote) that imported the CLIs'
+The children are forked from one helper process per test process (a zygote) that imported the CLIs'
 modules once: a run costs its own work, not the 2 s of importing numpy, scipy, pandas and
 matplotlib again. Each child is a fresh copy of that process (nothing carries over between
 runs); it installs the fault, then runs ``sys.exit(main(argv))`` as ``python -c`` would, with its
