@@ -56,4 +56,4 @@ _HOMES = {
 }
 __all__ = sorted(_HOMES)
 
-__getattr__ = lazy_exports(__name__, globals(), _HOMES)
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _HOMES)

@@ -5,8 +5,9 @@ import importlib
 
 
 def lazy_exports(package: str, namespace: dict, homes: dict):
-    """The ``__getattr__`` of package ``package`` (its ``globals()`` is ``namespace``) that imports
-    ``homes[name]`` (a module path) when ``name`` is first asked for and keeps the value there."""
+    """The ``__getattr__`` and ``__dir__`` of package ``package`` (its ``globals()`` is
+    ``namespace``): ``__getattr__`` imports ``homes[name]`` (a module path) when ``name`` is first
+    asked for and keeps the value there; ``__dir__`` lists the loaded and the not yet loaded names."""
 
     def __getattr__(name: str):
         if name not in homes:
@@ -15,4 +16,7 @@ def lazy_exports(package: str, namespace: dict, homes: dict):
         namespace[name] = value
         return value
 
-    return __getattr__
+    def __dir__():
+        return sorted(set(namespace) | set(homes))
+
+    return __getattr__, __dir__

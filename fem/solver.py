@@ -308,7 +308,10 @@ def _block_lanczos(apply: Callable[[np.ndarray], np.ndarray], n: int, n_wanted: 
         else:
             b = inner(np.eye(n))
             a = b @ apply(b)  # B S, symmetric
-            mu, z = sla.eigh((a + a.T) / 2, b)
+            try:
+                mu, z = sla.eigh((a + a.T) / 2, b)
+            except np.linalg.LinAlgError:  # B only semidefinite (massless DOF): ARPACK's shift-invert takes it
+                raise _NotConverged("dense B-inner-product eigenproblem: B is not positive definite") from None
         mu, z = mu[::-1], z[:, ::-1]
         count = _with_partners(mu, n_wanted, group_rtol)
         return mu[:count], z[:, :count]

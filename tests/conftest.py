@@ -5,11 +5,23 @@ every test directory."""
 
 from pathlib import Path
 
+import pytest
+
 from tests.fixtures.modal_sets import fe_set, make_fe_set, thesis_sets, written_fe_set  # noqa: F401
 from tests.fixtures.trusses import truss_layout, truss_sets, trusses  # noqa: F401
 from tests.fixtures.studies import thesis_control_study  # noqa: F401
 
-# The longest files run first: with the README's `-n 2` (--dist loadfile) each goes to one worker
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_configure(config):
+    """Under ``-n`` without ``--dist``, each file on one worker (xdist's ``loadfile``); set here,
+    not in addopts, so that pytest without xdist (or ``-p no:xdist``) still parses its options."""
+    if getattr(config.option, "dist", "no") == "load" and "--dist" not in " ".join(config.invocation_params.args):
+        config.option.dist = "loadfile"
+
+
+# The longest files run first: with the README's `-n 2` (loadfile) each goes to one worker
 # at the start and the rest fill in around them, instead of both landing last with one worker idle.
 LONGEST_FIRST = tuple(Path(__file__).parent / name for name in ("test_pipeline.py", "test_pipeline_faults.py"))
 

@@ -14,4 +14,4 @@ _HOMES = {"ConfigError": "brm.report.config", "RunConfig": "brm.report.config", 
           "ReportInputs": "brm.report.inputs"}
 __all__ = ["ConfigError", "ReportInputs", "RunConfig", "load_config"]
 
-__getattr__ = lazy_exports(__name__, globals(), _HOMES)
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _HOMES)

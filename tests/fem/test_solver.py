@@ -224,3 +224,21 @@ def test_no_library_probe_at_import():
                         "print(fem.pardiso._mkl.cache_info().currsize, fem.solver._cholmod.cache_info().currsize, "
                         "'sksparse' in sys.modules)")
     assert out.split() == ["0", "0", "False"]
+
+
+def test_lu_path_takes_a_semidefinite_mass():
+    """A small model with massless DOF (M only semidefinite) on an LU factor: the dense
+    B-inner-product branch cannot use M as its metric, so the solve goes to ARPACK's
+    shift-invert, which can, and returns the generalized problem's lowest roots."""
+    import scipy.linalg as sla
+    import scipy.sparse as sp
+
+    n = 60
+    k = sp.diags([-np.ones(n - 1), 2 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1], format="csc")
+    mass = np.ones(n)
+    mass[::3] = 0.0
+    m = sp.diags(mass, format="csc")
+    lam, phi = solver.lowest_modes(k, m, 3, factor=solver.factorize(k, "superlu-nd"))
+    exact = sla.eigh(m.toarray(), k.toarray(), eigvals_only=True)[::-1][:3]  # μ = 1/λ, largest
+    np.testing.assert_allclose(lam, 1.0 / exact, rtol=1e-10)
+    np.testing.assert_allclose(phi.T @ (m @ phi), np.eye(3), atol=1e-10)
