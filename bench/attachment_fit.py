@@ -33,9 +33,19 @@ Figure 12, and a narrow clamped strip is not mesh-converged.
 Prints; asserts nothing. Usage: python bench/attachment_fit.py [default|coarse|fine] [method] [log10 k]
 (method: a fem.solver factorization method for the per-evaluation timing, default ``auto``;
 log10 k: hold the springs at that stiffness instead of fitting it, e.g. 12 for the clamp limit).
+
+3. ``python bench/attachment_fit.py --against TREE [level] [rounds]``: the reduced fit as the
+   pipeline runs it, ``rounds`` times (default 1) alternately in a child process on the source
+   tree TREE (e.g. a checkout of main, the baseline) and here: wall and process CPU time of
+   each, and the largest relative difference of the optimum and of every frequency and share
+   of the fit's tables (modes, rigid, base, prediction, sensitivity, starts).
 """
 
+import os
+import pickle
+import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -111,7 +121,66 @@ def whole_fit(level: str, log10_stiffness: float | None = None) -> None:
           f"two optima's mode tables {100 * df:.3f} %")
 
 
+TABLES = ("starts", "modes", "sensitivity", "rigid", "extent", "base", "prediction")
+
+
+def timed_fit(level: str) -> dict:
+    """The reduced fit at ``level`` as the pipeline runs it: its wall and process CPU time (s),
+    its optimum, reduced error and tables."""
+    body = transmitter()
+    w0, c0 = time.perf_counter(), time.process_time()
+    res = af.fit(body, FIGURE12_NASTRAN_HZ["transmitter"], level)
+    return {"wall": time.perf_counter() - w0, "cpu": time.process_time() - c0, "x": res.x,
+            "reduced_error": res.reduced_error, **{t: getattr(res, t) for t in TABLES}}
+
+
+def _largest_difference(a: dict, b: dict) -> dict:
+    """Per table: the largest relative difference of its numeric columns (and of x), b against a."""
+    out = {"x": float(np.max(np.abs(b["x"] / a["x"] - 1)))}
+    for t in TABLES:
+        num = [c for c in a[t].columns if a[t][c].dtype.kind == "f"]
+        x, y = a[t][num].to_numpy(float), b[t][num].to_numpy(float)
+        rel = np.abs(y - x) / np.maximum(np.abs(x), 1e-300)
+        out[t] = float(np.nanmax(np.where(x == y, 0.0, rel)))
+        same = [c for c in a[t].columns if a[t][c].dtype.kind not in "f"]
+        if not a[t][same].equals(b[t][same]):
+            out[t + " (labels differ)"] = 1.0
+    return out
+
+
+def against(tree: str, level: str, rounds: int) -> None:
+    """The fit on ``tree`` (a child process with PYTHONPATH=tree) and here, alternately."""
+    runs = {"baseline": [], "this tree": []}
+    for _ in range(rounds):
+        with tempfile.TemporaryDirectory() as tmp:
+            out = os.path.join(tmp, "fit.pkl")
+            subprocess.run([sys.executable, __file__, "--child", level, out], check=True,
+                           env={**os.environ, "PYTHONPATH": os.path.abspath(tree)})
+            with open(out, "rb") as f:
+                runs["baseline"].append(pickle.load(f))
+        runs["this tree"].append(timed_fit(level))
+        for k, v in runs.items():
+            print(f"{k:9s}: wall {v[-1]['wall']:6.2f} s, process CPU {v[-1]['cpu']:6.2f} s", flush=True)
+    base, new = runs["baseline"][0], runs["this tree"][0]
+    for k, v in runs.items():
+        print(f"{k:9s} median: wall {np.median([r['wall'] for r in v]):.2f} s, process CPU "
+              f"{np.median([r['cpu'] for r in v]):.2f} s; x = {v[0]['x']}, reduced error {v[0]['reduced_error']:.2e}")
+    print("largest relative difference, this tree against the baseline:")
+    for k, v in _largest_difference(base, new).items():
+        print(f"  {k:12s} {v:.2e}")
+    for t in ("modes", "rigid", "base", "prediction"):
+        print(f"{t}: baseline / this tree\n{base[t].to_string(index=False)}\n{new[t].to_string(index=False)}")
+
+
 if __name__ == "__main__":
+    if sys.argv[1:2] == ["--child"]:
+        with open(sys.argv[3], "wb") as f:
+            pickle.dump(timed_fit(sys.argv[2]), f)
+        sys.exit(0)
+    if sys.argv[1:2] == ["--against"]:
+        against(sys.argv[2], sys.argv[3] if len(sys.argv) > 3 else "default",
+                int(sys.argv[4]) if len(sys.argv) > 4 else 1)
+        sys.exit(0)
     lvl = sys.argv[1] if len(sys.argv) > 1 else "default"
     meth = sys.argv[2] if len(sys.argv) > 2 else "auto"
     print(f"factorizations here: {available_methods()}")
