@@ -25,6 +25,7 @@ Regions:
 """
 
 import dataclasses
+import weakref
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -133,48 +134,92 @@ class ElasticPatch:
         return {"kind": "elastic", **asdict(self.patch), "stiffness": float(self.stiffness)}
 
 
-def wall_springs(model: FEModel, region: ElasticPatch) -> sp.csr_matrix:
-    """K_s (n_dof × n_dof, N/m): ∫ k Nᵀ N dA over the outer wall inside the patch rectangle, on
-    each translation DOF, with dA = R dθ dz on the cylinder of the wall's radius R. Each wall
-    face is integrated over its part inside the rectangle (3 × 3 Gauss points on each of at most
-    two angular pieces, exact for the quadratic faces), so K_s is continuous in the patch's
-    edges. Raises FEInputError on a family without a wall (the beam) or for a patch off the wall."""
+# 3 × 3 Gauss points and weights on [0, 1]² (exact for the quadratic faces' N Nᵀ)
+_GAUSS, _GAUSS_W = np.polynomial.legendre.leggauss(3)
+_GU, _GV = (np.meshgrid(0.5 * (_GAUSS + 1.0), 0.5 * (_GAUSS + 1.0), indexing="ij")[i].ravel() for i in (0, 1))
+_GW = np.outer(_GAUSS_W, _GAUSS_W).ravel() / 4.0
+
+
+@dataclass(frozen=True)
+class _WallGeometry:
+    """What :func:`wall_springs` needs of a model whatever the patch: the wall faces (global
+    nodes), their shape functions, the wall radius R (m), each face's start angle θ0 (deg), angular
+    span dθ (deg), start z0 and length dz (m), and the shape functions at the Gauss points of a
+    whole face (q × face nodes, the same for every face)."""
+
+    faces: np.ndarray
+    shapes: object
+    radius: float
+    theta0: np.ndarray
+    dtheta: np.ndarray
+    z0: np.ndarray
+    dz: np.ndarray
+    whole_face: np.ndarray
+
+
+# _WallGeometry by id(model), with a weak reference to the model (dropped with it)
+_WALLS: dict = {}
+
+
+def _wall_geometry(model: FEModel) -> _WallGeometry:
+    """The model's :class:`_WallGeometry`, computed once per model (the reduced model of
+    :mod:`fem.reduced` integrates springs on one model hundreds of times)."""
+    key = id(model)
+    hit = _WALLS.get(key)
+    if hit is not None and hit[0]() is model:
+        return hit[1]
     wall_faces = element_family(model.family).wall_faces
     if wall_faces is None:
         walled = [f.name for f in FAMILIES.values() if f.wall_faces is not None]
         raise FEInputError(f"attachment = elastic is not allowed on the {model.family} model; allowed: "
                            f"a model with a wall ({', '.join(walled)})")
     wall = wall_faces(model.mesh, model.body)
-    faces, shapes, (c00, c10, c01), radius = wall.nodes, wall.shapes, wall.corners, wall.radius
+    faces, (c00, c10, c01) = wall.nodes, wall.corners
     pts = model.mesh.points
-    patch = region.patch
     th = np.degrees(np.arctan2(pts[:, 1], pts[:, 0]))
+    geometry = _WallGeometry(faces, wall.shapes, wall.radius, th[faces[:, c00]],
+                             (th[faces[:, c10]] - th[faces[:, c00]]) % 360.0, pts[faces[:, c00], 2],
+                             pts[faces[:, c01], 2] - pts[faces[:, c00], 2], wall.shapes(2.0 * _GU - 1.0, 2.0 * _GV - 1.0))
+    _WALLS[key] = (weakref.ref(model, lambda _: _WALLS.pop(key, None)), geometry)
+    return geometry
+
+
+def wall_springs(model: FEModel, region: ElasticPatch) -> sp.csr_matrix:
+    """K_s (n_dof × n_dof, N/m): ∫ k Nᵀ N dA over the outer wall inside the patch rectangle, on
+    each translation DOF, with dA = R dθ dz on the cylinder of the wall's radius R. Each wall
+    face is integrated over its part inside the rectangle (3 × 3 Gauss points on each of at most
+    two angular pieces, exact for the quadratic faces), so K_s is continuous in the patch's
+    edges. Raises FEInputError on a family without a wall (the beam) or for a patch off the wall."""
+    geo = _wall_geometry(model)
+    patch = region.patch
     start = patch.azimuth_deg - 0.5 * patch.angular_width_deg
-    s0 = (th[faces[:, c00]] - start) % 360.0  # element start, from the patch's start edge
-    dth = (th[faces[:, c10]] - th[faces[:, c00]]) % 360.0
-    z0 = pts[faces[:, c00], 2]
-    dz = pts[faces[:, c01], 2] - z0
-    lo_z = np.clip((patch.z_centre - 0.5 * patch.z_length - z0) / dz, 0.0, 1.0)
-    hi_z = np.clip((patch.z_centre + 0.5 * patch.z_length - z0) / dz, 0.0, 1.0)
+    s0 = (geo.theta0 - start) % 360.0  # element start, from the patch's start edge
+    dth, dz = geo.dtheta, geo.dz
+    lo_z = np.clip((patch.z_centre - 0.5 * patch.z_length - geo.z0) / dz, 0.0, 1.0)
+    hi_z = np.clip((patch.z_centre + 0.5 * patch.z_length - geo.z0) / dz, 0.0, 1.0)
     # the arc [0, w] and its copy [360, 360 + w] against the face's [s0, s0 + dθ], as fractions
     pieces = [(np.clip((k * 360.0 - s0) / dth, 0.0, 1.0),
                np.clip((k * 360.0 + patch.angular_width_deg - s0) / dth, 0.0, 1.0)) for k in (0, 1)]
-    g, w = np.polynomial.legendre.leggauss(3)
-    gu, gv = (np.meshgrid(g, g, indexing="ij")[i].ravel() for i in (0, 1))
-    gw = np.outer(w, w).ravel() / 4.0  # on [0, 1]²
     rows, cols, vals = [], [], []
     for lo_t, hi_t in pieces:
         area = (hi_t - lo_t) * (hi_z - lo_z)
         hit = np.flatnonzero(area > 0.0)
         if hit.size == 0:
             continue
-        # Gauss points of the covered sub-rectangle, in the face's natural coordinates [−1, 1]²
-        fu = lo_t[hit, None] + (hi_t - lo_t)[hit, None] * (0.5 * (gu + 1.0))
-        fv = lo_z[hit, None] + (hi_z - lo_z)[hit, None] * (0.5 * (gv + 1.0))
-        n = shapes(2.0 * fu.ravel() - 1.0, 2.0 * fv.ravel() - 1.0).reshape(hit.size, gu.size, -1)
-        jac = area[hit] * radius * np.radians(dth[hit]) * dz[hit]  # physical area of the piece, m²
-        s = np.einsum("eq,eqa,eqb->eab", gw[None, :] * jac[:, None], n, n)
-        f = faces[hit]
+        jac = area[hit] * geo.radius * np.radians(dth[hit]) * dz[hit]  # physical area of the piece, m²
+        weights = _GW[None, :] * jac[:, None]
+        whole = area[hit] == 1.0  # a face inside the rectangle: its shape functions at the Gauss points are known
+        n_face = geo.whole_face.shape[1]
+        s = np.empty((hit.size, n_face, n_face))
+        s[whole] = np.einsum("eq,qa,qb->eab", weights[whole], geo.whole_face, geo.whole_face)
+        # a face cut by an edge: Gauss points of the covered sub-rectangle, face coordinates [−1, 1]²
+        cut = hit[~whole]
+        if cut.size:
+            fu = lo_t[cut, None] + (hi_t - lo_t)[cut, None] * _GU
+            fv = lo_z[cut, None] + (hi_z - lo_z)[cut, None] * _GV
+            n = geo.shapes(2.0 * fu.ravel() - 1.0, 2.0 * fv.ravel() - 1.0).reshape(cut.size, _GU.size, -1)
+            s[~whole] = np.einsum("eq,eqa,eqb->eab", weights[~whole], n, n)
+        f = geo.faces[hit]
         for d in range(3):
             rows.append(np.broadcast_to((f * model.dofs_per_node + d)[:, :, None], s.shape).ravel())
             cols.append(np.broadcast_to((f * model.dofs_per_node + d)[:, None, :], s.shape).ravel())

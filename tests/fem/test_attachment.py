@@ -78,6 +78,31 @@ def test_wall_springs_are_continuous_in_the_patch_edges(body):
     assert abs(k[1] - k[0]).max() < 1e-5 * abs(k[0]).max()
 
 
+def test_wall_springs_geometry_is_per_model_and_dropped_with_it(body):
+    """The patch-independent wall geometry is computed once per model: a second model (the mesh
+    with breaks on the patch's edges, same node count) gets its own, and a model's entry goes
+    when the model does."""
+    import gc
+
+    from fem import attachment
+
+    patch = ElasticPatch(SidePatch(1.31, 0.77, 73.0), 2.5)
+    coarse = build_model(body, "solid", "coarse")
+    broken = assemble_model(body, build_mesh(body, "solid", "coarse", **patch_breaks(patch.patch)), "solid")
+    first = wall_springs(coarse, patch)
+    assert abs(wall_springs(broken, patch) - first).max() > 1e-3 * abs(first).max()  # the edges moved
+    assert abs(wall_springs(coarse, patch) - first).max() == 0.0
+    area = np.radians(73.0) * body.ro * 0.77
+    for k_s in (first, wall_springs(broken, patch)):  # Σ N = 1: each mesh's faces integrate the rectangle's area
+        tx = np.arange(0, coarse.n_dof, coarse.dofs_per_node)
+        assert k_s[tx][:, tx].sum() == pytest.approx(2.5 * area, rel=1e-12)
+    key = id(broken)
+    assert key in attachment._WALLS
+    del broken
+    gc.collect()
+    assert key not in attachment._WALLS
+
+
 def test_elastic_patch_constraint_modes_are_rigid_and_tend_to_the_clamp(body):
     """Φ_R = −K_II⁻¹ K_IA is the rigid-body field G of every node (K G = 0), so M_AR = Gᵀ M G, the
     mesh's whole rigid mass about A; with k → ∞ the frequencies approach the clamp of the same (mesh-resolved) patch."""
