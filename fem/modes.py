@@ -21,7 +21,7 @@ import numpy as np
 from fem.attachment import BaseRegion, Partition, partition
 from fem.errors import require
 from fem.model import FEModel
-from fem.solver import Factor, factorize, lowest_modes
+from fem.solver import Factor, factorize, lowest_modes, restricted_ordering
 from modal_data import degenerate_groups, effective_mass_fraction, mode_signs
 from modal_data.mac import PAIR_RTOL, SIGN_TIE_RTOL
 from modal_data.mode_types import classify_modes
@@ -145,7 +145,8 @@ def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0,
     dense : solve with LAPACK (small models; allows every mode).
     factor_method : :func:`fem.solver.factorize` method (``auto``: the fastest installed).
     ordering : a :func:`fem.solver.fill_ordering` of K_II's pattern to reuse (the same region
-        kind on the same mesh).
+        kind on the same mesh), or of the model's K, which a clamped region's K_II is a principal
+        sub-pattern of (:func:`fem.solver.restricted_ordering` then restricts it to the interior DOF).
     keep_factor : return the factorization of K_II with the modes (for further solves with it).
     factor : a factorization of this K_II to reuse (a kept factor of the same model, region and
         point), instead of factorizing.
@@ -164,6 +165,8 @@ def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0,
     else:
         require(1 <= n_modes <= min(MAX_MODES, n_free - 1), "n_modes", n_modes,
                 f"1 <= n_modes <= {min(MAX_MODES, n_free - 1)} (at most {MAX_MODES}, fewer than the {n_free} free DOFs)")
+    if ordering is not None and ordering[1].size == model.n_dof > n_free:
+        ordering = restricted_ordering(ordering, part.interior)
     factor = factor or factorize(part.K_II, factor_method, model.dofs_per_node, ordering)
     # A degenerate pair cut by n_modes is solved with its partner, so that it is oriented as a pair.
     omega2, phi = lowest_modes(part.K_II, part.M_II, n_modes, factor=factor, dense=dense,

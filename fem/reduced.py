@@ -60,13 +60,14 @@ def _m_orthonormal(x: np.ndarray, m: sp.spmatrix, v: np.ndarray | None = None) -
     return x
 
 
-def springs_free_modes(model: FEModel, n_modes: int, factor_method: str = "auto") -> np.ndarray:
+def springs_free_modes(model: FEModel, n_modes: int, factor_method: str = "auto", ordering=None) -> np.ndarray:
     """The lowest ``n_modes`` elastic modes of the free body (K φ = λ M φ, the six rigid motions
     excluded), M-orthonormal, (n_dof × n_modes): one factorization of K + σ M (σ =
-    SPRINGS_FREE_SHIFT) and a Lanczos solve."""
+    SPRINGS_FREE_SHIFT) and a Lanczos solve. ``ordering``: a :func:`fem.solver.fill_ordering` of
+    K's pattern to reuse (K + σ M has it: M couples the DOF of element node pairs as K does)."""
     n_modes = require_count("n_modes", n_modes, 1)
     shifted = (model.K + SPRINGS_FREE_SHIFT * model.M).tocsr()
-    factor = factorize(shifted, factor_method, model.dofs_per_node)
+    factor = factorize(shifted, factor_method, model.dofs_per_node, ordering)
     _, phi = lowest_modes(shifted, model.M, n_modes + 6, factor=factor)
     return phi[:, 6:]
 

@@ -177,6 +177,18 @@ def fill_ordering(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1) 
     return method, _expand(_cholmod().analyze(graph.tocsc(), mode="simplicial").P(), d)  # CHOLMOD's default ordering
 
 
+def restricted_ordering(ordering: tuple, kept: np.ndarray) -> tuple:
+    """The :func:`fill_ordering` of a[kept][:, kept] that ``ordering`` (one of a) induces: the
+    ``kept`` DOF (ascending indices of a) in the order it eliminates them, renumbered 0..len(kept)−1.
+    Its filled graph is a subgraph of a's (a fill path in a[kept][:, kept] is one in a), e.g. a
+    clamped region's K_II ordered by the free body's K ordering."""
+    method, p = ordering
+    position = np.full(p.size, -1)
+    position[kept] = np.arange(kept.size)
+    q = position[p]
+    return method, q[q >= 0]
+
+
 def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, ordering: tuple | None = None) -> Factor:
     """Factorize the SPD matrix ``a``.
 

@@ -142,14 +142,20 @@ class Evaluator(_Residuals):
     cache: dict = field(default_factory=dict)
     kept: tuple = (None, None)  # (patch key, Factor of K_II) of the last solve that kept its factor
 
+    def fill_order(self):
+        """The fill ordering of K's pattern, computed once: every patch's K + K_s has it (a
+        spring couples the node pairs of one wall face), so do K + σ M (the springs-free solve)
+        and, restricted to its interior, a clamped region's K_II."""
+        if self.ordering is None:
+            self.ordering = fill_ordering(self.model.K, "auto", self.model.dofs_per_node)
+        return self.ordering
+
     def solve(self, x, keep_factor: bool = False):
         """The full solve of patch x (:func:`fem.modes.cantilever_modes`, N_SOLVED modes), cached
         as :meth:`modes` returns it; ``keep_factor``: the result holds its factor of K_II, also
         kept here for :meth:`factor_at` until the next such solve."""
         t0 = time.perf_counter()
-        if self.ordering is None:  # K's pattern holds every spring's (node pairs of one wall face)
-            self.ordering = fill_ordering(self.model.K, "auto", self.model.dofs_per_node)
-        res = cantilever_modes(self.model, patch_of(x), N_SOLVED, ordering=self.ordering, keep_factor=keep_factor)
+        res = cantilever_modes(self.model, patch_of(x), N_SOLVED, ordering=self.fill_order(), keep_factor=keep_factor)
         self.cache[_key(x)] = _summary(res)
         if keep_factor:
             self.kept = (_key(x), res.factor)
@@ -191,8 +197,8 @@ class ReducedEvaluator(_Residuals):
     @classmethod
     def on(cls, full: Evaluator) -> "ReducedEvaluator":
         """The reduced objective on ``full``'s model (one springs-free solve)."""
-        return cls(full, RitzBasis.build(full.model, [springs_free_modes(full.model, N_SPRINGS_FREE)],
-                                         full_solves=1))
+        free = springs_free_modes(full.model, N_SPRINGS_FREE, ordering=full.fill_order())
+        return cls(full, RitzBasis.build(full.model, [free], full_solves=1))
 
     @property
     def target(self):
@@ -348,7 +354,7 @@ def fit(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_
     sens = sensitivity(evs[level], x, lo, hi, free)
     modes = pd.concat([mode_table(ev.label, target, *ev.modes(x)) for ev in (fit_ev, compared)], ignore_index=True)
     rigid, extent = rigid_patch(body, x, (level, other), target)
-    base = cantilever_modes(fit_ev.model, BaseRegion(), N_SOLVED)
+    base = cantilever_modes(fit_ev.model, BaseRegion(), N_SOLVED, ordering=fit_ev.fill_order())
     all_ten = cantilever_modes(fit_ev.model, patch_of(x), len(target_hz), ordering=fit_ev.ordering,
                                factor=fit_ev.factor_at(x))
     full = {**{k: full_solver(ev) for k, ev in evs.items()}, other: compared}

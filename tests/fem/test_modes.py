@@ -85,6 +85,21 @@ def test_leading_modes_of_a_larger_solve_are_the_smaller_solve_and_a_kept_factor
     np.testing.assert_array_equal(again.phi_E, twelve.phi_E)
 
 
+def test_a_clamp_solved_with_the_free_bodys_ordering_restricted_is_the_same_clamp():
+    """cantilever_modes with a fill ordering of the whole K (restricted to the interior DOF) gives
+    the clamp it gives with K_II's own ordering, to round-off."""
+    from fem.solver import fill_ordering, restricted_ordering
+
+    model = build_model(transmitter(), "solid", "coarse")
+    own = cantilever_modes(model, BaseRegion(), 5)
+    ordering = fill_ordering(model.K, "superlu-nd", model.dofs_per_node)
+    shared = cantilever_modes(model, BaseRegion(), 5, ordering=ordering)
+    np.testing.assert_allclose(shared.omega2, own.omega2, rtol=1e-10)
+    np.testing.assert_allclose(shared.M_AE, own.M_AE, rtol=0, atol=1e-8 * np.abs(own.M_AE).max())
+    kept = np.array([0, 2, 3, 5])
+    assert restricted_ordering(("superlu-nd", np.array([5, 1, 3, 0, 4, 2])), kept)[1].tolist() == [3, 2, 0, 1]
+
+
 def test_modal_set_fields(beam_small):
     ms = as_modal_set(cantilever_modes(beam_small, n_modes=5))
     assert ms.name == "transmitter.beam" and ms.M_AE.shape == (5, 6) and ms.M_AR.shape == (6, 6)
