@@ -353,7 +353,7 @@ def fit(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_
     compared = Evaluator(build_model(body, MODEL, other), target, other)
     sens = sensitivity(evs[level], x, lo, hi, free)
     modes = pd.concat([mode_table(ev.label, target, *ev.modes(x)) for ev in (fit_ev, compared)], ignore_index=True)
-    rigid, extent = rigid_patch(body, x, (level, other), target)
+    rigid, extent = rigid_patch(body, x, (level, other), target, {level: fit_ev, other: compared})
     base = cantilever_modes(fit_ev.model, BaseRegion(), N_SOLVED, ordering=fit_ev.fill_order())
     all_ten = cantilever_modes(fit_ev.model, patch_of(x), len(target_hz), ordering=fit_ev.ordering,
                                factor=fit_ev.factor_at(x))
@@ -464,15 +464,20 @@ def element_edges(mesh) -> dict:
     return {"max_axial_edge_m": float(dz.max()), "max_angular_edge_deg": float(dth.max())}
 
 
-def rigid_patch(body, x, levels, target) -> tuple:
+def rigid_patch(body, x, levels, target, models=None) -> tuple:
     """The clamped (RBE2) patch of the fitted rectangle on each mesh level of ``levels``, each
     mesh built with rings and meridians on the patch's edges: (per-mode table, the extent of the
-    selected nodes and the element size per mesh)."""
+    selected nodes and the element size per mesh). ``models``: {level: Evaluator} of the same
+    levels without the breaks, whose fill ordering of K is reused where the breaks moved edges
+    without changing the connectivity (:func:`fem.mesh.base.edge_positions` keeps the counts)."""
     patch = patch_of(x).patch
     tables, extents = [], []
     for level in levels:
         mesh = build_mesh(body, MODEL, level, **patch_breaks(patch))
-        res = cantilever_modes(assemble_model(body, mesh, MODEL, level), patch, N_SOLVED)
+        plain = (models or {}).get(level)
+        same = plain is not None and np.array_equal(plain.model.mesh.cells, mesh.cells)
+        res = cantilever_modes(assemble_model(body, mesh, MODEL, level), patch, N_SOLVED,
+                               ordering=plain.fill_order() if same else None)
         tables.append(mode_table(level, target, *_summary(res)))
         extents.append({"mesh": level, **region_extent(mesh, res.part.region_nodes, patch.azimuth_deg),
                         **element_edges(mesh)})
