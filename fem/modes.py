@@ -131,7 +131,8 @@ def _fix_signs(phi: np.ndarray, m_ae: np.ndarray):
 
 def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0, 0.0, 0.0),
                      dense: bool = False, factor_method: str = "auto", ordering=None,
-                     keep_factor: bool = False, factor: Factor | None = None) -> CantileverModes:
+                     keep_factor: bool = False, factor: Factor | None = None,
+                     tol_factor: float = 1.0) -> CantileverModes:
     """Fixed-interface normal modes of ``model`` clamped at A (Eq 11–13).
 
     Parameters
@@ -150,6 +151,8 @@ def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0,
     keep_factor : return the factorization of K_II with the modes (for further solves with it).
     factor : a factorization of this K_II to reuse (a kept factor of the same model, region and
         point), instead of factorizing.
+    tol_factor : loosens the eigen solve's stop tolerance by this factor
+        (:func:`fem.solver.lowest_modes`; 1: the modal sets' accuracy).
 
     Returns
     -------
@@ -170,7 +173,7 @@ def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0,
     factor = factor or factorize(part.K_II, factor_method, model.dofs_per_node, ordering)
     # A degenerate pair cut by n_modes is solved with its partner, so that it is oriented as a pair.
     omega2, phi = lowest_modes(part.K_II, part.M_II, n_modes, factor=factor, dense=dense,
-                               group_rtol=(1.0 + PAIR_RTOL) ** 2 - 1.0)
+                               group_rtol=(1.0 + PAIR_RTOL) ** 2 - 1.0, tol_factor=tol_factor)
     phi_r = -factor.solve(np.asarray(part.K_IA))
     m_ae, m_ar = rigid_elastic_coupling(part, phi, phi_r)
     phi, m_ae = orient_pairs(omega2, phi, m_ae)

@@ -405,12 +405,14 @@ def _orthonormal(a: np.ndarray, inner: Callable[[np.ndarray], np.ndarray] | None
     return q, bq, r
 
 
-def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor, group_rtol: float):
+def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor, group_rtol: float,
+             tol_factor: float = 1.0):
     """(λ, φ) unsorted, by block Lanczos from a seeded start (ARPACK's own is random per process,
     and byte-identical modal files across runs need identical round-off): on C in the Euclidean
-    inner product for a Cholesky factor, on S = K⁻¹ M in the M inner product for an LU one. If
-    it stagnates, ARPACK on the same operator (shift-invert for LU), which cannot tell where a
-    group ends and is asked for two extra modes (at most n − 1 in all)."""
+    inner product for a Cholesky factor, on S = K⁻¹ M in the M inner product for an LU one, to
+    ``tol_factor`` × BLOCK_TOL or BLOCK_TOL_M. If it stagnates, ARPACK on the same operator
+    (shift-invert for LU), which cannot tell where a group ends and is asked for two extra modes
+    (at most n − 1 in all)."""
     n = k.shape[0]
     if factor.forward is None:
         apply, inner, to_phi, tol = factor.solve, (lambda x: m @ x), None, BLOCK_TOL_M
@@ -419,7 +421,7 @@ def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor, group
             return factor.forward(m @ factor.backward(z))
         inner, to_phi, tol = None, factor.backward, BLOCK_TOL
     try:
-        mu, z = _block_lanczos(apply, n, n_modes, tol=tol, group_rtol=group_rtol, inner=inner)
+        mu, z = _block_lanczos(apply, n, n_modes, tol=tol * tol_factor, group_rtol=group_rtol, inner=inner)
     except _NotConverged:
         n_arpack = min(n_modes + 2, n - 1)
         v0 = np.random.default_rng(0).standard_normal(n)
@@ -432,7 +434,7 @@ def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor, group
 
 
 def lowest_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor | None = None,
-                 dense: bool = False, group_rtol: float = 0.0):
+                 dense: bool = False, group_rtol: float = 0.0, tol_factor: float = 1.0):
     """Lowest ``n_modes`` eigenpairs of K φ = λ M φ.
 
     Parameters
@@ -443,6 +445,9 @@ def lowest_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor | 
         (none for group_rtol = 0).
     factor : a :class:`Factor` of ``k`` to reuse (default: :func:`factorize` of k).
     dense : LAPACK on the full matrices (small models; allows every mode).
+    tol_factor : ≥ 1, loosens block Lanczos's stop tolerance (BLOCK_TOL, BLOCK_TOL_M) by this
+        factor, for modes wanted to fewer digits than a modal set's self-checks need (a Ritz
+        value's error is second order in the residual, a vector's first order).
 
     Returns
     -------
@@ -459,7 +464,7 @@ def lowest_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor | 
     else:
         factor = factor or factorize(k)
         with threadpool_limits(limits=1, user_api="blas"):
-            lam, phi = _lanczos(k, m, n_modes, factor, group_rtol)
+            lam, phi = _lanczos(k, m, n_modes, factor, group_rtol, tol_factor)
         order = np.argsort(lam)
         lam, phi = lam[order], phi[:, order]
         # ARPACK's vectors are orthonormal to its tolerance; renormalize exactly (Eq 12: Φᵀ M Φ = I).

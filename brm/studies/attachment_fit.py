@@ -78,6 +78,12 @@ RESIDUAL_TOL = 1e-4
 MAX_ROUNDS = 8
 STEP = 1e-3  # the parameter steps of a check's static responses, as a fraction of each bound range
 N_SPRINGS_FREE = 20  # springs-free elastic modes in each basis (32–95 Hz on the coarse transmitter)
+# The full solves that only fill tables once x is found (the comparison mesh, the clamped
+# rectangle, the base clamp, the ten modes at the optimum) stop block Lanczos at this factor
+# times the modal sets' tolerance (fem.solver.lowest_modes): 2–3 block solves fewer of 11–14,
+# their frequencies and type shares within 1e-12 of the tight solve's (bench/attachment_fit.py
+# --against). The objective's solves keep the tight one: their modes enter the reduced basis.
+TABLE_TOL_FACTOR = 1e4
 
 
 def bounds(body: HollowCylinder) -> tuple:
@@ -130,7 +136,7 @@ def _summary(res) -> tuple:
 class Evaluator(_Residuals):
     """Modes of the patch on one assembled model by a full eigen solve (K, M assembled once; the
     fill ordering of K + K_s computed once, as every patch has K's pattern), counting evaluations
-    and time."""
+    and time; ``tol_factor``: the eigen solves' (:func:`fem.modes.cantilever_modes`)."""
 
     model: object
     target: np.ndarray
@@ -139,6 +145,7 @@ class Evaluator(_Residuals):
     seconds: float = 0.0
     type_weight: float = TYPE_WEIGHT
     ordering: object = None
+    tol_factor: float = 1.0
     cache: dict = field(default_factory=dict)
     kept: tuple = (None, None)  # (patch key, Factor of K_II) of the last solve that kept its factor
 
@@ -155,7 +162,8 @@ class Evaluator(_Residuals):
         as :meth:`modes` returns it; ``keep_factor``: the result holds its factor of K_II, also
         kept here for :meth:`factor_at` until the next such solve."""
         t0 = time.perf_counter()
-        res = cantilever_modes(self.model, patch_of(x), N_SOLVED, ordering=self.fill_order(), keep_factor=keep_factor)
+        res = cantilever_modes(self.model, patch_of(x), N_SOLVED, ordering=self.fill_order(), keep_factor=keep_factor,
+                               tol_factor=self.tol_factor)
         self.cache[_key(x)] = _summary(res)
         if keep_factor:
             self.kept = (_key(x), res.factor)
@@ -350,13 +358,14 @@ def fit(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_
         evs[level].check(x)  # a no-op where a run stopped; a mirrored coarse optimum is solved here
     fit_ev = full_solver(evs[level])
     other = COMPARISON[level]
-    compared = Evaluator(build_model(body, MODEL, other), target, other)
+    compared = Evaluator(build_model(body, MODEL, other), target, other, tol_factor=TABLE_TOL_FACTOR)
     sens = sensitivity(evs[level], x, lo, hi, free)
     modes = pd.concat([mode_table(ev.label, target, *ev.modes(x)) for ev in (fit_ev, compared)], ignore_index=True)
     rigid, extent = rigid_patch(body, x, (level, other), target, {level: fit_ev, other: compared})
-    base = cantilever_modes(fit_ev.model, BaseRegion(), N_SOLVED, ordering=fit_ev.fill_order())
+    base = cantilever_modes(fit_ev.model, BaseRegion(), N_SOLVED, ordering=fit_ev.fill_order(),
+                            tol_factor=TABLE_TOL_FACTOR)
     all_ten = cantilever_modes(fit_ev.model, patch_of(x), len(target_hz), ordering=fit_ev.ordering,
-                               factor=fit_ev.factor_at(x))
+                               factor=fit_ev.factor_at(x), tol_factor=TABLE_TOL_FACTOR)
     full = {**{k: full_solver(ev) for k, ev in evs.items()}, other: compared}
     reduced_evs = {k: ev for k, ev in evs.items() if isinstance(ev, ReducedEvaluator)}
     return AttachmentFit(
@@ -477,7 +486,7 @@ def rigid_patch(body, x, levels, target, models=None) -> tuple:
         plain = (models or {}).get(level)
         same = plain is not None and np.array_equal(plain.model.mesh.cells, mesh.cells)
         res = cantilever_modes(assemble_model(body, mesh, MODEL, level), patch, N_SOLVED,
-                               ordering=plain.fill_order() if same else None)
+                               ordering=plain.fill_order() if same else None, tol_factor=TABLE_TOL_FACTOR)
         tables.append(mode_table(level, target, *_summary(res)))
         extents.append({"mesh": level, **region_extent(mesh, res.part.region_nodes, patch.azimuth_deg),
                         **element_edges(mesh)})

@@ -100,6 +100,18 @@ def test_a_clamp_solved_with_the_free_bodys_ordering_restricted_is_the_same_clam
     assert restricted_ordering(("superlu-nd", np.array([5, 1, 3, 0, 4, 2])), kept)[1].tolist() == [3, 2, 0, 1]
 
 
+def test_a_looser_lanczos_tolerance_keeps_the_frequencies_and_couplings():
+    """tol_factor = 1e4 (the attachment fit's table solves) stops block Lanczos earlier; the
+    frequencies stay within 1e-12 and M_AE within 1e-8 of the tight solve's (second and first
+    order in the residual)."""
+    model = build_model(transmitter(), "solid", "coarse")
+    tight = cantilever_modes(model, SidePatch(2.0, 1.0, 90.0), 5)
+    loose = cantilever_modes(model, SidePatch(2.0, 1.0, 90.0), 5, tol_factor=1e4)
+    np.testing.assert_allclose(loose.omega2, tight.omega2, rtol=1e-12)
+    np.testing.assert_allclose(np.abs(loose.M_AE), np.abs(tight.M_AE), rtol=0, atol=1e-8 * np.abs(tight.M_AE).max())
+    assert loose.mode_types == tight.mode_types
+
+
 def test_modal_set_fields(beam_small):
     ms = as_modal_set(cantilever_modes(beam_small, n_modes=5))
     assert ms.name == "transmitter.beam" and ms.M_AE.shape == (5, 6) and ms.M_AR.shape == (6, 6)
