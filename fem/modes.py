@@ -4,7 +4,8 @@ With the interior DOF ``I`` and the attachment point A (6 DOF, body frame, about
 :mod:`fem.attachment`):
 
 - Eq 12: U_I = Φ_E q_A + Φ_R U_A with K_II Φ_E = M_II Φ_E ω², Φ_Eᵀ M_II Φ_E = I, and the
-  constraint modes Φ_R = −K_II⁻¹ K_IA (for a rigid interface: the rigid-body motions about A);
+  constraint modes Φ_R = −K_II⁻¹ K_IA (for a rigid interface and for an elastic patch, whose
+  springs alone hold the body: the rigid-body motions about A);
 - Eq 13: M_AE = Φ_Eᵀ M_II Φ_R + Φ_Eᵀ M_IA (n × 6; kg^½, kg^½·m),
   M_AR = Φ_Rᵀ M_II Φ_R + M_AI Φ_R + Φ_Rᵀ M_IA + M_AA (6 × 6; kg, kg·m, kg·m²),
   ω² = Φ_Eᵀ K_II Φ_E (rad²/s²).
@@ -18,9 +19,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from fem.attachment import BaseRegion, Partition, partition
+from fem.attachment import BaseRegion, ElasticPatch, Partition, partition
 from fem.errors import require
-from fem.model import FEModel
+from fem.model import FEModel, rigid_body_field
 from fem.solver import Factor, factorize, lowest_modes, restricted_ordering
 from modal_data import degenerate_groups, effective_mass_fraction, mode_signs
 from modal_data.mac import PAIR_RTOL, SIGN_TIE_RTOL
@@ -174,7 +175,12 @@ def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0,
     # A degenerate pair cut by n_modes is solved with its partner, so that it is oriented as a pair.
     omega2, phi = lowest_modes(part.K_II, part.M_II, n_modes, factor=factor, dense=dense,
                                group_rtol=(1.0 + PAIR_RTOL) ** 2 - 1.0, tol_factor=tol_factor)
-    phi_r = -factor.solve(np.asarray(part.K_IA))
+    if isinstance(region, ElasticPatch):
+        # K G = 0 (a rigid motion strains nothing), so Φ_R = (K + K_s)⁻¹ K_s G = G exactly: no
+        # solve, whose round-off a soft patch's nearly singular K_II would amplify
+        phi_r = rigid_body_field(model.mesh.points, model.dofs_per_node, point)
+    else:
+        phi_r = -factor.solve(np.asarray(part.K_IA))
     m_ae, m_ar = rigid_elastic_coupling(part, phi, phi_r)
     phi, m_ae = orient_pairs(omega2, phi, m_ae)
     phi, m_ae = _fix_signs(phi[:, :n_modes], m_ae[:n_modes])

@@ -115,10 +115,12 @@ def test_elastic_patch_constraint_modes_are_rigid_and_tend_to_the_clamp(body):
     soft = cantilever_modes(model, ElasticPatch(patch, 1e8), 6)
     assert np.all(soft.frequencies_hz < clamp.frequencies_hz)
     g = rigid_body_field(mesh.points, model.dofs_per_node, (0.0, 0.0, 0.0))
-    np.testing.assert_allclose(soft.phi_R, g, atol=1e-9 * np.abs(g).max())
+    part = partition(model, ElasticPatch(patch, 1e8))
+    k_ii_g = part.K_II @ g  # = −K_IA: the identity behind Φ_R = G (K G = 0)
+    np.testing.assert_allclose(k_ii_g, -part.K_IA, rtol=0, atol=1e-9 * np.abs(part.K_IA).max())
+    np.testing.assert_array_equal(soft.phi_R, g)
     np.testing.assert_allclose(soft.M_AR, g.T @ (model.M @ g), rtol=1e-9, atol=1e-9 * body.mass)
     np.testing.assert_allclose(soft.M_AR[0, 0], body.mass, rtol=1e-4)  # the coarse mesh's mass
-    part = partition(model, ElasticPatch(patch, 1e8))
     assert part.interior.size == model.n_dof and part.region_nodes.size == 0
 
 
