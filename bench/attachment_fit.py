@@ -124,24 +124,61 @@ def whole_fit(level: str, log10_stiffness: float | None = None) -> None:
 TABLES = ("starts", "modes", "sensitivity", "rigid", "extent", "base", "prediction")
 
 
+class _CountedLU:
+    """A SuperLU factor counting its solves' right-hand sides (the work beside the factorizations)."""
+
+    def __init__(self, lu, work):
+        self.lu, self.work = lu, work
+
+    def solve(self, b, *args):
+        self.work["solved columns"] += 1 if b.ndim == 1 else b.shape[1]
+        self.work["solve calls"] += 1
+        return self.lu.solve(b, *args)
+
+
 def timed_fit(level: str) -> dict:
     """The reduced fit at ``level`` as the pipeline runs it: its wall and process CPU time (s),
-    its optimum, reduced error and tables."""
-    body = transmitter()
-    w0, c0 = time.perf_counter(), time.process_time()
-    res = af.fit(body, FIGURE12_NASTRAN_HZ["transmitter"], level)
-    return {"wall": time.perf_counter() - w0, "cpu": time.process_time() - c0, "x": res.x,
-            "reduced_error": res.reduced_error, **{t: getattr(res, t) for t in TABLES}}
+    its optimum, reduced error and tables, and its work on the SuperLU path: nested dissections,
+    factorizations (and their DOF), solve calls and solved columns."""
+    import scipy.sparse.linalg as spla
+
+    import fem.solver
+
+    work = dict.fromkeys(("nested dissections", "factorizations", "factorized DOF", "solve calls",
+                          "solved columns"), 0)
+    splu, dissect = spla.splu, fem.solver.nested_dissection
+
+    def counted_splu(a, *args, **kw):
+        work["factorizations"] += 1
+        work["factorized DOF"] += a.shape[0]
+        return _CountedLU(splu(a, *args, **kw), work)
+
+    def counted_dissection(graph):
+        work["nested dissections"] += 1
+        return dissect(graph)
+
+    spla.splu, fem.solver.nested_dissection = counted_splu, counted_dissection
+    try:
+        w0, c0 = time.perf_counter(), time.process_time()
+        res = af.fit(transmitter(), FIGURE12_NASTRAN_HZ["transmitter"], level)
+        wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+    finally:
+        spla.splu, fem.solver.nested_dissection = splu, dissect
+    return {"wall": wall, "cpu": cpu, "work": work, "x": res.x, "reduced_error": res.reduced_error,
+            **{t: getattr(res, t) for t in TABLES}}
 
 
 def _largest_difference(a: dict, b: dict) -> dict:
-    """Per table: the largest relative difference of its numeric columns (and of x), b against a."""
+    """Per table: the largest relative difference of its numeric columns and of its frequencies
+    (and of x), b against a."""
     out = {"x": float(np.max(np.abs(b["x"] / a["x"] - 1)))}
     for t in TABLES:
         num = [c for c in a[t].columns if a[t][c].dtype.kind == "f"]
         x, y = a[t][num].to_numpy(float), b[t][num].to_numpy(float)
         rel = np.abs(y - x) / np.maximum(np.abs(x), 1e-300)
         out[t] = float(np.nanmax(np.where(x == y, 0.0, rel)))
+        if "our_hz" in a[t]:
+            out[t + " (Hz)"] = float(np.max(np.abs(b[t]["our_hz"] / a[t]["our_hz"] - 1)))
         same = [c for c in a[t].columns if a[t][c].dtype.kind not in "f"]
         if not a[t][same].equals(b[t][same]):
             out[t + " (labels differ)"] = 1.0
@@ -165,9 +202,12 @@ def against(tree: str, level: str, rounds: int) -> None:
     for k, v in runs.items():
         print(f"{k:9s} median: wall {np.median([r['wall'] for r in v]):.2f} s, process CPU "
               f"{np.median([r['cpu'] for r in v]):.2f} s; x = {v[0]['x']}, reduced error {v[0]['reduced_error']:.2e}")
+        print(f"          work: {v[0]['work']}")
+    cpu = [np.median([r["cpu"] for r in v]) for v in runs.values()]
+    print(f"process CPU this tree / baseline: {cpu[1] / cpu[0]:.3f} ({cpu[0] - cpu[1]:+.2f} s saved)")
     print("largest relative difference, this tree against the baseline:")
     for k, v in _largest_difference(base, new).items():
-        print(f"  {k:12s} {v:.2e}")
+        print(f"  {k:17s} {v:.2e}")
     for t in ("modes", "rigid", "base", "prediction"):
         print(f"{t}: baseline / this tree\n{base[t].to_string(index=False)}\n{new[t].to_string(index=False)}")
 

@@ -80,10 +80,11 @@ STEP = 1e-3  # the parameter steps of a check's static responses, as a fraction 
 N_SPRINGS_FREE = 20  # springs-free elastic modes in each basis (32–95 Hz on the coarse transmitter)
 # The full solves that only fill tables once x is found (the comparison mesh, the clamped
 # rectangle, the base clamp, the ten modes at the optimum) stop block Lanczos at this factor
-# times the modal sets' tolerance (fem.solver.lowest_modes): 2–3 block solves fewer of 11–14,
-# their frequencies and type shares within 1e-12 of the tight solve's (bench/attachment_fit.py
-# --against). The objective's solves keep the tight one: their modes enter the reduced basis.
-TABLE_TOL_FACTOR = 1e4
+# times the modal sets' tolerance (fem.solver.lowest_modes): 3–4 block solves fewer of 10–14,
+# frequencies within 4e-12, type shares 2e-13 and M_AE 3e-8 of the tight solve's on the default
+# mesh, SuperLU and PARDISO alike (docs/MEASUREMENTS.md). The objective's solves keep the tight
+# tolerance: their modes enter the reduced basis, and the least-squares path follows its round-off.
+TABLE_TOL_FACTOR = 1e5
 
 
 def bounds(body: HollowCylinder) -> tuple:
