@@ -37,8 +37,13 @@ log10 k: hold the springs at that stiffness instead of fitting it, e.g. 12 for t
 3. ``python bench/attachment_fit.py --against TREE [level] [rounds]``: the reduced fit as the
    pipeline runs it, ``rounds`` times (default 1) alternately in a child process on the source
    tree TREE (e.g. a checkout of main, the baseline) and here: wall and process CPU time of
-   each, and the largest relative difference of the optimum and of every frequency and share
-   of the fit's tables (modes, rigid, base, prediction, sensitivity, starts).
+   each, its work on the SuperLU path (nested dissections, factorizations, solve calls and
+   columns), and the largest relative difference of the optimum and of every number and
+   frequency of the fit's tables (modes, rigid, base, prediction, sensitivity, starts).
+   2026-12-21, shared machine, SuperLU, default, 3 rounds against main (8cadd0d): process CPU
+   median 23.99 -> 21.98 s (rounds 1.0-7.0 s apart); nested dissections 8 -> 3, factorizations
+   17 both, solve calls 259 -> 230 (1708 -> 1534 columns); x bit-identical, every table's
+   frequencies within 1.2e-13 (docs/MEASUREMENTS.md).
 """
 
 import os

@@ -81,7 +81,7 @@ N_SPRINGS_FREE = 20  # springs-free elastic modes in each basis (32–95 Hz on t
 # The full solves that only fill tables once x is found (the comparison mesh, the clamped
 # rectangle, the base clamp, the ten modes at the optimum) stop block Lanczos at this factor
 # times the modal sets' tolerance (fem.solver.lowest_modes): 3–4 block solves fewer of 10–14,
-# frequencies within 4e-12, type shares 2e-13 and M_AE 3e-8 of the tight solve's on the default
+# frequencies within 4e-12, type shares 2e-13 and M_AE 2e-8 of the tight solve's on the default
 # mesh, SuperLU and PARDISO alike (docs/MEASUREMENTS.md). The objective's solves keep the tight
 # tolerance: their modes enter the reduced basis, and the least-squares path follows its round-off.
 TABLE_TOL_FACTOR = 1e5
