@@ -16,11 +16,11 @@ run, never a mix. A file or directory of the user's named modal, report, export 
 """
 
 
+import importlib
 import json
-import multiprocessing
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from typing import Callable
@@ -35,16 +35,13 @@ from brm_dyn.spacecraft.inertia import rigid_body_from_mass_matrix
 from brm_dyn.spacecraft.layout import BODIES, layout_for_bodies
 from brm_dyn.plant import fe_plant
 from brm_dyn.freefree.thesis_case import thesis_free_free, thesis_sensitivity
-from brm.studies.thesis_control import control_study
 from brm.cache import StudyCache, code_version, study_key
-from brm.report import report, tables, web
-from brm.studies.attachment_fit import fit as fit_attachment
+from brm.report import tables
 from brm.report.config import ConfigError
 from brm.report.inputs import ReportInputs
 from brm.studies.truth import free_free_truth, reference_modes, solve_times
-from brm.uq.stage import main_job_study
 from fem.attachment import SidePatch, patch_breaks, region_from_config
-from fem.calculix_check import calculix_cross_check, ccx_available
+from fem.calculix_check import ccx_available
 from fem.body import HollowCylinder, preset
 from fem.modal_export import as_modal_set, fe_matrices
 from fem.model import assemble_model, build_mesh, build_model
@@ -53,7 +50,7 @@ from fem.solver import default_method
 from fem.scaling import cantilever_modes_shared
 from modal_data import read_collection, read_modal_set, write_collection, write_modal_set
 from brm_kernel.atomic import exclusive_lock, output_set
-from brm_kernel.process import die_with_parent
+from brm_kernel.process import die_with_parent, worker_context
 from modal_data.formats import FORMATS, export
 from brm_kernel.thesis import FIGURE12_NASTRAN_HZ
 from modal_data.thesis_sets import THESIS_DESCRIPTION, thesis_modal_sets
@@ -89,7 +86,11 @@ class Stage:
         write files), so that it overlaps the stages after it; its results are collected when a
         later stage needs them.
     when : ``when(cfg)``: whether the stage applies to this run at all (False: its results are None
-        and no time is recorded), e.g. the attachment fit only where the solid is among the models."""
+        and no time is recorded), e.g. the attachment fit only where the solid is among the models.
+    modules : what ``run`` imports on first use (the heavy study modules are not imported by a run
+        that does not use them); for a background stage the workers' server imports them once,
+        while the first stages run, so that a worker starts its job without importing them; a
+        stage that waits for background results imports them here while it waits."""
 
     name: str
     needs: tuple
@@ -99,6 +100,7 @@ class Stage:
     study: bool = False
     when: Callable = lambda cfg: True
     background: bool = False
+    modules: tuple = ()
 
 
 def make_body(name: str, overrides: dict) -> HollowCylinder:
@@ -178,11 +180,15 @@ def _convergence(r):
 
 
 def _attachment_fit(r):
+    from brm.studies.attachment_fit import fit as fit_attachment
+
     return fit_attachment(r["bodies"]["transmitter"], FIGURE12_NASTRAN_HZ["transmitter"], r["cfg"].mesh,
                           progress=r["timer"].bar)
 
 
 def _calculix(r):
+    from fem.calculix_check import calculix_cross_check
+
     j = ("transmitter", "solid")
     return calculix_cross_check(r["results"][j], r["sets"][j])
 
@@ -200,10 +206,18 @@ def _alpha_sweep(r):
 
 
 def _control(r):
+    from brm.studies.thesis_control import control_study
+
     cfg = r["cfg"]
     return control_study({f"{m} (ω × {cfg.frequency_scale:g})": fe_plant({b: r["scaled"][(b, m)] for b in BODIES},
                                                                         r["layout"])
                           for m in cfg.models})
+
+
+def _uq(r):
+    from brm.uq.stage import main_job_study
+
+    return main_job_study(r)
 
 
 def _truth(r):
@@ -216,6 +230,8 @@ def _truth(r):
 
 
 def _report(r):
+    from brm.report import report, web
+
     cfg = r["cfg"]
     r["timer"].times.update(solve_times(r["truth"] or {}))
     checks = tables.checks(r["sets"], r["freefree"], r["calculix"], r["truth"] or {})
@@ -234,7 +250,7 @@ def _report(r):
 STAGES = (
     Stage("bodies", ("cfg",), ("bodies", "region", "breaks", "jobs", "layout"), _bodies),
     Stage("attachment-fit", ("cfg", "bodies"), ("attachment",), _attachment_fit, "attachment fit", study=True,
-          when=lambda cfg: "solid" in cfg.models, background=True),
+          when=lambda cfg: "solid" in cfg.models, background=True, modules=("brm.studies.attachment_fit",)),
     Stage("meshing", ("cfg", "bodies", "jobs", "breaks"), ("meshes",), _meshing, "meshing"),
     Stage("assembly", ("cfg", "bodies", "jobs", "meshes"), ("models",), _assembly, "assembly"),
     Stage("eigen-solves", ("cfg", "jobs", "models", "region", "skipped"), ("results", "reference"), _eigen_solves,
@@ -245,18 +261,19 @@ STAGES = (
     Stage("convergence", ("cfg", "bodies", "region", "breaks", "results"), ("convergence",), _convergence,
           "comparisons", study=True),
     Stage("calculix", ("cfg", "results", "sets"), ("calculix",), _calculix, "CalculiX check", study=True,
-          when=lambda cfg: "solid" in cfg.models and ccx_available(), background=True),
+          when=lambda cfg: "solid" in cfg.models and ccx_available(), background=True,
+          modules=("fem.calculix_check",)),
     Stage("alpha-sweep", ("cfg", "jobs", "sets", "thesis", "layout"),
           ("scaled", "alpha", "freefree", "fig17", "sensitivity", "coupling"), _alpha_sweep, "α sweep"),
     Stage("control", ("cfg", "scaled", "layout"), ("control",), _control, "control study", study=True,
-          background=True),
-    Stage("uq", ("cfg",), ("uq",), main_job_study, "uq study", study=True, when=lambda cfg: cfg.uq is not None,
-          background=True),
+          background=True, modules=("brm.studies.thesis_control",)),
+    Stage("uq", ("cfg",), ("uq",), _uq, "uq study", study=True, when=lambda cfg: cfg.uq is not None,
+          background=True, modules=("brm.uq.stage",)),
     Stage("truth", ("cfg", "models", "reference", "region", "layout", "alpha"), ("truth",), _truth, "free-free truth",
           study=True),
     Stage("report", ("cfg", "sets", "freefree", "fig17", "sensitivity", "coupling", "convergence", "attachment",
                      "calculix", "control", "truth", "uq", "skipped", "cache", "run_dir"), ("checks",), _report,
-          "report"),
+          "report", modules=("brm.report.report", "brm.report.web")),
 )
 STUDIES = tuple(s.name for s in STAGES if s.study)
 
@@ -293,9 +310,14 @@ def run_stages(results: dict, stages=STAGES) -> dict:
     background stage runs in a worker process while the stages after it run here.
     Returns ``results``."""
     timer, cache, code, pending = results["timer"], results["cache"], None, {}
-    with _Workers() as workers:
+    background = [st for st in stages if st.background and st.name not in results["skipped"] and st.when(results["cfg"])]
+    with _Workers(background) as workers:
         for st in stages:
-            for bg in [bg for bg in pending if set(bg.makes) & set(st.needs)]:
+            waits = [bg for bg in pending if set(bg.makes) & set(st.needs)]
+            if any(not pending[bg][0].done() for bg in waits):
+                for name in st.modules:  # while the workers finish: the stage's imports
+                    importlib.import_module(name)
+            for bg in waits:
                 _collect(bg, pending.pop(bg), results)
             missing = [n for n in st.needs if n not in results]
             assert not missing, f"stage {st.name} needs {missing}, which no earlier stage makes"
@@ -345,23 +367,43 @@ def _in_worker(run: Callable, needs: dict):
 
 
 class _Workers:
-    """The worker processes of the background stages, started on first use and stopped (their
-    queued work cancelled) when the run leaves, however it leaves; on Linux each worker is also
-    killed when this process dies."""
+    """The worker processes of ``stages`` (the background stages that run), started on first use
+    from a server started on entry, which imports brm.pipeline and the stages' ``modules`` while
+    the first stages run here; stopped (their queued work cancelled) when the run leaves, however
+    it leaves; on Linux each worker is also killed when this process dies."""
 
-    def __init__(self):
-        self.pool = None
+    def __init__(self, stages):
+        self.preload = [__name__, *(m for st in stages for m in st.modules)] if stages else []
+        self.pool = self.context = None
+        # hands each job to the pool: a worker's start waits for the server's imports, this process need not
+        self.submitter = ThreadPoolExecutor(max_workers=1)
 
-    def submit(self, fn, *args):
-        if self.pool is None:
-            self.pool = ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("forkserver"),
-                                            initializer=die_with_parent)
-        return self.pool.submit(fn, *args)
+    def submit(self, fn, *args) -> Future:
+        """A Future of ``fn(*args)`` run in a worker."""
+        job = Future()
+
+        def hand_over():
+            try:
+                if self.pool is None:
+                    self.pool = ProcessPoolExecutor(max_workers=2, mp_context=self.context or worker_context(),
+                                                    initializer=die_with_parent)
+                done = self.pool.submit(fn, *args)
+            except BaseException as e:  # e.g. BrokenProcessPool: the stage that needs the job raises it
+                job.set_exception(e)
+                return
+            done.add_done_callback(lambda f: job.cancel() if f.cancelled() else
+                                   job.set_exception(f.exception()) if f.exception() else job.set_result(f.result()))
+
+        self.submitter.submit(hand_over)
+        return job
 
     def __enter__(self):
+        if self.preload:
+            self.context = worker_context(self.preload)
         return self
 
     def __exit__(self, *exc):
+        self.submitter.shutdown(wait=True)
         if self.pool is not None:
             self.pool.shutdown(wait=exc[0] is None, cancel_futures=True)
         return False

@@ -1,7 +1,10 @@
-"""Worker processes that do not outlive the process that started them."""
+"""Worker processes: started from a server that has imported what they need, and not outliving
+the process that started them."""
 
 import ctypes
 import ctypes.util
+import multiprocessing
+import multiprocessing.forkserver
 import signal
 import sys
 
@@ -15,3 +18,15 @@ def die_with_parent() -> None:
         return
     libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
     libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+
+
+def worker_context(preload=()) -> multiprocessing.context.BaseContext:
+    """The forkserver start method (workers forked from a clean server process, not from this
+    one with its thread pools) with the server started now: it imports the modules named in
+    ``preload`` in its own process, beside this one's work, and every worker forked from it
+    starts with them imported. A server already running (started earlier in this process) is
+    reused as it is."""
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(list(preload))
+    multiprocessing.forkserver.ensure_running()
+    return context

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from brm.studies.thesis_control import THRESHOLD_CHECK_FACTORS, ControlStudy
+from brm.studies.thesis_control import MARGIN_GAIN_N_M, MARGIN_ZETA, THRESHOLD_CHECK_FACTORS, ControlStudy
 from brm.report.inputs import ReportInputs
 from brm.report.markdown import md_table, write_table_csv
 from brm_kernel.thesis import THESIS_AXIS_INSTABILITY_GAINS
@@ -36,34 +36,16 @@ def threshold_table(study: ControlStudy) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-MARGIN_GAIN_N_M = 5.03e7  # Figure 18's loop: the thesis preset plant, tau = 0.01 s
-MARGIN_ZETA = 0.005  # the modal damping the margins are computed with (undamped modes make them meaningless)
-
-
-def damped_margins_lines() -> list:
-    """Gain crossover and phase margin per axis of Figure 18's loop with modal damping
-    MARGIN_ZETA: python-control's ``stability_margins`` on ``loop_model`` beside our
-    ``loop_crossings`` (the two agree to 1e-6, tests/brm_dyn/control/test_linear.py)."""
-    from brm_dyn.control.laws import Controller
-    from brm_dyn.control.linear import AXES, loop_crossings, loop_model
-    from brm_dyn.plant import thesis_preset_plant
-
-    plant, ctrl = thesis_preset_plant(), Controller.thesis(MARGIN_GAIN_N_M)
-    try:
-        import control as ct
-    except ImportError:
-        ct = None
+def damped_margins_lines(margins: dict) -> list:
+    """The report's line on the study's ``damped_margins`` (brm.studies.thesis_control)."""
     cells = []
-    for axis, name in enumerate(AXES):
-        ours = [c for c in loop_crossings(plant, ctrl, axis, zeta=MARGIN_ZETA, omega_rad_s=np.geomspace(1e-3, 1e4, 2000))
-                if c.kind == "gain"]  # a coarser grid than the default: crossovers are refined by bisection
-        text = ", ".join(f"{c.omega_rad_s:.6g} rad/s, {c.margin:.4g}°" for c in ours) or "none"
-        if ct is not None:
-            _, pm, _, _, wgc, _ = ct.stability_margins(loop_model(plant, ctrl, axis, zeta=MARGIN_ZETA).to_control(),
-                                                       returnall=True)
-            text += " (python-control: " + ", ".join(f"{w:.6g} rad/s, {m:.4g}°" for w, m in zip(wgc, pm)) + ")"
+    for name, m in margins.items():
+        text = ", ".join(f"{w:.6g} rad/s, {pm:.4g}°" for w, pm in m["ours"]) or "none"
+        if m["python_control"] is not None:
+            text += " (python-control: " + ", ".join(f"{w:.6g} rad/s, {pm:.4g}°" for w, pm in m["python_control"]) + ")"
         cells.append(f"{name}: {text}")
-    where = "" if ct is not None else " (python-control not installed: `pip install -e \".[control]\"` adds its numbers)"
+    where = ("" if all(m["python_control"] is not None for m in margins.values())
+             else " (python-control not installed: `pip install -e \".[control]\"` adds its numbers)")
     return [f"- Margins of Figure 18's loop (K = {MARGIN_GAIN_N_M:.3g} N·m, τ = 0.01 s) with modal damping "
             f"ζ = {MARGIN_ZETA:g} on every mode — gain crossover and phase margin per axis, ours (loop_crossings) "
             f"and python-control's stability_margins on the same loop{where}: " + "; ".join(cells) + ". Its only "
@@ -108,7 +90,7 @@ def control_structure_interaction(inp: ReportInputs, d: Path) -> str:
         md_table(thr, ".4g"), "",
         f"- A continuous collocated PD loses stability nowhere: critical gain {cont} (eigenvalues of the linear "
         "closed loop, undamped modes).",
-        *damped_margins_lines(),
+        *damped_margins_lines(study.damped_margins),
         f"- Hypothesis, not a finding (the thesis's Simulink model is not available): a sample-and-hold PD at "
         f"T_s = {1e3 * zoh.period_s:.2f} ms puts the first axis at the thesis's "
         f"{THESIS_AXIS_INSTABILITY_GAINS[0]:.3g} N·m (the rate loop's per-sample gain reaches 2 at "

@@ -120,6 +120,35 @@ def sample_period_hypothesis(plant: Plant | None = None, mechanism: str = "zoh",
 
 # the nonlinear check of a linear threshold: axis t1 at these multiples of its linear K_crit
 THRESHOLD_CHECK_FACTORS = (0.97, 1.03)
+MARGIN_GAIN_N_M = 5.03e7  # Figure 18's loop: the thesis preset plant, tau = 0.01 s
+MARGIN_ZETA = 0.005  # the modal damping the margins are computed with (undamped modes make them meaningless)
+
+
+def damped_margins(plant: Plant | None = None) -> dict:
+    """Gain crossovers of Figure 18's loop (gain MARGIN_GAIN_N_M, τ = 0.01 s) with modal damping
+    MARGIN_ZETA on every mode, per axis: {axis name: {"ours": [(ω rad/s, phase margin deg)] from
+    ``loop_crossings``, "python_control": the same from python-control's ``stability_margins``
+    on ``loop_model``, or None where python-control is not installed}} (the two agree to 1e-6,
+    tests/brm_dyn/control/test_linear.py)."""
+    from brm_dyn.control.linear import AXES, loop_crossings, loop_model
+
+    plant, ctrl = thesis_preset_plant() if plant is None else plant, Controller.thesis(MARGIN_GAIN_N_M)
+    try:
+        import control as ct
+    except ImportError:
+        ct = None
+    out = {}
+    for axis, name in enumerate(AXES):
+        ours = [(c.omega_rad_s, c.margin) for c in loop_crossings(plant, ctrl, axis, zeta=MARGIN_ZETA,
+                                                                   omega_rad_s=np.geomspace(1e-3, 1e4, 2000))
+                if c.kind == "gain"]  # a coarser grid than the default: crossovers are refined by bisection
+        theirs = None
+        if ct is not None:
+            _, pm, _, _, wgc, _ = ct.stability_margins(loop_model(plant, ctrl, axis, zeta=MARGIN_ZETA).to_control(),
+                                                       returnall=True)
+            theirs = [(float(w), float(m)) for w, m in zip(wgc, pm)]
+        out[name] = {"ours": ours, "python_control": theirs}
+    return out
 
 
 @dataclass(frozen=True)
@@ -139,6 +168,7 @@ class ControlStudy:
     nmp_notch_thresholds : {"zoh", "tustin"}: N·m, brm_dyn.control.linear.rate_loop_threshold of axis t1
         of that row's notches in the sampled loop at the "zoh" hypothesis's T_s, the compensators
         discretized each way.
+    damped_margins : Figure 18's loop with modal damping, per axis (:func:`damped_margins`).
     """
 
     figure18: list
@@ -149,6 +179,7 @@ class ControlStudy:
     fe_growth_per_s: dict
     nmp_notch_measure: float
     nmp_notch_thresholds: dict
+    damped_margins: dict
 
 
 def _growth_at(plant: Plant, gain_t1: float, sample_period_s: float) -> float:
@@ -183,4 +214,4 @@ def control_study(fe_plants: dict | None = None) -> ControlStudy:
     nmp_sampled = {m: rate_loop_threshold(plant, Controller.thesis(1e5, notches, sample_period_s=T, discretization=m),
                                           rtol=1e-5) for m in DISCRETIZATIONS}
     return ControlStudy(figure18_rows(plant), critical_gains(plant, Controller.thesis(1e5), n_scan=25, k_high=1e11),
-                        hyp, growth, fe, fe_growth, nmp, nmp_sampled)
+                        hyp, growth, fe, fe_growth, nmp, nmp_sampled, damped_margins(plant))

@@ -35,8 +35,9 @@ def test_no_study_no_section(tmp_path):
     assert control_structure_interaction(ReportInputs(*([None] * 12)), tmp_path) == ""
 
 
-def test_damped_margins_line_states_zeta_and_agrees_with_python_control():
+def test_damped_margins_line_states_zeta_and_agrees_with_python_control(study):
     pytest.importorskip("control")
-    from brm.report.control_section import MARGIN_ZETA, damped_margins_lines
-    (line,) = damped_margins_lines()
+    from brm.report.control_section import damped_margins_lines
+    from brm.studies.thesis_control import MARGIN_ZETA
+    (line,) = damped_margins_lines(study.damped_margins)
     assert f"ζ = {MARGIN_ZETA:g}" in line and "t1: 121.946 rad/s, 67.72° (python-control: 121.946 rad/s, 67.72°)" in line
