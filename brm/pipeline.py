@@ -16,6 +16,7 @@ run, never a mix. A file or directory of the user's named modal, report, export 
 """
 
 
+import functools
 import importlib
 import json
 import sys
@@ -221,12 +222,18 @@ def _uq(r):
 
 
 def _truth(r):
-    cfg = r["cfg"]
-    truth = {m: free_free_truth({b: r["models"][(b, m)] for b in BODIES}, r["region"], r["layout"], cfg.n_modes,
-                                r["alpha"], cfg.truth_angles_deg if m in cfg.truth_models else (), m,
-                                solved={b: r["reference"][(b, m)] for b in BODIES})
-             for m in r["timer"].bar(cfg.models, "free-free truth")}
-    return truth
+    """The truth per model: the largest model's here, the others' in a worker beside it."""
+    cfg, models = r["cfg"], r["models"]
+
+    def study(m):
+        return functools.partial(free_free_truth, {b: models[(b, m)] for b in BODIES}, r["region"], r["layout"],
+                                 cfg.n_modes, r["alpha"], cfg.truth_angles_deg if m in cfg.truth_models else (), m,
+                                 solved={b: r["reference"][(b, m)] for b in BODIES})
+
+    here = max(cfg.models, key=lambda m: sum(models[(b, m)].n_dof for b in BODIES))
+    away = {m: r["workers"].submit(study(m)) for m in cfg.models if m != here}
+    truth = {here: study(here)()}
+    return {m: truth[m] if m == here else away[m].result() for m in cfg.models}
 
 
 def _report(r):
@@ -269,7 +276,8 @@ STAGES = (
           background=True, modules=("brm.studies.thesis_control",)),
     Stage("uq", ("cfg",), ("uq",), _uq, "uq study", study=True, when=lambda cfg: cfg.uq is not None,
           background=True, modules=("brm.uq.stage",)),
-    Stage("truth", ("cfg", "models", "reference", "region", "layout", "alpha"), ("truth",), _truth, "free-free truth",
+    Stage("truth", ("cfg", "models", "reference", "region", "layout", "alpha", "workers"), ("truth",), _truth,
+          "free-free truth",
           study=True),
     Stage("report", ("cfg", "sets", "freefree", "fig17", "sensitivity", "coupling", "convergence", "attachment",
                      "calculix", "control", "truth", "uq", "skipped", "cache", "run_dir"), ("checks",), _report,
@@ -312,6 +320,7 @@ def run_stages(results: dict, stages=STAGES) -> dict:
     timer, cache, code, pending = results["timer"], results["cache"], None, {}
     background = [st for st in stages if st.background and st.name not in results["skipped"] and st.when(results["cfg"])]
     with _Workers(background) as workers:
+        results["workers"] = workers  # for a stage that hands part of its work to them
         for st in stages:
             waits = [bg for bg in pending if set(bg.makes) & set(st.needs)]
             if any(not pending[bg][0].done() for bg in waits):
@@ -343,6 +352,7 @@ def run_stages(results: dict, stages=STAGES) -> dict:
             _store(st, values, results)
         for bg in list(pending):
             _collect(bg, pending.pop(bg), results)
+    results.pop("workers")
     return results
 
 

@@ -59,6 +59,9 @@ SHIFT_HZ = 1.0
 # A rigid root must come back below this (Hz) and the first elastic root above it.
 RIGID_ROOT_TOL_HZ = 1e-3
 ROTATION_TOL = 1e-12
+# Body-frame reference points closer than this (m) are one point: the round-off of turning the
+# same point into the body frame at another gimbal angle.
+POINT_TOL_M = 1e-12
 
 
 @dataclass(frozen=True)
@@ -164,9 +167,12 @@ class AssembledModel:
         return out.T.reshape(vectors.shape[1], -1, dpn)
 
 
-def assemble_bodies(placements, reference_point=(0.0, 0.0, 0.0)) -> AssembledModel:
+def assemble_bodies(placements, reference_point=(0.0, 0.0, 0.0),
+                    interiors: "InteriorFactors | None" = None) -> AssembledModel:
     """Join the placed bodies' attachment regions to one free 6-DOF node at
-    ``reference_point`` (global, m) by exact RBE2 elimination; see the module docstring."""
+    ``reference_point`` (global, m) by exact RBE2 elimination; see the module docstring.
+    ``interiors``: each body's Partition taken from (or added to) this cache, for placements
+    that put the reference point at the same place in the body (e.g. every gimbal angle)."""
     placements = tuple(placements)
     require(len(placements) >= 1 and all(isinstance(p, Placement) for p in placements), "placements",
             len(placements), "one or more fem.assembled.Placement")
@@ -175,12 +181,17 @@ def assemble_bodies(placements, reference_point=(0.0, 0.0, 0.0)) -> AssembledMod
             "3 finite numbers (m)")
     parts, blocks = [], []
     for pl in placements:
-        part: Partition = partition(pl.model, pl.region, pl.rotation.T @ (point - pl.translation))
-        turn = pl.nodal_rotation(part.interior.size // pl.model.dofs_per_node)
-        turn6 = sp.block_diag([pl.rotation] * 2).toarray()
-        blocks.append({name: (turn @ getattr(part, f"{name}_II") @ turn.T,
-                              sp.csr_matrix(turn @ getattr(part, f"{name}_IA") @ turn6.T),
-                              turn6 @ getattr(part, f"{name}_AA") @ turn6.T) for name in ("K", "M")})
+        at = pl.rotation.T @ (point - pl.translation)
+        part = partition(pl.model, pl.region, at) if interiors is None else interiors.partition(pl.model, pl.region, at)
+        if np.array_equal(pl.rotation, np.eye(3)):  # body frame parallel to the global one: nothing turns
+            blocks.append({name: (getattr(part, f"{name}_II"), sp.csr_matrix(getattr(part, f"{name}_IA")),
+                                  getattr(part, f"{name}_AA")) for name in ("K", "M")})
+        else:
+            turn = pl.nodal_rotation(part.interior.size // pl.model.dofs_per_node)
+            turn6 = sp.block_diag([pl.rotation] * 2).toarray()
+            blocks.append({name: (turn @ getattr(part, f"{name}_II") @ turn.T,
+                                  sp.csr_matrix(turn @ getattr(part, f"{name}_IA") @ turn6.T),
+                                  turn6 @ getattr(part, f"{name}_AA") @ turn6.T) for name in ("K", "M")})
         parts.append(part)
     offsets = tuple(int(x) for x in np.cumsum([0] + [p.interior.size for p in parts]))
 
@@ -211,13 +222,27 @@ class InteriorFactors:
     ``Partition.interior``, node-major (tx, ty, tz[, rx, ry, rz])) factored on first use and
     reused for every later placement of that body, region, shift and method (module docstring).
 
+    Also the bodies' Partitions (:meth:`partition`), which depend on the reference point's
+    place in the body, not on the placement.
+
     Attributes: ``n_factorizations`` (how many interior factorizations ran) and ``factor_s``
     (their wall time in all, s)."""
 
     def __init__(self):
         self._entries = []  # (model, region, σ, method, Factor)
+        self._parts = []  # (model, region, point, Partition)
         self.n_factorizations = 0
         self.factor_s = 0.0
+
+    def partition(self, model: FEModel, region, point: np.ndarray) -> Partition:
+        """``fem.attachment.partition(model, region, point)`` (point: body frame, m), computed on
+        first use and reused for the same model and region and a point within POINT_TOL_M."""
+        for m, r, p, part in self._parts:
+            if m is model and r == region and np.abs(p - point).max() <= POINT_TOL_M:
+                return part
+        part = partition(model, region, point)
+        self._parts.append((model, region, np.array(point, dtype=float), part))
+        return part
 
     def body_factor(self, model: FEModel, region, part: Partition, sigma: float, method: str = "auto") -> Factor:
         """The factor of one body's shifted interior, factored now or reused from a body with

@@ -157,7 +157,7 @@ def _truth_at(layout, models, res, sets, n, alpha_deg, region, q_grid, ids_grid,
     (s, without the interior factorizations) and the checks; the full model is solved through
     B* on the bodies' interior factors in ``interiors`` (fem.assembled.InteriorFactors)."""
     a = np.radians(alpha_deg)
-    am = assemble_bodies(placements(layout, models, a, region))
+    am = assemble_bodies(placements(layout, models, a, region), interiors=interiors)
     t0, factor_s = time.perf_counter(), interiors.factor_s
     full = free_free_modes(am, 2 * n, interiors=interiors)
     solve_s = time.perf_counter() - t0 - (interiors.factor_s - factor_s)

@@ -138,6 +138,21 @@ def test_solve_through_the_reference_node_is_the_full_model(coarse, method):
     assert interiors.n_factorizations == 2
 
 
+def test_partitions_reused_across_gimbal_angles_give_the_same_matrices(coarse):
+    """assemble_bodies with a cache: each body partitioned once for the five angles (B* sits at
+    one place in each body), K and M equal to a fresh assembly to round-off; an untilted body's
+    blocks are its partition's own (no turn)."""
+    models, _ = coarse
+    interiors = InteriorFactors()
+    for a in GIMBAL_DEG:
+        fresh, cached = assemble_bodies(_gimbal(models, a)), assemble_bodies(_gimbal(models, a), interiors=interiors)
+        for name in ("K", "M"):
+            ref = getattr(fresh, name)
+            assert abs(getattr(cached, name) - ref).max() <= 1e-14 * abs(ref).max()
+    assert len(interiors._parts) == 2
+    assert cached.parts[0] is interiors.partition(models[0], cached.placements[0].region, [0.9, 0.0, 2.0])
+
+
 def test_eliminated_factor_is_a_factor_of_the_shifted_matrix(pair):
     """A x = b by the block elimination, and A = F Fᵀ where the half solves exist (the
     Cholesky paths), with A = K − σM of the tilted pair; a body placed twice is factored once."""
