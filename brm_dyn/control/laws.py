@@ -533,7 +533,15 @@ class Controller:
         """The controller as one LTI block: the law's block, the compensators in series (their
         states named filter_t<axis>_<j>), discretized at ``sample_period_s`` by
         ``discretization`` if the loop is sampled (a law may return a discrete block itself, at
-        the controller's sample period)."""
+        the controller's sample period). Built once per controller (it is immutable): every
+        model of the loop and the validation share it."""
+        built = self.__dict__.get("_built_block")
+        if built is None:
+            built = self._build_block()
+            object.__setattr__(self, "_built_block", built)
+        return built
+
+    def _build_block(self) -> ControlBlock:
         params = dict(self.parameters)
         if self.law == PD_LAW:
             params.setdefault("time_constant", self.time_constant)
