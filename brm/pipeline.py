@@ -91,7 +91,10 @@ class Stage:
     modules : what ``run`` imports on first use (the heavy study modules are not imported by a run
         that does not use them); for a background stage the workers' server imports them once,
         while the first stages run, so that a worker starts its job without importing them; a
-        stage that waits for background results imports them here while it waits."""
+        stage that waits for background results imports them here while it waits.
+    ahead : ``ahead(r) -> dict``, the part of ``run`` that needs only results already made, done
+        while the stage waits for background stages (its dict is added to the results; ``run``
+        does it itself when it did not wait), e.g. the report's figures."""
 
     name: str
     needs: tuple
@@ -102,6 +105,7 @@ class Stage:
     when: Callable = lambda cfg: True
     background: bool = False
     modules: tuple = ()
+    ahead: Callable | None = None
 
 
 def make_body(name: str, overrides: dict) -> HollowCylinder:
@@ -236,6 +240,16 @@ def _truth(r):
     return {m: truth[m] if m == here else away[m].result() for m in cfg.models}
 
 
+def _report_ahead(r):
+    """The report's figures, drawn from the main process's results while the workers finish."""
+    from brm.report import report
+
+    inputs = ReportInputs(cfg=r["cfg"], sets=r["sets"], convergence=None, attachment=None, freefree=r["freefree"],
+                          fig17=None, sensitivity=None, coupling=r["coupling"], calculix=None, checks=None, times={},
+                          layout=r["layout"], truth=r["truth"] or {})
+    return {"figures": report.draw_ahead(inputs)}
+
+
 def _report(r):
     from brm.report import report, web
 
@@ -246,7 +260,8 @@ def _report(r):
         cfg=cfg, sets=r["sets"], convergence=r["convergence"], attachment=r["attachment"],
         freefree=r["freefree"], fig17=r["fig17"], sensitivity=r["sensitivity"], coupling=r["coupling"],
         calculix=r["calculix"], checks=checks, times=r["timer"].times, layout=r["layout"], control=r["control"],
-        truth=r["truth"] or {}, skipped=r["skipped"], cache_notes=r["cache"].notes, uq=r["uq"])
+        truth=r["truth"] or {}, skipped=r["skipped"], cache_notes=r["cache"].notes, uq=r["uq"],
+        figures=r.get("figures", {}))
     report_dir = r["run_dir"] / "report"
     report_dir.mkdir()
     report.write(report_dir, inputs)
@@ -281,7 +296,7 @@ STAGES = (
           study=True),
     Stage("report", ("cfg", "sets", "freefree", "fig17", "sensitivity", "coupling", "convergence", "attachment",
                      "calculix", "control", "truth", "uq", "skipped", "cache", "run_dir"), ("checks",), _report,
-          "report", modules=("brm.report.report", "brm.report.web")),
+          "report", modules=("brm.report.report", "brm.report.web"), ahead=_report_ahead),
 )
 STUDIES = tuple(s.name for s in STAGES if s.study)
 
@@ -324,8 +339,10 @@ def run_stages(results: dict, stages=STAGES) -> dict:
         for st in stages:
             waits = [bg for bg in pending if set(bg.makes) & set(st.needs)]
             if any(not pending[bg][0].done() for bg in waits):
-                for name in st.modules:  # while the workers finish: the stage's imports
+                for name in st.modules:  # while the workers finish: the stage's imports, and what it can do ahead
                     importlib.import_module(name)
+                if st.ahead is not None:
+                    results.update(st.ahead(results))
             for bg in waits:
                 _collect(bg, pending.pop(bg), results)
             missing = [n for n in st.needs if n not in results]

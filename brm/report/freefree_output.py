@@ -9,6 +9,7 @@ imaginary roots left out and counted in the title (PNG through matplotlib's Figu
 """
 
 import csv
+import os
 from pathlib import Path
 
 import numpy as np
@@ -48,8 +49,9 @@ def plot_frequencies(result: FreeFreeResult, path, title: str = "Free-free frequ
     right edge, for comparison."""
     from matplotlib.figure import Figure  # on use: importing the CSV writer loads no matplotlib
 
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if isinstance(path, (str, os.PathLike)):  # else a binary file object
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
     f = np.where(result.unstable, np.nan, result.frequencies_hz.real)  # imaginary: not drawn
     fig = Figure(figsize=(8, 5))
     ax = fig.subplots()

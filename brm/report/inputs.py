@@ -33,6 +33,8 @@ class ReportInputs:
     skipped : the studies left out of this run (``--skip``/``--only``; brm.pipeline.STUDIES).
     cache_notes : {study: what the study cache did with it} (brm.cache.StudyCache.notes).
     uq : brm.uq.stage.UQResult of the config's [uq] table, or None (no uq section).
+    figures : {PNG file name: bytes} of figures drawn ahead (brm.report.report.draw_ahead); a
+        figure not in it is drawn when its section is written.
     """
 
     cfg: object
@@ -52,6 +54,7 @@ class ReportInputs:
     skipped: tuple = ()
     cache_notes: dict = field(default_factory=dict)
     uq: object = None
+    figures: dict = field(default_factory=dict)
 
     def skipped_note(self, stage: str) -> str | None:
         """The report's line for a study this run left out, or None when it was not left out."""

@@ -5,7 +5,6 @@ pyplot, so importing or calling this module never switches the caller's backend.
 """
 
 from itertools import cycle
-from pathlib import Path
 
 import numpy as np
 from matplotlib import colormaps
@@ -14,7 +13,7 @@ from matplotlib.figure import Figure
 SAVE = {"dpi": 110, "metadata": {"Software": None}}
 
 
-def mode_shapes(modal_set, path, n: int = 6) -> Path:
+def mode_shapes(modal_set, path, n: int = 6):
     """The first ``n`` cantilever modes of an FE set drawn on its mesh: outer-wall nodes
     (every node for the beam) displaced by the translations, coloured by |u|, scaled so the
     largest displacement is 15 % of the length. Base face at the bottom (z = 0, clamped)."""
@@ -43,7 +42,7 @@ def mode_shapes(modal_set, path, n: int = 6) -> Path:
     fig.suptitle(f"{modal_set.name}: cantilever modes (clamped at A, base face)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, **SAVE)
-    return Path(path)
+    return path
 
 
 def coupling_series(comparisons: dict) -> dict:
@@ -67,7 +66,7 @@ def tracked_curves(hz, ids, trusted):
         yield int(k), col, hz[rows, col], trusted[rows, col]
 
 
-def coupling_bars(comparisons: dict, path) -> Path:
+def coupling_bars(comparisons: dict, path):
     """Row norms ‖M_AEO,k,rot‖ (rx ry rz at B*, α = 0) of the first five modes: each FE model
     per body beside Figure 14, log scale (kg^½·m; the thesis prints kg·m²)."""
     fig = Figure(figsize=(8, 4.5))
@@ -84,15 +83,14 @@ def coupling_bars(comparisons: dict, path) -> Path:
     ax.grid(True, axis="y", alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, **SAVE)
-    return Path(path)
+    return path
 
 
-def tracked_frequencies(alpha_deg, hz, ids, labels: dict, trusted, path, title: str) -> Path:
+def tracked_frequencies(alpha_deg, hz, ids, labels: dict, trusted, path, title: str):
     """Free-free roots over α drawn by tracked mode id (brm_dyn.freefree.tracking), not by sort order:
     ``hz``, ``ids``, ``trusted`` (n_α, n) in sort order, ``labels`` {id: text}. A mode is a solid
     line where its root is converged (``trusted``) and a thin grey dotted line where it is not;
     the legend names the modes converged somewhere."""
-    path = Path(path)
     fig = Figure(figsize=(9, 5.5))
     ax = fig.subplots()
     colours = cycle(np.vstack([colormaps[c].colors for c in ("tab20", "tab20b", "tab20c")]))

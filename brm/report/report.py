@@ -11,6 +11,8 @@ its prose is computed from ``inputs`` or quoted from ``brm_kernel.thesis``. A se
 :data:`SECTIONS` (the function may live in its own module under ``brm.report/``).
 """
 
+import io
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -133,8 +135,7 @@ def model_form_and_convergence(inp: ReportInputs, d: Path) -> str:
                      ("effective_mass_captured", captured)):
         if df is not None:
             write_table_csv(df, d / f"{name}.csv")
-    shape_model = next(m for m in ("solid", "shell", "beam") if m in inp.models)
-    plots.mode_shapes(sets[("transmitter", shape_model)], d / "mode_shapes_transmitter.png")
+    _write_figure(inp, d, "mode_shapes_transmitter.png")
     out = ["## Model-form differences and mesh convergence\n"]
     if not model_form.empty:
         mf = model_form[model_form["body"] == "transmitter"].pivot_table(
@@ -162,7 +163,7 @@ def model_form_and_convergence(inp: ReportInputs, d: Path) -> str:
 def coupling_vs_figure14(inp: ReportInputs, d: Path) -> str:
     coupling_df = tables.coupling(inp.coupling)
     write_table_csv(coupling_df, d / "coupling_vs_thesis.csv")
-    plots.coupling_bars(inp.coupling, d / "coupling_bars.png")
+    _write_figure(inp, d, "coupling_bars.png")
     per_body = coupling_df[coupling_df["body"] != "spacecraft"]
     n_modes = count_words(int(per_body["mode"].max()))
     first = next(iter(inp.coupling.values()))
@@ -225,15 +226,7 @@ def free_free_over_alpha(inp: ReportInputs, d: Path) -> str:
     sets, scale = inp.sets, inp.cfg.frequency_scale
     for m, r in inp.freefree.items():
         write_frequency_csv(r, d / f"freefree_{m}.csv")
-        title = f"Free-free ({m}, rigid interface, S = {scale:g})"
-        if m in inp.truth:  # by tracked mode, converged roots only in colour
-            t = inp.truth[m]
-            plots.tracked_frequencies(np.degrees(t.alpha_rad), t.hz * scale, t.ids, t.labels, t.trusted,
-                                      d / f"freefree_{m}.png", title)
-            continue
-        plot_frequencies(r, d / f"freefree_{m}.png", title=title,
-                         reference_hz={f"cantilever {b}": sets[(b, m)].frequencies_hz * scale
-                                       for b in ("transmitter", "receiver")})
+        _write_figure(inp, d, f"freefree_{m}.png")
     n_rigid = next(iter(inp.freefree.values())).n_rigid
     rows = []
     for m, r in inp.freefree.items():
@@ -301,6 +294,44 @@ def wall_time(inp: ReportInputs, d: Path) -> str:
                    "checksums; `--no-cache` recomputes):\n")
         out += [f"- {study}: {note}" for study, note in inp.cache_notes.items()] + [""]
     return "\n".join(out)
+
+
+def figures(inp: ReportInputs) -> dict:
+    """{file name: draw(path or binary file)} of the report's PNG figures. Each is drawn from the
+    sets, the coupling, the α sweep and the truth alone — the main process's own results — so
+    the pipeline can draw them while it waits for its workers (:func:`draw_ahead`)."""
+    scale = inp.cfg.frequency_scale
+    shape_model = next(m for m in ("solid", "shell", "beam") if m in inp.models)
+    out = {"mode_shapes_transmitter.png": partial(plots.mode_shapes, inp.sets[("transmitter", shape_model)]),
+           "coupling_bars.png": partial(plots.coupling_bars, inp.coupling)}
+    for m, r in inp.freefree.items():
+        title = f"Free-free ({m}, rigid interface, S = {scale:g})"
+        if m in inp.truth:  # by tracked mode, converged roots only in colour
+            t = inp.truth[m]
+            out[f"freefree_{m}.png"] = partial(plots.tracked_frequencies, np.degrees(t.alpha_rad), t.hz * scale,
+                                               t.ids, t.labels, t.trusted, title=title)
+        else:
+            out[f"freefree_{m}.png"] = partial(plot_frequencies, r, title=title, reference_hz={
+                f"cantilever {b}": inp.sets[(b, m)].frequencies_hz * scale for b in ("transmitter", "receiver")})
+    return out
+
+
+def draw_ahead(inp: ReportInputs) -> dict:
+    """{file name: PNG bytes} of every figure of :func:`figures`, for ``inp.figures``."""
+    out = {}
+    for name, draw in figures(inp).items():
+        buffer = io.BytesIO()
+        draw(buffer)
+        out[name] = buffer.getvalue()
+    return out
+
+
+def _write_figure(inp: ReportInputs, d: Path, name: str) -> None:
+    """Figure ``name`` into ``d``: the bytes drawn ahead where ``inp.figures`` has them, else drawn now."""
+    if name in inp.figures:
+        (d / name).write_bytes(inp.figures[name])
+    else:
+        figures(inp)[name](d / name)
 
 
 # The report, top to bottom. A new section: one function as above, one entry here.

@@ -65,3 +65,25 @@ def test_importing_and_plotting_leave_the_matplotlib_backend(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(Path(report.__file__).resolve().parents[2])}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
     assert out.stdout.strip() == "svg" and (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_figures_drawn_while_waiting_for_the_workers_are_the_report_s(tmp_path, monkeypatch):
+    """A run whose report waits for a background study (the control study) draws its figures
+    ahead (report.draw_ahead) and writes those bytes; each equals the figure drawn into a file
+    from the same inputs."""
+    seen = {}
+
+    def recorded(inputs):
+        seen["inputs"], seen["figures"] = inputs, report_draw_ahead(inputs)
+        return seen["figures"]
+
+    report_draw_ahead = report.draw_ahead
+    monkeypatch.setattr(report, "draw_ahead", recorded)
+    out = tmp_path / "out"
+    assert pipeline.main(["--out", str(out), "--models", "beam", "--mesh", "coarse", "--alpha-points", "3",
+                          "--quiet", "--skip", "truth", "--only", "control"]) == 0
+    assert set(seen["figures"]) == {"mode_shapes_transmitter.png", "coupling_bars.png", "freefree_beam.png"}
+    for name, png in seen["figures"].items():
+        assert (out / "report" / name).read_bytes() == png
+        report.figures(seen["inputs"])[name](tmp_path / name)
+        assert (tmp_path / name).read_bytes() == png
