@@ -3,11 +3,14 @@
 
 import sys
 
-from brm.cli import run
+from brm.cli import start_workers
 
 
 def main(argv=None) -> int:
     """The main job on the command line ``argv`` (default ``sys.argv[1:]``); its exit code."""
+    start_workers("run")
+    from brm.cli import run
+
     return run.main(run.parse_args(sys.argv[1:] if argv is None else argv))
 
 

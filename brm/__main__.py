@@ -6,7 +6,7 @@ import argparse
 import importlib
 import sys
 
-from brm.cli import COMMANDS
+from brm.cli import COMMANDS, start_workers
 from brm_kernel.cli import ArgumentParser
 
 DESCRIPTION = "The Bifocal Relay Mirror FE modal pipeline: cantilever modes, coupling, free-free roots, control."
@@ -25,6 +25,7 @@ def main(argv=None, prog: str = "python -m brm", commands=None) -> int:
         if name != chosen:  # listed in --help by its one line; its module is not imported
             sub.add_parser(name, help=help_line, add_help=False)
             continue
+        start_workers(name)
         module = importlib.import_module(module_name)
         sp = sub.add_parser(name, help=help_line, description=module.__doc__,
                             formatter_class=argparse.RawDescriptionHelpFormatter)

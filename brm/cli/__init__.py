@@ -13,4 +13,18 @@ COMMANDS = {
     "uq": ("brm.cli.uq", "uncertainty and Sobol sensitivity of the free-free roots and critical gains"),
 }
 
-__all__ = ["COMMANDS"]
+# What a command's worker processes import before their first job: their server is started, and
+# imports it, before the command's own module is imported here (the two imports run side by side).
+WORKER_IMPORTS = {"run": ("brm.pipeline",)}
+
+
+def start_workers(command: str) -> None:
+    """Start the worker server of ``command`` (WORKER_IMPORTS) if it has workers: first thing,
+    before the command's imports (brm_kernel.process.worker_context)."""
+    if command in WORKER_IMPORTS:
+        from brm_kernel.process import worker_context
+
+        worker_context(WORKER_IMPORTS[command])
+
+
+__all__ = ["COMMANDS", "WORKER_IMPORTS", "start_workers"]
