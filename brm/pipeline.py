@@ -48,7 +48,7 @@ from fem.modal_export import as_modal_set, fe_matrices
 from fem.model import assemble_model, build_mesh, build_model
 from fem.modes import cantilever_modes
 from fem.solver import default_method
-from fem.scaling import cantilever_modes_shared
+from fem.scaling import cantilever_modes_shared, density_scaled_model
 from modal_data import read_collection, read_modal_set, write_collection, write_modal_set
 from brm_kernel.atomic import exclusive_lock, output_set
 from brm_kernel.process import die_with_parent, worker_context
@@ -133,9 +133,14 @@ def _meshing(r):
 
 
 def _assembly(r):
-    cfg = r["cfg"]
-    return {j: assemble_model(r["bodies"][j[0]], r["meshes"][j], j[1], None if j[1] in cfg.meshes else cfg.mesh)
-            for j in r["timer"].bar(r["jobs"], "assembly")}
+    """The FE models; a body that differs from an assembled one only in density is scaled from it."""
+    cfg, models = r["cfg"], {}
+    for b, m in r["timer"].bar(r["jobs"], "assembly"):
+        body, mesh = r["bodies"][b], r["meshes"][(b, m)]
+        done = next((k for (_, f), k in models.items() if f == m), None)
+        models[(b, m)] = ((done and density_scaled_model(done, body, mesh))
+                          or assemble_model(body, mesh, m, None if m in cfg.meshes else cfg.mesh))
+    return models
 
 
 def _eigen_solves(r):

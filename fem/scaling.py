@@ -77,6 +77,14 @@ def density_scaled(res: CantileverModes, model: FEModel) -> CantileverModes:
     return material_scaled(res, model)
 
 
+def density_scaled_model(model: FEModel, body, mesh) -> FEModel | None:
+    """``model`` carried over to ``body`` on ``mesh``: K as it is and M × ρ_body / ρ_model (the
+    consistent mass is linear in ρ, module docstring), or None where ``body`` and ``mesh``
+    differ from the model's in more than the density (and the name): assemble that one."""
+    scaled = dataclasses.replace(model, body=body, mesh=mesh, M=model.M * (body.density / model.body.density))
+    return scaled if differs_only_in_density(model, scaled) else None
+
+
 def cantilever_modes_shared(models: dict, region, n_modes: int) -> dict:
     """{key: CantileverModes} for the FE models ``models`` ({key: FEModel}): one solve per group
     of models that differ only in density, the others of the group scaled from it."""

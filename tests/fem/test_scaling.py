@@ -8,8 +8,8 @@ import pytest
 from fem.body import receiver, transmitter
 from fem.model import build_model
 from fem.modes import cantilever_modes
-from fem.scaling import (MATERIAL_SCALARS, cantilever_modes_shared, density_scaled, differs_only_in,
-                         differs_only_in_density, material_scaled)
+from fem.scaling import (MATERIAL_SCALARS, cantilever_modes_shared, density_scaled, density_scaled_model,
+                         differs_only_in, differs_only_in_density, material_scaled)
 
 COUNTS = {"n_theta": 8, "n_r": 1, "n_z": 3}
 # Tolerance of the scaled result against a direct solve: frequencies to 1e-10 relative, shapes
@@ -63,3 +63,15 @@ def test_material_scaled_equals_direct_solve(family, counts):
     assert scaled.mode_types == direct.mode_types
     assert not differs_only_in(scaled.model, build_model(dataclasses.replace(changed, poisson_ratio=0.2), family,
                                                          **counts), MATERIAL_SCALARS)
+
+
+@pytest.mark.parametrize("family", ["beam", "shell", "solid"])
+def test_density_scaled_model_is_the_assembled_model(family):
+    """The receiver's model scaled from the transmitter's: K equal, M equal to round-off, to the
+    receiver assembled; a body that differs in more than density gets None (assembled instead)."""
+    t, r = build_model(transmitter(), family, "coarse"), build_model(receiver(), family, "coarse")
+    scaled = density_scaled_model(t, r.body, r.mesh)
+    assert (scaled.K != r.K).nnz == 0 and scaled.body == r.body and scaled.level == r.level
+    assert abs(scaled.M - r.M).max() <= 1e-15 * abs(r.M).max()
+    longer = build_model(dataclasses.replace(receiver(), length=3.0), family, "coarse")
+    assert density_scaled_model(t, longer.body, longer.mesh) is None
