@@ -283,8 +283,11 @@ def _eliminated_factor(assembled: AssembledModel, sigma: float, interiors: Inter
         coupled = w.T @ w if f.forward is not None else a_ia.T @ w
         r6 = sp.block_diag([pl.rotation] * 2).toarray()
         schur += r6 @ (part.K_AA - sigma * part.M_AA - coupled) @ r6.T
-        turn = pl.nodal_rotation(part.interior.size // pl.model.dofs_per_node)
-        bodies.append((assembled.body_dofs(i), turn, turn.T.tocsr(), r6, f, a_ia, w))
+        turn = turn_t = None  # body frame parallel to the global one: nothing turns
+        if not np.array_equal(pl.rotation, np.eye(3)):
+            turn = pl.nodal_rotation(part.interior.size // pl.model.dofs_per_node)
+            turn_t = turn.T.tocsr()
+        bodies.append((assembled.body_dofs(i), turn, turn_t, r6, f, a_ia, w))
     l_s = np.linalg.cholesky(0.5 * (schur + schur.T))
     cholesky = all(b[4].forward is not None for b in bodies)
 
@@ -295,7 +298,7 @@ def _eliminated_factor(assembled: AssembledModel, sigma: float, interiors: Inter
         b2 = columns(b)
         y, rhs = np.empty_like(b2), b2[ref].copy()
         for sl, _, turn_t, r6, f, _, w in bodies:
-            y[sl] = f.forward(turn_t @ b2[sl])
+            y[sl] = f.forward(_turned(turn_t, b2[sl]))
             rhs -= r6 @ (w.T @ y[sl])
         y[ref] = sla.solve_triangular(l_s, rhs, lower=True)
         return y.reshape(np.shape(b))
@@ -305,24 +308,29 @@ def _eliminated_factor(assembled: AssembledModel, sigma: float, interiors: Inter
         x = np.empty_like(y2)
         x[ref] = sla.solve_triangular(l_s, y2[ref], lower=True, trans="T")
         for sl, turn, _, r6, f, _, w in bodies:
-            x[sl] = turn @ f.backward(y2[sl] - w @ (r6.T @ x[ref]))
+            x[sl] = _turned(turn, f.backward(y2[sl] - w @ (r6.T @ x[ref])))
         return x.reshape(np.shape(y))
 
     def solve(b):  # A⁻¹ b by block elimination (LU interiors)
         b2 = columns(b)
         x, rhs = np.empty_like(b2), b2[ref].copy()
-        inner = [f.solve(turn_t @ b2[sl]) for sl, _, turn_t, _, f, _, _ in bodies]
+        inner = [f.solve(_turned(turn_t, b2[sl])) for sl, _, turn_t, _, f, _, _ in bodies]
         for (_, _, _, r6, _, a_ia, _), u in zip(bodies, inner):
             rhs -= r6 @ (a_ia.T @ u)
         x[ref] = sla.cho_solve((l_s, True), rhs)
         for (sl, turn, _, r6, _, _, w), u in zip(bodies, inner):
-            x[sl] = turn @ (u - w @ (r6.T @ x[ref]))
+            x[sl] = _turned(turn, u - w @ (r6.T @ x[ref]))
         return x.reshape(np.shape(b))
 
     name = f"{bodies[0][4].method} per body"
     if cholesky:
         return Factor(name, lambda b: backward(forward(b)), forward, backward)
     return Factor(name, solve)
+
+
+def _turned(turn, x):
+    """``turn @ x``, or ``x`` where the turn is the identity (None)."""
+    return x if turn is None else turn @ x
 
 
 @dataclass(frozen=True)
