@@ -123,6 +123,17 @@ class _Encoder:
         raise Uncacheable(f"a {type(v).__name__} is not stored by the study cache")
 
 
+def without_transient(value):
+    """``value`` with the transient fields of a dataclass (``metadata={"transient": True}``: live
+    solver objects) at their defaults, as the cache stores it; itself if it has none. For a
+    result that crosses to another process."""
+    if not dataclasses.is_dataclass(value) or isinstance(value, type):
+        return value
+    drop = {f.name: f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+            for f in dataclasses.fields(value) if f.metadata.get("transient")}
+    return dataclasses.replace(value, **drop) if drop else value
+
+
 def _decode(node, arrays):
     t, v = node["t"], node.get("v")
     if t == "plain":

@@ -20,6 +20,7 @@ import functools
 import importlib
 import json
 import sys
+import threading
 import time
 from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from contextlib import contextmanager, nullcontext
@@ -36,7 +37,7 @@ from brm_dyn.spacecraft.inertia import rigid_body_from_mass_matrix
 from brm_dyn.spacecraft.layout import BODIES, layout_for_bodies
 from brm_dyn.plant import fe_plant
 from brm_dyn.freefree.thesis_case import thesis_free_free, thesis_sensitivity
-from brm.cache import StudyCache, code_version, study_key
+from brm.cache import StudyCache, code_version, study_key, without_transient
 from brm.report import tables
 from brm.report.config import ConfigError
 from brm.report.inputs import ReportInputs
@@ -190,10 +191,13 @@ def _convergence(r):
 
 
 def _attachment_fit(r):
-    from brm.studies.attachment_fit import fit as fit_attachment
+    """The fit on its level here; its COMPARISON mesh's solves handed to another worker."""
+    from brm.studies.attachment_fit import comparison_solves, fit_on_level, with_comparison
 
-    return fit_attachment(r["bodies"]["transmitter"], FIGURE12_NASTRAN_HZ["transmitter"], r["cfg"].mesh,
-                          progress=r["timer"].bar)
+    body, target, level = r["bodies"]["transmitter"], FIGURE12_NASTRAN_HZ["transmitter"], r["cfg"].mesh
+    on_level = fit_on_level(body, target, level, progress=r["timer"].bar)
+    return HandOff((functools.partial(comparison_solves, body, on_level.x, target, level),),
+                   functools.partial(with_comparison, without_transient(on_level)))
 
 
 def _calculix(r):
@@ -365,7 +369,7 @@ def run_stages(results: dict, stages=STAGES) -> dict:
                     timer.times[st.label] = 0.0
                     continue
             if st.background:
-                pending[st] = (workers.submit(_in_worker, st.run, {n: results[n] for n in st.needs}), key)
+                pending[st] = (workers.submit_stage(st.run, {n: results[n] for n in st.needs}), key)
                 continue
             with timer.stage(st.label) if st.label else nullcontext():
                 values = st.run(results)
@@ -382,6 +386,17 @@ def _store(st: Stage, values, results: dict) -> None:
     results.update(zip(st.makes, values if len(st.makes) > 1 else (values,)))
 
 
+@dataclass(frozen=True)
+class HandOff:
+    """What a background stage's ``run`` may return to hand part of its work to the other
+    workers: ``jobs``, picklable callables of no argument, each run in a worker as soon as the
+    stage's own part returns, and ``finish(*their results, in order) -> the stage's values``,
+    run in this process when the last is done (picklable too: it comes from the worker)."""
+
+    jobs: tuple
+    finish: Callable
+
+
 def _collect(st: Stage, job, results: dict) -> None:
     future, key = job
     values, seconds = future.result()
@@ -395,7 +410,12 @@ def _in_worker(run: Callable, needs: dict):
     """A background stage in a worker process: (its values, its wall time in s)."""
     t0 = time.perf_counter()
     values = run({**needs, "timer": Stages(quiet=True)})
-    return values, time.perf_counter() - t0
+    return without_transient(values), time.perf_counter() - t0
+
+
+def _job_in_worker(job: Callable):
+    """A HandOff's job in a worker process: its result, without live solver objects."""
+    return without_transient(job())
 
 
 class _Workers:
@@ -428,6 +448,48 @@ class _Workers:
 
         self.submitter.submit(hand_over)
         return job
+
+    def submit_stage(self, run: Callable, needs: dict) -> Future:
+        """A Future of (values, wall s) of a background stage: ``run`` in a worker, then the jobs
+        of a HandOff it returns, each in a worker, and the HandOff's finish here (the wall time:
+        the stage's own part, plus from its end to the finish)."""
+        out = Future()
+
+        def fail(e):
+            if not out.done():
+                out.set_exception(e)
+
+        def own_part_done(f):
+            try:
+                values, seconds = f.result()
+            except BaseException as e:
+                return fail(e)
+            if not isinstance(values, HandOff):
+                return out.set_result((values, seconds))
+            t0, lock = time.perf_counter(), threading.Lock()
+            try:
+                jobs = [self.submit(_job_in_worker, job) for job in values.jobs]
+            except BaseException as e:  # e.g. the run is leaving: the stage fails, not this thread
+                return fail(e)
+            left = [len(jobs)]
+            if not jobs:
+                return out.set_result((values.finish(), seconds))
+
+            def job_done(_):
+                with lock:
+                    left[0] -= 1
+                    if left[0]:
+                        return
+                try:
+                    out.set_result((values.finish(*[j.result() for j in jobs]), seconds + time.perf_counter() - t0))
+                except BaseException as e:
+                    fail(e)
+
+            for j in jobs:
+                j.add_done_callback(job_done)
+
+        self.submit(_in_worker, run, needs).add_done_callback(own_part_done)
+        return out
 
     def __enter__(self):
         if self.preload:

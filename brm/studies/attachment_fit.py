@@ -41,6 +41,7 @@ the full solve's: this module's tests on the coarse mesh, and 4e-7 at the fit's 
 bench/attachment_fit.py).
 """
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -335,7 +336,18 @@ def fit(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_
     ``reduced``: evaluate the objective on the reduced model (see the module's docstring), else
     by a full solve each.
     ``log10_stiffness``: hold k at 10**value N/m³ instead of fitting it (e.g. 12, a clamp).
-    Returns an :class:`AttachmentFit`."""
+    Returns an :class:`AttachmentFit`: :func:`fit_on_level`, then its COMPARISON mesh's solves
+    (:func:`comparison_solves`, which a caller may run elsewhere, beside the rest)."""
+    on_level = fit_on_level(body, target_hz, level, starts, log10_stiffness, max_nfev, polish_nfev, progress, reduced)
+    return with_comparison(on_level, comparison_solves(body, on_level.x, target_hz, level))
+
+
+def fit_on_level(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_STARTS,
+                 log10_stiffness: float | None = None, max_nfev: int = 25, polish_nfev: int = 3,
+                 progress=lambda items, desc: items, reduced: bool = True) -> "AttachmentFit":
+    """:func:`fit` (same parameters) but for the optimum's re-solves on the COMPARISON mesh: an
+    AttachmentFit of the fit level alone (``levels`` = (level,)); :func:`with_comparison` adds
+    those (:func:`comparison_solves` at its x)."""
     target = np.asarray(target_hz, dtype=float)[:N_TARGET]
     lo, hi = bounds(body)
     free = np.ones(len(PARAMS), bool)
@@ -358,30 +370,67 @@ def fit(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_
     if isinstance(evs[level], ReducedEvaluator):
         evs[level].check(x)  # a no-op where a run stopped; a mirrored coarse optimum is solved here
     fit_ev = full_solver(evs[level])
-    other = COMPARISON[level]
-    compared = Evaluator(build_model(body, MODEL, other), target, other, tol_factor=TABLE_TOL_FACTOR)
     sens = sensitivity(evs[level], x, lo, hi, free)
-    modes = pd.concat([mode_table(ev.label, target, *ev.modes(x)) for ev in (fit_ev, compared)], ignore_index=True)
-    rigid, extent = rigid_patch(body, x, (level, other), target, {level: fit_ev, other: compared})
+    rigid, extent = rigid_patch(body, x, (level,), target, {level: fit_ev})
     base = cantilever_modes(fit_ev.model, BaseRegion(), N_SOLVED, ordering=fit_ev.fill_order(),
                             tol_factor=TABLE_TOL_FACTOR)
     all_ten = cantilever_modes(fit_ev.model, patch_of(x), len(target_hz), ordering=fit_ev.ordering,
                                factor=fit_ev.factor_at(x), tol_factor=TABLE_TOL_FACTOR)
-    full = {**{k: full_solver(ev) for k, ev in evs.items()}, other: compared}
     reduced_evs = {k: ev for k, ev in evs.items() if isinstance(ev, ReducedEvaluator)}
     return AttachmentFit(
-        x=x, starts=start_df, modes=modes, sensitivity=sens, levels=(level, other), rigid=rigid, extent=extent,
-        base=mode_table(level, target, *_summary(base)),
+        x=x, starts=start_df, modes=mode_table(level, target, *fit_ev.modes(x)), sensitivity=sens, levels=(level,),
+        rigid=rigid, extent=extent, base=mode_table(level, target, *_summary(base)),
         prediction=pd.DataFrame({"mesh": level, "mode": np.arange(1, len(target_hz) + 1),
                                  "figure12_hz": np.asarray(target_hz, float), "our_hz": all_ten.frequencies_hz,
                                  "our_type": all_ten.mode_types,
                                  "residual_pct": 100.0 * (all_ten.frequencies_hz / np.asarray(target_hz) - 1)}),
         body=body, seconds=time.perf_counter() - t0,
-        full_solves={k: (ev.n_evaluations, ev.seconds) for k, ev in full.items()},
+        full_solves={k: (full_solver(ev).n_evaluations, full_solver(ev).seconds) for k, ev in evs.items()},
         reduced_work={k: (ev.n_evaluations, ev.seconds, ev.basis.size, ev.basis.full_solves)
                       for k, ev in reduced_evs.items()},
         reduced_error=reduced_evs[level].error_at(x) if level in reduced_evs else None,
-        evaluators=full, reduced=reduced_evs)
+        evaluators={k: full_solver(ev) for k, ev in evs.items()}, reduced=reduced_evs)
+
+
+@dataclass(frozen=True)
+class ComparisonSolves:
+    """The fitted patch re-solved on the COMPARISON mesh of the fit level (:func:`comparison_solves`):
+    its per-mode table (``modes``), the clamped rectangle there (``rigid``, ``extent``), the full
+    solves made (``full_solves``: count, s) and the live Evaluator (transient)."""
+
+    modes: pd.DataFrame
+    rigid: pd.DataFrame
+    extent: pd.DataFrame
+    full_solves: tuple
+    seconds: float
+    evaluator: object = field(default=None, metadata={"transient": True})
+
+
+def comparison_solves(body: HollowCylinder, x, target_hz, level: str) -> ComparisonSolves:
+    """The optimum x re-solved on COMPARISON[level]: the elastic patch (the mesh error of the
+    fitted frequencies) and the clamped rectangle (one mesh with rings and meridians on its
+    edges). Needs nothing of the fit but x, so it may run beside the rest of it."""
+    t0 = time.perf_counter()
+    target = np.asarray(target_hz, dtype=float)[:N_TARGET]
+    other = COMPARISON[level]
+    compared = Evaluator(build_model(body, MODEL, other), target, other, tol_factor=TABLE_TOL_FACTOR)
+    modes = mode_table(other, target, *compared.modes(x))
+    rigid, extent = rigid_patch(body, x, (other,), target, {other: compared})
+    return ComparisonSolves(modes, rigid, extent, (compared.n_evaluations, compared.seconds),
+                            time.perf_counter() - t0, compared)
+
+
+def with_comparison(fit: "AttachmentFit", compared: ComparisonSolves) -> "AttachmentFit":
+    """``fit`` (:func:`fit_on_level`'s, on its level alone) with its COMPARISON mesh's solves
+    ``compared`` added: the AttachmentFit :func:`fit` returns."""
+    level = fit.levels[0]
+    other = COMPARISON[level]
+    evaluators = {**fit.evaluators, other: compared.evaluator} if compared.evaluator is not None else {}
+    return dataclasses.replace(
+        fit, modes=pd.concat([fit.modes, compared.modes], ignore_index=True), levels=(level, other),
+        rigid=pd.concat([fit.rigid, compared.rigid], ignore_index=True),
+        extent=pd.concat([fit.extent, compared.extent], ignore_index=True), seconds=fit.seconds + compared.seconds,
+        full_solves={**fit.full_solves, other: compared.full_solves}, evaluators=evaluators)
 
 
 @dataclass(frozen=True)
@@ -392,12 +441,13 @@ class AttachmentFit:
     starts : one row per start (its end point, objective, RMS, full solves).
     modes : per-mode table of the optimum on the fit mesh and its COMPARISON mesh.
     sensitivity : the objective at each parameter's ends of its range around x.
-    levels : (fit mesh, COMPARISON mesh) labels.
+    levels : (fit mesh, COMPARISON mesh) labels ((fit mesh,) alone from :func:`fit_on_level`).
     rigid, extent : the clamped (RBE2) patch of the same rectangle on both meshes, and its
         selected nodes' extent and element size.
     base : the base clamp on the fit mesh, per mode.
     prediction : all of the target's modes at the optimum on the fit mesh (beyond the fifth: not fitted).
-    body : the fitted HollowCylinder; seconds : the fit's wall time (s).
+    body : the fitted HollowCylinder; seconds : the fit's solve time in all (s; its COMPARISON
+        mesh's solves may have run beside the rest).
     full_solves : {mesh label: (full solves, s)}; reduced_work : {mesh label: (reduced evaluations,
         s, basis vectors, full solves behind the basis)} (empty on the full path).
     reduced_error : the reduced model's largest residual error at x on the fit mesh (None: full path).

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 import pipeline
-from brm.cache import StudyCache, study_key
+from brm.cache import StudyCache, study_key, without_transient
 from brm.report.config import RunConfig
 from brm.studies.truth import ModelTruth
 from brm_dyn.control.laws import Feedforward
@@ -123,3 +123,14 @@ def test_cached_rerun_is_byte_identical_and_a_corrupt_entry_is_recomputed(tmp_pa
         out / "report" / "report.md").read_text()
     assert pipeline.main(["--out", str(out), *RUN, "--no-cache"]) == 0
     assert _outputs(out) == first and "Study cache" not in (out / "report" / "report.md").read_text()
+
+
+def test_without_transient_resets_live_fields_only():
+    """A dataclass's transient fields (live solver objects) come back at their defaults, the others
+    as they are; a value that is no dataclass is itself."""
+    from brm.studies.attachment_fit import ComparisonSolves
+
+    c = ComparisonSolves(pd.DataFrame({"a": [1]}), pd.DataFrame(), pd.DataFrame(), (1, 0.5), 0.5, evaluator=object())
+    stripped = without_transient(c)
+    assert stripped.evaluator is None and stripped.modes is c.modes and stripped.full_solves == (1, 0.5)
+    assert without_transient([1, 2]) == [1, 2]
