@@ -337,9 +337,9 @@ def fit(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_
     by a full solve each.
     ``log10_stiffness``: hold k at 10**value N/m³ instead of fitting it (e.g. 12, a clamp).
     Returns an :class:`AttachmentFit`: :func:`fit_on_level`, then its COMPARISON mesh's solves
-    (:func:`comparison_solves`, which a caller may run elsewhere, beside the rest)."""
+    (:data:`COMPARISON_SOLVES`, which a caller may run elsewhere, beside the rest)."""
     on_level = fit_on_level(body, target_hz, level, starts, log10_stiffness, max_nfev, polish_nfev, progress, reduced)
-    return with_comparison(on_level, comparison_solves(body, on_level.x, target_hz, level))
+    return with_comparison(on_level, *(solve(body, on_level.x, target_hz, level) for solve in COMPARISON_SOLVES))
 
 
 def fit_on_level(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_STARTS,
@@ -347,7 +347,7 @@ def fit_on_level(body: HollowCylinder, target_hz, level: str = "default", starts
                  progress=lambda items, desc: items, reduced: bool = True) -> "AttachmentFit":
     """:func:`fit` (same parameters) but for the optimum's re-solves on the COMPARISON mesh: an
     AttachmentFit of the fit level alone (``levels`` = (level,)); :func:`with_comparison` adds
-    those (:func:`comparison_solves` at its x)."""
+    those (:data:`COMPARISON_SOLVES` at its x)."""
     target = np.asarray(target_hz, dtype=float)[:N_TARGET]
     lo, hi = bounds(body)
     free = np.ones(len(PARAMS), bool)
@@ -394,43 +394,55 @@ def fit_on_level(body: HollowCylinder, target_hz, level: str = "default", starts
 
 @dataclass(frozen=True)
 class ComparisonSolves:
-    """The fitted patch re-solved on the COMPARISON mesh of the fit level (:func:`comparison_solves`):
-    its per-mode table (``modes``), the clamped rectangle there (``rigid``, ``extent``), the full
-    solves made (``full_solves``: count, s) and the live Evaluator (transient)."""
+    """One of the fitted patch's re-solves on the COMPARISON mesh of the fit level
+    (:data:`COMPARISON_SOLVES`): the AttachmentFit tables it adds rows to (``modes``, or
+    ``rigid`` and ``extent``; None: not this one's), its full solves (``full_solves``: count, s;
+    None: none counted), its wall time (s) and the live Evaluator (transient)."""
 
-    modes: pd.DataFrame
-    rigid: pd.DataFrame
-    extent: pd.DataFrame
-    full_solves: tuple
-    seconds: float
+    modes: pd.DataFrame | None = None
+    rigid: pd.DataFrame | None = None
+    extent: pd.DataFrame | None = None
+    full_solves: tuple | None = None
+    seconds: float = 0.0
     evaluator: object = field(default=None, metadata={"transient": True})
 
 
-def comparison_solves(body: HollowCylinder, x, target_hz, level: str) -> ComparisonSolves:
-    """The optimum x re-solved on COMPARISON[level]: the elastic patch (the mesh error of the
-    fitted frequencies) and the clamped rectangle (one mesh with rings and meridians on its
-    edges). Needs nothing of the fit but x, so it may run beside the rest of it."""
+def comparison_patch(body: HollowCylinder, x, target_hz, level: str) -> ComparisonSolves:
+    """The elastic patch x re-solved on COMPARISON[level]: the mesh error of the fitted frequencies."""
     t0 = time.perf_counter()
     target = np.asarray(target_hz, dtype=float)[:N_TARGET]
     other = COMPARISON[level]
     compared = Evaluator(build_model(body, MODEL, other), target, other, tol_factor=TABLE_TOL_FACTOR)
-    modes = mode_table(other, target, *compared.modes(x))
-    rigid, extent = rigid_patch(body, x, (other,), target, {other: compared})
-    return ComparisonSolves(modes, rigid, extent, (compared.n_evaluations, compared.seconds),
-                            time.perf_counter() - t0, compared)
+    return ComparisonSolves(modes=mode_table(other, target, *compared.modes(x)),
+                            full_solves=(compared.n_evaluations, compared.seconds), seconds=time.perf_counter() - t0,
+                            evaluator=compared)
 
 
-def with_comparison(fit: "AttachmentFit", compared: ComparisonSolves) -> "AttachmentFit":
-    """``fit`` (:func:`fit_on_level`'s, on its level alone) with its COMPARISON mesh's solves
-    ``compared`` added: the AttachmentFit :func:`fit` returns."""
+def comparison_rigid(body: HollowCylinder, x, target_hz, level: str) -> ComparisonSolves:
+    """The clamped rectangle of x on COMPARISON[level] (:func:`rigid_patch`)."""
+    t0 = time.perf_counter()
+    rigid, extent = rigid_patch(body, x, (COMPARISON[level],), np.asarray(target_hz, dtype=float)[:N_TARGET])
+    return ComparisonSolves(rigid=rigid, extent=extent, seconds=time.perf_counter() - t0)
+
+
+# The fit's re-solves on the COMPARISON mesh: each needs nothing of the fit but x, so they may run
+# beside each other and the rest of the fit (brm.pipeline hands them to its other workers).
+COMPARISON_SOLVES = (comparison_patch, comparison_rigid)
+
+
+def with_comparison(fit: "AttachmentFit", *parts: ComparisonSolves) -> "AttachmentFit":
+    """``fit`` (:func:`fit_on_level`'s, on its level alone) with the rows of its COMPARISON
+    mesh's re-solves ``parts`` (:data:`COMPARISON_SOLVES`) added: the AttachmentFit :func:`fit`
+    returns."""
     level = fit.levels[0]
     other = COMPARISON[level]
-    evaluators = {**fit.evaluators, other: compared.evaluator} if compared.evaluator is not None else {}
+    tables = {name: pd.concat([getattr(fit, name)] + [getattr(p, name) for p in parts if getattr(p, name) is not None],
+                              ignore_index=True) for name in ("modes", "rigid", "extent")}
+    live = {other: p.evaluator for p in parts if p.evaluator is not None}
     return dataclasses.replace(
-        fit, modes=pd.concat([fit.modes, compared.modes], ignore_index=True), levels=(level, other),
-        rigid=pd.concat([fit.rigid, compared.rigid], ignore_index=True),
-        extent=pd.concat([fit.extent, compared.extent], ignore_index=True), seconds=fit.seconds + compared.seconds,
-        full_solves={**fit.full_solves, other: compared.full_solves}, evaluators=evaluators)
+        fit, levels=(level, other), **tables, seconds=fit.seconds + sum(p.seconds for p in parts),
+        full_solves={**fit.full_solves, **{other: p.full_solves for p in parts if p.full_solves is not None}},
+        evaluators={**fit.evaluators, **live} if live else {})
 
 
 @dataclass(frozen=True)

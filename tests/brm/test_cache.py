@@ -130,7 +130,7 @@ def test_without_transient_resets_live_fields_only():
     as they are; a value that is no dataclass is itself."""
     from brm.studies.attachment_fit import ComparisonSolves
 
-    c = ComparisonSolves(pd.DataFrame({"a": [1]}), pd.DataFrame(), pd.DataFrame(), (1, 0.5), 0.5, evaluator=object())
+    c = ComparisonSolves(modes=pd.DataFrame({"a": [1]}), full_solves=(1, 0.5), seconds=0.5, evaluator=object())
     stripped = without_transient(c)
     assert stripped.evaluator is None and stripped.modes is c.modes and stripped.full_solves == (1, 0.5)
     assert without_transient([1, 2]) == [1, 2]
