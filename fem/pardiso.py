@@ -7,7 +7,9 @@ looked for on first use (:func:`available`), not at import. Timings: ``docs/MEAS
 
 Matrix type 2 (real SPD): Cholesky P A Pᵀ = L Lᵀ in a given fill-reducing ordering (iparm[4] = 1)
 or PARDISO's own METIS nested dissection, in its OpenMP version (iparm[1] = 3: the same
-permutation as the serial METIS), the upper triangle passed in zero-based CSR (iparm[34] = 1).
+permutation as the serial METIS), the upper triangle passed in zero-based CSR (iparm[34] = 1),
+or, where the DOF come in node-major runs, the block upper triangle of the node blocks in BSR
+(iparm[36] = the block size): the analysis and the ordering then work on the node graph.
 Phases: 12 analysis + factorization, 33 solve, 331 forward substitution (L⁻¹ P b), 333 backward
 substitution (Pᵀ L⁻ᵀ y), −1 release. Conditional numerical reproducibility is on
 (iparm[33] = the thread count of the factorization), so a run repeats bit for bit on a machine.
@@ -71,28 +73,48 @@ def _upper_csr(a: sp.csr_matrix):
     return indptr, np.ascontiguousarray(a.indices[keep], dtype=np.int32), np.ascontiguousarray(a.data[keep])
 
 
+def _upper_bsr(a: sp.spmatrix, block: int):
+    """Zero-based BSR arrays (indptr, indices as int32; the blocks, row-major) of the block upper
+    triangle of ``a`` (the block × block blocks on and right of the diagonal, each whole)."""
+    a = sp.bsr_matrix(a, blocksize=(block, block))
+    a.sort_indices()
+    n = a.shape[0] // block
+    rows = np.repeat(np.arange(n, dtype=np.int32), np.diff(a.indptr))
+    keep = a.indices >= rows
+    indptr = np.r_[0, np.cumsum(np.bincount(rows[keep], minlength=n))].astype(np.int32)
+    return indptr, np.ascontiguousarray(a.indices[keep], dtype=np.int32), np.ascontiguousarray(a.data[keep])
+
+
 class _Handle:
     """One PARDISO instance (its internal handle ``pt``) on the upper triangle of ``a``; memory is
     released with the object (phase −1), not at exit. ``perm``: a fill-reducing ordering (the new
-    position of each row) to use, or None for PARDISO's own METIS."""
+    position of each row) to use, or None for PARDISO's own METIS, which then returns it in
+    ``perm``. ``block`` > 1: a's rows come in node-major runs of that many, and PARDISO gets a
+    in BSR form with block × block blocks (iparm[36]): its analysis and its own ordering work
+    on the block graph, and ``perm`` is then the ordering of the blocks."""
 
-    def __init__(self, a: sp.spmatrix, perm: np.ndarray | None = None):
+    def __init__(self, a: sp.spmatrix, perm: np.ndarray | None = None, block: int = 1):
         if not available():
             raise SolverError("MKL (libmkl_rt) is not loadable here")
-        self.n = a.shape[0]
-        self._indptr, self._indices, self._data = _upper_csr(a)
+        self.n_dof = a.shape[0]
+        self.n = self.n_dof // block
+        if block > 1:
+            self._indptr, self._indices, self._data = _upper_bsr(a, block)
+        else:
+            self._indptr, self._indices, self._data = _upper_csr(a)
         self.pt = np.zeros(64, dtype=np.int64)
         self.iparm = np.zeros(64, dtype=np.int32)
-        self.iparm[[0, 1, 9, 17, 18, 34]] = [1, 3, 8, -1, -1, 1]
+        self.iparm[[0, 1, 9, 17, 18, 34, 36]] = [1, 3, 8, -1, -1, 1, block if block > 1 else 0]
         self.iparm[33] = _mkl().MKL_Get_Max_Threads()
         self.perm = np.zeros(self.n, dtype=np.int32)
+        self.iparm[4] = 2  # PARDISO's METIS, returned in perm
         if perm is not None:
             self.iparm[4] = 1
             self.perm[:] = perm
         weakref.finalize(self, _release, self.pt, self.iparm, self.n)
 
     def call(self, phase: int, b: np.ndarray) -> np.ndarray:
-        b2 = np.asfortranarray(b.reshape(self.n, -1), dtype=float)
+        b2 = np.asfortranarray(b.reshape(self.n_dof, -1), dtype=float)
         x = np.zeros_like(b2)
         _pardiso(self.pt, phase, self.n, self._data, self._indptr, self._indices, self.perm, b2.shape[1],
                  self.iparm, b2, x)
@@ -103,7 +125,6 @@ def nested_dissection(graph: sp.spmatrix) -> np.ndarray:
     """PARDISO's METIS nested-dissection ordering of the symmetric pattern ``graph`` (values
     unused): the new position of each row (analysis phase 11 only, iparm[4] = 2 returns it)."""
     h = _Handle(graph)
-    h.iparm[4] = 2
     h.call(11, np.zeros((h.n, 1)))
     return h.perm.copy()
 
@@ -112,17 +133,32 @@ class PardisoCholesky:
     """PARDISO's Cholesky factor of SPD ``a`` (sparse, n × n; only its upper triangle is read),
     in PARDISO's own ordering or in ``perm`` (the new position of each row).
 
+    ``block`` > 1: a's rows are node-major runs of that many (a node's DOF together), and
+    PARDISO factors it as a matrix of block × block node blocks (BSR input): the analysis and
+    PARDISO's own METIS then see the node graph. A ``perm`` must then keep each node's DOF
+    together (an expanded node ordering), else the scalar matrix is factored.
+
     ``solve(b)`` = A⁻¹ b, ``forward(b)`` = L⁻¹ P b, ``backward(y)`` = Pᵀ L⁻ᵀ y, for b of shape
     (n,) or (n, k). Raises fem.errors.SolverError with PARDISO's reason if the factorization fails."""
 
-    def __init__(self, a: sp.spmatrix, perm: np.ndarray | None = None):
-        self._h = _Handle(a, perm)
+    def __init__(self, a: sp.spmatrix, perm: np.ndarray | None = None, block: int = 1):
+        if block > 1 and perm is not None:
+            nodes = np.asarray(perm)[::block] // block
+            if not np.array_equal(np.asarray(perm).reshape(-1, block), nodes[:, None] * block + np.arange(block)):
+                block = 1
+            else:
+                perm = nodes
+        if block > 1 and a.shape[0] % block:
+            block = 1
+        self._h = _Handle(a, perm, block)
         self._h.call(12, np.zeros((a.shape[0], 1)))
 
     @property
     def nnz_factor(self) -> int:
-        """Nonzeros in L (PARDISO's iparm[17] after the factorization)."""
-        return int(self._h.iparm[17])
+        """Entries stored in L (PARDISO's iparm[17] after the factorization, in blocks of
+        block × block for a block factorization)."""
+        block = max(int(self._h.iparm[36]), 1)
+        return int(self._h.iparm[17]) * block * block
 
     def solve(self, b):
         return self._h.call(33, np.asarray(b, dtype=float))

@@ -11,8 +11,10 @@ first, unless the environment's ``BRM_FACTORIZATION`` names one):
   (:mod:`fem.pardiso`), else CHOLMOD (scikit-sparse, supernodal). The fill-reducing ordering is
   nested dissection of the *node* graph when the DOF come in node-major runs
   (``dofs_per_node``), expanded to the DOF: the same fill as ordering the DOF graph, from a
-  graph dofs_per_node² times smaller. Lanczos then runs in standard mode on the symmetric
-  C = L⁻¹ P M Pᵀ L⁻ᵀ (eigenvalues 1/λ, φ = Pᵀ L⁻ᵀ z): one M product per vector;
+  graph dofs_per_node² times smaller (PARDISO: its own METIS on the matrix of node blocks, which
+  it is given in BSR form, the same permutation in one analysis). Lanczos then runs in standard
+  mode on the symmetric C = L⁻¹ P M Pᵀ L⁻ᵀ (eigenvalues 1/λ, φ = Pᵀ L⁻ᵀ z): one M product per
+  vector;
 - otherwise SuperLU (``superlu-nd``) in the nested-dissection ordering of the node graph by
   :mod:`fem.ordering` (scipy alone), expanded to the DOF and applied to the matrix before a
   factorization in natural order, no partial pivoting (``diag_pivot_thresh=0``, valid for SPD
@@ -132,12 +134,17 @@ class Factor:
     backward: Callable[[np.ndarray], np.ndarray] | None = None
 
 
+def _run_length(a: sp.spmatrix, dofs_per_node: int) -> int:
+    """d = dofs_per_node where ``a``'s DOF can be node-major runs of d, else 1."""
+    return dofs_per_node if dofs_per_node > 1 and a.shape[0] % dofs_per_node == 0 else 1
+
+
 def _node_graph(a: sp.csr_matrix, dofs_per_node: int):
     """(graph, d): the node graph of ``a`` when its DOF come in node-major runs of d =
     dofs_per_node (else the DOF graph, d = 1), as the union of the direction-diagonal
     sub-patterns a[i::d, i::d]; a node coupling absent from all of them would only cost fill,
     never accuracy."""
-    d = dofs_per_node if dofs_per_node > 1 and a.shape[0] % dofs_per_node == 0 else 1
+    d = _run_length(a, dofs_per_node)
     return sum(abs(a[i::d][:, i::d]) for i in range(d)), d
 
 
@@ -208,11 +215,17 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
 
     Raises FEInputError for an unknown or uninstalled method, SolverError if PARDISO fails."""
     method = ordering[0] if ordering is not None else _resolve(method)
+    d = _run_length(a, dofs_per_node)
     if method in PRE_ORDERED:
         a = sp.csr_matrix(a)
-        method, p = ordering if ordering is not None else fill_ordering(a, method, dofs_per_node)
+        if ordering is not None:
+            method, p = ordering
+        elif method == "pardiso" and d > 1:
+            p = None  # PARDISO orders the node blocks itself: fill_ordering's permutation, one analysis
+        else:
+            method, p = fill_ordering(a, method, dofs_per_node)
     if method == "pardiso":
-        f = pardiso.PardisoCholesky(a, p)
+        f = pardiso.PardisoCholesky(a, p, block=d)
         return Factor(method, f.solve, f.forward, f.backward)
     if method == "cholmod":
         f = _cholmod().cholesky(_symmetric_permutation(a, p), mode="supernodal", ordering_method="natural")

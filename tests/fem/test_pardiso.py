@@ -47,3 +47,41 @@ def test_repeatable_bit_for_bit():
     b = np.random.default_rng(1).standard_normal((a.shape[0], 6))
     assert np.array_equal(pardiso.PardisoCholesky(a).solve(b), pardiso.PardisoCholesky(a).solve(b))
 
+
+
+def node_blocks(n: int) -> sp.csr_matrix:
+    """An SPD matrix of 3 × 3 node blocks (node-major DOF): the grid Laplacian ⊗ a full SPD 3 × 3,
+    plus the identity."""
+    c = np.array([[4.0, 1.0, 0.5], [1.0, 3.0, -0.7], [0.5, -0.7, 2.0]])
+    return (sp.kron(laplacian(n), c) + sp.eye(3 * n * n)).tocsr()
+
+
+def test_block_factor_orders_the_node_graph_and_solves_like_the_scalar_one():
+    a = node_blocks(20)
+    b = np.random.default_rng(2).standard_normal((a.shape[0], 5))
+    blocked = pardiso.PardisoCholesky(a, block=3)
+    assert blocked._h.iparm[36] == 3
+    # its own ordering is METIS's of the node graph (fill_ordering's for PARDISO)
+    assert np.array_equal(blocked._h.perm, pardiso.nested_dissection(laplacian(20)))
+    x = blocked.solve(b)
+    assert np.linalg.norm(a @ x - b) / np.linalg.norm(b) < 1e-12
+    assert np.allclose(blocked.backward(blocked.forward(b)), x, rtol=0, atol=1e-12 * np.abs(x).max())
+    scalar = pardiso.PardisoCholesky(a)
+    assert np.allclose(scalar.solve(b), x, rtol=0, atol=1e-12 * np.abs(x).max())
+    # reads only the upper triangle of the blocks on the diagonal too
+    upper = pardiso.PardisoCholesky(sp.triu(a, format="csr"), block=3).solve(b)
+    assert np.allclose(upper, x, rtol=0, atol=1e-12 * np.abs(x).max())
+
+
+def test_block_factor_takes_an_expanded_node_ordering_and_refuses_a_split_node():
+    a = node_blocks(12)
+    nodes = pardiso.nested_dissection(laplacian(12))
+    expanded = (nodes[:, None] * 3 + np.arange(3)).ravel()
+    f = pardiso.PardisoCholesky(a, expanded, block=3)
+    assert f._h.iparm[36] == 3 and np.array_equal(f._h.perm, nodes)
+    split = expanded.copy()
+    split[[0, 1]] = split[[1, 0]]  # two DOF of one node swapped: no longer a node ordering
+    g = pardiso.PardisoCholesky(a, split, block=3)
+    assert g._h.iparm[36] == 0 and np.array_equal(g._h.perm, split)
+    b = np.random.default_rng(3).standard_normal(a.shape[0])
+    assert np.allclose(f.solve(b), g.solve(b), rtol=0, atol=1e-12 * np.abs(f.solve(b)).max())
