@@ -307,7 +307,7 @@ def available_methods() -> list:
 def _block_lanczos(apply: Callable[[np.ndarray], np.ndarray], n: int, n_wanted: int,
                    block: int = BLOCK_SIZE, tol: float = BLOCK_TOL, group_rtol: float = 0.0,
                    max_dim: int | None = None, max_steps: int | None = None,
-                   inner: Callable[[np.ndarray], np.ndarray] | None = None):
+                   inner: Callable[[np.ndarray], np.ndarray] | None = None, images: bool = False):
     """(μ descending, z) the ``n_wanted`` largest eigenpairs of an n × n operator S self-adjoint
     in the inner product ⟨x, y⟩ = xᵀ B y, by block Lanczos from a seeded random block, plus the
     further eigenpairs within ``group_rtol`` (relative) of the n_wanted-th, so that a degenerate
@@ -324,12 +324,19 @@ def _block_lanczos(apply: Callable[[np.ndarray], np.ndarray], n: int, n_wanted: 
     exceed ``max_dim`` columns (default 2 n_wanted + 16 block) it is restarted on its
     n_wanted + 2 block leading Ritz vectors (thick restart), and Q carries on. For n ≤ max_dim,
     S is formed column by column and solved densely. Raises _NotConverged after ``max_steps``
-    (default BLOCK_MAX_STEPS) block applications."""
+    (default BLOCK_MAX_STEPS) block applications.
+
+    ``images``: ``apply`` returns the pair (S x, T x) for a linear map T (the Cholesky paths'
+    backward solve φ = Pᵀ L⁻ᵀ z), and T z is returned instead of z, combined from the stored
+    images of the basis (kept through restarts) without applying T again."""
     max_dim = max_dim or 2 * n_wanted + 16 * block
     max_steps = BLOCK_MAX_STEPS if max_steps is None else max_steps
     if n <= max_dim:
+        t = None
         if inner is None:
-            mu, z = np.linalg.eigh(apply(np.eye(n)))
+            s = apply(np.eye(n))
+            s, t = s if images else (s, None)
+            mu, z = np.linalg.eigh(s)
         else:
             b = inner(np.eye(n))
             a = b @ apply(b)  # B S, symmetric
@@ -339,16 +346,19 @@ def _block_lanczos(apply: Callable[[np.ndarray], np.ndarray], n: int, n_wanted: 
                 raise _NotConverged("dense B-inner-product eigenproblem: B is not positive definite") from None
         mu, z = mu[::-1], z[:, ::-1]
         count = _with_partners(mu, n_wanted, group_rtol)
-        return mu[:count], z[:, :count]
+        return mu[:count], (z if t is None else t @ z)[:, :count]
     keep = n_wanted + 2 * block
     v = np.empty((n, max_dim), order="F")
     u = v if inner is None else np.empty((n, max_dim), order="F")
+    x = np.empty((n, max_dim), order="F") if images else None  # T V
     v[:, :block], u[:, :block], _ = _orthonormal(np.random.default_rng(0).standard_normal((n, block)), inner)
     h = np.zeros((max_dim, max_dim))
     # V[:, :m] have their images in H; S V[:, m:m+b] lies in span V[:, lo:] in exact arithmetic.
     m = lo = 0
     for _ in range(max_steps):
         w = apply(u[:, m:m + block])
+        if images:
+            w, x[:, m:m + block] = w
         # The recurrence against V[:, lo:] (the last two blocks, or all columns after a restart),
         # then one pass against the whole basis: together the B-coefficients of w on V.
         g = u[:, lo:m + block].T @ w
@@ -367,10 +377,12 @@ def _block_lanczos(apply: Callable[[np.ndarray], np.ndarray], n: int, n_wanted: 
             res = np.linalg.norm(r @ y[m - block:m, :n_wanted + block], axis=0)
             count = _converged_count(theta[:n_wanted + block], res, n_wanted, tol, group_rtol)
             if count:
-                return theta[:count], v[:, :m] @ y[:, :count]
+                return theta[:count], (v if x is None else x)[:, :m] @ y[:, :count]
         if m + block > max_dim:
             if u is not v:
                 u[:, :keep] = u[:, :m] @ y[:, :keep]
+            if x is not None:
+                x[:, :keep] = x[:, :m] @ y[:, :keep]
             v[:, :keep] = v[:, :m] @ y[:, :keep]
             h[:] = 0.0
             h[:keep, :keep] = np.diag(theta[:keep])
@@ -430,20 +442,23 @@ def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor, group
     if factor.forward is None:
         apply, inner, to_phi, tol = factor.solve, (lambda x: m @ x), None, BLOCK_TOL_M
     else:
-        def apply(z):  # C z = L⁻¹ P M Pᵀ L⁻ᵀ z, z of shape (n, b)
-            return factor.forward(m @ factor.backward(z))
+        def apply(z):  # (C z, φ) = (L⁻¹ P M φ, Pᵀ L⁻ᵀ z), z of shape (n, b)
+            phi = factor.backward(z)
+            return factor.forward(m @ phi), phi
         inner, to_phi, tol = None, factor.backward, BLOCK_TOL
     try:
-        mu, z = _block_lanczos(apply, n, n_modes, tol=tol * tol_factor, group_rtol=group_rtol, inner=inner)
+        mu, phi = _block_lanczos(apply, n, n_modes, tol=tol * tol_factor, group_rtol=group_rtol, inner=inner,
+                                 images=to_phi is not None)
+        return 1.0 / mu, phi
     except _NotConverged:
         n_arpack = min(n_modes + 2, n - 1)
         v0 = np.random.default_rng(0).standard_normal(n)
         if to_phi is None:
             op = spla.LinearOperator((n, n), matvec=factor.solve, dtype=float)
             return spla.eigsh(k, k=n_arpack, M=m, sigma=0.0, which="LM", OPinv=op, v0=v0, tol=LANCZOS_TOL)
-        c = spla.LinearOperator((n, n), matvec=apply, dtype=float)
+        c = spla.LinearOperator((n, n), matvec=lambda z: apply(z)[0], dtype=float)
         mu, z = spla.eigsh(c, k=n_arpack, which="LA", v0=v0, tol=LANCZOS_TOL)
-    return 1.0 / mu, z if to_phi is None else to_phi(z)
+        return 1.0 / mu, to_phi(z)
 
 
 def lowest_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor | None = None,

@@ -93,6 +93,12 @@ def test_block_lanczos_pairs_and_restart(max_dim):
     mu, z = solver._block_lanczos(lambda x: a @ x, 600, 7, block=4, max_dim=max_dim, group_rtol=1e-9)
     assert mu.size == 8 and np.allclose(mu, 1.0 / lam[:8], rtol=1e-12)
     assert np.all(np.linalg.norm(a @ z - z * mu, axis=0) <= solver.BLOCK_TOL * mu)
+    # with the images of a linear map T kept beside the basis (through the restarts), T z
+    # itself, the same run otherwise
+    t = rng.standard_normal((600, 600))
+    mu_t, tz = solver._block_lanczos(lambda x: (a @ x, t @ x), 600, 7, block=4, max_dim=max_dim, group_rtol=1e-9,
+                                     images=True)
+    assert np.array_equal(mu_t, mu) and np.allclose(tz, t @ z, rtol=0, atol=1e-12 * np.abs(t @ z).max())
 
 
 def _pencil(rng, lam):
@@ -197,6 +203,9 @@ def test_block_lanczos_dense_branch():
     a = np.diag(1.0 / (1.0 + np.arange(20.0)))
     mu, z = solver._block_lanczos(lambda x: a @ x, 20, 3)
     assert np.allclose(mu, [1.0, 0.5, 1.0 / 3.0], rtol=1e-14) and np.allclose(np.abs(z), np.eye(20)[:, :3])
+    t = np.arange(400.0).reshape(20, 20)
+    mu_t, tz = solver._block_lanczos(lambda x: (a @ x, t @ x), 20, 3, images=True)
+    assert np.array_equal(mu_t, mu) and np.allclose(tz, t @ z, rtol=1e-14)
 
 
 def test_block_lanczos_gives_up_instead_of_hanging(blocks, dense, monkeypatch):
