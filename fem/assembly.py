@@ -6,9 +6,10 @@ the local order is (tx, ty, tz, rx, ry, rz), with 3 it is (tx, ty, tz).
 Assembly works on node blocks (dofs_per_node × dofs_per_node): the block sparsity pattern and
 the map from element blocks to it are computed once per connectivity (:class:`Pattern`, one
 sort of the node pairs: 9–36× fewer keys than scalar entries) and reused for every matrix on
-the same mesh (K and M); the sum is one ``bincount`` pass in element order (deterministic) over
-the symmetrized element matrices, so entries (i, j) and (j, i) add the same numbers in the same
-order and the result is exactly symmetric.
+the same mesh (K and M); the sum is one ``bincount`` pass in element order (deterministic)
+straight into the data array of the scalar CSR pattern, then (A + Aᵀ)/2 by one gather of the
+transposed positions, so entries (i, j) and (j, i) hold the same number: the result is exactly
+symmetric (an entry whose element terms cancel keeps its round-off, ~1e-16 of the largest).
 """
 
 import hashlib
@@ -38,17 +39,21 @@ def _block_size(dofs: np.ndarray) -> int:
 
 @dataclass(frozen=True)
 class Pattern:
-    """The block sparsity pattern of one connectivity and the map from element blocks to it.
+    """The sparsity pattern of one connectivity and the map from element-matrix entries to it.
 
-    ``inverse``: global block of each element node-pair block (element-major order);
-    ``indptr``/``indices``: block CSR pattern (sorted)."""
+    The block pattern (``block_indptr``, ``block_cols``: block CSR, sorted; ``block_rows``: the
+    block row of each block) and ``inverse``, the global block of each element node-pair block
+    (element-major order), give the scalar CSR pattern (:attr:`indptr`, :attr:`indices`: every
+    entry of each coupled b × b node block), :attr:`entry_index` (element entries → CSR data)
+    and :attr:`transpose` (CSR data → the data of the transposed entry)."""
 
     n_dof: int
     block: int
     nodes_per_element: int
     inverse: np.ndarray
-    indptr: np.ndarray
-    indices: np.ndarray
+    block_indptr: np.ndarray
+    block_rows: np.ndarray
+    block_cols: np.ndarray
 
     @classmethod
     def of(cls, dofs: np.ndarray, n_dof: int) -> "Pattern":
@@ -64,27 +69,66 @@ class Pattern:
         inverse[order] = np.cumsum(first) - 1
         rows, cols = np.divmod(unique, n_blocks)
         indptr = np.r_[0, np.cumsum(np.bincount(rows, minlength=n_blocks))]
-        return cls(n_dof, b, nodes.shape[1], inverse, indptr, cols)
+        return cls(n_dof, b, nodes.shape[1], inverse, indptr, rows, cols)
+
+    @cached_property
+    def _layout(self):
+        """(start, stride) per block: component (i, j) of block k sits at start[k] + i·stride[k]
+        + j of the CSR data (each of block row R's b scalar rows holds b·(R's block count) entries)."""
+        b, ptr, rows = self.block, self.block_indptr, self.block_rows
+        first = ptr[rows]
+        return b * b * first + b * (np.arange(rows.size) - first), b * (ptr[rows + 1] - first)
+
+    @cached_property
+    def _scalar(self):
+        """(indptr, indices, transpose) of the scalar CSR pattern, by scipy's block → scalar and
+        CSR → CSC conversions (the pattern is symmetric, so the CSC of the data positions lists,
+        at the position of each entry (i, j), the position of entry (j, i))."""
+        b, n_pad = self.block, self.block * (self.block_indptr.size - 1)
+        ones = np.ones((self.block_cols.size, b, b), dtype=np.int8)
+        a = sp.bsr_matrix((ones, self.block_cols, self.block_indptr), shape=(n_pad, n_pad)).tocsr()
+        positions = sp.csr_matrix((np.arange(a.nnz), a.indices, a.indptr), shape=a.shape).tocsc()
+        return a.indptr, a.indices, positions.data
+
+    @property
+    def indptr(self) -> np.ndarray:
+        return self._scalar[0]
+
+    @property
+    def indices(self) -> np.ndarray:
+        return self._scalar[1]
+
+    @property
+    def transpose(self) -> np.ndarray:
+        """The CSR data position of entry (j, i) at the position of each entry (i, j)."""
+        return self._scalar[2]
 
     @cached_property
     def entry_index(self) -> np.ndarray:
-        """Position in the block data array (n_blocks, b, b) of every element-matrix entry
-        (n_elements, nn·b, nn·b), flattened in the element matrices' memory order."""
+        """CSR data position of every element-matrix entry (n_elements, nn·b, nn·b), flattened in
+        the element matrices' memory order (e, a, i, c, j): node pair (a, c), components (i, j)."""
         b, nn = self.block, self.nodes_per_element
-        inv = self.inverse.reshape(-1, nn, 1, nn, 1) * (b * b)
-        i, j = np.arange(b).reshape(b, 1, 1) * b, np.arange(b)  # component (i, j) of each block
-        return (inv + i + j).ravel()
+        start, stride = self._layout
+        inv = self.inverse.reshape(-1, nn, nn)
+        # (e, a, c·b + j) for i = 0, a long innermost axis; each component i adds the row stride
+        base = (start[inv][..., None] + np.arange(b)).reshape(inv.shape[0], nn, nn * b)
+        row_stride = stride[inv[:, :, :1]]  # the same for every block of a block row
+        out = np.empty((inv.shape[0], nn, b, nn * b), dtype=np.int64)
+        for i in range(b):
+            np.add(base, i * row_stride, out=out[:, :, i])
+        return out.ravel()
 
     def assemble(self, matrices: np.ndarray) -> sp.csr_matrix:
         """Sum element matrices (n_elements × nd × nd, DOF order of the pattern's ``dofs``)
-        into CSR after symmetrizing each as (Ke + Keᵀ)/2 (removes the round-off asymmetry of the
-        batched products); exact zeros are not stored."""
-        b = self.block
-        sym = 0.5 * (matrices + matrices.transpose(0, 2, 1))
-        n_blocks = self.indices.size
-        data = np.bincount(self.entry_index, weights=sym.ravel(), minlength=n_blocks * b * b)
-        n_pad = (len(self.indptr) - 1) * b
-        a = sp.bsr_matrix((data.reshape(n_blocks, b, b), self.indices, self.indptr), shape=(n_pad, n_pad)).tocsr()
+        into CSR in element order, then symmetrize the sum as (A + Aᵀ)/2 (removes the
+        round-off asymmetry of the batched products: (i, j) and (j, i) then hold the same
+        number); exact zeros are not stored."""
+        data = np.bincount(self.entry_index, weights=matrices.ravel(), minlength=self.indices.size)
+        data += data[self.transpose]
+        data *= 0.5
+        n_pad = self.indptr.size - 1
+        a = sp.csr_matrix((data, self.indices.copy(), self.indptr.copy()), shape=(n_pad, n_pad))
+        a.has_sorted_indices = True
         a.eliminate_zeros()
         return a[: self.n_dof, : self.n_dof] if n_pad != self.n_dof else a
 
@@ -109,6 +153,6 @@ def assemble_each(matrix_sets, dofs: np.ndarray, n_dof: int) -> list:
     thread per set: numpy and scipy release the GIL in the sums (K and M of the 90 240-DOF
     hex20: 0.50 s against 0.80 s one after the other; results identical)."""
     pat = pattern(dofs, n_dof)
-    _ = pat.entry_index  # computed once, before the threads share it
+    _ = pat.entry_index, pat.transpose  # computed once, before the threads share them
     with ThreadPoolExecutor(len(matrix_sets)) as pool:
         return list(pool.map(pat.assemble, matrix_sets))
