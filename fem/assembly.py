@@ -38,6 +38,26 @@ def _block_size(dofs: np.ndarray) -> int:
 
 
 @dataclass(frozen=True)
+class NodeScalar:
+    """Element matrices of the form m ⊗ I_c: one scalar matrix per element, the same for each of
+    a node's c DOF components (a solid's consistent mass), stored as m alone.
+
+    ``values``: (n_elements, nodes_per_element, nodes_per_element); ``components``: c."""
+
+    values: np.ndarray
+    components: int
+
+    def dense(self) -> np.ndarray:
+        """The element matrices (n_elements, nn·c, nn·c), node-major DOF."""
+        ne, nn, _ = self.values.shape
+        c = self.components
+        out = np.zeros((ne, nn, c, nn, c))
+        for i in range(c):
+            out[:, :, i, :, i] = self.values
+        return out.reshape(ne, nn * c, nn * c)
+
+
+@dataclass(frozen=True)
 class Pattern:
     """The sparsity pattern of one connectivity and the map from element-matrix entries to it.
 
@@ -118,11 +138,43 @@ class Pattern:
             np.add(base, i * row_stride, out=out[:, :, i])
         return out.ravel()
 
-    def assemble(self, matrices: np.ndarray) -> sp.csr_matrix:
-        """Sum element matrices (n_elements × nd × nd, DOF order of the pattern's ``dofs``)
-        into CSR in element order, then symmetrize the sum as (A + Aᵀ)/2 (removes the
-        round-off asymmetry of the batched products: (i, j) and (j, i) then hold the same
-        number); exact zeros are not stored."""
+    @cached_property
+    def _mirror(self) -> np.ndarray:
+        """The block that is each block's transpose."""
+        nn = self.nodes_per_element
+        inv = self.inverse.reshape(-1, nn, nn)
+        mirror = np.empty(self.block_cols.size, dtype=np.int64)
+        mirror[inv] = inv.transpose(0, 2, 1)  # an element's block (a, c) meets its block (c, a)
+        return mirror
+
+    def _assemble_node_scalar(self, m: np.ndarray) -> sp.csr_matrix:
+        """Σ m_e ⊗ I_b in CSR: the scalar sums per node block (in element order, then the mean
+        of each block and its mirror), each on the b diagonal components of its block."""
+        b, ptr, rows, cols = self.block, self.block_indptr, self.block_rows, self.block_cols
+        s = np.bincount(self.inverse, weights=m.ravel(), minlength=cols.size)
+        s = 0.5 * (s + s[self._mirror])
+        # scalar row (R, i) holds entry (R·b + i, C·b + i) of each block (R, C) of block row R
+        first, length = ptr[rows], ptr[rows + 1] - ptr[rows]
+        pos = (b * first + np.arange(cols.size) - first)[:, None] + length[:, None] * np.arange(b)
+        data, indices = np.empty(cols.size * b), np.empty(cols.size * b, dtype=np.int32)
+        data[pos] = s[:, None]
+        indices[pos] = cols[:, None] * b + np.arange(b)
+        indptr = np.r_[0, np.cumsum(np.repeat(np.diff(ptr), b))]
+        n_pad = indptr.size - 1
+        a = sp.csr_matrix((data, indices, indptr), shape=(n_pad, n_pad))
+        a.has_sorted_indices = True
+        a.eliminate_zeros()
+        return a[: self.n_dof, : self.n_dof] if n_pad != self.n_dof else a
+
+    def assemble(self, matrices) -> sp.csr_matrix:
+        """Sum element matrices (n_elements × nd × nd, DOF order of the pattern's ``dofs``, or a
+        :class:`NodeScalar`) into CSR in element order, then symmetrize the sum as (A + Aᵀ)/2
+        (removes the round-off asymmetry of the batched products: (i, j) and (j, i) then hold
+        the same number); exact zeros are not stored."""
+        if isinstance(matrices, NodeScalar):
+            if matrices.components == self.block and matrices.values.shape[1] == self.nodes_per_element:
+                return self._assemble_node_scalar(matrices.values)
+            matrices = matrices.dense()  # DOF runs that do not match the components
         data = np.bincount(self.entry_index, weights=matrices.ravel(), minlength=self.indices.size)
         data += data[self.transpose]
         data *= 0.5
@@ -148,7 +200,8 @@ def pattern(dofs: np.ndarray, n_dof: int) -> Pattern:
 
 
 def assemble_each(matrix_sets, dofs: np.ndarray, n_dof: int) -> list:
-    """Sum each set of element matrices (n_elements × nd × nd, e.g. K's and M's) into one
+    """Sum each set of element matrices (n_elements × nd × nd or a :class:`NodeScalar`, e.g.
+    K's and M's) into one
     symmetric CSR matrix (n_dof × n_dof) at the global DOF ``dofs`` (n_elements × nd), one
     thread per set: numpy and scipy release the GIL in the sums (K and M of the 90 240-DOF
     hex20: 0.50 s against 0.80 s one after the other; results identical)."""

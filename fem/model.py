@@ -40,7 +40,7 @@ class ElementFamily:
 
     ``make_mesh(body, **counts)`` → :class:`fem.mesh.Mesh`; ``levels``: named mesh levels →
     division counts; ``element_matrices(mesh, body, **options)`` → batched (Ke, Me), node-major
-    element DOF; ``dofs_per_node``: 6 (tx, ty, tz, rx, ry, rz) or 3 (tx, ty, tz);
+    element DOF (either may be a :class:`fem.assembly.NodeScalar`, m ⊗ I); ``dofs_per_node``: 6 (tx, ty, tz, rx, ry, rz) or 3 (tx, ty, tz);
     ``node_count(**counts)``: the mesh's node count without building it; ``row_nonzeros``: the
     nonzeros of a K row at an interior node (nodes sharing an element × DOF per node);
     ``rigid_mass_rtol``: the relative error allowed on M_AR against the exact geometry

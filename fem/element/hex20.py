@@ -11,7 +11,8 @@ to Bᵀ D B for the isotropic D and several times cheaper than forming B:
     K_{ai,bj} = λ H_{ai,bj} + μ H_{aj,bi} + μ δ_ij Σ_k H_{ak,bk},
     H_{ak,bl} = Σ_gp w det J ∂_k N_a ∂_l N_b,
 one (60 × 27)·(27 × 60) product per element (a, b nodes; i, j, k, l axes). The mass is the
-20 × 20 scalar matrix ρ Σ_gp w det J N_a N_b expanded by ⊗ I3.
+20 × 20 scalar matrix ρ Σ_gp w det J N_a N_b, ⊗ I3 (returned as such, :class:`fem.assembly.NodeScalar`;
+the assembly places it on the tx, ty, tz components).
 
 Node order: meshio "hexahedron20" = VTK quadratic hexahedron = Abaqus/CalculiX C3D20:
 corners 0–7 at the natural coordinates (ξ, η, ζ) of ``fem.mesh.node_order.HEX20_NATURAL_COORDS``, then the mid-edge
@@ -30,6 +31,7 @@ Units: SI — coordinates m, E in Pa, ρ in kg/m³; K in N/m, M in kg.
 
 import numpy as np
 
+from fem.assembly import NodeScalar
 from fem.element.chunks import for_each_chunk
 from fem.errors import require
 from fem.mesh.node_order import HEX20_NATURAL_COORDS
@@ -118,8 +120,9 @@ def _stiffness_chunk(x, lam, mu, dn, w, out):
 
 
 def element_matrices(mesh, body):
-    """Batched Ke and Me (n_elements, 60, 60) for a "hexahedron20" mesh of ``body``
-    (E, ν, ρ from the body; SI units), node-major (tx, ty, tz) DOF order."""
+    """Batched Ke (n_elements, 60, 60) and Me (a :class:`fem.assembly.NodeScalar`: the scalar
+    20 × 20 mass per element, ⊗ I3) for a "hexahedron20" mesh of ``body`` (E, ν, ρ from the
+    body; SI units), node-major (tx, ty, tz) DOF order."""
     require(mesh.cell_type == "hexahedron20", "mesh.cell_type", mesh.cell_type, "'hexahedron20'")
     lam, mu = lame_parameters(body.youngs_modulus, body.poisson_ratio)
     pts, w = gauss_3x3x3()
@@ -133,7 +136,4 @@ def element_matrices(mesh, body):
 
     for_each_chunk(kernel, ne, _CHUNK)
     m = body.density * wdet @ (n[:, :, None] * n[:, None, :]).reshape(len(w), -1)  # ρ Σ w detJ N_a N_b
-    me = np.zeros((ne, 20, 3, 20, 3))
-    for i in range(3):  # ⊗ I3: the same scalar mass for tx, ty, tz
-        me[:, :, i, :, i] = m.reshape(ne, 20, 20)
-    return ke, me.reshape(ne, 60, 60)
+    return ke, NodeScalar(m.reshape(ne, 20, 20), DOFS_PER_NODE)  # ⊗ I3: the same mass for tx, ty, tz

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from fem.assembly import Pattern, assemble_each, element_dofs
+from fem.assembly import NodeScalar, Pattern, assemble_each, element_dofs
 from fem.body import transmitter
 from fem.model import build_mesh, element_family
 
@@ -15,6 +15,8 @@ BODY = transmitter()
 
 def coo_sum(matrices: np.ndarray, dofs: np.ndarray, n_dof: int) -> sp.csr_matrix:
     """Σ_e (Ke + Keᵀ)/2 scattered at dofs[e] × dofs[e], by COO."""
+    if isinstance(matrices, NodeScalar):
+        matrices = matrices.dense()
     sym = 0.5 * (matrices + matrices.transpose(0, 2, 1))
     rows = np.repeat(dofs, dofs.shape[1], axis=1).ravel()
     cols = np.tile(dofs, (1, dofs.shape[1])).ravel()
@@ -50,3 +52,17 @@ def test_pattern_maps_and_a_dof_count_that_pads_the_last_block():
     a = pat.assemble(ke)
     assert a.shape == (10, 10)
     assert np.allclose(a.toarray(), coo_sum(ke, dofs, 10).toarray(), rtol=0, atol=1e-15 * np.abs(ke).max())
+
+
+def test_node_scalar_is_its_dense_expansion_and_falls_back_where_the_blocks_differ():
+    rng = np.random.default_rng(1)
+    m = rng.standard_normal((2, 2, 2))
+    m = m + m.transpose(0, 2, 1)
+    expanded = NodeScalar(m, 3).dense()
+    assert expanded.shape == (2, 6, 6) and expanded[1, 3 + 2, 0 + 2] == m[1, 1, 0] and expanded[1, 3, 1] == 0.0
+    dofs = element_dofs(np.array([[0, 1], [1, 2]]), 3)
+    pat = Pattern.of(dofs, 9)
+    assert np.array_equal(pat.assemble(NodeScalar(m, 3)).toarray(), pat.assemble(expanded).toarray())
+    # components that are not the pattern's block size: assembled from the dense expansion
+    per_dof = NodeScalar(np.repeat(np.repeat(m, 3, axis=1), 3, axis=2), 1)
+    assert np.allclose(pat.assemble(per_dof).toarray(), coo_sum(per_dof, dofs, 9).toarray(), rtol=0, atol=1e-15)
