@@ -201,10 +201,9 @@ def pattern(dofs: np.ndarray, n_dof: int) -> Pattern:
 
 def assemble_each(matrix_sets, dofs: np.ndarray, n_dof: int) -> list:
     """Sum each set of element matrices (n_elements × nd × nd or a :class:`NodeScalar`, e.g.
-    K's and M's) into one
-    symmetric CSR matrix (n_dof × n_dof) at the global DOF ``dofs`` (n_elements × nd), one
-    thread per set: numpy and scipy release the GIL in the sums (K and M of the 90 240-DOF
-    hex20: 0.50 s against 0.80 s one after the other; results identical)."""
+    K's and M's) into one symmetric CSR matrix (n_dof × n_dof) at the global DOF ``dofs``
+    (n_elements × nd), one thread per set (numpy and scipy release the GIL in the sums; the
+    results do not depend on the schedule)."""
     pat = pattern(dofs, n_dof)
     _ = pat.entry_index, pat.transpose  # computed once, before the threads share them
     with ThreadPoolExecutor(len(matrix_sets)) as pool:
