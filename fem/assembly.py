@@ -107,7 +107,8 @@ class Pattern:
         b, n_pad = self.block, self.block * (self.block_indptr.size - 1)
         ones = np.ones((self.block_cols.size, b, b), dtype=np.int8)
         a = sp.bsr_matrix((ones, self.block_cols, self.block_indptr), shape=(n_pad, n_pad)).tocsr()
-        positions = sp.csr_matrix((np.arange(a.nnz), a.indices, a.indptr), shape=a.shape).tocsc()
+        index = np.int32 if a.nnz < 2**31 else np.int64  # half the memory where it fits
+        positions = sp.csr_matrix((np.arange(a.nnz, dtype=index), a.indices, a.indptr), shape=a.shape).tocsc()
         return a.indptr, a.indices, positions.data
 
     @property
