@@ -142,14 +142,14 @@ class PardisoCholesky:
     (n,) or (n, k). Raises fem.errors.SolverError with PARDISO's reason if the factorization fails."""
 
     def __init__(self, a: sp.spmatrix, perm: np.ndarray | None = None, block: int = 1):
+        if block > 1 and a.shape[0] % block:
+            block = 1
         if block > 1 and perm is not None:
             nodes = np.asarray(perm)[::block] // block
             if not np.array_equal(np.asarray(perm).reshape(-1, block), nodes[:, None] * block + np.arange(block)):
                 block = 1
             else:
                 perm = nodes
-        if block > 1 and a.shape[0] % block:
-            block = 1
         self._h = _Handle(a, perm, block)
         self._h.call(12, np.zeros((a.shape[0], 1)))
 

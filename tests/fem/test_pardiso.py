@@ -85,3 +85,7 @@ def test_block_factor_takes_an_expanded_node_ordering_and_refuses_a_split_node()
     assert g._h.iparm[36] == 0 and np.array_equal(g._h.perm, split)
     b = np.random.default_rng(3).standard_normal(a.shape[0])
     assert np.allclose(f.solve(b), g.solve(b), rtol=0, atol=1e-12 * np.abs(f.solve(b)).max())
+    # a size that is not whole blocks: the scalar factorization, with or without an ordering
+    odd = laplacian(7)  # 49 rows
+    assert pardiso.PardisoCholesky(odd, block=3)._h.iparm[36] == 0
+    assert pardiso.PardisoCholesky(odd, np.arange(49), block=3)._h.iparm[36] == 0
