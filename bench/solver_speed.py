@@ -8,7 +8,8 @@ of times and ratios; asserts nothing.
 
 Usage: python bench/solver_speed.py [--quick | --target N | --lu N]
   --quick     the two smaller meshes of each family
-  --target N  only the target mesh: N rounds of (CalculiX, then each fast method), interleaved
+  --target N  only the target mesh: N rounds of CalculiX and each fast method (in an order that
+              rotates from round to round), interleaved
               so that every ratio compares runs minutes apart (this machine's speed drifts up
               to 2× over an hour); prints each round and the median ratio
   --lu N      the plain install's path, old (SuperLU minimum degree, ARPACK shift-invert: the
@@ -139,19 +140,26 @@ def target(rounds: int) -> None:
     """N interleaved rounds on the target mesh. Besides the wall times (what the target is about),
     each side's process CPU time (all threads) and the load average when the round started: other
     jobs on this shared machine slow ccx and us by different factors, so a wall ratio that moves
-    while the CPU ratio stays is the machine, not the code."""
+    while the CPU ratio stays is the machine, not the code. The order of the runs rotates from
+    round to round: on this VM the first large run after another process or a pause pays 1–2 s
+    of first touches of memory that the later ones do not (docs/MEASUREMENTS.md), so no side
+    always takes that place."""
     counts = TARGET
     fast = [m for m in METHODS if not m.startswith("superlu")]
     ratios = {m: [] for m in fast}
     cpu_ratios = {m: [] for m in fast}
     print(f"target mesh {counts}, {os.cpu_count()} cores: assemble + solve (s), peak (GiB), ratio to CalculiX in "
           f"the same round (wall; process CPU in brackets), our phases factorize / eigen as wall (CPU) s")
+    sides = ["ccx"] + fast
     for k in range(rounds):
         load = os.getloadavg()[0]
-        wall, cpu, peak = run_calculix(counts)
-        line = f"round {k + 1} (load {load:.1f}): CalculiX {wall:.1f} s ({cpu:.1f} s CPU) {peak:.2f} GiB"
+        order = sides[k % len(sides):] + sides[:k % len(sides)]
+        runs = {m: run_calculix(counts) if m == "ccx" else run_case("solid", counts, m) for m in order}
+        wall, cpu, peak = runs["ccx"]
+        line = (f"round {k + 1} (load {load:.1f}, order {', '.join(order)}): CalculiX {wall:.1f} s ({cpu:.1f} s CPU) "
+                f"{peak:.2f} GiB")
         for m in fast:
-            r = run_case("solid", counts, m)
+            r = runs[m]
             if "error" in r:
                 line += f" | {m} failed: {r['error']}"
                 continue
