@@ -4,13 +4,17 @@
 import sys
 
 from brm.cli import start_workers
+from brm_kernel.cli import EXIT_INTERRUPTED
 
 
 def main(argv=None) -> int:
     """The main job on the command line ``argv`` (default ``sys.argv[1:]``); its exit code."""
     start_workers("run")
-    from brm.cli import run
-
+    try:
+        from brm.cli import run
+    except KeyboardInterrupt:  # Ctrl-C while the run's modules load: one line, as in the run itself
+        print("pipeline.py: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     return run.main(run.parse_args(sys.argv[1:] if argv is None else argv))
 
 

@@ -7,7 +7,7 @@ import importlib
 import sys
 
 from brm.cli import COMMANDS, start_workers
-from brm_kernel.cli import ArgumentParser
+from brm_kernel.cli import EXIT_INTERRUPTED, ArgumentParser
 
 DESCRIPTION = "The Bifocal Relay Mirror FE modal pipeline: cantilever modes, coupling, free-free roots, control."
 
@@ -26,7 +26,11 @@ def main(argv=None, prog: str = "python -m brm", commands=None) -> int:
             sub.add_parser(name, help=help_line, add_help=False)
             continue
         start_workers(name)
-        module = importlib.import_module(module_name)
+        try:
+            module = importlib.import_module(module_name)
+        except KeyboardInterrupt:  # Ctrl-C while the command's modules load: one line, as in the command itself
+            print(f"{prog} {name}: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
         sp = sub.add_parser(name, help=help_line, description=module.__doc__,
                             formatter_class=argparse.RawDescriptionHelpFormatter)
         module.add_arguments(sp)

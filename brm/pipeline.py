@@ -90,9 +90,9 @@ class Stage:
     when : ``when(cfg)``: whether the stage applies to this run at all (False: its results are None
         and no time is recorded), e.g. the attachment fit only where the solid is among the models.
     modules : what ``run`` imports on first use (the heavy study modules are not imported by a run
-        that does not use them); for a background stage the workers' server imports them once,
-        while the first stages run, so that a worker starts its job without importing them; a
-        stage that waits for background results imports them here while it waits.
+        that does not use them); a background stage's are imported by the workers' server where
+        the pipeline starts it (the CLI starts it earlier with brm.pipeline alone, which imports
+        most of them); a stage that waits for background results imports its own while it waits.
     ahead : ``ahead(r) -> dict``, the part of ``run`` that needs only results already made, done
         while the stage waits for background stages (its dict is added to the results; ``run``
         does it itself when it did not wait), e.g. the report's figures."""
@@ -473,7 +473,10 @@ class _Workers:
                 return fail(e)
             left = [len(jobs)]
             if not jobs:
-                return out.set_result((values.finish(), seconds))
+                try:
+                    return out.set_result((values.finish(), seconds))
+                except BaseException as e:
+                    return fail(e)
 
             def job_done(_):
                 with lock:
@@ -499,6 +502,9 @@ class _Workers:
     def __exit__(self, *exc):
         self.submitter.shutdown(wait=True)
         if self.pool is not None:
+            if exc[0] is not None:  # leaving on an error or Ctrl-C: a running job is not waited for
+                for process in list(self.pool._processes.values()):  # no public call for it (3.11)
+                    process.kill()
             self.pool.shutdown(wait=exc[0] is None, cancel_futures=True)
         return False
 

@@ -25,8 +25,17 @@ def worker_context(preload=()) -> multiprocessing.context.BaseContext:
     one with its thread pools) with the server started now: it imports the modules named in
     ``preload`` in its own process, beside this one's work, and every worker forked from it
     starts with them imported. A server already running (started earlier in this process) is
-    reused as it is."""
+    reused as it is. The server and its workers ignore Ctrl-C (SIGINT): this process handles it
+    and stops them, so none prints a traceback of its own."""
     context = multiprocessing.get_context("forkserver")
     context.set_forkserver_preload(list(preload))
-    multiprocessing.forkserver.ensure_running()
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # inherited by the server at its start
+    except ValueError:  # not the main thread: signals are the main thread's
+        previous = None
+    try:
+        multiprocessing.forkserver.ensure_running()
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
     return context

@@ -534,7 +534,8 @@ class Controller:
         states named filter_t<axis>_<j>), discretized at ``sample_period_s`` by
         ``discretization`` if the loop is sampled (a law may return a discrete block itself, at
         the controller's sample period). Built once per controller (it is immutable): every
-        model of the loop and the validation share it."""
+        model of the loop and the validation share it; a law registered again afterwards
+        changes the controllers built after it, not this one."""
         built = self.__dict__.get("_built_block")
         if built is None:
             built = self._build_block()

@@ -33,3 +33,25 @@ def test_a_failing_job_fails_the_stage():
     with _Workers([]) as workers:
         with pytest.raises(ZeroDivisionError):
             workers.submit_stage(failing_part, {}).result(timeout=120)
+
+
+@pytest.mark.parametrize("delay_s", [0.3, 2.5])
+def test_ctrl_c_stops_the_run_with_one_line(tmp_path, delay_s):
+    """Ctrl-C (SIGINT to the whole process group, as a terminal sends it) while the modules load
+    or while the workers run: exit 130 and one line, no worker or server traceback."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    p = subprocess.Popen([sys.executable, str(root / "pipeline.py"), "--models", "beam,shell", "--mesh", "coarse",
+                          "--alpha-points", "3", "--quiet", "--no-cache", "--out", str(tmp_path / "out")],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                         env={**os.environ, "PYTHONPATH": str(root)})
+    time.sleep(delay_s)
+    os.killpg(p.pid, signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130 and err == "pipeline.py: interrupted\n", (p.returncode, err)
