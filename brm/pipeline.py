@@ -505,7 +505,9 @@ class _Workers:
             if exc[0] is not None:  # leaving on an error or Ctrl-C: a running job is not waited for
                 for process in list(self.pool._processes.values()):  # no public call for it (3.11)
                     process.kill()
-            self.pool.shutdown(wait=exc[0] is None, cancel_futures=True)
+            # waited for even then (the killed workers end at once): the pool's own exit hook would
+            # otherwise write to its closed wake-up pipe when this process ends
+            self.pool.shutdown(wait=True, cancel_futures=True)
         return False
 
 
