@@ -245,8 +245,8 @@ def _truth(r):
 
     here = max(cfg.models, key=lambda m: sum(models[(b, m)].n_dof for b in BODIES))
     away = {m: r["workers"].submit(study(m)) for m in cfg.models if m != here}
-    truth = {here: study(here)()}
-    return {m: truth[m] if m == here else away[m].result() for m in cfg.models}
+    here_truth = study(here)()
+    return {m: here_truth if m == here else away[m].result() for m in cfg.models}
 
 
 def _report_ahead(r):
@@ -472,21 +472,22 @@ class _Workers:
             except BaseException as e:  # e.g. the run is leaving: the stage fails, not this thread
                 return fail(e)
             left = [len(jobs)]
-            if not jobs:
+
+            def finish():
                 try:
-                    return out.set_result((values.finish(), seconds))
+                    out.set_result((values.finish(*[j.result() for j in jobs]), seconds + time.perf_counter() - t0))
                 except BaseException as e:
-                    return fail(e)
+                    fail(e)
+
+            if not jobs:
+                return finish()
 
             def job_done(_):
                 with lock:
                     left[0] -= 1
                     if left[0]:
                         return
-                try:
-                    out.set_result((values.finish(*[j.result() for j in jobs]), seconds + time.perf_counter() - t0))
-                except BaseException as e:
-                    fail(e)
+                finish()
 
             for j in jobs:
                 j.add_done_callback(job_done)

@@ -94,6 +94,11 @@ class Placement:
         block = sp.block_diag([self.rotation] * (self.model.dofs_per_node // 3))
         return sp.kron(sp.identity(n_nodes, format="csr"), block, format="csr")
 
+    def interior_turn(self, n_nodes: int) -> sp.csr_matrix | None:
+        """:meth:`nodal_rotation`, or None where the body frame is parallel to the global one
+        (R = I exactly: nothing turns, and the sparse products are skipped)."""
+        return None if np.array_equal(self.rotation, np.eye(3)) else self.nodal_rotation(n_nodes)
+
 
 @dataclass(frozen=True)
 class AssembledModel:
@@ -183,15 +188,14 @@ def assemble_bodies(placements, reference_point=(0.0, 0.0, 0.0),
     for pl in placements:
         at = pl.rotation.T @ (point - pl.translation)
         part = partition(pl.model, pl.region, at) if interiors is None else interiors.partition(pl.model, pl.region, at)
-        if np.array_equal(pl.rotation, np.eye(3)):  # body frame parallel to the global one: nothing turns
-            blocks.append({name: (getattr(part, f"{name}_II"), sp.csr_matrix(getattr(part, f"{name}_IA")),
-                                  getattr(part, f"{name}_AA")) for name in ("K", "M")})
-        else:
-            turn = pl.nodal_rotation(part.interior.size // pl.model.dofs_per_node)
-            turn6 = sp.block_diag([pl.rotation] * 2).toarray()
-            blocks.append({name: (turn @ getattr(part, f"{name}_II") @ turn.T,
-                                  sp.csr_matrix(turn @ getattr(part, f"{name}_IA") @ turn6.T),
-                                  turn6 @ getattr(part, f"{name}_AA") @ turn6.T) for name in ("K", "M")})
+        turn = pl.interior_turn(part.interior.size // pl.model.dofs_per_node)
+        turn6 = sp.block_diag([pl.rotation] * 2).toarray()
+        turned = {}
+        for name in ("K", "M"):
+            ii, ia, aa = (getattr(part, f"{name}_{block}") for block in ("II", "IA", "AA"))
+            turned[name] = (ii if turn is None else turn @ ii @ turn.T, sp.csr_matrix(_turned(turn, ia) @ turn6.T),
+                            turn6 @ aa @ turn6.T)
+        blocks.append(turned)
         parts.append(part)
     offsets = tuple(int(x) for x in np.cumsum([0] + [p.interior.size for p in parts]))
 
@@ -283,10 +287,8 @@ def _eliminated_factor(assembled: AssembledModel, sigma: float, interiors: Inter
         coupled = w.T @ w if f.forward is not None else a_ia.T @ w
         r6 = sp.block_diag([pl.rotation] * 2).toarray()
         schur += r6 @ (part.K_AA - sigma * part.M_AA - coupled) @ r6.T
-        turn = turn_t = None  # body frame parallel to the global one: nothing turns
-        if not np.array_equal(pl.rotation, np.eye(3)):
-            turn = pl.nodal_rotation(part.interior.size // pl.model.dofs_per_node)
-            turn_t = turn.T.tocsr()
+        turn = pl.interior_turn(part.interior.size // pl.model.dofs_per_node)
+        turn_t = None if turn is None else turn.T.tocsr()
         bodies.append((assembled.body_dofs(i), turn, turn_t, r6, f, a_ia, w))
     l_s = np.linalg.cholesky(0.5 * (schur + schur.T))
     cholesky = all(b[4].forward is not None for b in bodies)
