@@ -3,12 +3,15 @@ and the receiver's cantilever modes scaled from the transmitter's instead of sol
 
 1. Per α (the run's truth angles), default solid mesh (two 13 440-DOF hex20 bodies joined at
    B*, 25 350 DOF), 40 elastic + 6 rigid roots, on each installed factorization path
-   (SuperLU-MMD always, PARDISO / CHOLMOD where installed), the same run:
+   (SuperLU always, PARDISO / CHOLMOD where installed), the same run:
    old — a new factorization of the whole K − σM at every angle (fem.assembled.free_free_modes
-   without ``interiors``); new — each body's interior factored once (at the first angle, its
-   time shown apart) and every angle solved through the 6 DOF at B* (``interiors``). Printed:
-   the wall and process-CPU times per angle (CPU not shown at the angle that factors), old /
-   new, and the largest relative difference of the elastic roots.
+   without ``interiors``); lanczos — each body's interior factored once and every angle solved
+   by Lanczos through the 6 DOF at B* (``interiors``); ritz — the truth study's: each body's
+   interior factored and its Ritz basis built once (40 cantilever modes and Krylov blocks), every
+   angle by Rayleigh–Ritz on them, certified (fem.assembled.free_free_ritz_modes). Printed: the
+   wall and process-CPU times per angle (CPU not shown at the angle that builds the once-per-body
+   part, its time shown apart), the largest relative difference of the elastic roots from old,
+   and the ritz roots' certified bound.
 2. Cantilever modes of one body for n = 10, 20, 40 (the cost of the default n_modes = 20 and of
    its 2n reference), and of both bodies (2 × 20 modes): two direct solves against one solve and
    a density scaling (fem.scaling); the largest frequency difference between the two ways.
@@ -24,7 +27,7 @@ import numpy as np
 from brm_dyn.spacecraft.layout import load_layout
 from brm.report.config import RunConfig
 from brm.studies.truth import placements
-from fem.assembled import N_RIGID, InteriorFactors, assemble_bodies, free_free_modes
+from fem.assembled import N_RIGID, InteriorFactors, assemble_bodies, free_free_modes, free_free_ritz_modes
 from fem.body import receiver, transmitter
 from fem.model import build_model
 from fem.modes import cantilever_modes
@@ -48,25 +51,31 @@ def timed_cpu(fn):
 
 
 def angles_old_vs_new(models, layout, method):
-    """Print one line per truth angle: the old (whole K − σM) and new (per-body interiors) solve."""
-    interiors = InteriorFactors()
-    print(f"{method}: {'alpha':>6} {'n_dof':>6} {'assemble s':>10} {'old s':>7} {'new s':>7} {'old/new':>7} "
-          f"{'old cpu s':>9} {'new cpu s':>9} {'old/new':>7} {'max |Δf|/f':>10}")
+    """Print one line per truth angle: the whole K − σM factored (old), the Lanczos through B* on
+    the interior factors (lanczos), and Rayleigh–Ritz on the interior bases (ritz, the truth
+    study's), each with its own InteriorFactors; the once-per-body work is printed apart."""
+    modes = [cantilever_modes(models[b], n_modes=N_ELASTIC) for b in ("transmitter", "receiver")]
+    lanczos, ritz = InteriorFactors(), InteriorFactors()
+    print(f"{method}: {'alpha':>6} {'n_dof':>6} {'old s':>7} {'lanczos s':>9} {'ritz s':>7} {'old cpu':>7} "
+          f"{'lanczos cpu':>11} {'ritz cpu':>8} {'max |Δλ|/λ lanczos, ritz':>26} {'ritz bound':>10}")
     for a_deg in RunConfig().truth_angles_deg:
-        am, t_asm = timed(lambda: assemble_bodies(placements(layout, models, np.radians(a_deg))))
+        am = assemble_bodies(placements(layout, models, np.radians(a_deg)), interiors=ritz)
         old, t_old, c_old = timed_cpu(lambda: free_free_modes(am, N_ELASTIC, factor_method=method))
-        before, n_before = interiors.factor_s, interiors.n_factorizations
-        new, t_new, c_new = timed_cpu(lambda: free_free_modes(am, N_ELASTIC, factor_method=method,
-                                                              interiors=interiors))
-        if interiors.n_factorizations > n_before:  # the once-per-body factorizations, printed below
-            t_new -= interiors.factor_s - before
-            c_new = float("nan")
-        k = min(old.eigenvalues.size, new.eigenvalues.size)
-        diff = np.max(np.abs(new.eigenvalues[N_RIGID:k] / old.eigenvalues[N_RIGID:k] - 1))
-        print(f"{'':{len(method) + 1}} {a_deg:6g} {am.n_dof:6d} {t_asm:10.2f} {t_old:7.2f} {t_new:7.2f} "
-              f"{t_old / t_new:7.2f} {c_old:9.2f} {c_new:9.2f} {c_old / c_new:7.2f} {diff:10.1e}")
-    print(f"{'':{len(method) + 1}} once: {interiors.n_factorizations} interior factorizations, "
-          f"{interiors.factor_s:.2f} s in all")
+        row = []
+        for cache, solve in ((lanczos, lambda: free_free_modes(am, N_ELASTIC, factor_method=method, interiors=lanczos)),
+                             (ritz, lambda: free_free_ritz_modes(am, N_ELASTIC, ritz, modes, factor_method=method))):
+            before = cache.factor_s + cache.basis_s
+            got, t, c = timed_cpu(solve)
+            if cache.factor_s + cache.basis_s > before:  # the once-per-body work, printed below
+                t, c = t - (cache.factor_s + cache.basis_s - before), float("nan")
+            k = min(old.eigenvalues.size, got.eigenvalues.size)
+            row.append((got, t, c, np.max(np.abs(got.eigenvalues[N_RIGID:k] / old.eigenvalues[N_RIGID:k] - 1))))
+        (_, t_l, c_l, d_l), (new, t_r, c_r, d_r) = row
+        print(f"{'':{len(method) + 1}} {a_deg:6g} {am.n_dof:6d} {t_old:7.2f} {t_l:9.2f} {t_r:7.2f} {c_old:7.2f} "
+              f"{c_l:11.2f} {c_r:8.2f} {d_l:13.1e} {d_r:12.1e} {new.elastic_bound_rel:10.1e}")
+    print(f"{'':{len(method) + 1}} once: lanczos {lanczos.n_factorizations} interior factorizations "
+          f"{lanczos.factor_s:.2f} s; ritz the same {ritz.factor_s:.2f} s + bases {ritz.basis_s:.2f} s "
+          f"({new.factor_method})")
 
 
 def main():

@@ -31,25 +31,47 @@ and the turns, built from six interior solves per body. A x = f is then solved e
 elimination (x_A = S⁻¹ (f_A − Σ Cᵢᵀ A_b,i⁻¹ f_i), x_i = A_b,i⁻¹ (f_i − C_i x_A)) and, on the
 Cholesky paths, A = F Fᵀ with F = [[T P_iᵀ L_i, 0], [Wᵀ, L_S]], W_i = L_i⁻¹ P_i A_IA,i R_iᵀ,
 L_S L_Sᵀ = S: the same eigenproblem for the same Lanczos (:mod:`fem.solver`), so the same roots
-to its tolerance. Two bodies share one interior factor only where their shifted interiors are
+to its tolerance.
+
+Rayleigh–Ritz on the bodies' interior bases (:func:`free_free_ritz_modes`). The interior part
+of a free-free mode (λ, φ) of body i, with the reference DOF at q (body components), is
+u_I = G_I q + λ (K_II − λ M_II)⁻¹ F q, F = M_II G_I + M_IA (G_I: the interior's unit rigid
+motions about the reference point; F: the interior's inertia load when the reference node
+accelerates rigidly), plus, where λ is a cantilever eigenvalue of the body whose mode takes no
+load through the joint, that cantilever mode. Expanded in the body's cantilever modes,
+(K_II − λ M_II)⁻¹ F = Σ_j φ_j φ_jᵀ F / (λ_j − λ): the modes given exactly, the remainder by a
+block Krylov sequence of A_II⁻¹ M_II from A_II⁻¹ F deflated of them, which approximates it
+uniformly for λ below the first cantilever eigenvalue not given (no pole there). So
+Ψ = [each body's [Φ_E, Krylov blocks] embedded and turned, the six rigid motions G] contains
+every mode below that eigenvalue to the Krylov sequence's accuracy; none of it depends on the
+placement (body frame), so it is built once per body (:class:`InteriorFactors`) and each
+placement costs the products K Ψ, M Ψ, a dense eigenproblem of Ψ's size and one solve for the
+residuals. Each root is then certified: with A = K − σM, S = A⁻¹ M is self-adjoint in the M
+inner product, and for a Ritz pair (θ, φ), φᵀ M φ = 1, μ = 1/(θ − σ), the residual
+s = S φ − μ φ = −μ A⁻¹ (K φ − θ M φ) (computed as A⁻¹ (M φ) − μ φ) bounds the distance from μ to an eigenvalue of S by
+‖s‖_M; for a cluster of Ritz values whose intervals overlap (a degenerate pair), the M-norm of
+the cluster's residual block bounds as many eigenvalues (Kahan; Parlett, The Symmetric
+Eigenvalue Problem, Thm 11.5.1), so disjoint intervals hold distinct roots. The bound on λ
+follows from λ = σ + 1/μ. Two bodies share one interior factor only where their shifted interiors are
 equal: a receiver that is the transmitter at another density has K_II,r = K_II,t but
 M_II,r = s M_II,t, and K − σ s M is no multiple of K − σ M for σ ≠ 0, so it is factored apart.
 """
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
+from threadpoolctl import threadpool_limits
 
 from fem.attachment import BaseRegion, Partition, partition
 from fem.checks import check_record
 from fem.errors import require
 from fem.model import FEModel, rigid_body_field
 from fem.scaling import differs_only_in_density
-from fem.solver import Factor, factorize, lowest_modes
+from fem.solver import Factor, _with_partners, factorize, lowest_modes
 from modal_data.mac import PAIR_RTOL
 
 N_RIGID = 6
@@ -62,6 +84,15 @@ ROTATION_TOL = 1e-12
 # Body-frame reference points closer than this (m) are one point: the round-off of turning the
 # same point into the body frame at another gimbal angle.
 POINT_TOL_M = 1e-12
+# free_free_ritz_modes: each elastic root certified within this distance of a root of the model,
+# relative (on λ; half of it on f), a hundredth of the truth study's round-off floor (1e-8 on f).
+RITZ_RTOL = 1e-8
+KRYLOV_BLOCKS = 8  # each body's first basis: its cantilever modes and this many blocks of six
+KRYLOV_MORE = 6  # blocks added to every body when a root's bound is not met
+KRYLOV_MAX_BLOCKS = 28  # beyond this the placement is solved by Lanczos (free_free_modes)
+# A Krylov direction whose M_II-norm after the deflation falls below this fraction of its block's
+# largest before it is dependent on the basis and dropped.
+BASIS_DROP_RTOL = 1e-7
 
 
 @dataclass(frozen=True)
@@ -229,14 +260,19 @@ class InteriorFactors:
     Also the bodies' Partitions (:meth:`partition`), which depend on the reference point's
     place in the body, not on the placement.
 
-    Attributes: ``n_factorizations`` (how many interior factorizations ran) and ``factor_s``
-    (their wall time in all, s)."""
+    And each body's interior Ritz basis for :func:`free_free_ritz_modes` (:meth:`ritz_basis`).
+
+    Attributes: ``n_factorizations`` (how many interior factorizations ran), ``factor_s``
+    (their wall time in all, s) and ``basis_s`` (the wall time of the Ritz bases' Krylov
+    blocks, s)."""
 
     def __init__(self):
         self._entries = []  # (model, region, σ, method, Factor)
         self._parts = []  # (model, region, point, Partition)
+        self._bases = []  # (CantileverModes, σ, method, InteriorBasis)
         self.n_factorizations = 0
         self.factor_s = 0.0
+        self.basis_s = 0.0
 
     def partition(self, model: FEModel, region, point: np.ndarray) -> Partition:
         """``fem.attachment.partition(model, region, point)`` (point: body frame, m), computed on
@@ -272,6 +308,78 @@ class InteriorFactors:
         self.n_factorizations += 1
         self._entries.append((model, region, sigma, method, f))
         return f
+
+    def ritz_basis(self, placed: Placement, part: Partition, at: np.ndarray, modes, sigma: float, method: str,
+                   n_blocks: int) -> "InteriorBasis":
+        """Body ``placed.model``'s interior basis (module docstring) with at least ``n_blocks``
+        Krylov blocks, built on first use, extended when more blocks are asked for, and reused
+        for every placement of that body.
+
+        Parameters
+        ----------
+        placed, part : the body's Placement and its Partition about the reference point.
+        at : the reference point in the body frame (m).
+        modes : fem.modes.CantileverModes of this model and region (Φ_E on ``part.interior``).
+        sigma, method : the shift (1/s²) and factorization method of :meth:`body_factor`.
+        n_blocks : Krylov blocks wanted."""
+        entry = next((b for m, sg, meth, b in self._bases if m is modes and sg == sigma and meth == method), None)
+        if entry is None:
+            model = placed.model
+            dpn = model.dofs_per_node
+            g_i = rigid_body_field(model.mesh.points[part.interior[::dpn] // dpn], dpn, at)
+            entry = InteriorBasis(modes.phi_E, part.M_II @ modes.phi_E, part.M_II @ g_i + part.M_IA,
+                                  float(modes.omega2.max()))
+            self._bases.append((modes, sigma, method, entry))
+        if entry.n_blocks < n_blocks:
+            factor = self.body_factor(placed.model, placed.region, part, sigma, method)
+            t0 = time.perf_counter()
+            entry.extend(factor, part.K_II, part.M_II, n_blocks - entry.n_blocks)
+            self.basis_s += time.perf_counter() - t0
+        return entry
+
+
+class InteriorBasis:
+    """One body's interior Ritz basis (module docstring), body frame, ``Partition.interior``
+    order: ``vectors`` V (n_I × k, M_II-orthonormal) = its cantilever modes Φ_E, then the Krylov
+    blocks of A_II⁻¹ M_II from A_II⁻¹ F, each deflated of all before it; ``stiffness`` Vᵀ K_II V,
+    ``mass`` Vᵀ M_II V (≈ I) and ``coupling`` Vᵀ F (k × 6, F = M_II G_I + M_IA about the
+    reference point, body components); ``top_omega2`` the largest cantilever eigenvalue given
+    (rad²/s²): the basis holds the modes below it."""
+
+    def __init__(self, phi_e: np.ndarray, m_phi_e: np.ndarray, inertia_load: np.ndarray, top_omega2: float):
+        self.vectors, self.m_vectors = phi_e, m_phi_e  # V and M_II V
+        self.inertia_load = inertia_load  # F
+        self._load = inertia_load  # the right-hand side of the next block: F, then M_II times the last block
+        self.top_omega2 = top_omega2
+        self.n_blocks = 0
+        self.stiffness = self.mass = self.coupling = None
+
+    def extend(self, factor: Factor, k_ii: sp.spmatrix, m_ii: sp.spmatrix, n_blocks: int) -> None:
+        """Append ``n_blocks`` Krylov blocks: w = A_II⁻¹ (load), M_II-orthogonalized twice against
+        the basis (classical Gram–Schmidt on the stored M_II V), then M_II-orthonormalized by its
+        Gram matrix's eigenvectors, dropping directions below BASIS_DROP_RTOL of the largest;
+        then the reduced matrices of the whole basis."""
+        v, mv = self.vectors, self.m_vectors
+        for _ in range(n_blocks):
+            w = factor.solve(self._load)
+            size = np.einsum("ij,ij->j", w, m_ii @ w).max()  # the block's M_II-norm² before the deflation
+            for _ in range(2):
+                w = w - v @ (mv.T @ w)
+            mw = m_ii @ w
+            gram = w.T @ mw
+            gram, turn = np.linalg.eigh(0.5 * (gram + gram.T))
+            keep = gram > (BASIS_DROP_RTOL ** 2) * size
+            if not keep.any():  # the basis is invariant under A_II⁻¹ M_II: exact, nothing to add
+                break
+            scale = turn[:, keep] / np.sqrt(gram[keep])
+            q, mq = w @ scale, mw @ scale
+            v, mv = np.hstack([v, q]), np.hstack([mv, mq])
+            self._load = mq
+            self.n_blocks += 1
+        self.vectors, self.m_vectors = v, mv
+        kv = v.T @ (k_ii @ v)
+        self.stiffness, self.mass = 0.5 * (kv + kv.T), 0.5 * (v.T @ mv + mv.T @ v)
+        self.coupling = v.T @ self.inertia_load
 
 
 def _eliminated_factor(assembled: AssembledModel, sigma: float, interiors: InteriorFactors, method: str) -> Factor:
@@ -339,13 +447,24 @@ def _turned(turn, x):
 class FreeFreeModes:
     """The lowest roots of the assembled model, rigid ones included: ``eigenvalues`` λ = ω²
     (1/s², ascending; the rigid ones ≈ 0 and of either sign by round-off), ``modes``
-    (n_dof × k) M-orthonormal, global components."""
+    (n_dof × k) M-orthonormal, global components; ``method`` how they were found;
+    ``eigenvalue_bound`` (1/s², per root, or None: the Lanczos solve's tolerance): a root of the
+    model lies within it of each λ (:func:`free_free_ritz_modes`)."""
 
     assembled: AssembledModel
     eigenvalues: np.ndarray
     modes: np.ndarray
     shift: float  # σ (1/s²)
     factor_method: str
+    eigenvalue_bound: np.ndarray | None = None
+
+    @property
+    def elastic_bound_rel(self) -> float:
+        """The largest certified relative distance of an elastic root from a root of the model
+        (bound / λ; 0.0 without a bound)."""
+        if self.eigenvalue_bound is None:
+            return 0.0
+        return float(np.max(self.eigenvalue_bound[N_RIGID:] / self.eigenvalues[N_RIGID:], initial=0.0))
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -369,9 +488,12 @@ class FreeFreeModes:
         first elastic root above it."""
         rigid = float(np.abs(self.rigid_frequencies_hz).max())
         first = float(self.elastic_frequencies_hz[0]) if self.elastic_frequencies_hz.size else math.inf
-        return {"rigid_roots_max_abs_hz": check_record(rigid, RIGID_ROOT_TOL_HZ),
-                "first_elastic_root_hz": {"value": first, "limit": RIGID_ROOT_TOL_HZ,
-                                          "passed": first > RIGID_ROOT_TOL_HZ}}
+        out = {"rigid_roots_max_abs_hz": check_record(rigid, RIGID_ROOT_TOL_HZ),
+               "first_elastic_root_hz": {"value": first, "limit": RIGID_ROOT_TOL_HZ,
+                                         "passed": first > RIGID_ROOT_TOL_HZ}}
+        if self.eigenvalue_bound is not None:
+            out["elastic_root_bound_max_rel"] = check_record(self.elastic_bound_rel, RITZ_RTOL)
+        return out
 
 
 def free_free_modes(assembled: AssembledModel, n_elastic: int, shift_hz: float = SHIFT_HZ,
@@ -395,13 +517,7 @@ def free_free_modes(assembled: AssembledModel, n_elastic: int, shift_hz: float =
     -------
     FreeFreeModes: λ (1/s²) ascending with the six rigid roots first; modes M-orthonormal,
     assembled DOF order, global components."""
-    n_dof = assembled.n_dof
-    require(isinstance(n_elastic, (int, np.integer)) and not isinstance(n_elastic, bool)
-            and 1 <= n_elastic <= n_dof - N_RIGID - (0 if dense else 1), "n_elastic", n_elastic,
-            f"an integer 1 <= n_elastic <= {n_dof - N_RIGID - (0 if dense else 1)}")
-    require(isinstance(shift_hz, (int, float)) and math.isfinite(shift_hz) and shift_hz > 0.0,
-            "shift_hz", shift_hz, "a finite number > 0 (Hz)")
-    sigma = -(2.0 * np.pi * shift_hz) ** 2
+    sigma = _shift(assembled, n_elastic, shift_hz, dense)
     shifted = (assembled.K - sigma * assembled.M).tocsr()
     dpn = math.gcd(*(pl.model.dofs_per_node for pl in assembled.placements), N_RIGID)
     if dense:
@@ -413,3 +529,118 @@ def free_free_modes(assembled: AssembledModel, n_elastic: int, shift_hz: float =
     lam, phi = lowest_modes(shifted, assembled.M, N_RIGID + n_elastic, factor=factor, dense=dense,
                             group_rtol=(1.0 + PAIR_RTOL) ** 2 - 1.0)
     return FreeFreeModes(assembled, lam + sigma, phi, sigma, "lapack" if dense else factor.method)
+
+
+def _shift(assembled: AssembledModel, n_elastic, shift_hz, dense: bool) -> float:
+    """σ = −(2π f_σ)² (1/s²) after checking ``n_elastic`` and ``shift_hz`` (free_free_modes)."""
+    n_max = assembled.n_dof - N_RIGID - (0 if dense else 1)
+    require(isinstance(n_elastic, (int, np.integer)) and not isinstance(n_elastic, bool) and 1 <= n_elastic <= n_max,
+            "n_elastic", n_elastic, f"an integer 1 <= n_elastic <= {n_max}")
+    require(isinstance(shift_hz, (int, float)) and math.isfinite(shift_hz) and shift_hz > 0.0,
+            "shift_hz", shift_hz, "a finite number > 0 (Hz)")
+    return -(2.0 * np.pi * shift_hz) ** 2
+
+
+def free_free_ritz_modes(assembled: AssembledModel, n_elastic: int, interiors: InteriorFactors, body_modes,
+                         shift_hz: float = SHIFT_HZ, factor_method: str = "auto") -> FreeFreeModes:
+    """The roots of :func:`free_free_modes` (the 6 rigid and the lowest ``n_elastic`` elastic
+    ones, a degenerate group whole) by Rayleigh–Ritz on the bodies' interior bases, each root
+    certified by its residual (module docstring); the bases' Krylov blocks are added to until
+    every elastic root's bound is within RITZ_RTOL (relative, on λ), and where KRYLOV_MAX_BLOCKS
+    do not reach it, or a wanted root lies above a body's highest cantilever mode given (above
+    which the basis is not complete), the placement is solved by :func:`free_free_modes`.
+
+    Parameters
+    ----------
+    assembled : the placed bodies (:func:`assemble_bodies` with ``interiors``).
+    n_elastic : elastic roots wanted.
+    interiors : the bodies' interior factors and bases, reused across placements.
+    body_modes : per placement, fem.modes.CantileverModes of its model on its region (the
+        modes a component-mode synthesis of these bodies uses; the more, the smaller the basis
+        needed), Φ_E in the order of the body's ``Partition.interior``.
+    shift_hz, factor_method : as for :func:`free_free_modes`.
+
+    Returns
+    -------
+    FreeFreeModes with ``eigenvalue_bound`` (1/s²), or free_free_modes' result (its
+    ``factor_method`` then says so)."""
+    sigma = _shift(assembled, n_elastic, shift_hz, False)
+    body_modes = tuple(body_modes)
+    require(len(body_modes) == len(assembled.placements), "body_modes", len(body_modes),
+            f"one CantileverModes per placement ({len(assembled.placements)})")
+    for i, (pl, part, modes) in enumerate(zip(assembled.placements, assembled.parts, body_modes)):
+        require(_same_interior(modes.model, pl.model) and modes.region == pl.region
+                and modes.phi_E.shape[0] == part.interior.size, f"body_modes[{i}]", modes.model.family,
+                "the cantilever modes of that placement's model on its region")
+    n_wanted = N_RIGID + n_elastic
+    group_rtol = (1.0 + PAIR_RTOL) ** 2 - 1.0
+    n_blocks = KRYLOV_BLOCKS
+    for pl, part in zip(assembled.placements, assembled.parts):  # the factorizations with all their threads
+        interiors.body_factor(pl.model, pl.region, part, sigma, factor_method)
+    while True:
+        with threadpool_limits(limits=1, user_api="blas"):  # block solves and small dense products
+            bases = [interiors.ritz_basis(pl, part, pl.rotation.T @ (assembled.reference_point - pl.translation),
+                                          modes, sigma, factor_method, n_blocks)
+                     for pl, part, modes in zip(assembled.placements, assembled.parts, body_modes)]
+            factor = _eliminated_factor(assembled, sigma, interiors, factor_method)
+            theta, phi, bound = _certified_ritz_pairs(assembled, bases, sigma, n_wanted, group_rtol, factor)
+        complete = theta[-1] < min(b.top_omega2 for b in bases)
+        if complete and np.all(bound[N_RIGID:] <= RITZ_RTOL * theta[N_RIGID:]):
+            return FreeFreeModes(assembled, theta, phi, sigma, f"Ritz on {n_blocks}-block interior bases, {factor.method}",
+                                 bound)
+        if not complete or n_blocks >= KRYLOV_MAX_BLOCKS:
+            full = free_free_modes(assembled, n_elastic, shift_hz, factor_method=factor_method, interiors=interiors)
+            why = "above the bodies' cantilever modes" if not complete else f"not certified by {n_blocks} blocks"
+            return replace(full, factor_method=f"{full.factor_method} (Lanczos: the Ritz roots {why})")
+        n_blocks = min(n_blocks + KRYLOV_MORE, KRYLOV_MAX_BLOCKS)
+
+
+def _certified_ritz_pairs(assembled: AssembledModel, bases, sigma: float, n_wanted: int, group_rtol: float,
+                          factor: Factor) -> tuple:
+    """(θ ascending, φ M-orthonormal, bound on |λ − θ| per pair, 1/s²): the n_wanted lowest Ritz
+    pairs of (K, M) on Ψ = [each body's basis embedded, G] and the partners of a group they
+    would cut, with the residual bounds of the module docstring (A⁻¹ through ``factor``).
+
+    Ψᵀ K Ψ and Ψᵀ M Ψ come from the bases' own reduced matrices: a body's columns are zero on
+    the other bodies and the reference DOF, K G = 0, and the turns are orthogonal, so Ψᵀ K Ψ =
+    diag(V_iᵀ K_II V_i, 0) and Ψᵀ M Ψ has blocks V_iᵀ M_II V_i, V_iᵀ F_i R_iᵀ (R_i the turn of
+    the six reference DOF) and Gᵀ M G — Eq 24's pattern on a larger basis. The residuals use the
+    assembled M and A, so they check that too."""
+    sizes = [b.vectors.shape[1] for b in bases]
+    edges = np.cumsum([0] + sizes)
+    n_b = edges[-1]
+    k_r, m_r = np.zeros((n_b + N_RIGID,) * 2), np.zeros((n_b + N_RIGID,) * 2)
+    for b, pl, lo, hi in zip(bases, assembled.placements, edges[:-1], edges[1:]):
+        k_r[lo:hi, lo:hi], m_r[lo:hi, lo:hi] = b.stiffness, b.mass
+        m_r[lo:hi, n_b:] = b.coupling @ np.kron(np.eye(2), pl.rotation).T
+    m_r[n_b:, :n_b] = m_r[:n_b, n_b:].T
+    g = assembled.rigid_modes()
+    m_g = assembled.M @ g
+    m_r[n_b:, n_b:] = 0.5 * (g.T @ m_g + m_g.T @ g)
+    theta, y = sla.eigh(k_r, m_r)
+    mu_all = 1.0 / (theta - sigma)  # descending
+    count = _with_partners(mu_all, n_wanted, group_rtol)
+    theta, y, mu = theta[:count], y[:, :count], mu_all[:count]
+    phi = g @ y[n_b:]
+    for i, (b, lo, hi) in enumerate(zip(bases, edges[:-1], edges[1:])):
+        phi += assembled.embed(i, b.vectors @ y[lo:hi])
+    # S φ − μ φ from A⁻¹ (M φ): the same as −μ A⁻¹ (K φ − θ M φ) without that residual's
+    # round-off of order ε ‖K‖ ‖φ‖, which A⁻¹ does not damp enough (~1e-9 of λ here)
+    s = factor.solve(assembled.M @ phi) - phi * mu
+    m_s = assembled.M @ s
+    radius = np.sqrt(np.maximum(np.einsum("ij,ij->j", s, m_s), 0.0))
+    # clusters: runs of pairs whose intervals μ ± radius overlap (μ descending); each bounded by
+    # its residual block's M-norm, until the clusters' intervals are disjoint
+    while True:
+        runs = np.split(np.arange(count), np.flatnonzero(mu[1:] + radius[1:] < mu[:-1] - radius[:-1]) + 1)
+        grown = radius.copy()
+        for run in (r for r in runs if r.size > 1):
+            block = s[:, run].T @ m_s[:, run]
+            grown[run] = np.sqrt(max(np.linalg.eigvalsh(0.5 * (block + block.T)).max(), 0.0))
+        if np.array_equal(grown, radius):
+            break
+        radius = grown
+    with np.errstate(divide="ignore"):
+        far = np.where(mu > radius, 1.0 / np.maximum(mu - radius, 0.0) - 1.0 / mu, np.inf)
+    near = 1.0 / mu - 1.0 / (mu + radius)
+    return theta, phi, np.maximum(far, near)

@@ -28,6 +28,13 @@ converged: those of the leading band whose stated errors are all ≤ ``TOLERANCE
 while f(20) = f(40) in that order: the 40-mode synthesis still places a coupled mode above an
 exact ovalling pair, so a root above the band may look converged and not be).
 The estimates are scale-free: they hold unchanged for the ω-scaled sweep (S ≠ 1).
+
+The full model at each sampled angle is solved by :func:`fem.assembled.free_free_ritz_modes`:
+Rayleigh–Ritz on the 2n-mode synthesis basis widened by each body's block Krylov vectors of its
+interior's inertia load (built once per body for all angles), which converges to the full model
+below the bodies' highest cantilever mode kept; each root is certified by its residual to within
+``fem.assembled.RITZ_RTOL`` (relative, on λ) of a root of the full model, checked at every angle
+(``full_model_root_bound_max_rel@α``), and an angle that does not reach it is solved by Lanczos.
 """
 
 import time
@@ -43,7 +50,7 @@ from brm_dyn.freefree.fe_case import N_RIGID, fe_free_free, fe_system
 from brm_dyn.freefree.eigen import free_free_eigen
 from brm_dyn.spacecraft.layout import BODIES
 from brm_dyn.freefree.tracking import labels_by_id, mode_labels, track_modes
-from fem.assembled import InteriorFactors, Placement, assemble_bodies, free_free_modes
+from fem.assembled import RITZ_RTOL, InteriorFactors, Placement, assemble_bodies, free_free_ritz_modes
 from fem.checks import check_record
 from fem.modal_export import as_modal_set
 from fem.modes import MAX_MODES
@@ -74,7 +81,8 @@ class ModelTruth:
     ``stated_error_pct``, ``trusted`` (the leading band with stated ≤ TOLERANCE_PCT), ``ids`` (tracked mode ids);
     ``labels`` {id: "<body> <type>"}; ``truth`` the MAC-paired table at the sampled angles
     (empty when none); ``truth_sorted_pct`` {α deg: (2n,) e_k in sort order}; ``solve_s`` {α deg: full-model solve wall time, s,
-    through B* on the bodies' interior factors}; ``factor_s`` the wall time of those factorizations (once for all angles, s); ``checks``;
+    by Rayleigh–Ritz on the bodies' interior bases}; ``solve_methods`` {α deg: how it was solved (fem.assembled)};
+    ``factor_s`` the wall time of the bodies' interior factorizations and bases (once for all angles, s); ``checks``;
     ``full_shapes`` {α deg: {body: (2n, n_nodes, n_comp)}}: the full model's mode paired with each CMS
     root (sort order), on every node of the body's mesh, body frame (:func:`_full_shapes`)."""
 
@@ -91,6 +99,7 @@ class ModelTruth:
     truth: pd.DataFrame
     truth_sorted_pct: dict
     solve_s: dict
+    solve_methods: dict
     factor_s: float
     n_dof: int
     checks: dict
@@ -154,13 +163,15 @@ def _full_shapes(am, full, p, groups, pairs) -> dict:
 
 def _truth_at(layout, models, res, sets, n, alpha_deg, region, q_grid, ids_grid, labels, interiors):
     """Rows of the truth table at one angle, the sorted-index truth errors, the solve time
-    (s, without the interior factorizations) and the checks; the full model is solved through
-    B* on the bodies' interior factors in ``interiors`` (fem.assembled.InteriorFactors)."""
+    (s, without the bodies' interior factorizations and bases), how it was solved, and the
+    checks; the full model is solved by Rayleigh–Ritz on the bodies' interior bases in
+    ``interiors`` (fem.assembled.free_free_ritz_modes: its cantilever modes ``res`` and Krylov
+    blocks, each root certified by its residual)."""
     a = np.radians(alpha_deg)
     am = assemble_bodies(placements(layout, models, a, region), interiors=interiors)
-    t0, factor_s = time.perf_counter(), interiors.factor_s
-    full = free_free_modes(am, 2 * n, interiors=interiors)
-    solve_s = time.perf_counter() - t0 - (interiors.factor_s - factor_s)
+    t0, once = time.perf_counter(), interiors.factor_s + interiors.basis_s
+    full = free_free_ritz_modes(am, 2 * n, interiors, [res[b] for b in BODIES])
+    solve_s = time.perf_counter() - t0 - (interiors.factor_s + interiors.basis_s - once)
     system, m_eq24, k_eq24, _ = fe_system(sets, layout, [a], n_modes=n)
     cms = free_free_eigen(m_eq24, k_eq24, N_RIGID, system.alpha_rad)  # fe_free_free on the system built once
     psi = np.hstack([am.embed(i, res[b].phi_E[:, :n]) for i, b in enumerate(BODIES)] + [am.rigid_modes()])
@@ -184,11 +195,15 @@ def _truth_at(layout, models, res, sets, n, alpha_deg, region, q_grid, ids_grid,
              "cms_hz": f_cms[j], "diff_pct": 100 * (f_cms[j] / f_full[k] - 1), "mac": mac[k, j],
              "mode_id": int(ids[j]), "mode": labels.get(int(ids[j]), "")} for k, j in zip(rows_k, cols_j)]
     sorted_err = 100 * (f_cms[:f_full.size] / f_full - 1)
-    checks = {f"rigid_roots_max_abs_hz@{alpha_deg:g}": full.checks()["rigid_roots_max_abs_hz"],
+    full_checks = full.checks()
+    checks = {f"rigid_roots_max_abs_hz@{alpha_deg:g}": full_checks["rigid_roots_max_abs_hz"],
+              # each full-model root certified by its residual (where the Lanczos fallback ran: its tolerance)
+              f"full_model_root_bound_max_rel@{alpha_deg:g}": full_checks.get("elastic_root_bound_max_rel",
+                                                                                check_record(0.0, RITZ_RTOL)),
               f"synthesis_basis_vs_eq24_rel@{alpha_deg:g}": check_record(basis_err, BASIS_RTOL),
               # how far any CMS root lies below the full model's root of the same order
               f"rayleigh_ritz_violation_max_pct@{alpha_deg:g}": check_record(max(0.0, -sorted_err.min()), BOUND_TOL_PCT)}
-    return rows, sorted_err, solve_s, am.n_dof, checks, shapes
+    return rows, sorted_err, solve_s, full.factor_method, am.n_dof, checks, shapes
 
 
 def reference_modes(n_modes: int, models) -> int:
@@ -202,8 +217,8 @@ def free_free_truth(models: dict, region, layout, n_modes: int, alpha_rad, truth
     """The convergence study of one model (module docstring): cantilever modes with 2n per body
     (:func:`reference_modes`; one solve, the other body scaled where only the density differs:
     :mod:`fem.scaling`), the n- and 2n-mode CMS over ``alpha_rad``, tracking, and the full model
-    at ``truth_angles_deg`` (each body's interior factored once for all angles, each angle solved
-    through B*: :class:`fem.assembled.InteriorFactors`). ``models``: {body: FEModel}; ``region``:
+    at ``truth_angles_deg`` (each body's interior factored and its Ritz basis built once for all
+    angles, each angle solved by Rayleigh–Ritz on them and certified: :func:`fem.assembled.free_free_ritz_modes`). ``models``: {body: FEModel}; ``region``:
     the attachment region; ``solved``: {body: CantileverModes} of those models on that region
     with at least 2n modes, already solved (e.g. the main job's), else they are solved here."""
     n2 = reference_modes(n_modes, models.values())
@@ -223,10 +238,10 @@ def free_free_truth(models: dict, region, layout, n_modes: int, alpha_rad, truth
     ids = track_modes(q, hz)
     types = {b: sets[b].mode_types[:n_modes] for b in BODIES}
     labels = labels_by_id(ids, [mode_labels(q[i], n_modes, types) for i in range(alpha.size)])
-    rows, truth_sorted, solve_s, checks, n_dof, full_shapes = [], {}, {}, {}, 0, {}
+    rows, truth_sorted, solve_s, methods, checks, n_dof, full_shapes = [], {}, {}, {}, {}, 0, {}
     interiors = InteriorFactors()
     for a_deg in truth_angles_deg:
-        r, err, t, n_dof, c, full_shapes[float(a_deg)] = _truth_at(
+        r, err, t, methods[float(a_deg)], n_dof, c, full_shapes[float(a_deg)] = _truth_at(
             layout, models, res, sets, n_modes, float(a_deg), region, (alpha, q, hz), ids, labels, interiors)
         rows += r
         solve_s[float(a_deg)] = t
@@ -241,7 +256,8 @@ def free_free_truth(models: dict, region, layout, n_modes: int, alpha_rad, truth
         stated[on_grid] = np.maximum(stated[on_grid], err[:n_roots])
     checks["estimate_below_zero_max_pct"] = check_record(max(0.0, -estimate.min()), BOUND_TOL_PCT)
     return ModelTruth(model, n_modes, n2, alpha, hz, estimate, stated, _leading_band(stated), ids, labels,
-                      pd.DataFrame(rows), truth_sorted, solve_s, interiors.factor_s, n_dof, checks, full_shapes)
+                      pd.DataFrame(rows), truth_sorted, solve_s, methods, interiors.factor_s + interiors.basis_s, n_dof,
+                      checks, full_shapes)
 
 
 def tracked_table(t: ModelTruth, frequency_scale: float = 1.0) -> pd.DataFrame:
@@ -307,14 +323,19 @@ def free_free_truth_section(inp, d) -> str:
             continue
         write_table_csv(t.truth, d / f"freefree_truth_{m}.csv")
         worst = max(float(e.max()) for e in t.truth_sorted_pct.values())
+        bound = max(t.checks[f"full_model_root_bound_max_rel@{a:g}"]["value"] for a in t.solve_s)
         shown = t.truth[t.truth["cms_root"].isin(t.converged_roots + 1)]
         out.append(f"Full FE model ({t.n_dof} DOF) at α = {', '.join(f'{a:g}' for a in t.solve_s)}°: every CMS "
                    f"root lies at or above the full model's root of the same order (Rayleigh–Ritz; largest gap "
-                   f"over all {n_roots} roots {worst:.3g} %). It is solved through the six DOF at B* (each body's "
-                   f"interior factored once for all angles, the same roots as factoring the whole model at each "
-                   f"angle to 1e-8); its solve time per angle ({2 * t.n_modes} elastic + 6 rigid roots) and the "
-                   f"factorizations are in the wall-time section. MAC-paired roots (mass-weighted MAC; a degenerate pair "
-                   f"counted as a plane), converged ones only; all in `freefree_truth_{m}.csv`:\n")
+                   f"over all {n_roots} roots {worst:.3g} %). It is solved by Rayleigh–Ritz on a basis built once per "
+                   f"body for all angles — the body's {t.n_modes_reference} cantilever modes and block Krylov vectors "
+                   f"of its interior's inertia load under a rigid motion of B* — which holds every mode below the "
+                   f"bodies' highest cantilever mode kept; each root is certified by its residual to lie within "
+                   f"{bound:.2g} (relative, largest over roots and angles) of a root of the full model "
+                   f"({'; '.join(sorted(set(t.solve_methods.values())))}; an angle whose bound is not met is solved "
+                   f"by Lanczos instead). Its solve time per angle ({2 * t.n_modes} elastic + 6 rigid roots) and the "
+                   f"bodies' factorizations and bases are in the wall-time section. MAC-paired roots (mass-weighted "
+                   f"MAC; a degenerate pair counted as a plane), converged ones only; all in `freefree_truth_{m}.csv`:\n")
         show = shown.assign(full_hz=shown["full_hz"] * scale, cms_hz=shown["cms_hz"] * scale)
         out.append(md_table(show[["alpha_deg", "full_root", "full_hz", "cms_hz", "diff_pct", "mac", "mode_id",
                                   "mode"]], ".4g") + "\n")
@@ -327,6 +348,6 @@ def solve_times(truth: dict) -> dict:
     out = {}
     for m, t in truth.items():
         if t.solve_s:
-            out[f"  full FE free-free, {m}, body interior factorizations (once)"] = t.factor_s
+            out[f"  full FE free-free, {m}, body interiors: factors and Ritz bases (once)"] = t.factor_s
         out.update({f"  full FE free-free, {m}, α = {a:g}°": s for a, s in t.solve_s.items()})
     return out

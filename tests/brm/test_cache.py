@@ -22,7 +22,7 @@ def _sample():
                        {1: "transmitter bending"}, pd.DataFrame({"mode": [1, 2], "hz": [1.5, 2.25],
                                                                   "type": ["bending", "torsion"],
                                                                   "ok": [True, False]}),
-                       {0.0: np.array([1e-3, 2e-3])}, {45.0: 1.25}, 0.75, 1234, {"rigid": {"passed": True}})
+                       {0.0: np.array([1e-3, 2e-3])}, {45.0: 1.25}, {45.0: "Ritz on 8-block interior bases"}, 0.75, 1234, {"rigid": {"passed": True}})
     return {("transmitter", "beam"): truth, "scalar": np.float64(0.1) + 0.2, "ff": Feedforward("none"),
             "tuple": (1, 2.5, "x", None), "empty": pd.DataFrame()}
 

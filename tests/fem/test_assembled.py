@@ -6,14 +6,17 @@ at ≈ 0 Hz, invariance of the roots under a rotation of the whole spacecraft, t
 by the parallel-axis theorem, and the embedded cantilever modes' mass normalization. The solve
 through the reference node (InteriorFactors) against the whole-model factorization: the same
 roots and mode spaces at every gimbal angle from one interior factor per body, and its block
-factor against K − σM itself.
+factor against K − σM itself. The Rayleigh–Ritz solve on the bodies' interior bases against the
+whole-model Lanczos: the same roots to 1e-8 and mode spaces at five gimbal angles from one basis
+per body, every root inside its certified bound (also for a one-block basis, whose errors are
+large), the Lanczos fallback where the cantilever modes given do not reach the roots wanted.
 """
 
 import numpy as np
 import pytest
 
-from fem.assembled import (N_RIGID, RIGID_ROOT_TOL_HZ, InteriorFactors, Placement, _eliminated_factor,
-                           assemble_bodies, free_free_modes)
+from fem.assembled import (N_RIGID, RIGID_ROOT_TOL_HZ, RITZ_RTOL, InteriorFactors, Placement, _certified_ritz_pairs,
+                           _eliminated_factor, assemble_bodies, free_free_modes, free_free_ritz_modes)
 from fem.body import receiver, transmitter
 from fem.errors import FEInputError
 from fem.model import build_model
@@ -170,3 +173,76 @@ def test_eliminated_factor_is_a_factor_of_the_shifted_matrix(pair):
             np.testing.assert_allclose(a @ f.solve(b[:, 0]), b[:, 0], atol=1e-9 * np.abs(b).max())
             if f.forward is not None:
                 np.testing.assert_allclose(f.forward(a @ f.backward(b)), b, atol=1e-9 * np.abs(b).max())
+
+
+def _group_mac(full, new, m):
+    """Each of ``full``'s elastic modes' squared M-cosine to the span of ``new``'s modes of its
+    degenerate group (1: the same mode space)."""
+    cross = (full.elastic_modes.T @ (m @ new.elastic_modes)) ** 2
+    return np.concatenate([cross[np.ix_(g, g)].sum(axis=1) for g in degenerate_groups(full.elastic_frequencies_hz)])
+
+
+@pytest.fixture(scope="module")
+def coarse_modes(coarse):
+    """Each coarse body's cantilever modes, twice as many as the roots wanted (the truth's 2n)."""
+    models, n = coarse
+    return [cantilever_modes(m, n_modes=2 * n) for m in models]
+
+
+def test_ritz_roots_are_the_full_models_within_their_certified_bounds(coarse, coarse_modes):
+    """At 0/45/90/135/180°, one interior basis per body: the same count of roots as the
+    whole-model Lanczos, the elastic roots to 1e-8 relative and inside each root's certified
+    bound, the bound within RITZ_RTOL, the same mode spaces, six rigid roots."""
+    models, n = coarse
+    interiors = InteriorFactors()
+    for a in GIMBAL_DEG:
+        am = assemble_bodies(_gimbal(models, a), interiors=interiors)
+        full = free_free_modes(am, n)
+        new = free_free_ritz_modes(am, n, interiors, coarse_modes)
+        assert new.eigenvalue_bound is not None and "Ritz" in new.factor_method
+        assert new.eigenvalues.size == full.eigenvalues.size
+        np.testing.assert_allclose(new.elastic_frequencies_hz, full.elastic_frequencies_hz, rtol=1e-8, atol=0)
+        gap = np.abs(new.eigenvalues - full.eigenvalues)[N_RIGID:]
+        assert np.all(gap <= new.eigenvalue_bound[N_RIGID:] + 1e-12 * full.eigenvalues[N_RIGID:])
+        assert new.checks()["elastic_root_bound_max_rel"]["passed"] and new.elastic_bound_rel <= RITZ_RTOL
+        assert np.abs(new.rigid_frequencies_hz).max() < RIGID_ROOT_TOL_HZ
+        np.testing.assert_allclose(_group_mac(full, new, am.M), 1.0, atol=1e-8)
+        np.testing.assert_allclose(new.modes.T @ (am.M @ new.modes), np.eye(new.modes.shape[1]), atol=1e-10)
+    assert interiors.n_factorizations == 2 and len(interiors._bases) == 2
+
+
+def test_a_one_block_basis_has_large_errors_and_bounds_that_hold_them(coarse, coarse_modes):
+    """The bound is a bound, not an estimate: with one Krylov block the roots are off by far
+    more than RITZ_RTOL, and every root of the full model still lies within its bound."""
+    models, n = coarse
+    interiors = InteriorFactors()
+    am = assemble_bodies(_gimbal(models, 60.0), interiors=interiors)
+    sigma = -(2 * np.pi) ** 2
+    bases = [interiors.ritz_basis(pl, part, pl.rotation.T @ (am.reference_point - pl.translation), modes, sigma,
+                                  "auto", 1) for pl, part, modes in zip(am.placements, am.parts, coarse_modes)]
+    theta, _, bound = _certified_ritz_pairs(am, bases, sigma, N_RIGID + n, 0.0,
+                                            _eliminated_factor(am, sigma, interiors, "auto"))
+    exact = free_free_modes(am, n).eigenvalues[:theta.size]
+    err = (theta - exact)[N_RIGID:]
+    assert np.all(err >= -1e-9 * exact[N_RIGID:])  # Rayleigh–Ritz: upper bounds
+    assert err.max() > 100 * RITZ_RTOL * exact[-1]
+    assert np.all(err <= bound[N_RIGID:])
+
+
+def test_ritz_solve_falls_back_to_lanczos_above_the_cantilever_modes_given(coarse):
+    """Two cantilever modes per body cannot hold the eighth elastic root: the placement is solved
+    by Lanczos (its roots are free_free_modes'), and the method says why."""
+    models, n = coarse
+    few = [cantilever_modes(m, n_modes=2) for m in models]
+    interiors = InteriorFactors()
+    am = assemble_bodies(_gimbal(models, 45.0), interiors=interiors)
+    new = free_free_ritz_modes(am, n, interiors, few)
+    assert new.eigenvalue_bound is None and "Lanczos" in new.factor_method
+    np.testing.assert_allclose(new.eigenvalues, free_free_modes(am, n).eigenvalues, rtol=1e-8, atol=1e-6)
+
+
+def test_ritz_solve_names_modes_of_another_body(coarse, coarse_modes):
+    models, n = coarse
+    am = assemble_bodies(_gimbal(models, 0.0))
+    with pytest.raises(FEInputError, match=r"body_modes\[0\]"):
+        free_free_ritz_modes(am, n, InteriorFactors(), coarse_modes[::-1])
