@@ -40,22 +40,29 @@ motions about the reference point; F: the interior's inertia load when the refer
 accelerates rigidly), plus, where λ is a cantilever eigenvalue of the body whose mode takes no
 load through the joint, that cantilever mode. Expanded in the body's cantilever modes,
 (K_II − λ M_II)⁻¹ F = Σ_j φ_j φ_jᵀ F / (λ_j − λ): the modes given exactly, the remainder by a
-block Krylov sequence of A_II⁻¹ M_II from A_II⁻¹ F deflated of them, which approximates it
-uniformly for λ below the first cantilever eigenvalue not given (no pole there). So
-Ψ = [each body's [Φ_E, Krylov blocks] embedded and turned, the six rigid motions G] contains
-every mode below that eigenvalue to the Krylov sequence's accuracy; none of it depends on the
-placement (body frame), so it is built once per body (:class:`InteriorFactors`) and each
-placement costs the products K Ψ, M Ψ, a dense eigenproblem of Ψ's size and one solve for the
-residuals. Each root is then certified: with A = K − σM, S = A⁻¹ M is self-adjoint in the M
-inner product, and for a Ritz pair (θ, φ), φᵀ M φ = 1, μ = 1/(θ − σ), the residual
-s = S φ − μ φ = −μ A⁻¹ (K φ − θ M φ) (computed as A⁻¹ (M φ) − μ φ) bounds the distance from μ to an eigenvalue of S by
-‖s‖_M; for a cluster of Ritz values whose intervals overlap (a degenerate pair), the M-norm of
-the cluster's residual block bounds as many eigenvalues (Kahan; Parlett, The Symmetric
-Eigenvalue Problem, Thm 11.5.1), so disjoint intervals hold distinct roots. The bound on λ
-follows from λ = σ + 1/μ. Two bodies share one interior factor only where their shifted interiors are
-equal: a receiver that is the transmitter at another density has K_II,r = K_II,t but
-M_II,r = s M_II,t, and K − σ s M is no multiple of K − σ M for σ ≠ 0, so it is factored apart.
-"""
+block Krylov sequence of A_II⁻¹ M_II from A_II⁻¹ F deflated of them, which has no pole below
+the first cantilever eigenvalue not given and converges there, more slowly as λ nears it. So
+Ψ = [each body's [Φ_E, Krylov blocks] embedded and turned, the six rigid motions G] holds the
+modes well below that eigenvalue; none of it depends on the placement (body frame), so it is
+built once per body (:class:`InteriorFactors`) and each placement costs a dense eigenproblem of
+Ψ's size and one solve for the residuals. What is certified, per placement:
+
+- each root: with A = K − σM, S = A⁻¹ M is self-adjoint in the M inner product, and for a Ritz
+  pair (θ, φ), φᵀ M φ = 1, μ = 1/(θ − σ), the residual s = S φ − μ φ = −μ A⁻¹ (K φ − θ M φ)
+  (computed as A⁻¹ (M φ) − μ φ) bounds the distance from μ to an eigenvalue of S by ‖s‖_M; for a
+  cluster of Ritz values whose intervals overlap (a degenerate pair), the M-norm of the
+  cluster's residual block bounds as many eigenvalues (Kahan; Parlett, The Symmetric Eigenvalue
+  Problem, Thm 11.5.1), so disjoint intervals hold distinct roots; the bound on λ follows from
+  λ = σ + 1/μ. It is exact arithmetic's: the round-off of A⁻¹ (M φ) puts a floor of ~5e-10 (on λ,
+  relative) under it on the default meshes.
+- their number (that no root was missed): by Sylvester's law of inertia and the block form
+  above at a shift τ above the wanted roots, the roots of the model below τ number
+  Σ_i N_i(τ) + the negative eigenvalues of the 6 × 6 Schur complement Σ_i R_i D_i(τ) R_iᵀ, where
+  N_i(τ) counts body i's cantilever eigenvalues below τ (from the modes given, so τ lies below the
+  highest of them) and D_i(τ) = A_AA − A_IAᵀ A_II⁻¹ A_IA at A = K − τ M is placement-independent
+  (one LU of the indefinite K_II − τ M_II per body, :meth:`InteriorFactors.dynamic_stiffness`);
+  the Ritz intervals wholly below τ must be as many. This rests on the cantilever modes given
+  being the lowest ones of their bodies, as every synthesis of them does."""
 
 import math
 import time
@@ -85,7 +92,7 @@ ROTATION_TOL = 1e-12
 # same point into the body frame at another gimbal angle.
 POINT_TOL_M = 1e-12
 # free_free_ritz_modes: each elastic root certified within this distance of a root of the model,
-# relative (on λ; half of it on f), a hundredth of the truth study's round-off floor (1e-8 on f).
+# relative (on λ; half of it on f, which is half the truth study's round-off floor of 1e-8 on f).
 RITZ_RTOL = 1e-8
 KRYLOV_BLOCKS = 8  # each body's first basis: its cantilever modes and this many blocks of six
 KRYLOV_MORE = 6  # blocks added to every body when a root's bound is not met
@@ -93,6 +100,12 @@ KRYLOV_MAX_BLOCKS = 28  # beyond this the placement is solved by Lanczos (free_f
 # A Krylov direction whose M_II-norm after the deflation falls below this fraction of its block's
 # largest before it is dependent on the basis and dropped.
 BASIS_DROP_RTOL = 1e-7
+# The count shift τ: these fractions of the lowest body's highest cantilever eigenvalue given, the
+# first at least COUNT_CLEARANCE (relative) from every given eigenvalue; the interior solve at τ must
+# meet COUNT_SOLVE_RTOL (relative residual).
+COUNT_SHIFT_FRACTIONS = (0.8, 0.75, 0.85, 0.7, 0.9, 0.65)
+COUNT_CLEARANCE = 0.01
+COUNT_SOLVE_RTOL = 1e-8
 
 
 @dataclass(frozen=True)
@@ -270,6 +283,7 @@ class InteriorFactors:
         self._entries = []  # (model, region, σ, method, Factor)
         self._parts = []  # (model, region, point, Partition)
         self._bases = []  # (CantileverModes, σ, method, InteriorBasis)
+        self._counts = []  # (CantileverModes, τ, (D(τ), N(τ)))
         self.n_factorizations = 0
         self.factor_s = 0.0
         self.basis_s = 0.0
@@ -313,46 +327,79 @@ class InteriorFactors:
                    n_blocks: int) -> "InteriorBasis":
         """Body ``placed.model``'s interior basis (module docstring) with at least ``n_blocks``
         Krylov blocks, built on first use, extended when more blocks are asked for, and reused
-        for every placement of that body.
+        for every placement of that body (its span does not depend on the reference point).
 
         Parameters
         ----------
         placed, part : the body's Placement and its Partition about the reference point.
         at : the reference point in the body frame (m).
-        modes : fem.modes.CantileverModes of this model and region (Φ_E on ``part.interior``).
+        modes : fem.modes.CantileverModes of this model and region (Φ_E on ``part.interior``);
+            equal modes (the same model, region and eigenvalues) share one basis.
         sigma, method : the shift (1/s²) and factorization method of :meth:`body_factor`.
         n_blocks : Krylov blocks wanted."""
-        entry = next((b for m, sg, meth, b in self._bases if m is modes and sg == sigma and meth == method), None)
+        entry = next((b for m, sg, meth, b in self._bases if _same_modes(m, modes) and sg == sigma and meth == method),
+                     None)
         if entry is None:
-            model = placed.model
-            dpn = model.dofs_per_node
-            g_i = rigid_body_field(model.mesh.points[part.interior[::dpn] // dpn], dpn, at)
-            entry = InteriorBasis(modes.phi_E, part.M_II @ modes.phi_E, part.M_II @ g_i + part.M_IA,
+            entry = InteriorBasis(modes.phi_E, part.M_II @ modes.phi_E, _inertia_load(placed.model, part, at),
                                   float(modes.omega2.max()))
             self._bases.append((modes, sigma, method, entry))
-        if entry.n_blocks < n_blocks:
+        if entry.n_blocks < n_blocks and not entry.exhausted:
             factor = self.body_factor(placed.model, placed.region, part, sigma, method)
             t0 = time.perf_counter()
             entry.extend(factor, part.K_II, part.M_II, n_blocks - entry.n_blocks)
             self.basis_s += time.perf_counter() - t0
         return entry
 
+    def dynamic_stiffness(self, placed: Placement, part: Partition, modes, tau: float) -> tuple:
+        """(D(τ), N(τ)) of one body, reused for every placement: D(τ) = A_AA − A_IAᵀ A_II⁻¹ A_IA
+        with A = K − τ M (6 × 6, body components about the reference point; K_II − τ M_II
+        indefinite, LU by ``superlu-nd``), the body's share of the Schur complement onto the
+        reference DOF at τ; N(τ) the number of its cantilever eigenvalues (``modes``) below τ,
+        the negative eigenvalues of its K_II − τ M_II. D is None where that solve's relative
+        residual exceeds COUNT_SOLVE_RTOL (τ too near an eigenvalue of the interior)."""
+        for m, t, value in self._counts:
+            if t == tau and _same_modes(m, modes) and m.model is placed.model:
+                return value
+        t0 = time.perf_counter()
+        a_ii = (part.K_II - tau * part.M_II).tocsr()
+        a_ia = np.asarray(part.K_IA - tau * part.M_IA)
+        x = factorize(a_ii, "superlu-nd", placed.model.dofs_per_node).solve(a_ia)
+        exact = np.linalg.norm(a_ii @ x - a_ia) <= COUNT_SOLVE_RTOL * np.linalg.norm(a_ia)
+        d = part.K_AA - tau * part.M_AA - a_ia.T @ x
+        value = (0.5 * (d + d.T) if exact else None, int(np.sum(modes.omega2 < tau)))
+        self._counts.append((modes, tau, value))
+        self.factor_s += time.perf_counter() - t0
+        self.n_factorizations += 1
+        return value
+
+
+def _same_modes(a, b) -> bool:
+    """Cantilever modes ``a`` and ``b`` are the same (one solve, or copies of its leading modes)."""
+    return a is b or (a.model is b.model and a.region == b.region and np.array_equal(a.omega2, b.omega2))
+
+
+def _inertia_load(model: FEModel, part: Partition, at: np.ndarray) -> np.ndarray:
+    """F = M_II G_I + M_IA (n_I × 6, body components): the interior's inertia load when the
+    reference node at ``at`` (body frame, m) accelerates rigidly (module docstring)."""
+    dpn = model.dofs_per_node
+    g_i = rigid_body_field(model.mesh.points[part.interior[::dpn] // dpn], dpn, at)
+    return part.M_II @ g_i + part.M_IA
+
 
 class InteriorBasis:
     """One body's interior Ritz basis (module docstring), body frame, ``Partition.interior``
     order: ``vectors`` V (n_I × k, M_II-orthonormal) = its cantilever modes Φ_E, then the Krylov
-    blocks of A_II⁻¹ M_II from A_II⁻¹ F, each deflated of all before it; ``stiffness`` Vᵀ K_II V,
-    ``mass`` Vᵀ M_II V (≈ I) and ``coupling`` Vᵀ F (k × 6, F = M_II G_I + M_IA about the
-    reference point, body components); ``top_omega2`` the largest cantilever eigenvalue given
-    (rad²/s²): the basis holds the modes below it."""
+    blocks of A_II⁻¹ M_II from A_II⁻¹ F, each deflated of all before it; ``stiffness`` Vᵀ K_II V
+    and ``mass`` Vᵀ M_II V (≈ I); ``top_omega2`` the largest cantilever eigenvalue given
+    (rad²/s²); ``exhausted``: the last block added nothing (V is invariant: exact)."""
 
     def __init__(self, phi_e: np.ndarray, m_phi_e: np.ndarray, inertia_load: np.ndarray, top_omega2: float):
         self.vectors, self.m_vectors = phi_e, m_phi_e  # V and M_II V
-        self.inertia_load = inertia_load  # F
         self._load = inertia_load  # the right-hand side of the next block: F, then M_II times the last block
         self.top_omega2 = top_omega2
         self.n_blocks = 0
-        self.stiffness = self.mass = self.coupling = None
+        self.exhausted = False
+        self.stiffness = self.mass = None
 
     def extend(self, factor: Factor, k_ii: sp.spmatrix, m_ii: sp.spmatrix, n_blocks: int) -> None:
         """Append ``n_blocks`` Krylov blocks: w = A_II⁻¹ (load), M_II-orthogonalized twice against
@@ -370,6 +417,7 @@ class InteriorBasis:
             gram, turn = np.linalg.eigh(0.5 * (gram + gram.T))
             keep = gram > (BASIS_DROP_RTOL ** 2) * size
             if not keep.any():  # the basis is invariant under A_II⁻¹ M_II: exact, nothing to add
+                self.exhausted = True
                 break
             scale = turn[:, keep] / np.sqrt(gram[keep])
             q, mq = w @ scale, mw @ scale
@@ -379,7 +427,6 @@ class InteriorBasis:
         self.vectors, self.m_vectors = v, mv
         kv = v.T @ (k_ii @ v)
         self.stiffness, self.mass = 0.5 * (kv + kv.T), 0.5 * (v.T @ mv + mv.T @ v)
-        self.coupling = v.T @ self.inertia_load
 
 
 def _eliminated_factor(assembled: AssembledModel, sigma: float, interiors: InteriorFactors, method: str) -> Factor:
@@ -545,25 +592,26 @@ def free_free_ritz_modes(assembled: AssembledModel, n_elastic: int, interiors: I
                          shift_hz: float = SHIFT_HZ, factor_method: str = "auto") -> FreeFreeModes:
     """The roots of :func:`free_free_modes` (the 6 rigid and the lowest ``n_elastic`` elastic
     ones, a degenerate group whole) by Rayleigh–Ritz on the bodies' interior bases, each root
-    certified by its residual (module docstring); the bases' Krylov blocks are added to until
-    every elastic root's bound is within RITZ_RTOL (relative, on λ), and where KRYLOV_MAX_BLOCKS
-    do not reach it, or a wanted root lies above a body's highest cantilever mode given (above
-    which the basis is not complete), the placement is solved by :func:`free_free_modes`.
+    certified by its residual and their count by Sylvester's law at τ (module docstring). The
+    bases' Krylov blocks are added to until every elastic root's bound is within RITZ_RTOL
+    (relative, on λ); where KRYLOV_MAX_BLOCKS do not reach it, the count differs, a wanted root
+    lies above τ, or the reference node has no mass of its own (an elastic patch), the placement
+    is solved by :func:`free_free_modes`.
 
     Parameters
     ----------
     assembled : the placed bodies (:func:`assemble_bodies` with ``interiors``).
     n_elastic : elastic roots wanted.
     interiors : the bodies' interior factors and bases, reused across placements.
-    body_modes : per placement, fem.modes.CantileverModes of its model on its region (the
-        modes a component-mode synthesis of these bodies uses; the more, the smaller the basis
-        needed), Φ_E in the order of the body's ``Partition.interior``.
+    body_modes : per placement, fem.modes.CantileverModes of its model on its region, the lowest
+        ones of a solve (a component-mode synthesis of these bodies uses them; the more, the
+        higher τ can lie), Φ_E in the order of the body's ``Partition.interior``.
     shift_hz, factor_method : as for :func:`free_free_modes`.
 
     Returns
     -------
     FreeFreeModes with ``eigenvalue_bound`` (1/s²), or free_free_modes' result (its
-    ``factor_method`` then says so)."""
+    ``factor_method`` then says why)."""
     sigma = _shift(assembled, n_elastic, shift_hz, False)
     body_modes = tuple(body_modes)
     require(len(body_modes) == len(assembled.placements), "body_modes", len(body_modes),
@@ -572,54 +620,105 @@ def free_free_ritz_modes(assembled: AssembledModel, n_elastic: int, interiors: I
         require(_same_interior(modes.model, pl.model) and modes.region == pl.region
                 and modes.phi_E.shape[0] == part.interior.size, f"body_modes[{i}]", modes.model.family,
                 "the cantilever modes of that placement's model on its region")
+
+    def lanczos(why: str) -> FreeFreeModes:
+        full = free_free_modes(assembled, n_elastic, shift_hz, factor_method=factor_method, interiors=interiors)
+        return replace(full, factor_method=f"{full.factor_method} (Lanczos: {why})")
+
+    if any(not np.any(part.M_AA) for part in assembled.parts):
+        return lanczos("a massless reference node, whose rigid motions the interior bases would absorb")
+    tau = _count_shift(body_modes)
+    if tau is None:
+        return lanczos("no count shift clear of the cantilever eigenvalues")
+    counts = [interiors.dynamic_stiffness(pl, part, modes, tau)
+              for pl, part, modes in zip(assembled.placements, assembled.parts, body_modes)]
+    if any(d is None for d, _ in counts):
+        return lanczos("the count's interior solve at τ is not accurate")
+    turns = [np.kron(np.eye(2), pl.rotation) for pl in assembled.placements]
+    schur = sum(r @ d @ r.T for r, (d, _) in zip(turns, counts))
+    below_tau = sum(n for _, n in counts) + int(np.sum(np.linalg.eigvalsh(0.5 * (schur + schur.T)) < 0.0))
     n_wanted = N_RIGID + n_elastic
     group_rtol = (1.0 + PAIR_RTOL) ** 2 - 1.0
-    n_blocks = KRYLOV_BLOCKS
     for pl, part in zip(assembled.placements, assembled.parts):  # the factorizations with all their threads
         interiors.body_factor(pl.model, pl.region, part, sigma, factor_method)
+    n_blocks, built = KRYLOV_BLOCKS, None
     while True:
         with threadpool_limits(limits=1, user_api="blas"):  # block solves and small dense products
-            bases = [interiors.ritz_basis(pl, part, pl.rotation.T @ (assembled.reference_point - pl.translation),
-                                          modes, sigma, factor_method, n_blocks)
-                     for pl, part, modes in zip(assembled.placements, assembled.parts, body_modes)]
+            bases = [interiors.ritz_basis(pl, part, _body_point(assembled, i), modes, sigma, factor_method, n_blocks)
+                     for i, (pl, part, modes) in enumerate(zip(assembled.placements, assembled.parts, body_modes))]
+            sizes = [b.vectors.shape[1] for b in bases]
+            if sizes == built:
+                return lanczos(f"the bases stopped growing at {max(b.n_blocks for b in bases)} blocks")
+            built = sizes
             factor = _eliminated_factor(assembled, sigma, interiors, factor_method)
-            theta, phi, bound = _certified_ritz_pairs(assembled, bases, sigma, n_wanted, group_rtol, factor)
-        complete = theta[-1] < min(b.top_omega2 for b in bases)
-        if complete and np.all(bound[N_RIGID:] <= RITZ_RTOL * theta[N_RIGID:]):
-            return FreeFreeModes(assembled, theta, phi, sigma, f"Ritz on {n_blocks}-block interior bases, {factor.method}",
-                                 bound)
-        if not complete or n_blocks >= KRYLOV_MAX_BLOCKS:
-            full = free_free_modes(assembled, n_elastic, shift_hz, factor_method=factor_method, interiors=interiors)
-            why = "above the bodies' cantilever modes" if not complete else f"not certified by {n_blocks} blocks"
-            return replace(full, factor_method=f"{full.factor_method} (Lanczos: the Ritz roots {why})")
+            try:
+                pairs = _certified_ritz_pairs(assembled, bases, sigma, n_wanted, group_rtol, tau, factor)
+            except np.linalg.LinAlgError:
+                return lanczos("the reduced mass is not positive definite")
+        if pairs is None:
+            return lanczos("the interior bases hold fewer pairs than wanted")
+        theta, phi, bound, certified_below_tau = pairs
+        if theta[-1] + bound[-1] >= tau:
+            return lanczos("a wanted root above the count shift τ (the cantilever modes given do not reach it)")
+        if certified_below_tau == below_tau and np.all(bound[N_RIGID:] <= RITZ_RTOL * theta[N_RIGID:]):
+            return FreeFreeModes(assembled, theta, phi, sigma,
+                                 f"Ritz on {max(b.n_blocks for b in bases)}-block interior bases, {factor.method}", bound)
+        if n_blocks >= KRYLOV_MAX_BLOCKS:
+            why = ("its roots below τ count " f"{certified_below_tau} of {below_tau}"
+                   if certified_below_tau != below_tau else f"a root not certified by {n_blocks} blocks")
+            return lanczos(why)
         n_blocks = min(n_blocks + KRYLOV_MORE, KRYLOV_MAX_BLOCKS)
 
 
+def _body_point(assembled: AssembledModel, i: int) -> np.ndarray:
+    """The reference point in body ``i``'s frame (m)."""
+    pl = assembled.placements[i]
+    return pl.rotation.T @ (assembled.reference_point - pl.translation)
+
+
+def _count_shift(body_modes) -> float | None:
+    """τ (1/s²) of the root count: COUNT_SHIFT_FRACTIONS of the lowest body's highest cantilever
+    eigenvalue given, the first at least COUNT_CLEARANCE (relative) from every eigenvalue given;
+    None if none is."""
+    top = min(float(m.omega2.max()) for m in body_modes)
+    given = np.concatenate([m.omega2 for m in body_modes])
+    return next((c * top for c in COUNT_SHIFT_FRACTIONS
+                 if np.min(np.abs(given - c * top)) > COUNT_CLEARANCE * c * top), None)
+
+
 def _certified_ritz_pairs(assembled: AssembledModel, bases, sigma: float, n_wanted: int, group_rtol: float,
-                          factor: Factor) -> tuple:
-    """(θ ascending, φ M-orthonormal, bound on |λ − θ| per pair, 1/s²): the n_wanted lowest Ritz
-    pairs of (K, M) on Ψ = [each body's basis embedded, G] and the partners of a group they
-    would cut, with the residual bounds of the module docstring (A⁻¹ through ``factor``).
+                          tau: float, factor: Factor):
+    """(θ ascending, φ M-orthonormal, bound on |λ − θ| per pair (1/s²), the number of certified
+    intervals wholly below ``tau``): the n_wanted lowest Ritz pairs of (K, M) on Ψ = [each
+    body's basis embedded, G] and the partners of a group they would cut, with the residual
+    bounds of the module docstring (A⁻¹ through ``factor``); the pairs below τ beyond them are
+    certified too, for the count. None where Ψ holds fewer pairs than that.
 
     Ψᵀ K Ψ and Ψᵀ M Ψ come from the bases' own reduced matrices: a body's columns are zero on
     the other bodies and the reference DOF, K G = 0, and the turns are orthogonal, so Ψᵀ K Ψ =
     diag(V_iᵀ K_II V_i, 0) and Ψᵀ M Ψ has blocks V_iᵀ M_II V_i, V_iᵀ F_i R_iᵀ (R_i the turn of
     the six reference DOF) and Gᵀ M G — Eq 24's pattern on a larger basis. The residuals use the
-    assembled M and A, so they check that too."""
+    assembled M and A, which checks them."""
     sizes = [b.vectors.shape[1] for b in bases]
     edges = np.cumsum([0] + sizes)
     n_b = edges[-1]
     k_r, m_r = np.zeros((n_b + N_RIGID,) * 2), np.zeros((n_b + N_RIGID,) * 2)
-    for b, pl, lo, hi in zip(bases, assembled.placements, edges[:-1], edges[1:]):
+    for i, (b, pl, part, lo, hi) in enumerate(zip(bases, assembled.placements, assembled.parts, edges[:-1], edges[1:])):
         k_r[lo:hi, lo:hi], m_r[lo:hi, lo:hi] = b.stiffness, b.mass
-        m_r[lo:hi, n_b:] = b.coupling @ np.kron(np.eye(2), pl.rotation).T
+        load = _inertia_load(pl.model, part, _body_point(assembled, i))
+        m_r[lo:hi, n_b:] = (b.vectors.T @ load) @ np.kron(np.eye(2), pl.rotation).T
     m_r[n_b:, :n_b] = m_r[:n_b, n_b:].T
     g = assembled.rigid_modes()
     m_g = assembled.M @ g
     m_r[n_b:, n_b:] = 0.5 * (g.T @ m_g + m_g.T @ g)
     theta, y = sla.eigh(k_r, m_r)
     mu_all = 1.0 / (theta - sigma)  # descending
-    count = _with_partners(mu_all, n_wanted, group_rtol)
+    if n_wanted >= theta.size:
+        return None
+    n_keep = _with_partners(mu_all, n_wanted, group_rtol)
+    count = max(n_keep, int(np.sum(theta < tau)) + 1)  # and the first one at or above τ
+    if count > theta.size:
+        return None
     theta, y, mu = theta[:count], y[:, :count], mu_all[:count]
     phi = g @ y[n_b:]
     for i, (b, lo, hi) in enumerate(zip(bases, edges[:-1], edges[1:])):
@@ -643,4 +742,7 @@ def _certified_ritz_pairs(assembled: AssembledModel, bases, sigma: float, n_want
     with np.errstate(divide="ignore"):
         far = np.where(mu > radius, 1.0 / np.maximum(mu - radius, 0.0) - 1.0 / mu, np.inf)
     near = 1.0 / mu - 1.0 / (mu + radius)
-    return theta, phi, np.maximum(far, near)
+    bound = np.maximum(far, near)
+    # a wanted run cut by n_keep would share its radius with the rest of the run: already in `radius`
+    certified_below = int(np.sum(theta + far < tau))
+    return theta[:n_keep], phi[:, :n_keep], bound[:n_keep], certified_below

@@ -32,9 +32,10 @@ The estimates are scale-free: they hold unchanged for the ω-scaled sweep (S ≠
 The full model at each sampled angle is solved by :func:`fem.assembled.free_free_ritz_modes`:
 Rayleigh–Ritz on the 2n-mode synthesis basis widened by each body's block Krylov vectors of its
 interior's inertia load (built once per body for all angles), which converges to the full model
-below the bodies' highest cantilever mode kept; each root is certified by its residual to within
+well below the bodies' highest cantilever mode kept; each root is certified by its residual to within
 ``fem.assembled.RITZ_RTOL`` (relative, on λ) of a root of the full model, checked at every angle
-(``full_model_root_bound_max_rel@α``), and an angle that does not reach it is solved by Lanczos.
+(``full_model_root_bound_max_rel@α``), and their number by Sylvester's law of inertia; an angle
+where either fails is solved by Lanczos. The Rayleigh–Ritz check allows for that bound.
 """
 
 import time
@@ -50,7 +51,7 @@ from brm_dyn.freefree.fe_case import N_RIGID, fe_free_free, fe_system
 from brm_dyn.freefree.eigen import free_free_eigen
 from brm_dyn.spacecraft.layout import BODIES
 from brm_dyn.freefree.tracking import labels_by_id, mode_labels, track_modes
-from fem.assembled import RITZ_RTOL, InteriorFactors, Placement, assemble_bodies, free_free_ritz_modes
+from fem.assembled import InteriorFactors, Placement, assemble_bodies, free_free_ritz_modes
 from fem.checks import check_record
 from fem.modal_export import as_modal_set
 from fem.modes import MAX_MODES
@@ -196,13 +197,16 @@ def _truth_at(layout, models, res, sets, n, alpha_deg, region, q_grid, ids_grid,
              "mode_id": int(ids[j]), "mode": labels.get(int(ids[j]), "")} for k, j in zip(rows_k, cols_j)]
     sorted_err = 100 * (f_cms[:f_full.size] / f_full - 1)
     full_checks = full.checks()
+    # the full roots' certified distance from the model's (f, percent; 0 where Lanczos solved them)
+    bound_pct = (0.0 if full.eigenvalue_bound is None else
+                 50.0 * full.eigenvalue_bound[N_RIGID:N_RIGID + f_full.size] / full.eigenvalues[N_RIGID:N_RIGID + f_full.size])
     checks = {f"rigid_roots_max_abs_hz@{alpha_deg:g}": full_checks["rigid_roots_max_abs_hz"],
-              # each full-model root certified by its residual (where the Lanczos fallback ran: its tolerance)
-              f"full_model_root_bound_max_rel@{alpha_deg:g}": full_checks.get("elastic_root_bound_max_rel",
-                                                                                check_record(0.0, RITZ_RTOL)),
               f"synthesis_basis_vs_eq24_rel@{alpha_deg:g}": check_record(basis_err, BASIS_RTOL),
-              # how far any CMS root lies below the full model's root of the same order
-              f"rayleigh_ritz_violation_max_pct@{alpha_deg:g}": check_record(max(0.0, -sorted_err.min()), BOUND_TOL_PCT)}
+              # how far any CMS root lies below the full model's root of the same order, beyond that root's bound
+              f"rayleigh_ritz_violation_max_pct@{alpha_deg:g}": check_record(max(0.0, -(sorted_err + bound_pct).min()),
+                                                                             BOUND_TOL_PCT)}
+    if "elastic_root_bound_max_rel" in full_checks:  # each root certified by its residual (not on the Lanczos path)
+        checks[f"full_model_root_bound_max_rel@{alpha_deg:g}"] = full_checks["elastic_root_bound_max_rel"]
     return rows, sorted_err, solve_s, full.factor_method, am.n_dof, checks, shapes
 
 
@@ -323,17 +327,19 @@ def free_free_truth_section(inp, d) -> str:
             continue
         write_table_csv(t.truth, d / f"freefree_truth_{m}.csv")
         worst = max(float(e.max()) for e in t.truth_sorted_pct.values())
-        bound = max(t.checks[f"full_model_root_bound_max_rel@{a:g}"]["value"] for a in t.solve_s)
+        bounds = [t.checks[k]["value"] for a in t.solve_s if (k := f"full_model_root_bound_max_rel@{a:g}") in t.checks]
+        by_lanczos = [f"{a:g}°" for a in t.solve_s if f"full_model_root_bound_max_rel@{a:g}" not in t.checks]
         shown = t.truth[t.truth["cms_root"].isin(t.converged_roots + 1)]
         out.append(f"Full FE model ({t.n_dof} DOF) at α = {', '.join(f'{a:g}' for a in t.solve_s)}°: every CMS "
                    f"root lies at or above the full model's root of the same order (Rayleigh–Ritz; largest gap "
                    f"over all {n_roots} roots {worst:.3g} %). It is solved by Rayleigh–Ritz on a basis built once per "
                    f"body for all angles — the body's {t.n_modes_reference} cantilever modes and block Krylov vectors "
-                   f"of its interior's inertia load under a rigid motion of B* — which holds every mode below the "
+                   f"of its interior's inertia load under a rigid motion of B* — which holds the modes well below the "
                    f"bodies' highest cantilever mode kept; each root is certified by its residual to lie within "
-                   f"{bound:.2g} (relative, largest over roots and angles) of a root of the full model "
-                   f"({'; '.join(sorted(set(t.solve_methods.values())))}; an angle whose bound is not met is solved "
-                   f"by Lanczos instead). Its solve time per angle ({2 * t.n_modes} elastic + 6 rigid roots) and the "
+                   + (f"{max(bounds):.2g} (relative, on λ, largest over roots and angles)" if bounds else "its bound")
+                   + " of a root of the full model, and their number by Sylvester's law of inertia (an angle where "
+                   f"either fails is solved by Lanczos instead: {', '.join(by_lanczos) or 'none'}; "
+                   f"{'; '.join(sorted(set(t.solve_methods.values())))}). Its solve time per angle ({2 * t.n_modes} elastic + 6 rigid roots) and the "
                    f"bodies' factorizations and bases are in the wall-time section. MAC-paired roots (mass-weighted "
                    f"MAC; a degenerate pair counted as a plane), converged ones only; all in `freefree_truth_{m}.csv`:\n")
         show = shown.assign(full_hz=shown["full_hz"] * scale, cms_hz=shown["cms_hz"] * scale)

@@ -208,7 +208,7 @@ def test_ritz_roots_are_the_full_models_within_their_certified_bounds(coarse, co
         assert np.abs(new.rigid_frequencies_hz).max() < RIGID_ROOT_TOL_HZ
         np.testing.assert_allclose(_group_mac(full, new, am.M), 1.0, atol=1e-8)
         np.testing.assert_allclose(new.modes.T @ (am.M @ new.modes), np.eye(new.modes.shape[1]), atol=1e-10)
-    assert interiors.n_factorizations == 2 and len(interiors._bases) == 2
+    assert interiors.n_factorizations == 4 and len(interiors._bases) == 2  # K_II − σM_II and K_II − τM_II per body
 
 
 def test_a_one_block_basis_has_large_errors_and_bounds_that_hold_them(coarse, coarse_modes):
@@ -220,8 +220,8 @@ def test_a_one_block_basis_has_large_errors_and_bounds_that_hold_them(coarse, co
     sigma = -(2 * np.pi) ** 2
     bases = [interiors.ritz_basis(pl, part, pl.rotation.T @ (am.reference_point - pl.translation), modes, sigma,
                                   "auto", 1) for pl, part, modes in zip(am.placements, am.parts, coarse_modes)]
-    theta, _, bound = _certified_ritz_pairs(am, bases, sigma, N_RIGID + n, 0.0,
-                                            _eliminated_factor(am, sigma, interiors, "auto"))
+    theta, _, bound, _ = _certified_ritz_pairs(am, bases, sigma, N_RIGID + n, 0.0, 0.0,
+                                               _eliminated_factor(am, sigma, interiors, "auto"))
     exact = free_free_modes(am, n).eigenvalues[:theta.size]
     err = (theta - exact)[N_RIGID:]
     assert np.all(err >= -1e-9 * exact[N_RIGID:])  # Rayleigh–Ritz: upper bounds
@@ -246,3 +246,38 @@ def test_ritz_solve_names_modes_of_another_body(coarse, coarse_modes):
     am = assemble_bodies(_gimbal(models, 0.0))
     with pytest.raises(FEInputError, match=r"body_modes\[0\]"):
         free_free_ritz_modes(am, n, InteriorFactors(), coarse_modes[::-1])
+
+
+def test_a_root_missing_from_the_bases_sends_the_placement_to_lanczos(coarse):
+    """Four transmitter modes, the 4th one of a degenerate pair that takes no load through the
+    joint (so its partner, also a root of the model, is in no basis), asked for five roots:
+    the count shift τ lies below the wanted roots, the placement goes to Lanczos, which finds
+    the pair whole."""
+    models, _ = coarse
+    if models[0].family != "solid":
+        pytest.skip("the solid's ovalling pair")
+    cut = cantilever_modes(models[0], n_modes=40).leading(4)
+    assert cut.omega2[3] / cut.omega2[2] - 1 > 0.1  # the 4th mode opens the pair at 33.8 Hz
+    interiors = InteriorFactors()
+    am = assemble_bodies(_gimbal(models, 60.0), interiors=interiors)
+    new = free_free_ritz_modes(am, 5, interiors, [cut, cantilever_modes(models[1], n_modes=40)])
+    full = free_free_modes(am, 5)
+    assert "Lanczos" in new.factor_method and new.eigenvalues.size == full.eigenvalues.size == N_RIGID + 6
+
+
+def test_the_count_at_tau_matches_the_whole_models_roots_below_it(coarse, coarse_modes):
+    """Sylvester's count of the roots below τ from the bodies' cantilever counts and the 6 × 6
+    Schur complement at τ equals the count of the whole-model Lanczos roots below τ."""
+    from fem.assembled import _count_shift
+    models, n = coarse
+    interiors = InteriorFactors()
+    tau = _count_shift(coarse_modes)
+    for a in (0.0, 90.0):
+        am = assemble_bodies(_gimbal(models, a), interiors=interiors)
+        parts = [interiors.dynamic_stiffness(pl, part, m, tau) for pl, part, m in zip(am.placements, am.parts,
+                                                                                    coarse_modes)]
+        turns = [np.kron(np.eye(2), pl.rotation) for pl in am.placements]
+        schur = sum(r @ d @ r.T for r, (d, _) in zip(turns, parts))
+        count = sum(c for _, c in parts) + int(np.sum(np.linalg.eigvalsh(schur) < 0))
+        roots = free_free_modes(am, 4 * n).eigenvalues
+        assert roots[-1] > tau and count == int(np.sum(roots < tau))
