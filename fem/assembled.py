@@ -78,7 +78,7 @@ from fem.checks import check_record
 from fem.errors import require
 from fem.model import FEModel, rigid_body_field
 from fem.scaling import differs_only_in_density
-from fem.solver import Factor, _with_partners, factorize, lowest_modes
+from fem.solver import Factor, _with_partners, default_method, factorize, fill_ordering, lowest_modes
 from modal_data.mac import PAIR_RTOL
 
 N_RIGID = 6
@@ -284,6 +284,7 @@ class InteriorFactors:
         self._parts = []  # (model, region, point, Partition)
         self._bases = []  # (CantileverModes, σ, method, InteriorBasis)
         self._counts = []  # (CantileverModes, τ, (D(τ), N(τ)))
+        self._orderings = []  # (model, region, superlu-nd fill ordering of its interior's pattern)
         self.n_factorizations = 0
         self.factor_s = 0.0
         self.basis_s = 0.0
@@ -317,7 +318,11 @@ class InteriorFactors:
             if r == region and s == sigma and meth == method and _same_interior(m, model):
                 return f
         t0 = time.perf_counter()
-        f = factorize((part.K_II - sigma * part.M_II).tocsr(), method, model.dofs_per_node)
+        a = (part.K_II - sigma * part.M_II).tocsr()
+        # superlu-nd's ordering is ours and one for every interior of a pattern; PARDISO orders its node blocks itself
+        resolved = default_method() if method == "auto" else method
+        ordering = self._nd_ordering(model, region, a) if resolved == "superlu-nd" else None
+        f = factorize(a, method, model.dofs_per_node, ordering=ordering)
         self.factor_s += time.perf_counter() - t0
         self.n_factorizations += 1
         self._entries.append((model, region, sigma, method, f))
@@ -363,7 +368,7 @@ class InteriorFactors:
         t0 = time.perf_counter()
         a_ii = (part.K_II - tau * part.M_II).tocsr()
         a_ia = np.asarray(part.K_IA - tau * part.M_IA)
-        x = factorize(a_ii, "superlu-nd", placed.model.dofs_per_node).solve(a_ia)
+        x = factorize(a_ii, ordering=self._nd_ordering(placed.model, placed.region, a_ii)).solve(a_ia)
         exact = np.linalg.norm(a_ii @ x - a_ia) <= COUNT_SOLVE_RTOL * np.linalg.norm(a_ia)
         d = part.K_AA - tau * part.M_AA - a_ia.T @ x
         value = (0.5 * (d + d.T) if exact else None, int(np.sum(modes.omega2 < tau)))
@@ -371,6 +376,17 @@ class InteriorFactors:
         self.factor_s += time.perf_counter() - t0
         self.n_factorizations += 1
         return value
+
+
+    def _nd_ordering(self, model: FEModel, region, a: sp.csr_matrix) -> tuple:
+        """``superlu-nd``'s fill ordering of a body's interior matrix ``a``, computed once for all
+        the interiors of one pattern: the same mesh and region (both bodies, both shifts)."""
+        for m, r, o in self._orderings:
+            if r == region and m.dofs_per_node == model.dofs_per_node and np.array_equal(m.mesh.cells, model.mesh.cells):
+                return o
+        o = fill_ordering(a, "superlu-nd", model.dofs_per_node)
+        self._orderings.append((model, region, o))
+        return o
 
 
 def _same_modes(a, b) -> bool:
