@@ -234,8 +234,9 @@ def test_checks_all_pass(coarse):
     df = _csv(coarse, "checks")
     assert list(df.columns) == ["scope", "check", "value", "limit", "status"]
     n_calculix = 2 if ccx_available() else 0  # frequencies and participation factors vs ccx
-    # the truth study: per model its estimate check, and 4 checks at each of 4 angles for shell and solid
-    n_truth = len(MODELS) + 2 * 4 * 4
+    # the truth study: per model its estimate check, and 5 checks at each of 4 angles for shell and solid
+    # (each solved by certified Rayleigh–Ritz: the roots' bound is one of them)
+    n_truth = len(MODELS) + 2 * 4 * 5
     assert len(df) == len(BODIES) * len(MODELS) * 4 + len(MODELS) * 2 + n_calculix + n_truth
     assert (df["scope"] == "calculix.transmitter.solid").sum() == n_calculix
     assert set(df["status"]) == {"PASS"}
