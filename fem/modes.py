@@ -21,8 +21,10 @@ import numpy as np
 
 from fem.attachment import BaseRegion, ElasticPatch, Partition, partition
 from fem.errors import require
+from fem.mesh import Mesh
+from fem.mesh.solid import interpolation
 from fem.model import FEModel, rigid_body_field
-from fem.solver import Factor, factorize, lowest_modes, restricted_ordering
+from fem.solver import BLOCK_SIZE, Factor, factorize, lowest_modes, restricted_ordering
 from modal_data import degenerate_groups, effective_mass_fraction, mode_signs
 from modal_data.mac import PAIR_RTOL, SIGN_TIE_RTOL
 from modal_data.mode_types import classify_modes
@@ -86,6 +88,31 @@ class CantileverModes:
                 self.expand(self.phi_R, np.eye(6)))
 
 
+@dataclass(frozen=True)
+class ModeSeed:
+    """The leading modes of a solve on one solid mesh (:mod:`fem.mesh.solid`) at its nodes,
+    ``shapes`` (b, n_nodes, 3; zero on a clamped region), to start the same problem's solve on
+    another mesh of the body (``start`` of :func:`cantilever_modes`): small to pickle, unlike the
+    model it came from."""
+
+    mesh: Mesh
+    shapes: np.ndarray
+
+    @classmethod
+    def of(cls, res: "CantileverModes", n_modes: int = BLOCK_SIZE) -> "ModeSeed":
+        """The first ``n_modes`` (at most a block of the eigen solver's) of ``res``."""
+        require(res.model.mesh.cell_type == "hexahedron20", "mesh", res.model.mesh.cell_type,
+                "a solid (hexahedron20) mesh of fem.mesh.solid")
+        n = min(n_modes, res.n_modes)
+        return cls(res.model.mesh, res.expand(res.phi_E[:, :n], np.zeros((6, n))))
+
+    def on(self, mesh: Mesh) -> np.ndarray:
+        """The shapes interpolated to ``mesh``'s nodes (:func:`fem.mesh.solid.interpolation`), as
+        its node-major DOF vectors (3 n_nodes × b)."""
+        w = interpolation(self.mesh, mesh.points)
+        return np.stack([(w @ s).ravel() for s in self.shapes], axis=1)
+
+
 def rigid_elastic_coupling(part: Partition, phi_E: np.ndarray, phi_R: np.ndarray):
     """Eq 13: (M_AE, M_AR) from the partitions, the cantilever modes and the constraint modes."""
     m_ii_phi_r = part.M_II @ phi_R
@@ -133,7 +160,7 @@ def _fix_signs(phi: np.ndarray, m_ae: np.ndarray):
 def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0, 0.0, 0.0),
                      dense: bool = False, factor_method: str = "auto", ordering=None,
                      keep_factor: bool = False, factor: Factor | None = None,
-                     tol_factor: float = 1.0) -> CantileverModes:
+                     tol_factor: float = 1.0, start: np.ndarray | None = None) -> CantileverModes:
     """Fixed-interface normal modes of ``model`` clamped at A (Eq 11–13).
 
     Parameters
@@ -154,6 +181,9 @@ def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0,
         point), instead of factorizing.
     tol_factor : loosens the eigen solve's stop tolerance by this factor
         (:func:`fem.solver.lowest_modes`; 1: the modal sets' accuracy).
+    start : (model.n_dof, b) approximations of the modes (e.g. another mesh level's,
+        :func:`fem.mesh.solid.interpolation`), their interior rows the start block of the eigen
+        solve (:func:`fem.solver.lowest_modes`): fewer block steps, the same stop test.
 
     Returns
     -------
@@ -174,7 +204,8 @@ def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0,
     factor = factor or factorize(part.K_II, factor_method, model.dofs_per_node, ordering)
     # A degenerate pair cut by n_modes is solved with its partner, so that it is oriented as a pair.
     omega2, phi = lowest_modes(part.K_II, part.M_II, n_modes, factor=factor, dense=dense,
-                               group_rtol=(1.0 + PAIR_RTOL) ** 2 - 1.0, tol_factor=tol_factor)
+                               group_rtol=(1.0 + PAIR_RTOL) ** 2 - 1.0, tol_factor=tol_factor,
+                               start=None if start is None else start[part.interior])
     if isinstance(region, ElasticPatch):
         # K G = 0 (a rigid motion strains nothing), so Φ_R = (K + K_s)⁻¹ K_s G = G exactly: no
         # solve, whose round-off a soft patch's nearly singular K_II would amplify

@@ -307,11 +307,14 @@ def available_methods() -> list:
 def _block_lanczos(apply: Callable[[np.ndarray], np.ndarray], n: int, n_wanted: int,
                    block: int = BLOCK_SIZE, tol: float = BLOCK_TOL, group_rtol: float = 0.0,
                    max_dim: int | None = None, max_steps: int | None = None,
-                   inner: Callable[[np.ndarray], np.ndarray] | None = None, images: bool = False):
+                   inner: Callable[[np.ndarray], np.ndarray] | None = None, images: bool = False,
+                   start: np.ndarray | None = None):
     """(μ descending, z) the ``n_wanted`` largest eigenpairs of an n × n operator S self-adjoint
     in the inner product ⟨x, y⟩ = xᵀ B y, by block Lanczos from a seeded random block, plus the
     further eigenpairs within ``group_rtol`` (relative) of the n_wanted-th, so that a degenerate
-    group is never cut.
+    group is never cut. ``start`` (n, ≤ block): approximations of the wanted eigenvectors (e.g.
+    another mesh's modes) as the first columns of the start block, the rest random; the same
+    stop test decides convergence, so only the number of block steps changes.
 
     ``inner`` is the SPD B (an (n, b) block → B times it; None: B = I), and ``apply`` maps the
     B-image of an (n, b) block of vectors to their image under S: C itself for a symmetric C
@@ -351,7 +354,10 @@ def _block_lanczos(apply: Callable[[np.ndarray], np.ndarray], n: int, n_wanted: 
     v = np.empty((n, max_dim), order="F")
     u = v if inner is None else np.empty((n, max_dim), order="F")
     x = np.empty((n, max_dim), order="F") if images else None  # T V
-    v[:, :block], u[:, :block], _ = _orthonormal(np.random.default_rng(0).standard_normal((n, block)), inner)
+    first = np.random.default_rng(0).standard_normal((n, block))
+    if start is not None:
+        first[:, :min(block, start.shape[1])] = start[:, :block]
+    v[:, :block], u[:, :block], _ = _orthonormal(first, inner)
     h = np.zeros((max_dim, max_dim))
     # V[:, :m] have their images in H; S V[:, m:m+b] lies in span V[:, lo:] in exact arithmetic.
     m = lo = 0
@@ -431,9 +437,10 @@ def _orthonormal(a: np.ndarray, inner: Callable[[np.ndarray], np.ndarray] | None
 
 
 def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor, group_rtol: float,
-             tol_factor: float = 1.0):
+             tol_factor: float = 1.0, start: np.ndarray | None = None):
     """(λ, φ) unsorted, by block Lanczos from a seeded start (ARPACK's own is random per process,
-    and byte-identical modal files across runs need identical round-off): on C in the Euclidean
+    and byte-identical modal files across runs need identical round-off) or from ``start``
+    (approximate φ, :func:`lowest_modes`): on C in the Euclidean
     inner product for a Cholesky factor, on S = K⁻¹ M in the M inner product for an LU one, to
     ``tol_factor`` × BLOCK_TOL or BLOCK_TOL_M. If it stagnates, ARPACK on the same operator
     (shift-invert for LU), which cannot tell where a group ends and is asked for two extra modes
@@ -446,9 +453,11 @@ def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor, group
             phi = factor.backward(z)
             return factor.forward(m @ phi), phi
         inner, to_phi, tol = None, factor.backward, BLOCK_TOL
+        if start is not None:
+            start = factor.forward(k @ start)  # z = Lᵀ P φ, as K = Pᵀ L Lᵀ P
     try:
         mu, phi = _block_lanczos(apply, n, n_modes, tol=tol * tol_factor, group_rtol=group_rtol, inner=inner,
-                                 images=to_phi is not None)
+                                 images=to_phi is not None, start=start)
         return 1.0 / mu, phi
     except _NotConverged:
         n_arpack = min(n_modes + 2, n - 1)
@@ -462,7 +471,8 @@ def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor, group
 
 
 def lowest_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor | None = None,
-                 dense: bool = False, group_rtol: float = 0.0, tol_factor: float = 1.0):
+                 dense: bool = False, group_rtol: float = 0.0, tol_factor: float = 1.0,
+                 start: np.ndarray | None = None):
     """Lowest ``n_modes`` eigenpairs of K φ = λ M φ.
 
     Parameters
@@ -492,7 +502,7 @@ def lowest_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor | 
     else:
         factor = factor or factorize(k)
         with threadpool_limits(limits=1, user_api="blas"):
-            lam, phi = _lanczos(k, m, n_modes, factor, group_rtol, tol_factor)
+            lam, phi = _lanczos(k, m, n_modes, factor, group_rtol, tol_factor, start)
         order = np.argsort(lam)
         lam, phi = lam[order], phi[:, order]
         # ARPACK's vectors are orthonormal to its tolerance; renormalize exactly (Eq 12: Φᵀ M Φ = I).

@@ -16,10 +16,15 @@ points with two or three odd indices), numbered θ-major, then r, then z.
 Optional ``z_breaks`` (m) and ``theta_breaks_deg`` (deg from t1 towards t2) put element edges
 (rings, meridians) at given positions, each replacing the nearest uniform edge
 (:func:`fem.mesh.base.edge_positions`); an attachment patch's edges then lie on the mesh.
+
+:func:`interpolation` carries a nodal field from one such mesh to points (e.g. another level's
+nodes), for a start block of an eigen solve on the other mesh.
 """
 
 import numpy as np
+import scipy.sparse as sp
 
+from fem.element.hex20 import shape_functions
 from fem.errors import require_count
 from fem.mesh.base import Mesh, break_counts, edge_positions, quadratic_positions
 from fem.mesh.node_order import HEX20_NATURAL_COORDS
@@ -69,3 +74,33 @@ def make_mesh(body, n_theta: int, n_r: int, n_z: int, z_breaks=(), theta_breaks_
                    2 * er.reshape(-1, 1) + off[:, 0],
                    2 * ez.reshape(-1, 1) + off[:, 2]]
     return Mesh(points, cells, "hexahedron20", counts)
+
+
+def _cylindrical(points: np.ndarray) -> np.ndarray:
+    """(θ in [0, 2π), r, z) of body-frame points (m)."""
+    theta = np.mod(np.arctan2(points[:, 1], points[:, 0]), 2.0 * np.pi)
+    theta[theta > 2.0 * np.pi * (1.0 - 1e-12)] = 0.0  # a seam point's round-off below 2π
+    return np.column_stack([theta, np.hypot(points[:, 0], points[:, 1]), points[:, 2]])
+
+
+def interpolation(source: Mesh, points: np.ndarray) -> sp.csr_matrix:
+    """W (n_points × source.n_nodes): a nodal field u of the :func:`make_mesh` mesh ``source``
+    (breaks allowed) at body-frame ``points`` (m) is W u, by the hex20 shape functions of the
+    element holding each point, at natural coordinates linear in (r, θ, z) across the element
+    (the isoparametric map bends its edges onto the arcs, so off the nodes this is an
+    approximation of the element's own interpolation, of the order of its curvature). Points
+    beyond the tube's radii or ends are taken at the nearest element's face."""
+    grid = [np.unique(np.round(c, 12)) for c in _cylindrical(source.points).T]  # quadratic positions of θ, r, z
+    theta_edges = np.r_[grid[0][0::2], grid[0][0] + 2.0 * np.pi]  # closed in θ: the seam's edge once more
+    edges = (theta_edges, grid[1][0::2], grid[2][0::2])
+    p = _cylindrical(np.asarray(points, dtype=float))
+    index, natural = [], []
+    for c, e in zip(p.T, edges):
+        k = np.clip(np.searchsorted(e, c, side="right") - 1, 0, e.size - 2)
+        index.append(k)
+        natural.append(np.clip(2.0 * (c - e[k]) / (e[k + 1] - e[k]) - 1.0, -1.0, 1.0))
+    n_r, n_z = edges[1].size - 1, edges[2].size - 1
+    cell = (index[0] * n_r + index[1]) * n_z + index[2]  # make_mesh's element numbering (θ, r, z)
+    weights = shape_functions(np.column_stack([natural[1], natural[0], natural[2]]))[0]  # ξ → r, η → θ, ζ → z
+    rows = np.repeat(np.arange(p.shape[0]), weights.shape[1])
+    return sp.csr_matrix((weights.ravel(), (rows, source.cells[cell].ravel())), shape=(p.shape[0], source.n_nodes))

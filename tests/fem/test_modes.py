@@ -10,7 +10,7 @@ from fem.checks import self_checks
 from fem.errors import FEInputError
 from fem.modal_export import as_modal_set
 from fem.model import build_model
-from fem.modes import cantilever_modes
+from fem.modes import ModeSeed, cantilever_modes
 
 
 @pytest.fixture(scope="module")
@@ -110,6 +110,37 @@ def test_a_looser_lanczos_tolerance_keeps_the_frequencies_and_couplings():
     np.testing.assert_allclose(loose.omega2, tight.omega2, rtol=1e-12)
     np.testing.assert_allclose(np.abs(loose.M_AE), np.abs(tight.M_AE), rtol=0, atol=1e-8 * np.abs(tight.M_AE).max())
     assert loose.mode_types == tight.mode_types
+
+
+@pytest.mark.parametrize("method", ["superlu-nd", "pardiso"])
+def test_a_start_from_another_mesh_gives_the_same_modes_in_fewer_block_steps(method, monkeypatch):
+    """The coarse mesh's modes interpolated to the default mesh (ModeSeed) as block Lanczos's
+    start, on the LU path (S = K⁻¹M) and the Cholesky one (C, the start mapped to Lᵀ P φ): the
+    same stop test, so the same modes to round-off, in fewer block steps."""
+    import fem.solver
+
+    if method not in fem.solver.available_methods():
+        pytest.skip(f"{method} not installed")
+    steps, block_lanczos = [], fem.solver._block_lanczos
+
+    def counted(apply, *args, **kw):
+        steps.append(0)
+
+        def counted_apply(x):
+            steps[-1] += 1
+            return apply(x)
+        return block_lanczos(counted_apply, *args, **kw)
+
+    monkeypatch.setattr(fem.solver, "_block_lanczos", counted)
+    body, region = transmitter(), SidePatch(2.0, 1.0, 90.0)
+    seed = ModeSeed.of(cantilever_modes(build_model(body, "solid", "coarse"), region, 6, factor_method=method))
+    model = build_model(body, "solid", "default")
+    random = cantilever_modes(model, region, 5, factor_method=method)
+    started = cantilever_modes(model, region, 5, factor_method=method, start=seed.on(model.mesh))
+    assert steps[2] < steps[1], steps
+    np.testing.assert_allclose(started.omega2, random.omega2, rtol=1e-12)
+    np.testing.assert_allclose(started.M_AE, random.M_AE, rtol=0, atol=1e-8 * np.abs(random.M_AE).max())
+    assert started.mode_types == random.mode_types
 
 
 def test_modal_set_fields(beam_small):

@@ -7,13 +7,14 @@ import dataclasses
 import numpy as np
 import pytest
 import scipy.linalg as sla
+import scipy.sparse as sp
 import trimesh
 
 from fem.body import transmitter
 from fem.element import hex20
 from fem.errors import FEInputError
 from fem.mesh.node_order import HEX20_NATURAL_COORDS
-from fem.mesh.solid import LEVELS, make_mesh
+from fem.mesh.solid import LEVELS, interpolation, make_mesh
 from fem.model import build_model, rigid_body_field
 from brm_kernel.rigid_body import skew
 
@@ -169,3 +170,23 @@ def test_axial_rod_mode_with_lateral_inertia():
     f_love = f_rod / np.sqrt(1 + BODY.poisson_ratio**2 * k**2 * BODY.polar_moment / BODY.area)
     assert f == pytest.approx(f_love, rel=3e-3)
     assert f < f_love < f_rod
+
+
+def test_interpolation_between_levels_is_the_identity_on_the_nodes_and_close_on_smooth_fields():
+    """fem.mesh.solid.interpolation: a mesh's own nodes get their own values, weights sum to one,
+    and a quadratic field of x, y, z carried from the default to the fine level (both with patch
+    breaks) errs by the elements' curvature alone (measured 1.7e-5 of its largest value)."""
+    body = transmitter()
+    breaks = {"z_breaks": (0.3, 2.1), "theta_breaks_deg": (40.0, 250.0)}
+    source = make_mesh(body, **LEVELS["default"], **breaks)
+    target = make_mesh(body, **LEVELS["fine"], **breaks)
+    own = interpolation(source, source.points)
+    assert abs(own - sp.identity(source.n_nodes)).max() < 1e-9
+    w = interpolation(source, target.points)
+    np.testing.assert_allclose(w.sum(axis=1), 1.0, rtol=1e-12)
+
+    def field(p):
+        return p[:, 0] ** 2 + 0.3 * p[:, 1] * p[:, 2] + p[:, 2] ** 2
+
+    exact = field(target.points)
+    assert np.abs(w @ field(source.points) - exact).max() < 1e-4 * np.abs(exact).max()
