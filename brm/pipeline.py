@@ -192,12 +192,11 @@ def _convergence(r):
 
 def _attachment_fit(r):
     """The fit on its level here; its COMPARISON mesh's solves handed to another worker."""
-    from brm.studies.attachment_fit import COMPARISON_SOLVES, fit_on_level, with_comparison
+    from brm.studies.attachment_fit import comparison_jobs, fit_on_level, with_comparison
 
     body, target, level = r["bodies"]["transmitter"], FIGURE12_NASTRAN_HZ["transmitter"], r["cfg"].mesh
     on_level = fit_on_level(body, target, level, progress=r["timer"].bar)
-    return HandOff(tuple(functools.partial(solve, body, on_level.x, target, level) for solve in COMPARISON_SOLVES),
-                   functools.partial(with_comparison, without_transient(on_level)))
+    return HandOff(comparison_jobs(on_level, target), functools.partial(with_comparison, without_transient(on_level)))
 
 
 def _calculix(r):

@@ -42,6 +42,7 @@ bench/attachment_fit.py).
 """
 
 import dataclasses
+import functools
 import time
 from dataclasses import dataclass, field
 
@@ -52,7 +53,7 @@ from scipy.optimize import least_squares
 from fem.attachment import BaseRegion, ElasticPatch, SidePatch, patch_breaks, region_extent
 from fem.body import HollowCylinder
 from fem.model import assemble_model, build_mesh, build_model
-from fem.modes import cantilever_modes
+from fem.modes import ModeSeed, cantilever_modes
 from fem.reduced import RitzBasis, spring_step_responses, springs_free_modes
 from fem.solver import fill_ordering
 from modal_data.mode_types import MODE_TYPE_GROUPS, type_fractions
@@ -159,13 +160,14 @@ class Evaluator(_Residuals):
             self.ordering = fill_ordering(self.model.K, "auto", self.model.dofs_per_node)
         return self.ordering
 
-    def solve(self, x, keep_factor: bool = False):
+    def solve(self, x, keep_factor: bool = False, start: ModeSeed | None = None):
         """The full solve of patch x (:func:`fem.modes.cantilever_modes`, N_SOLVED modes), cached
         as :meth:`modes` returns it; ``keep_factor``: the result holds its factor of K_II, also
-        kept here for :meth:`factor_at` until the next such solve."""
+        kept here for :meth:`factor_at` until the next such solve; ``start``: modes of another
+        mesh to start the eigen solve from."""
         t0 = time.perf_counter()
         res = cantilever_modes(self.model, patch_of(x), N_SOLVED, ordering=self.fill_order(), keep_factor=keep_factor,
-                               tol_factor=self.tol_factor)
+                               tol_factor=self.tol_factor, start=None if start is None else start.on(self.model.mesh))
         self.cache[_key(x)] = _summary(res)
         if keep_factor:
             self.kept = (_key(x), res.factor)
@@ -336,18 +338,18 @@ def fit(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_
     ``reduced``: evaluate the objective on the reduced model (see the module's docstring), else
     by a full solve each.
     ``log10_stiffness``: hold k at 10**value N/m³ instead of fitting it (e.g. 12, a clamp).
-    Returns an :class:`AttachmentFit`: :func:`fit_on_level`, then its COMPARISON mesh's solves
-    (:data:`COMPARISON_SOLVES`, which a caller may run elsewhere, beside the rest)."""
+    Returns an :class:`AttachmentFit`: :func:`fit_on_level`, then its :func:`comparison_jobs`
+    (which a caller may run elsewhere, beside each other)."""
     on_level = fit_on_level(body, target_hz, level, starts, log10_stiffness, max_nfev, polish_nfev, progress, reduced)
-    return with_comparison(on_level, *(solve(body, on_level.x, target_hz, level) for solve in COMPARISON_SOLVES))
+    return with_comparison(on_level, *(job() for job in comparison_jobs(on_level, target_hz)))
 
 
 def fit_on_level(body: HollowCylinder, target_hz, level: str = "default", starts=DEFAULT_STARTS,
                  log10_stiffness: float | None = None, max_nfev: int = 25, polish_nfev: int = 3,
                  progress=lambda items, desc: items, reduced: bool = True) -> "AttachmentFit":
-    """:func:`fit` (same parameters) but for the optimum's re-solves on the COMPARISON mesh: an
-    AttachmentFit of the fit level alone (``levels`` = (level,)); :func:`with_comparison` adds
-    those (:data:`COMPARISON_SOLVES` at its x)."""
+    """:func:`fit` (same parameters) but for the solves of :func:`comparison_jobs` (the optimum on
+    the COMPARISON mesh, the clamped rectangle): an AttachmentFit of the fit level alone
+    (``levels`` = (level,), no ``rigid`` and ``extent``); :func:`with_comparison` adds those."""
     target = np.asarray(target_hz, dtype=float)[:N_TARGET]
     lo, hi = bounds(body)
     free = np.ones(len(PARAMS), bool)
@@ -371,7 +373,6 @@ def fit_on_level(body: HollowCylinder, target_hz, level: str = "default", starts
         evs[level].check(x)  # a no-op where a run stopped; a mirrored coarse optimum is solved here
     fit_ev = full_solver(evs[level])
     sens = sensitivity(evs[level], x, lo, hi, free)
-    rigid, extent = rigid_patch(body, x, (level,), target, {level: fit_ev})
     base = cantilever_modes(fit_ev.model, BaseRegion(), N_SOLVED, ordering=fit_ev.fill_order(),
                             tol_factor=TABLE_TOL_FACTOR)
     all_ten = cantilever_modes(fit_ev.model, patch_of(x), len(target_hz), ordering=fit_ev.ordering,
@@ -379,7 +380,7 @@ def fit_on_level(body: HollowCylinder, target_hz, level: str = "default", starts
     reduced_evs = {k: ev for k, ev in evs.items() if isinstance(ev, ReducedEvaluator)}
     return AttachmentFit(
         x=x, starts=start_df, modes=mode_table(level, target, *fit_ev.modes(x)), sensitivity=sens, levels=(level,),
-        rigid=rigid, extent=extent, base=mode_table(level, target, *_summary(base)),
+        rigid=None, extent=None, base=mode_table(level, target, *_summary(base)),
         prediction=pd.DataFrame({"mesh": level, "mode": np.arange(1, len(target_hz) + 1),
                                  "figure12_hz": np.asarray(target_hz, float), "our_hz": all_ten.frequencies_hz,
                                  "our_type": all_ten.mode_types,
@@ -389,15 +390,15 @@ def fit_on_level(body: HollowCylinder, target_hz, level: str = "default", starts
         reduced_work={k: (ev.n_evaluations, ev.seconds, ev.basis.size, ev.basis.full_solves)
                       for k, ev in reduced_evs.items()},
         reduced_error=reduced_evs[level].error_at(x) if level in reduced_evs else None,
-        evaluators={k: full_solver(ev) for k, ev in evs.items()}, reduced=reduced_evs)
+        evaluators={k: full_solver(ev) for k, ev in evs.items()}, reduced=reduced_evs, seed=ModeSeed.of(all_ten))
 
 
 @dataclass(frozen=True)
 class ComparisonSolves:
-    """One of the fitted patch's re-solves on the COMPARISON mesh of the fit level
-    (:data:`COMPARISON_SOLVES`): the AttachmentFit tables it adds rows to (``modes``, or
-    ``rigid`` and ``extent``; None: not this one's), its full solves (``full_solves``: count, s;
-    None: none counted), its wall time (s) and the live Evaluator (transient)."""
+    """One of :func:`comparison_jobs`' results: the AttachmentFit tables it adds rows to
+    (``modes``, or ``rigid`` and ``extent``; None: not this one's), its full solves
+    (``full_solves``: count, s; None: none counted), its wall time (s) and the live Evaluator
+    (transient)."""
 
     modes: pd.DataFrame | None = None
     rigid: pd.DataFrame | None = None
@@ -407,36 +408,45 @@ class ComparisonSolves:
     evaluator: object = field(default=None, metadata={"transient": True})
 
 
-def comparison_patch(body: HollowCylinder, x, target_hz, level: str) -> ComparisonSolves:
-    """The elastic patch x re-solved on COMPARISON[level]: the mesh error of the fitted frequencies."""
+def comparison_patch(body: HollowCylinder, x, target_hz, level: str, seed: ModeSeed | None = None) -> ComparisonSolves:
+    """The elastic patch x re-solved on COMPARISON[level]: the mesh error of the fitted frequencies;
+    ``seed``: the modes at x on ``level``, which start the eigen solve."""
     t0 = time.perf_counter()
     target = np.asarray(target_hz, dtype=float)[:N_TARGET]
     other = COMPARISON[level]
     compared = Evaluator(build_model(body, MODEL, other), target, other, tol_factor=TABLE_TOL_FACTOR)
+    compared.solve(x, start=seed)
     return ComparisonSolves(modes=mode_table(other, target, *compared.modes(x)),
                             full_solves=(compared.n_evaluations, compared.seconds), seconds=time.perf_counter() - t0,
                             evaluator=compared)
 
 
-def comparison_rigid(body: HollowCylinder, x, target_hz, level: str) -> ComparisonSolves:
-    """The clamped rectangle of x on COMPARISON[level] (:func:`rigid_patch`)."""
+def comparison_rigid(body: HollowCylinder, x, target_hz, level: str, ordering=None) -> ComparisonSolves:
+    """The clamped rectangle of x on ``level`` and COMPARISON[level] (:func:`rigid_patch`);
+    ``ordering``: the fill ordering of ``level``'s K (:meth:`Evaluator.fill_order`), reused there."""
     t0 = time.perf_counter()
-    rigid, extent = rigid_patch(body, x, (COMPARISON[level],), np.asarray(target_hz, dtype=float)[:N_TARGET])
+    rigid, extent = rigid_patch(body, x, (level, COMPARISON[level]), np.asarray(target_hz, dtype=float)[:N_TARGET],
+                                {level: ordering})
     return ComparisonSolves(rigid=rigid, extent=extent, seconds=time.perf_counter() - t0)
 
 
-# The fit's re-solves on the COMPARISON mesh: each needs nothing of the fit but x, so they may run
-# beside each other and the rest of the fit (brm.pipeline hands them to its other workers).
-COMPARISON_SOLVES = (comparison_patch, comparison_rigid)
+def comparison_jobs(fit: "AttachmentFit", target_hz) -> tuple:
+    """The solves that complete :func:`fit_on_level`'s ``fit`` (with its live ``evaluators``
+    and ``seed``) once x is known, as picklable callables of no argument returning
+    :class:`ComparisonSolves`, for :func:`with_comparison`: each needs only x and a few arrays of
+    the fit (its mesh's fill ordering, its modes at x to start the COMPARISON mesh's eigen solve),
+    so they may run beside each other (brm.pipeline hands them to its workers)."""
+    level = fit.levels[0]
+    return (functools.partial(comparison_patch, fit.body, fit.x, target_hz, level, fit.seed),
+            functools.partial(comparison_rigid, fit.body, fit.x, target_hz, level, fit.evaluators[level].ordering))
 
 
 def with_comparison(fit: "AttachmentFit", *parts: ComparisonSolves) -> "AttachmentFit":
-    """``fit`` (:func:`fit_on_level`'s, on its level alone) with the rows of its COMPARISON
-    mesh's re-solves ``parts`` (:data:`COMPARISON_SOLVES`) added: the AttachmentFit :func:`fit`
-    returns."""
+    """``fit`` (:func:`fit_on_level`'s, on its level alone) with the rows of the results
+    ``parts`` of its :func:`comparison_jobs` added: the AttachmentFit :func:`fit` returns."""
     level = fit.levels[0]
     other = COMPARISON[level]
-    tables = {name: pd.concat([getattr(fit, name)] + [getattr(p, name) for p in parts if getattr(p, name) is not None],
+    tables = {name: pd.concat([t for t in (getattr(fit, name), *(getattr(p, name) for p in parts)) if t is not None],
                               ignore_index=True) for name in ("modes", "rigid", "extent")}
     live = {other: p.evaluator for p in parts if p.evaluator is not None}
     return dataclasses.replace(
@@ -455,7 +465,7 @@ class AttachmentFit:
     sensitivity : the objective at each parameter's ends of its range around x.
     levels : (fit mesh, COMPARISON mesh) labels ((fit mesh,) alone from :func:`fit_on_level`).
     rigid, extent : the clamped (RBE2) patch of the same rectangle on both meshes, and its
-        selected nodes' extent and element size.
+        selected nodes' extent and element size (None from :func:`fit_on_level`).
     base : the base clamp on the fit mesh, per mode.
     prediction : all of the target's modes at the optimum on the fit mesh (beyond the fifth: not fitted).
     body : the fitted HollowCylinder; seconds : the fit's solve time in all (s; its COMPARISON
@@ -465,7 +475,9 @@ class AttachmentFit:
     reduced_error : the reduced model's largest residual error at x on the fit mesh (None: full path).
     evaluators, reduced : the live solver objects of this run (Evaluator / ReducedEvaluator by mesh
         label), for callers that evaluate further; not results, so absent (empty) from a fit
-        reused from the study cache."""
+        reused from the study cache.
+    seed : the ten modes at x on the fit mesh (their leading block), which start the COMPARISON
+        mesh's solve (:func:`comparison_jobs`); transient too."""
 
     x: np.ndarray
     starts: pd.DataFrame
@@ -483,6 +495,7 @@ class AttachmentFit:
     reduced_error: float | None
     evaluators: dict = field(default_factory=dict, metadata={"transient": True})
     reduced: dict = field(default_factory=dict, metadata={"transient": True})
+    seed: ModeSeed | None = field(default=None, metadata={"transient": True})
 
 
 def _type_label(groups) -> str:
@@ -536,20 +549,23 @@ def element_edges(mesh) -> dict:
     return {"max_axial_edge_m": float(dz.max()), "max_angular_edge_deg": float(dth.max())}
 
 
-def rigid_patch(body, x, levels, target, models=None) -> tuple:
+def rigid_patch(body, x, levels, target, orderings=None) -> tuple:
     """The clamped (RBE2) patch of the fitted rectangle on each mesh level of ``levels``, each
     mesh built with rings and meridians on the patch's edges: (per-mode table, the extent of the
-    selected nodes and the element size per mesh). ``models``: {level: Evaluator} of the same
-    levels without the breaks, whose fill ordering of K is reused where the breaks moved edges
-    without changing the connectivity (:func:`fem.mesh.base.edge_positions` keeps the counts)."""
+    selected nodes and the element size per mesh). ``orderings``: {level: fill ordering of K of
+    the same level without the breaks}, reused where the breaks moved edges without changing the
+    connectivity (:func:`fem.mesh.base.edge_positions` keeps the counts). Each level's modes
+    start the next level's eigen solve (:class:`fem.modes.ModeSeed`)."""
     patch = patch_of(x).patch
-    tables, extents = [], []
+    tables, extents, seed = [], [], None
     for level in levels:
         mesh = build_mesh(body, MODEL, level, **patch_breaks(patch))
-        plain = (models or {}).get(level)
-        same = plain is not None and np.array_equal(plain.model.mesh.cells, mesh.cells)
+        ordering = (orderings or {}).get(level)
+        same = ordering is not None and np.array_equal(build_mesh(body, MODEL, level).cells, mesh.cells)
         res = cantilever_modes(assemble_model(body, mesh, MODEL, level), patch, N_SOLVED,
-                               ordering=plain.fill_order() if same else None, tol_factor=TABLE_TOL_FACTOR)
+                               ordering=ordering if same else None, tol_factor=TABLE_TOL_FACTOR,
+                               start=None if seed is None else seed.on(mesh))
+        seed = ModeSeed.of(res)
         tables.append(mode_table(level, target, *_summary(res)))
         extents.append({"mesh": level, **region_extent(mesh, res.part.region_nodes, patch.azimuth_deg),
                         **element_edges(mesh)})
