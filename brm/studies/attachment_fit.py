@@ -139,7 +139,10 @@ def _summary(res) -> tuple:
 class Evaluator(_Residuals):
     """Modes of the patch on one assembled model by a full eigen solve (K, M assembled once; the
     fill ordering of K + K_s computed once, as every patch has K's pattern), counting evaluations
-    and time; ``tol_factor``: the eigen solves' (:func:`fem.modes.cantilever_modes`)."""
+    and time; ``tol_factor``: the eigen solves' (:func:`fem.modes.cantilever_modes`). ``start``:
+    block Lanczos's start of the next solve, a :class:`fem.modes.ModeSeed` of another mesh (e.g.
+    the coarser level's last modes), then each solve's own modes (DOF × mode: the next patch
+    solved is near the last): fewer block steps to the same stop test."""
 
     model: object
     target: np.ndarray
@@ -151,6 +154,7 @@ class Evaluator(_Residuals):
     tol_factor: float = 1.0
     cache: dict = field(default_factory=dict)
     kept: tuple = (None, None)  # (patch key, Factor of K_II) of the last solve that kept its factor
+    start: object = None
 
     def fill_order(self):
         """The fill ordering of K's pattern, computed once: every patch's K + K_s has it (a
@@ -160,14 +164,15 @@ class Evaluator(_Residuals):
             self.ordering = fill_ordering(self.model.K, "auto", self.model.dofs_per_node)
         return self.ordering
 
-    def solve(self, x, keep_factor: bool = False, start: ModeSeed | None = None):
-        """The full solve of patch x (:func:`fem.modes.cantilever_modes`, N_SOLVED modes), cached
-        as :meth:`modes` returns it; ``keep_factor``: the result holds its factor of K_II, also
-        kept here for :meth:`factor_at` until the next such solve; ``start``: modes of another
-        mesh to start the eigen solve from."""
+    def solve(self, x, keep_factor: bool = False):
+        """The full solve of patch x (:func:`fem.modes.cantilever_modes`, N_SOLVED modes, from
+        ``start``), cached as :meth:`modes` returns it; ``keep_factor``: the result holds its
+        factor of K_II, also kept here for :meth:`factor_at` until the next such solve."""
         t0 = time.perf_counter()
+        start = self.start.on(self.model.mesh) if isinstance(self.start, ModeSeed) else self.start
         res = cantilever_modes(self.model, patch_of(x), N_SOLVED, ordering=self.fill_order(), keep_factor=keep_factor,
-                               tol_factor=self.tol_factor, start=None if start is None else start.on(self.model.mesh))
+                               tol_factor=self.tol_factor, start=start)
+        self.start = res.phi_E
         self.cache[_key(x)] = _summary(res)
         if keep_factor:
             self.kept = (_key(x), res.factor)
@@ -181,6 +186,13 @@ class Evaluator(_Residuals):
         if key not in self.cache:
             self.solve(x)
         return self.cache[key]
+
+    def seed(self) -> ModeSeed | None:
+        """The last solve's modes as a ModeSeed of this mesh (an elastic patch clamps no DOF: its
+        modes are whole node fields), or None before any solve."""
+        if self.start is None or isinstance(self.start, ModeSeed):
+            return None
+        return ModeSeed(self.model.mesh, self.start.T.reshape(-1, self.model.mesh.n_nodes, self.model.dofs_per_node))
 
     def factor_at(self, x):
         """The kept factor of K_II at patch x (see :meth:`solve`), or None."""
@@ -367,7 +379,8 @@ def fit_on_level(body: HollowCylinder, target_hz, level: str = "default", starts
         x[0] = body.length - x[0]
     evs = {"coarse": coarse}
     if level != "coarse":
-        evs[level] = objective(Evaluator(build_model(body, MODEL, level), target, level))
+        evs[level] = objective(Evaluator(build_model(body, MODEL, level), target, level,
+                                         start=full_solver(coarse).seed()))
         x = _solve(evs[level], x, lo, hi, free, polish_nfev)[0]
     if isinstance(evs[level], ReducedEvaluator):
         evs[level].check(x)  # a no-op where a run stopped; a mirrored coarse optimum is solved here
@@ -414,8 +427,7 @@ def comparison_patch(body: HollowCylinder, x, target_hz, level: str, seed: ModeS
     t0 = time.perf_counter()
     target = np.asarray(target_hz, dtype=float)[:N_TARGET]
     other = COMPARISON[level]
-    compared = Evaluator(build_model(body, MODEL, other), target, other, tol_factor=TABLE_TOL_FACTOR)
-    compared.solve(x, start=seed)
+    compared = Evaluator(build_model(body, MODEL, other), target, other, tol_factor=TABLE_TOL_FACTOR, start=seed)
     return ComparisonSolves(modes=mode_table(other, target, *compared.modes(x)),
                             full_solves=(compared.n_evaluations, compared.seconds), seconds=time.perf_counter() - t0,
                             evaluator=compared)
