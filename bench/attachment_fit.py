@@ -43,7 +43,10 @@ log10 k: hold the springs at that stiffness instead of fitting it, e.g. 12 for t
    2026-12-21, shared machine, SuperLU, default, 3 rounds against main (8cadd0d): process CPU
    median 23.99 -> 21.98 s (rounds 1.0-7.0 s apart); nested dissections 8 -> 3, factorizations
    17 both, solve calls 259 -> 230 (1708 -> 1534 columns); x bit-identical, every table's
-   frequencies within 1.2e-13 (docs/MEASUREMENTS.md).
+   frequencies within 1.2e-13 (docs/MEASUREMENTS.md). Session 7 (start blocks from another mesh's
+   or the last solve's modes), 3 rounds against main (9533041), heavily shared: CPU medians 26.81
+   -> 24.66 s; solve calls 230 -> 207 (1534 -> 1396 columns); x within 7.9e-7, every table's
+   frequencies within 2.5e-10.
 """
 
 import os
