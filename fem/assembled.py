@@ -285,6 +285,7 @@ class InteriorFactors:
         self._bases = []  # (CantileverModes, σ, method, InteriorBasis)
         self._counts = []  # (CantileverModes, τ, (D(τ), N(τ)))
         self._orderings = []  # (model, region, superlu-nd fill ordering of its interior's pattern)
+        self._couplings = []  # (model, region, σ, method, point, coupling())
         self.n_factorizations = 0
         self.factor_s = 0.0
         self.basis_s = 0.0
@@ -328,6 +329,21 @@ class InteriorFactors:
         self._entries.append((model, region, sigma, method, f))
         return f
 
+    def coupling(self, placed: Placement, part: Partition, at: np.ndarray, sigma: float, method: str) -> tuple:
+        """(interior Factor, A_IA, W, A_II⁻¹ A_IA) of one body about the reference point ``at``
+        (body frame, m; A = K − σM, body components; W = L⁻¹ P A_IA on a Cholesky factor, else
+        A_II⁻¹ A_IA), solved once and reused for every placement that puts the point there."""
+        for m, r, sg, meth, p, value in self._couplings:
+            if m is placed.model and r == placed.region and sg == sigma and meth == method \
+                    and np.abs(p - at).max() <= POINT_TOL_M:
+                return value
+        f = self.body_factor(placed.model, placed.region, part, sigma, method)
+        a_ia = np.asarray(part.K_IA - sigma * part.M_IA)
+        w = f.forward(a_ia) if f.forward is not None else f.solve(a_ia)
+        value = (f, a_ia, w, f.backward(w) if f.forward is not None else w)
+        self._couplings.append((placed.model, placed.region, sigma, method, np.array(at, dtype=float), value))
+        return value
+
     def ritz_basis(self, placed: Placement, part: Partition, at: np.ndarray, modes, sigma: float, method: str,
                    n_blocks: int) -> "InteriorBasis":
         """Body ``placed.model``'s interior basis (module docstring) with at least ``n_blocks``
@@ -345,7 +361,7 @@ class InteriorFactors:
         entry = next((b for m, sg, meth, b in self._bases if _same_modes(m, modes) and sg == sigma and meth == method),
                      None)
         if entry is None:
-            entry = InteriorBasis(modes.phi_E, part.M_II @ modes.phi_E, _inertia_load(placed.model, part, at),
+            entry = InteriorBasis(modes.phi_E, part.M_II @ modes.phi_E, _inertia_load(placed.model, part, at), at,
                                   float(modes.omega2.max()))
             self._bases.append((modes, sigma, method, entry))
         if entry.n_blocks < n_blocks and not entry.exhausted:
@@ -406,25 +422,34 @@ class InteriorBasis:
     """One body's interior Ritz basis (module docstring), body frame, ``Partition.interior``
     order: ``vectors`` V (n_I × k, M_II-orthonormal) = its cantilever modes Φ_E, then the Krylov
     blocks of A_II⁻¹ M_II from A_II⁻¹ F, each deflated of all before it; ``stiffness`` Vᵀ K_II V
-    and ``mass`` Vᵀ M_II V (≈ I); ``top_omega2`` the largest cantilever eigenvalue given
-    (rad²/s²); ``exhausted``: the last block added nothing (V is invariant: exact)."""
+    and ``mass`` Vᵀ M_II V (≈ I); ``images`` A_II⁻¹ M_II V and ``load_image`` A_II⁻¹ F, with F
+    (``inertia_load``) about ``point`` (body frame, m): each placement's residuals then need no
+    interior solve; ``top_omega2`` the largest cantilever eigenvalue given (rad²/s²);
+    ``exhausted``: the last block added nothing (V is invariant: exact)."""
 
-    def __init__(self, phi_e: np.ndarray, m_phi_e: np.ndarray, inertia_load: np.ndarray, top_omega2: float):
+    def __init__(self, phi_e: np.ndarray, m_phi_e: np.ndarray, inertia_load: np.ndarray, point: np.ndarray,
+                 top_omega2: float):
         self.vectors, self.m_vectors = phi_e, m_phi_e  # V and M_II V
+        self.inertia_load, self.point = inertia_load, np.array(point, dtype=float)
         self._load = inertia_load  # the right-hand side of the next block: F, then M_II times the last block
+        self._next = None  # A_II⁻¹ (self._load) where already solved: the last block's image
         self.top_omega2 = top_omega2
         self.n_blocks = 0
         self.exhausted = False
-        self.stiffness = self.mass = None
+        self.stiffness = self.mass = self.images = self.load_image = None
 
     def extend(self, factor: Factor, k_ii: sp.spmatrix, m_ii: sp.spmatrix, n_blocks: int) -> None:
         """Append ``n_blocks`` Krylov blocks: w = A_II⁻¹ (load), M_II-orthogonalized twice against
         the basis (classical Gram–Schmidt on the stored M_II V), then M_II-orthonormalized by its
         Gram matrix's eigenvectors, dropping directions below BASIS_DROP_RTOL of the largest;
-        then the reduced matrices of the whole basis."""
+        each block's image A_II⁻¹ M_II q is the next block's w; then the reduced matrices of the
+        whole basis."""
         v, mv = self.vectors, self.m_vectors
+        images = [factor.solve(mv) if self.images is None else self.images]
         for _ in range(n_blocks):
-            w = factor.solve(self._load)
+            w = factor.solve(self._load) if self._next is None else self._next
+            if self.load_image is None:
+                self.load_image = w
             size = np.einsum("ij,ij->j", w, m_ii @ w).max()  # the block's M_II-norm² before the deflation
             for _ in range(2):
                 w = w - v @ (mv.T @ w)
@@ -438,11 +463,41 @@ class InteriorBasis:
             scale = turn[:, keep] / np.sqrt(gram[keep])
             q, mq = w @ scale, mw @ scale
             v, mv = np.hstack([v, q]), np.hstack([mv, mq])
-            self._load = mq
+            self._load, self._next = mq, factor.solve(mq)
+            images.append(self._next)
             self.n_blocks += 1
-        self.vectors, self.m_vectors = v, mv
+        self.vectors, self.m_vectors, self.images = v, mv, np.hstack(images)
         kv = v.T @ (k_ii @ v)
         self.stiffness, self.mass = 0.5 * (kv + kv.T), 0.5 * (v.T @ mv + mv.T @ v)
+
+
+def _elimination(assembled: AssembledModel, sigma: float, interiors: InteriorFactors, method: str) -> tuple:
+    """(bodies, L_S) of the block elimination of K − σM onto the reference DOF (module docstring):
+    per body (its DOF slice, nodal turn or None, its transpose, the 6 × 6 turn R_i of the
+    reference DOF, its interior Factor, A_IA, W, A_II⁻¹ A_IA) with W = L⁻¹ P A_IA on a Cholesky
+    interior (A_II⁻¹ A_IA on an LU one), and the Cholesky factor L_S of the Schur complement
+    S = Σ R_i (A_AA − A_IAᵀ A_II⁻¹ A_IA) R_iᵀ; the interior solves from ``interiors``."""
+    bodies, schur = [], np.zeros((N_RIGID, N_RIGID))
+    for i, (pl, part) in enumerate(zip(assembled.placements, assembled.parts)):
+        f, a_ia, w, full = interiors.coupling(pl, part, _body_point(assembled, i), sigma, method)
+        coupled = w.T @ w if f.forward is not None else a_ia.T @ w
+        r6 = np.kron(np.eye(2), pl.rotation)
+        schur += r6 @ (part.K_AA - sigma * part.M_AA - coupled) @ r6.T
+        turn = pl.interior_turn(part.interior.size // pl.model.dofs_per_node)
+        turn_t = None if turn is None else turn.T.tocsr()
+        bodies.append((assembled.body_dofs(i), turn, turn_t, r6, f, a_ia, w, full))
+    return bodies, np.linalg.cholesky(0.5 * (schur + schur.T))
+
+
+def _reference_solve(bodies, l_s: np.ndarray, inner, b_ref: np.ndarray) -> tuple:
+    """A x = b by the block elimination of :func:`_elimination` from the interiors' solves
+    ``inner`` (u_i = A_II,i⁻¹ of body i's part of b in body components) and b's reference rows:
+    (x's reference rows, [x's rows of each body, global components])."""
+    rhs = b_ref.copy()
+    for body, u in zip(bodies, inner):
+        rhs -= body[3] @ (body[5].T @ u)
+    x_ref = sla.cho_solve((l_s, True), rhs)
+    return x_ref, [_turned(body[1], u - body[7] @ (body[3].T @ x_ref)) for body, u in zip(bodies, inner)]
 
 
 def _eliminated_factor(assembled: AssembledModel, sigma: float, interiors: InteriorFactors, method: str) -> Factor:
@@ -450,18 +505,7 @@ def _eliminated_factor(assembled: AssembledModel, sigma: float, interiors: Inter
     reference DOF (module docstring), the interiors' factors from ``interiors``. Its half
     solves exist where the bodies' factors are Cholesky factors."""
     n, ref = assembled.n_dof, assembled.reference_dofs
-    bodies, schur = [], np.zeros((N_RIGID, N_RIGID))
-    for i, (pl, part) in enumerate(zip(assembled.placements, assembled.parts)):
-        f = interiors.body_factor(pl.model, pl.region, part, sigma, method)
-        a_ia = np.asarray(part.K_IA - sigma * part.M_IA)  # body components, about the reference point
-        w = f.forward(a_ia) if f.forward is not None else f.solve(a_ia)  # L⁻¹ P A_IA, or A_II⁻¹ A_IA
-        coupled = w.T @ w if f.forward is not None else a_ia.T @ w
-        r6 = sp.block_diag([pl.rotation] * 2).toarray()
-        schur += r6 @ (part.K_AA - sigma * part.M_AA - coupled) @ r6.T
-        turn = pl.interior_turn(part.interior.size // pl.model.dofs_per_node)
-        turn_t = None if turn is None else turn.T.tocsr()
-        bodies.append((assembled.body_dofs(i), turn, turn_t, r6, f, a_ia, w))
-    l_s = np.linalg.cholesky(0.5 * (schur + schur.T))
+    bodies, l_s = _elimination(assembled, sigma, interiors, method)
     cholesky = all(b[4].forward is not None for b in bodies)
 
     def columns(b):
@@ -470,7 +514,7 @@ def _eliminated_factor(assembled: AssembledModel, sigma: float, interiors: Inter
     def forward(b):  # F⁻¹ b
         b2 = columns(b)
         y, rhs = np.empty_like(b2), b2[ref].copy()
-        for sl, _, turn_t, r6, f, _, w in bodies:
+        for sl, _, turn_t, r6, f, _, w, _ in bodies:
             y[sl] = f.forward(_turned(turn_t, b2[sl]))
             rhs -= r6 @ (w.T @ y[sl])
         y[ref] = sla.solve_triangular(l_s, rhs, lower=True)
@@ -480,19 +524,17 @@ def _eliminated_factor(assembled: AssembledModel, sigma: float, interiors: Inter
         y2 = columns(y)
         x = np.empty_like(y2)
         x[ref] = sla.solve_triangular(l_s, y2[ref], lower=True, trans="T")
-        for sl, turn, _, r6, f, _, w in bodies:
+        for sl, turn, _, r6, f, _, w, _ in bodies:
             x[sl] = _turned(turn, f.backward(y2[sl] - w @ (r6.T @ x[ref])))
         return x.reshape(np.shape(y))
 
     def solve(b):  # A⁻¹ b by block elimination (LU interiors)
         b2 = columns(b)
-        x, rhs = np.empty_like(b2), b2[ref].copy()
-        inner = [f.solve(_turned(turn_t, b2[sl])) for sl, _, turn_t, _, f, _, _ in bodies]
-        for (_, _, _, r6, _, a_ia, _), u in zip(bodies, inner):
-            rhs -= r6 @ (a_ia.T @ u)
-        x[ref] = sla.cho_solve((l_s, True), rhs)
-        for (sl, turn, _, r6, _, _, w), u in zip(bodies, inner):
-            x[sl] = _turned(turn, u - w @ (r6.T @ x[ref]))
+        x = np.empty_like(b2)
+        x[ref], parts = _reference_solve(bodies, l_s, [f.solve(_turned(turn_t, b2[sl]))
+                                                       for sl, _, turn_t, _, f, _, _, _ in bodies], b2[ref])
+        for body, x_i in zip(bodies, parts):
+            x[body[0]] = x_i
         return x.reshape(np.shape(b))
 
     name = f"{bodies[0][4].method} per body"
@@ -666,19 +708,19 @@ def free_free_ritz_modes(assembled: AssembledModel, n_elastic: int, interiors: I
             if sizes == built:
                 return lanczos(f"the bases stopped growing at {max(b.n_blocks for b in bases)} blocks")
             built = sizes
-            factor = _eliminated_factor(assembled, sigma, interiors, factor_method)
+            elimination = _elimination(assembled, sigma, interiors, factor_method)
             try:
-                pairs = _certified_ritz_pairs(assembled, bases, sigma, n_wanted, group_rtol, tau, factor)
+                theta, phi, bound, certified_below_tau = _certified_ritz_pairs(assembled, bases, sigma, n_wanted,
+                                                                               group_rtol, tau, elimination)
             except np.linalg.LinAlgError:
                 return lanczos("the reduced mass is not positive definite")
-        if pairs is None:
-            return lanczos("the interior bases hold fewer pairs than wanted")
-        theta, phi, bound, certified_below_tau = pairs
+            except _Uncertified as e:
+                return lanczos(str(e))
         if theta[-1] + bound[-1] >= tau:
             return lanczos("a wanted root above the count shift τ (the cantilever modes given do not reach it)")
         if certified_below_tau == below_tau and np.all(bound[N_RIGID:] <= RITZ_RTOL * theta[N_RIGID:]):
-            return FreeFreeModes(assembled, theta, phi, sigma,
-                                 f"Ritz on {max(b.n_blocks for b in bases)}-block interior bases, {factor.method}", bound)
+            return FreeFreeModes(assembled, theta, phi, sigma, f"Ritz on {max(b.n_blocks for b in bases)}-block "
+                                 f"interior bases, {elimination[0][0][4].method} per body", bound)
         if n_blocks >= KRYLOV_MAX_BLOCKS:
             why = ("its roots below τ count " f"{certified_below_tau} of {below_tau}"
                    if certified_below_tau != below_tau else f"a root not certified by {n_blocks} blocks")
@@ -702,27 +744,42 @@ def _count_shift(body_modes) -> float | None:
                  if np.min(np.abs(given - c * top)) > COUNT_CLEARANCE * c * top), None)
 
 
+class _Uncertified(Exception):
+    """The Ritz solve cannot certify this placement (its message says why); Lanczos solves it."""
+
+
 def _certified_ritz_pairs(assembled: AssembledModel, bases, sigma: float, n_wanted: int, group_rtol: float,
-                          tau: float, factor: Factor):
+                          tau: float, elimination: tuple) -> tuple:
     """(θ ascending, φ M-orthonormal, bound on |λ − θ| per pair (1/s²), the number of certified
     intervals wholly below ``tau``): the n_wanted lowest Ritz pairs of (K, M) on Ψ = [each
     body's basis embedded, G] and the partners of a group they would cut, with the residual
-    bounds of the module docstring (A⁻¹ through ``factor``); the pairs below τ beyond them are
-    certified too, for the count. None where Ψ holds fewer pairs than that.
+    bounds of the module docstring (A⁻¹ by the block elimination ``elimination`` of
+    :func:`_elimination`); the pairs below τ beyond them are certified too, for the count.
+    Raises _Uncertified where Ψ holds fewer pairs than that.
 
     Ψᵀ K Ψ and Ψᵀ M Ψ come from the bases' own reduced matrices: a body's columns are zero on
     the other bodies and the reference DOF, K G = 0, and the turns are orthogonal, so Ψᵀ K Ψ =
     diag(V_iᵀ K_II V_i, 0) and Ψᵀ M Ψ has blocks V_iᵀ M_II V_i, V_iᵀ F_i R_iᵀ (R_i the turn of
-    the six reference DOF) and Gᵀ M G — Eq 24's pattern on a larger basis. The residuals use the
-    assembled M and A, which checks them."""
+    the six reference DOF) and Gᵀ M G — Eq 24's pattern on a larger basis. Likewise body i's
+    part of M φ is T_i (M_II V_i y_i + F_i R_iᵀ y_G) (φ = Ψ y, T_i its nodal turn), so its
+    interior solve is the bases' images times y, no solve; that part is checked against the
+    assembled M φ, whose reference rows the elimination takes."""
+    bodies, l_s = elimination
     sizes = [b.vectors.shape[1] for b in bases]
     edges = np.cumsum([0] + sizes)
     n_b = edges[-1]
+    loads = []  # per body (F about the reference point, A_II⁻¹ F)
+    for i, (b, body, pl, part) in enumerate(zip(bases, bodies, assembled.placements, assembled.parts)):
+        at = _body_point(assembled, i)
+        if np.abs(at - b.point).max() <= POINT_TOL_M:
+            loads.append((b.inertia_load, b.load_image))
+        else:
+            load = _inertia_load(pl.model, part, at)
+            loads.append((load, body[4].solve(load)))
     k_r, m_r = np.zeros((n_b + N_RIGID,) * 2), np.zeros((n_b + N_RIGID,) * 2)
-    for i, (b, pl, part, lo, hi) in enumerate(zip(bases, assembled.placements, assembled.parts, edges[:-1], edges[1:])):
+    for b, body, (load, _), lo, hi in zip(bases, bodies, loads, edges[:-1], edges[1:]):
         k_r[lo:hi, lo:hi], m_r[lo:hi, lo:hi] = b.stiffness, b.mass
-        load = _inertia_load(pl.model, part, _body_point(assembled, i))
-        m_r[lo:hi, n_b:] = (b.vectors.T @ load) @ np.kron(np.eye(2), pl.rotation).T
+        m_r[lo:hi, n_b:] = (b.vectors.T @ load) @ body[3].T
     m_r[n_b:, :n_b] = m_r[:n_b, n_b:].T
     g = assembled.rigid_modes()
     m_g = assembled.M @ g
@@ -730,18 +787,31 @@ def _certified_ritz_pairs(assembled: AssembledModel, bases, sigma: float, n_want
     theta, y = sla.eigh(k_r, m_r)
     mu_all = 1.0 / (theta - sigma)  # descending
     if n_wanted >= theta.size:
-        return None
+        raise _Uncertified("the interior bases hold fewer pairs than wanted")
     n_keep = _with_partners(mu_all, n_wanted, group_rtol)
     count = max(n_keep, int(np.sum(theta < tau)) + 1)  # and the first one at or above τ
     if count > theta.size:
-        return None
+        raise _Uncertified("the interior bases hold fewer pairs than the count at τ needs")
     theta, y, mu = theta[:count], y[:, :count], mu_all[:count]
     phi = g @ y[n_b:]
     for i, (b, lo, hi) in enumerate(zip(bases, edges[:-1], edges[1:])):
         phi += assembled.embed(i, b.vectors @ y[lo:hi])
+    m_phi = assembled.M @ phi
+    inner = []
+    for b, body, (load, load_image), lo, hi in zip(bases, bodies, loads, edges[:-1], edges[1:]):
+        rigid = body[3].T @ y[n_b:]  # the reference node's motion, body components
+        part_of_m_phi = _turned(body[2], m_phi[body[0]])
+        if np.linalg.norm(part_of_m_phi - b.m_vectors @ y[lo:hi] - load @ rigid) > 1e-10 * np.linalg.norm(part_of_m_phi):
+            raise _Uncertified("the interior bases' M φ differs from the assembled model's")
+        inner.append(b.images @ y[lo:hi] + load_image @ rigid)
+    x_ref, parts = _reference_solve(bodies, l_s, inner, m_phi[assembled.reference_dofs])
+    s = np.empty_like(phi)
+    s[assembled.reference_dofs] = x_ref
+    for body, x_i in zip(bodies, parts):
+        s[body[0]] = x_i
     # S φ − μ φ from A⁻¹ (M φ): the same as −μ A⁻¹ (K φ − θ M φ) without that residual's
     # round-off of order ε ‖K‖ ‖φ‖, which A⁻¹ does not damp enough (~1e-9 of λ here)
-    s = factor.solve(assembled.M @ phi) - phi * mu
+    s -= phi * mu
     m_s = assembled.M @ s
     radius = np.sqrt(np.maximum(np.einsum("ij,ij->j", s, m_s), 0.0))
     # clusters: runs of pairs whose intervals μ ± radius overlap (μ descending); each bounded by
@@ -759,6 +829,5 @@ def _certified_ritz_pairs(assembled: AssembledModel, bases, sigma: float, n_want
         far = np.where(mu > radius, 1.0 / np.maximum(mu - radius, 0.0) - 1.0 / mu, np.inf)
     near = 1.0 / mu - 1.0 / (mu + radius)
     bound = np.maximum(far, near)
-    # a wanted run cut by n_keep would share its radius with the rest of the run: already in `radius`
     certified_below = int(np.sum(theta + far < tau))
     return theta[:n_keep], phi[:, :n_keep], bound[:n_keep], certified_below

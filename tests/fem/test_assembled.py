@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from fem.assembled import (N_RIGID, RIGID_ROOT_TOL_HZ, RITZ_RTOL, InteriorFactors, Placement, _certified_ritz_pairs,
-                           _eliminated_factor, assemble_bodies, free_free_modes, free_free_ritz_modes)
+                           _eliminated_factor, _elimination, assemble_bodies, free_free_modes, free_free_ritz_modes)
 from fem.body import receiver, transmitter
 from fem.errors import FEInputError
 from fem.model import build_model
@@ -221,7 +221,7 @@ def test_a_one_block_basis_has_large_errors_and_bounds_that_hold_them(coarse, co
     bases = [interiors.ritz_basis(pl, part, pl.rotation.T @ (am.reference_point - pl.translation), modes, sigma,
                                   "auto", 1) for pl, part, modes in zip(am.placements, am.parts, coarse_modes)]
     theta, _, bound, _ = _certified_ritz_pairs(am, bases, sigma, N_RIGID + n, 0.0, 0.0,
-                                               _eliminated_factor(am, sigma, interiors, "auto"))
+                                               _elimination(am, sigma, interiors, "auto"))
     exact = free_free_modes(am, n).eigenvalues[:theta.size]
     err = (theta - exact)[N_RIGID:]
     assert np.all(err >= -1e-9 * exact[N_RIGID:])  # Rayleigh–Ritz: upper bounds
