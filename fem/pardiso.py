@@ -13,8 +13,9 @@ or, where the DOF come in node-major runs, the block upper triangle of the node 
 Phases: 12 analysis + factorization, 33 solve, 331 forward substitution (L⁻¹ P b), 333 backward
 substitution (Pᵀ L⁻ᵀ y), −1 release. Conditional numerical reproducibility is on
 (iparm[33] = the thread count of the factorization), so a run repeats bit for bit on a machine.
-iparm indices below are zero-based, as in MKL's C interface. Failures raise
-:class:`fem.errors.SolverError` with PARDISO's reason.
+Optionally the factor and its solves in single precision (iparm[27] = 1; see
+:class:`PardisoCholesky`). iparm indices below are zero-based, as in MKL's C interface. Failures
+raise :class:`fem.errors.SolverError` with PARDISO's reason.
 """
 
 import ctypes
@@ -91,9 +92,11 @@ class _Handle:
     position of each row) to use, or None for PARDISO's own METIS, which then returns it in
     ``perm``. ``block`` > 1: a's rows come in node-major runs of that many, and PARDISO gets a
     in BSR form with block × block blocks (iparm[36]): its analysis and its own ordering work
-    on the block graph, and ``perm`` is then the ordering of the blocks."""
+    on the block graph, and ``perm`` is then the ordering of the blocks. ``single``: the matrix,
+    the factor and the solves in single precision (iparm[27] = 1; the right-hand sides and the
+    solutions are passed as float32, returned as float64)."""
 
-    def __init__(self, a: sp.spmatrix, perm: np.ndarray | None = None, block: int = 1):
+    def __init__(self, a: sp.spmatrix, perm: np.ndarray | None = None, block: int = 1, single: bool = False):
         if not available():
             raise SolverError("MKL (libmkl_rt) is not loadable here")
         self.n_dof = a.shape[0]
@@ -102,9 +105,12 @@ class _Handle:
             self._indptr, self._indices, self._data = _upper_bsr(a, block)
         else:
             self._indptr, self._indices, self._data = _upper_csr(a)
+        self.dtype = np.float32 if single else np.float64
+        self._data = self._data.astype(self.dtype, copy=False)
         self.pt = np.zeros(64, dtype=np.int64)
         self.iparm = np.zeros(64, dtype=np.int32)
         self.iparm[[0, 1, 9, 17, 18, 34, 36]] = [1, 3, 8, -1, -1, 1, block if block > 1 else 0]
+        self.iparm[27] = int(single)
         self.iparm[33] = _mkl().MKL_Get_Max_Threads()
         self.perm = np.zeros(self.n, dtype=np.int32)
         self.iparm[4] = 2  # PARDISO's METIS, returned in perm
@@ -114,11 +120,11 @@ class _Handle:
         weakref.finalize(self, _release, self.pt, self.iparm, self.n)
 
     def call(self, phase: int, b: np.ndarray) -> np.ndarray:
-        b2 = np.asfortranarray(b.reshape(self.n_dof, -1), dtype=float)
+        b2 = np.asfortranarray(b.reshape(self.n_dof, -1), dtype=self.dtype)
         x = np.zeros_like(b2)
         _pardiso(self.pt, phase, self.n, self._data, self._indptr, self._indices, self.perm, b2.shape[1],
                  self.iparm, b2, x)
-        return x.reshape(b.shape)
+        return x.reshape(b.shape).astype(float, copy=False)
 
 
 def nested_dissection(graph: sp.spmatrix) -> np.ndarray:
@@ -138,10 +144,20 @@ class PardisoCholesky:
     PARDISO's own METIS then see the node graph. A ``perm`` must then keep each node's DOF
     together (an expanded node ordering), else the scalar matrix is factored.
 
-    ``solve(b)`` = A⁻¹ b, ``forward(b)`` = L⁻¹ P b, ``backward(y)`` = Pᵀ L⁻ᵀ y, for b of shape
-    (n,) or (n, k). Raises fem.errors.SolverError with PARDISO's reason if the factorization fails."""
+    ``single``: factor and solve in single precision (iparm[27] = 1): half the factor's memory,
+    but only single-precision accuracy — a solve's backward error is of order ε₃₂ ≈ 6e-8 times
+    a growth factor, so its relative residual ‖b − A x‖/‖b‖ is about ε₃₂ times A's conditioning
+    (≈ 6e-5 on the 87 552-DOF tube's K_II, ≈ 6e-3 for its low modes' M φ), and iterative
+    refinement against the double-precision A converges by ≈ 1e-3 per step there. Nothing in
+    :mod:`fem.solver` uses it: refining the cantilever modes to the double path's accuracy cost
+    more than the cheaper factorization saved (docs/MEASUREMENTS.md, ``bench/solver_speed.py
+    --mixed``).
 
-    def __init__(self, a: sp.spmatrix, perm: np.ndarray | None = None, block: int = 1):
+    ``solve(b)`` = A⁻¹ b, ``forward(b)`` = L⁻¹ P b, ``backward(y)`` = Pᵀ L⁻ᵀ y, for b of shape
+    (n,) or (n, k), as float64. Raises fem.errors.SolverError with PARDISO's reason if the
+    factorization fails."""
+
+    def __init__(self, a: sp.spmatrix, perm: np.ndarray | None = None, block: int = 1, single: bool = False):
         if block > 1 and a.shape[0] % block:
             block = 1
         if block > 1 and perm is not None:
@@ -150,7 +166,7 @@ class PardisoCholesky:
                 block = 1
             else:
                 perm = nodes
-        self._h = _Handle(a, perm, block)
+        self._h = _Handle(a, perm, block, single)
         self._h.call(12, np.zeros((a.shape[0], 1)))
 
     @property

@@ -89,3 +89,21 @@ def test_block_factor_takes_an_expanded_node_ordering_and_refuses_a_split_node()
     odd = laplacian(7)  # 49 rows
     assert pardiso.PardisoCholesky(odd, block=3)._h.iparm[36] == 0
     assert pardiso.PardisoCholesky(odd, np.arange(49), block=3)._h.iparm[36] == 0
+
+
+@pytest.mark.parametrize("block", [1, 3])
+def test_single_precision_factor_solves_to_single_accuracy_and_refines_to_double(block):
+    a = node_blocks(20)
+    b = np.random.default_rng(4).standard_normal((a.shape[0], 3))
+    single = pardiso.PardisoCholesky(a, block=block, single=True)
+    double = pardiso.PardisoCholesky(a, block=block)
+    assert single._h.iparm[27] == 1 and single._h._data.dtype == np.float32
+    assert single.nnz_factor == double.nnz_factor  # the same ordering and fill, in half the bytes
+    x = single.solve(b)
+    assert x.dtype == np.float64
+    residual = np.linalg.norm(a @ x - b) / np.linalg.norm(b)
+    assert 1e-10 < residual < 1e-5  # single-precision accuracy: not the double factor's ~1e-15
+    assert np.allclose(single.backward(single.forward(b)), x, rtol=0, atol=1e-6 * np.abs(x).max())
+    for _ in range(3):  # iterative refinement in double against a: each step gains the single factor's digits
+        x += single.solve(b - a @ x)
+    assert np.linalg.norm(a @ x - b) / np.linalg.norm(b) < 1e-13
