@@ -18,14 +18,10 @@ Usage: python bench/solver_speed.py [--quick | --target N | --lu N | --mixed N]
               block Lanczos), N interleaved rounds on the default and fine solids and the
               90 240-DOF target (20, 20 and 10 modes): wall and process-CPU times of the
               factorization + solve, ratios old / each, the largest frequency difference
-  --mixed N   PARDISO in double precision (fem.solver's path) against mixed precision on the
-              target's K_II, N interleaved rounds in fresh processes: a single-precision factor
-              (fem.pardiso, single=True), block Lanczos on its operator to MIXED_LANCZOS_TOL,
-              then Rayleigh–Ritz in double with the true K_II and M_II on the Lanczos basis,
-              enlarged by the single-precision solves of the Ritz residuals (Davidson) until every
-              Ritz pair passes the double path's stop test (the residual on C to BLOCK_TOL), and
-              Φ_R by iterative refinement to the double solve's residual; per phase wall / CPU /
-              system time, peak memory, the checks and the frequencies' largest difference
+  --mixed N   PARDISO in double against mixed precision (fem.solver's pardiso-mixed) on the
+              target, no CalculiX: N interleaved rounds in fresh processes, per method the
+              phases' wall and CPU, system time, peak memory, the self-checks' values, the
+              frequencies' largest difference and the median solve ratio mixed / double
 """
 
 import json
@@ -52,6 +48,7 @@ import json, resource, sys, time
 import fem.modes
 import fem.solver
 from fem.body import transmitter
+from fem.checks import self_checks
 from fem.model import build_model
 from fem.modes import cantilever_modes
 family, counts, method, n_modes, arpack = sys.argv[1], json.loads(sys.argv[2]), sys.argv[3], int(sys.argv[4]), sys.argv[5] == "arpack"
@@ -78,117 +75,11 @@ model = build_model(transmitter(), family, **counts)
 t1, c1 = time.perf_counter(), time.process_time()
 res = cantilever_modes(model, n_modes=n_modes, factor_method=method)
 t2, c2 = time.perf_counter(), time.process_time()
+usage = resource.getrusage(resource.RUSAGE_SELF)
+checks = {name: c["value"] for name, c in self_checks(res).items()}  # after the clock: not timed
 print(json.dumps({"n_dof": model.n_dof, "assemble": t1 - t0, "solve": t2 - t1, "cpu": c2 - c0, "solve_cpu": c2 - c1,
                   "phases": phases, "f1": res.frequencies_hz[0], "f": res.frequencies_hz.tolist(),
-                  "peak_gib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}))
-"""
-
-
-MIXED_LANCZOS_TOL = 1e-5  # the single-precision operator's own accuracy is ~1e-4 (fem.pardiso)
-MIXED_CHILD = r"""
-import json, resource, sys, time
-import numpy as np
-import scipy.linalg as sla
-from threadpoolctl import threadpool_limits
-from fem import pardiso
-from fem.attachment import BaseRegion, partition
-from fem.body import transmitter
-from fem.model import build_model
-from fem.solver import BLOCK_TOL, _block_lanczos, factorize, lowest_modes
-from modal_data.mac import PAIR_RTOL
-variant, counts, n_modes, lanczos_tol = sys.argv[1], json.loads(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4])
-group = (1.0 + PAIR_RTOL) ** 2 - 1.0
-phases, stats = {}, {}
-
-
-def clock():
-    r = resource.getrusage(resource.RUSAGE_SELF)
-    return np.array([time.perf_counter(), r.ru_utime + r.ru_stime, r.ru_stime])
-
-
-def phase(name, start):
-    now = clock()
-    phases[name] = (now - start).tolist()
-    return now
-
-
-t = clock()
-model = build_model(transmitter(), "solid", **counts)
-part = partition(model, BaseRegion())
-k, m, k_ia = part.K_II, part.M_II, np.asarray(part.K_IA)
-t = phase("assemble", t)
-if variant == "double":
-    f = factorize(k, "pardiso", model.dofs_per_node)
-    t = phase("factorize", t)
-    lam, phi = lowest_modes(k, m, n_modes, factor=f, group_rtol=group)
-    t = phase("eigen", t)
-    phi_r = -f.solve(k_ia)
-    t = phase("phi_R", t)
-else:
-    f = pardiso.PardisoCholesky(k, block=model.dofs_per_node, single=True)
-    t = phase("factorize", t)
-
-    def solve(r):  # the single-precision solve of double-precision columns, scaled into float32's range
-        s = np.abs(r).max(axis=0)
-        s[s == 0.0] = 1.0
-        return f.solve(r / s) * s
-
-    with threadpool_limits(limits=1, user_api="blas"):
-        basis = []  # the backward images of the Lanczos blocks and their M products
-
-        def apply(z):
-            x = f.backward(z)
-            mx = m @ x
-            basis.append((x, mx))
-            return f.forward(mx), x
-
-        mu, _ = _block_lanczos(apply, k.shape[0], n_modes, tol=lanczos_tol, group_rtol=group, images=True)
-        count = mu.size
-        s_, ms = np.hstack([b[0] for b in basis]), np.hstack([b[1] for b in basis])
-        ks = k @ s_
-        stats.update(lanczos_steps=len(basis), refine_steps=0, refine_columns=0)
-        while True:  # Rayleigh–Ritz in double (the K-Gram matrix: the basis is ~K-orthonormal), Davidson
-            a, b = s_.T @ ms, s_.T @ ks
-            theta, y = sla.eigh((a + a.T) / 2, (b + b.T) / 2)
-            y = y[:, ::-1][:, :count]
-            lam = 1.0 / theta[::-1][:count]
-            phi, kphi, mphi = s_ @ y, ks @ y, ms @ y
-            norm = 1.0 / np.sqrt(np.einsum("ij,ij->j", phi, mphi))
-            phi, kphi, mphi = phi * norm, kphi * norm, mphi * norm
-            r = kphi - mphi * lam
-            w = solve(r)
-            stats["refine_columns"] += w.shape[1]
-            # the double path's stop test: ‖C z − μ z‖ / μ = ‖K φ − λ M φ‖_K⁻¹ / √λ (φᵀ M φ = 1)
-            c_res = np.sqrt(np.abs(np.einsum("ij,ij->j", r, w)) / lam)
-            open_ = c_res > BLOCK_TOL
-            if not open_.any():
-                break
-            w = w[:, open_]
-            for _ in range(2):
-                w -= s_ @ sla.solve((b + b.T) / 2, ks.T @ w, assume_a="pos")
-            kw = k @ w
-            c = sla.cholesky(w.T @ kw)
-            w, kw = sla.solve_triangular(c, w.T, trans="T").T, sla.solve_triangular(c, kw.T, trans="T").T
-            s_, ks, ms = np.hstack([s_, w]), np.hstack([ks, kw]), np.hstack([ms, m @ w])
-            stats["refine_steps"] += 1
-        stats["c_residual_max"] = float(c_res.max())
-    t = phase("eigen", t)
-    x = solve(k_ia)
-    for step in range(1, 20):  # iterative refinement of Φ_R to the double solve's residual
-        r = k_ia - k @ x
-        if np.all(np.linalg.norm(r, axis=0) <= 1e-13 * np.linalg.norm(k_ia, axis=0)):
-            break
-        x += solve(r)
-    stats["phi_R_refinements"] = step
-    phi_r = -x
-    t = phase("phi_R", t)
-kphi, mphi = k @ phi, m @ phi
-stats.update(
-    eigen_residual_max=float((np.linalg.norm(kphi - mphi * lam, axis=0) / np.linalg.norm(kphi, axis=0)).max()),
-    orthonormality_max=float(np.abs(phi.T @ mphi - np.eye(lam.size)).max()),
-    phi_R_residual_max=float((np.linalg.norm(k @ phi_r + k_ia, axis=0) / np.linalg.norm(k_ia, axis=0)).max()))
-print(json.dumps({"phases": phases, "stats": stats, "f": (np.sqrt(np.sort(lam)) / (2 * np.pi)).tolist(),
-                  "peak_gib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}))
+                  "sys": usage.ru_stime, "peak_gib": usage.ru_maxrss / 2**20, "checks": checks}))
 """
 
 
@@ -323,40 +214,37 @@ def lu_old_new(rounds: int) -> None:
                       f"{sorted(cpu)[len(cpu) // 2]:.2f} CPU")
 
 
-def mixed(rounds: int, n_modes: int = 10) -> None:
-    """Double against mixed precision on the target (MIXED_CHILD), rounds interleaved in fresh
-    processes, the order alternating: the first large process after a pause pays its memory's
-    first touches (docs/MEASUREMENTS.md)."""
-    print(f"PARDISO on the target {TARGET}, {n_modes} modes: double (fem.solver) against mixed precision "
-          f"(single-precision factor and Lanczos to {MIXED_LANCZOS_TOL:g}, then Rayleigh–Ritz and Davidson in "
-          f"double to the double path's stop test); phases wall / CPU / system s")
-    solve_times = {"double": [], "mixed": []}
+def mixed(rounds: int) -> None:
+    """PARDISO in double against mixed precision (``pardiso-mixed``) on the target, 10 modes,
+    rounds interleaved in fresh processes, the order alternating (the first large process after a
+    pause pays its memory's first touches, docs/MEASUREMENTS.md): per method the assembly, the
+    solve (factorization, eigen phase, the rest: Φ_R and Eq 13), process CPU and system time,
+    peak memory and the self-checks' values; the frequencies' largest difference; the medians of
+    the solve's ratio mixed / double."""
+    pair = ("pardiso", "pardiso-mixed")
+    print(f"target mesh {TARGET}: assemble + solve = factorize + eigen + rest, wall (CPU) s; system s; peak GiB")
+    ratios = ([], [])
     for k in range(rounds):
-        order = ["double", "mixed"] if k % 2 == 0 else ["mixed", "double"]
-        runs = {}
-        for variant in order:
-            out = subprocess.run([sys.executable, "-c", MIXED_CHILD, variant, json.dumps(TARGET), str(n_modes),
-                                  str(MIXED_LANCZOS_TOL)], capture_output=True, text=True, check=False)
-            if out.returncode != 0:
-                print(f"round {k + 1}: {variant} failed: {out.stderr.strip().splitlines()[-1]}")
-                return
-            runs[variant] = json.loads(out.stdout.strip().splitlines()[-1])
-        df = max(abs(a / b - 1) for a, b in zip(runs["mixed"]["f"], runs["double"]["f"]))
-        print(f"round {k + 1} (load {os.getloadavg()[0]:.1f}, order {', '.join(order)}), "
-              f"mixed − double frequencies: max |Δf|/f {df:.1e}")
-        for variant in ("double", "mixed"):
-            r = runs[variant]
-            ph = r["phases"]
-            solve = [sum(ph[p][i] for p in ("factorize", "eigen", "phi_R")) for i in range(3)]
-            solve_times[variant].append(solve)
-            cells = " | ".join(f"{p} {w:.2f} / {c:.2f} / {s:.2f}" for p, (w, c, s) in ph.items())
-            print(f"  {variant:6s} {cells} | solve {solve[0]:.2f} / {solve[1]:.2f} / {solve[2]:.2f}, "
-                  f"peak {r['peak_gib']:.2f} GiB; {json.dumps({a: float(f'{b:.3g}') for a, b in r['stats'].items()})}",
-                  flush=True)
-    for i, name in ((0, "wall"), (1, "CPU")):
-        ratios = sorted(mx[i] / db[i] for mx, db in zip(solve_times["mixed"], solve_times["double"]))
-        print(f"mixed / double, factorize + eigen + Φ_R {name}: median {ratios[len(ratios) // 2]:.2f} "
-              f"(rounds {', '.join(f'{x:.2f}' for x in ratios)})")
+        order = pair if k % 2 == 0 else pair[::-1]
+        load = os.getloadavg()[0]
+        runs = {m: run_case("solid", TARGET, m) for m in order}
+        bad = [f"{m}: {r['error']}" for m, r in runs.items() if "error" in r]
+        if bad:
+            print(f"round {k + 1}: {'; '.join(bad)}")
+            return
+        df = max(abs(a / b - 1) for a, b in zip(runs[pair[1]]["f"], runs[pair[0]]["f"]))
+        print(f"round {k + 1} (load {load:.1f}, order {', '.join(order)}): max |Δf|/f mixed − double {df:.1e}")
+        for m in pair:
+            r = runs[m]
+            (fw, fc), (ew, ec) = r["phases"]["factorize"], r["phases"]["eigen"]
+            checks = ", ".join(f"{name} {value:.2g}" for name, value in r["checks"].items())
+            print(f"  {m:13s} {r['assemble']:.2f} + {r['solve']:.2f} = {fw:.2f} ({fc:.2f}) + {ew:.2f} ({ec:.2f}) + "
+                  f"{r['solve'] - fw - ew:.2f}; solve CPU {r['solve_cpu']:.2f}, system {r['sys']:.2f}, peak "
+                  f"{r['peak_gib']:.2f} | {checks}", flush=True)
+        ratios[0].append(runs[pair[1]]["solve"] / runs[pair[0]]["solve"])
+        ratios[1].append(runs[pair[1]]["solve_cpu"] / runs[pair[0]]["solve_cpu"])
+    for name, rs in zip(("wall", "CPU"), ratios):
+        print(f"solve mixed / double, {name}: median {sorted(rs)[len(rs) // 2]:.2f} ({', '.join(f'{x:.2f}' for x in rs)})")
 
 
 if __name__ == "__main__":

@@ -37,6 +37,19 @@ group window of the last wanted one (``group_rtol``; the Ritz residual in the op
 inner product bounds the distance to an eigenvalue): a pair cut by ``n_modes`` is returned
 whole, and no extra mode is converged for nothing. If it stagnates, ARPACK on the same operator.
 
+``pardiso-mixed`` (an explicit choice, never ``auto``): PARDISO's Cholesky factor in single
+precision (half the factor's memory, a cheaper factorization and half solves), and double
+precision recovered against the true K and M: block Lanczos on the single-precision C̃ to
+MIXED_LANCZOS_TOL, then Rayleigh–Ritz in double on its whole basis, enlarged by the
+single-precision solves of the Ritz residuals (Davidson; Morgan & Scott, SIAM J. Sci. Stat.
+Comput. 7 (1986) 817) until every wanted Ritz pair passes the double path's own stop test (the
+residual on C to BLOCK_TOL, evaluated as ‖Kφ − λMφ‖_K⁻¹/√λ with the single factor for K⁻¹, to
+its ~1e-4 relative accuracy); its ``solve`` is iterative refinement against the true matrix to
+MIXED_SOLVE_RTOL. So it meets the same bounds as ``pardiso`` (frequencies within the Ritz
+residual bound BLOCK_TOL of an eigenvalue, the same eigen residuals and Φᵀ M Φ = I); it has
+no double-precision half solves (``forward``/``backward`` None, so :mod:`fem.assembled` takes
+its ``solve``).
+
 The same factor is reused for Φ_R = −K_II⁻¹ K_IA (Eq 12). The factorization uses every core;
 the Lanczos phase runs with every BLAS pool at one thread (two pools on two cores oversubscribe).
 MKL and CHOLMOD are looked for on first use, not at import.
@@ -71,6 +84,20 @@ BLOCK_TOL_M = 1e-12
 # Block applications after which block Lanczos gives up (the 90k-DOF tube needs 12) and the
 # solve falls back to ARPACK on the same operator: a stagnating residual must not hang the run.
 BLOCK_MAX_STEPS = 200
+# Mixed precision (``pardiso-mixed``): the single-precision Lanczos's stop tolerance (the
+# single factor's own operator is accurate to ~1e-4 on the tube, so a tighter one buys nothing
+# that the double-precision steps do not redo); the relative residual at which its refined
+# solves stop, and the largest one accepted where the refinement stalls (_refined_solve); the
+# refinement steps allowed for either before the matrix is refused as too ill-conditioned for
+# a single-precision factor.
+MIXED_LANCZOS_TOL = 1e-5
+MIXED_SOLVE_RTOL = 1e-13
+MIXED_SOLVE_STALL = 1e-10
+MIXED_MAX_STEPS = 10
+# Ritz values this far (relative) below the group window's edge are refined with the wanted ones,
+# so that the window is decided on double-precision values: the basis holds each Ritz pair of
+# the single-precision Lanczos to ~3e-8 of its double value on the tube.
+MIXED_GROUP_MARGIN = 1e-3
 
 
 class _NotConverged(SolverError):
@@ -113,12 +140,14 @@ def _cholmod():
     return cholmod
 
 
-METHODS = ("pardiso", "cholmod", "superlu-nd", "superlu-mmd", "superlu-colamd")
+METHODS = ("pardiso", "pardiso-mixed", "cholmod", "superlu-nd", "superlu-mmd", "superlu-colamd")
 # the optional fast paths and what installs them
 OPTIONAL = {"pardiso": 'MKL (pip install -e ".[pardiso]", x86-64 only)',
+            "pardiso-mixed": 'MKL (pip install -e ".[pardiso]", x86-64 only)',
             "cholmod": 'scikit-sparse (pip install -e ".[cholmod]", needs libsuitesparse-dev)'}
 # the methods whose fill-reducing ordering fill_ordering computes (and factorize can reuse)
-PRE_ORDERED = ("pardiso", "cholmod", "superlu-nd")
+PRE_ORDERED = ("pardiso", "pardiso-mixed", "cholmod", "superlu-nd")
+PARDISO = ("pardiso", "pardiso-mixed")
 
 
 @dataclass(frozen=True)
@@ -126,12 +155,17 @@ class Factor:
     """A factorization of an SPD matrix A: ``solve(b)`` = A⁻¹ b for b of shape (n,) or (n, k).
 
     A Cholesky factor P A Pᵀ = L Lᵀ also carries the half solves ``forward(b)`` = L⁻¹ P b and
-    ``backward(y)`` = Pᵀ L⁻ᵀ y (A⁻¹ = backward ∘ forward); they are None for an LU factor."""
+    ``backward(y)`` = Pᵀ L⁻ᵀ y (A⁻¹ = backward ∘ forward); they are None for an LU factor.
+    A mixed-precision factor (``pardiso-mixed``) has neither: ``single`` is its single-precision
+    :class:`fem.pardiso.PardisoCholesky` of A (``solve``, ``forward``, ``backward`` to single
+    accuracy), ``matrix`` the A that ``solve`` refines against."""
 
     method: str
     solve: Callable[[np.ndarray], np.ndarray]
     forward: Callable[[np.ndarray], np.ndarray] | None = None
     backward: Callable[[np.ndarray], np.ndarray] | None = None
+    single: object = None
+    matrix: sp.spmatrix | None = None
 
 
 def _run_length(a: sp.spmatrix, dofs_per_node: int) -> int:
@@ -177,7 +211,7 @@ def fill_ordering(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1) 
     if method not in PRE_ORDERED:
         return None
     graph, d = _node_graph(sp.csr_matrix(a), dofs_per_node)
-    if method == "pardiso":
+    if method in PARDISO:
         return method, _expand(pardiso.nested_dissection(graph), d)
     if method == "superlu-nd":
         return method, _expand(nested_dissection(graph), d)
@@ -203,7 +237,8 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
     ----------
     a : sparse symmetric positive-definite matrix (n × n).
     method : ``auto`` (PARDISO, else CHOLMOD, where installed, else ``superlu-nd``), or one of
-        :data:`METHODS`; ``superlu-mmd`` and ``superlu-colamd`` (scipy's default) are baselines.
+        :data:`METHODS`; ``superlu-mmd`` and ``superlu-colamd`` (scipy's default) are baselines;
+        ``pardiso-mixed``: PARDISO in single precision, refined in double (module docstring).
     dofs_per_node : a's DOF are node-major runs of this many (as :mod:`fem.assembly` numbers
         them); PARDISO, CHOLMOD and ``superlu-nd`` then order the node graph.
     ordering : a :func:`fill_ordering` of a matrix with a's pattern, reused (its method then
@@ -220,13 +255,16 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
         a = sp.csr_matrix(a)
         if ordering is not None:
             method, p = ordering
-        elif method == "pardiso" and d > 1:
+        elif method in PARDISO and d > 1:
             p = None  # PARDISO orders the node blocks itself: fill_ordering's permutation, one analysis
         else:
             method, p = fill_ordering(a, method, dofs_per_node)
     if method == "pardiso":
         f = pardiso.PardisoCholesky(a, p, block=d)
         return Factor(method, f.solve, f.forward, f.backward)
+    if method == "pardiso-mixed":
+        f = pardiso.PardisoCholesky(a, p, block=d, single=True)
+        return Factor(method, functools.partial(_refined_solve, a, f), single=f, matrix=a)
     if method == "cholmod":
         f = _cholmod().cholesky(_symmetric_permutation(a, p), mode="supernodal", ordering_method="natural")
         perm = p[f.P()]  # A[perm][:, perm] = L Lᵀ (f.P() is the identity for the natural order)
@@ -270,6 +308,41 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
     return Factor(method, solve_lu)
 
 
+def _single_solve(single, r: np.ndarray) -> np.ndarray:
+    """``single``'s solve of the double-precision columns r, each scaled to its largest entry
+    so that a small residual stays inside float32's range."""
+    scale = np.abs(r).max(axis=0)
+    scale[scale == 0.0] = 1.0
+    return single.solve(r / scale) * scale
+
+
+def _refined_solve(a: sp.spmatrix, single, b: np.ndarray) -> np.ndarray:
+    """a⁻¹ b by iterative refinement in double against ``a`` with its single-precision factor
+    ``single``: each step gains the single factor's digits (~3–4 on the tube and the shell), until
+    every column's relative residual ‖b − a x‖/‖b‖ is at most MIXED_SOLVE_RTOL or stops falling
+    (a step gains less than a factor 10: the round-off of b − a x in double, where a double
+    factor's own solve ends too, 3e-14 on the tube's Φ_R, 3e-13 on the coarse shell). SolverError
+    if it stops above MIXED_SOLVE_STALL or runs MIXED_MAX_STEPS steps (a matrix too
+    ill-conditioned for a single-precision factor)."""
+    b = np.asarray(b, dtype=float)
+    rhs = b.reshape(b.shape[0], -1)
+    norm = np.linalg.norm(rhs, axis=0)
+    norm[norm == 0.0] = 1.0
+    x, r, last = np.zeros_like(rhs), rhs, np.inf
+    for _ in range(MIXED_MAX_STEPS):
+        x += _single_solve(single, r)
+        r = rhs - a @ x
+        worst = (np.linalg.norm(r, axis=0) / norm).max()
+        if worst <= MIXED_SOLVE_RTOL or (worst > 0.1 * last and worst <= MIXED_SOLVE_STALL):
+            return x.reshape(b.shape)
+        if worst > 0.1 * last:
+            break
+        last = worst
+    raise SolverError(f"pardiso-mixed: the refined solve stopped at a relative residual of {worst:.2g} (at most "
+                      f"{MIXED_SOLVE_STALL:g} allowed): the matrix is too ill-conditioned for a single-precision "
+                      f"factor; use factorization method pardiso")
+
+
 @functools.cache
 def one_blas_thread():
     """A context limiting the BLAS pools to one thread, from threadpoolctl's scan of the loaded
@@ -299,8 +372,9 @@ def factor_memory_message(method: str, a) -> str:
 
 
 def available_methods() -> list:
-    """The factorization methods usable on this machine, fastest first (``auto`` picks it)."""
-    usable = {"pardiso": pardiso.available(), "cholmod": _cholmod() is not None}
+    """The factorization methods usable on this machine, fastest first (``auto`` picks it), the
+    mixed-precision PARDISO (an explicit choice) after the double-precision one."""
+    usable = {"pardiso": pardiso.available(), "pardiso-mixed": pardiso.available(), "cholmod": _cholmod() is not None}
     return [m for m in METHODS if usable.get(m, True)]
 
 
@@ -436,6 +510,83 @@ def _orthonormal(a: np.ndarray, inner: Callable[[np.ndarray], np.ndarray] | None
     return q, bq, r
 
 
+def _mixed_precision_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, single, group_rtol: float, tol: float):
+    """(λ, φ) unsorted for a ``pardiso-mixed`` factor (module docstring). Block Lanczos on the
+    single-precision C̃ = L̃⁻¹ P M Pᵀ L̃⁻ᵀ to MIXED_LANCZOS_TOL (ARPACK on C̃ if it stagnates),
+    keeping the backward images S of its blocks (M S with them); then, in double with the true
+    K and M, Rayleigh–Ritz on span S (Sᵀ M S y = θ Sᵀ K S y, λ = 1/θ; S is nearly K-orthonormal)
+    and, while a wanted Ritz pair fails the double path's test ‖Kφ − λMφ‖_K⁻¹/√λ ≤ ``tol`` (its
+    residual on C relative to μ = 1/λ; K⁻¹ applied by the single factor), the single-precision
+    solves of those residuals, K-orthonormalized against S, join it (Davidson). Besides the
+    ``n_modes`` wanted pairs, every further Ritz pair within MIXED_GROUP_MARGIN below the group
+    window (``group_rtol``) of the last wanted one is refined too, and the window is applied to
+    the refined values (the single-precision Lanczos's stop tolerance is wider than the window,
+    so it cannot decide a group). SolverError after MIXED_MAX_STEPS enlargements."""
+    n = k.shape[0]
+    keep = 2 * n_modes + 16 * BLOCK_SIZE  # the Lanczos basis kept (_block_lanczos's max_dim)
+    width = keep + MIXED_MAX_STEPS * (n_modes + BLOCK_SIZE)
+    s, ks, ms = (np.empty((n, width), order="F") for _ in range(3))
+    used = 0
+
+    def apply(z):  # (C̃ z, φ = Pᵀ L̃⁻ᵀ z), the images kept while there is room (no restart yet)
+        nonlocal used
+        phi = single.backward(z)
+        mphi = m @ phi
+        if used + z.shape[1] <= keep:
+            s[:, used:used + z.shape[1]], ms[:, used:used + z.shape[1]] = phi, mphi
+        used += z.shape[1]
+        return single.forward(mphi), phi
+
+    try:
+        mu, phi = _block_lanczos(apply, n, n_modes, tol=MIXED_LANCZOS_TOL, group_rtol=group_rtol, images=True)
+    except _NotConverged:
+        c = spla.LinearOperator((n, n), matvec=lambda z: apply(z.reshape(n, -1))[0], dtype=float)
+        mu, z = spla.eigsh(c, k=min(n_modes + 2, n - 1), which="LA", v0=np.random.default_rng(0).standard_normal(n),
+                           tol=MIXED_LANCZOS_TOL)
+        phi, used = single.backward(z), keep + 1
+    j = used
+    if used > keep:  # restarted (or ARPACK): the basis is the Ritz vectors' images alone
+        j = phi.shape[1]
+        s[:, :j], ms[:, :j] = phi, m @ phi
+    ks[:, :j] = k @ s[:, :j]
+    a, b = s[:, :j].T @ ms[:, :j], s[:, :j].T @ ks[:, :j]
+    for step in range(MIXED_MAX_STEPS + 1):
+        theta, y = sla.eigh((a + a.T) / 2, (b + b.T) / 2)
+        theta, y = theta[::-1], y[:, ::-1]
+        # the wanted pairs, and every further one that could belong to the last one's group
+        edge = theta[n_modes - 1] * (1.0 - group_rtol) * (1.0 - MIXED_GROUP_MARGIN)
+        count = n_modes + int(np.argmin(np.r_[theta[n_modes:] >= edge, False]))
+        y, lam = y[:, :count], 1.0 / theta[:count]
+        phi, kphi, mphi = s[:, :j] @ y, ks[:, :j] @ y, ms[:, :j] @ y
+        scale = 1.0 / np.sqrt(np.einsum("ij,ij->j", phi, mphi))
+        phi, kphi, mphi = phi * scale, kphi * scale, mphi * scale
+        r = kphi - mphi * lam
+        w = _single_solve(single, r)
+        open_ = np.sqrt(np.abs(np.einsum("ij,ij->j", r, w)) / lam) > tol
+        if not open_.any():
+            count = _with_partners(theta, n_modes, group_rtol)
+            return lam[:count], phi[:, :count]
+        if step == MIXED_MAX_STEPS or j + open_.sum() > width:
+            break
+        w = w[:, open_]
+        gram = sla.cho_factor((b + b.T) / 2)
+        for _ in range(2):  # K-orthogonal to S (twice: the second pass removes the first one's round-off)
+            w -= s[:, :j] @ sla.cho_solve(gram, ks[:, :j].T @ w)
+        kw = k @ w
+        try:
+            c = sla.cholesky((w.T @ kw + kw.T @ w) / 2)
+        except np.linalg.LinAlgError:
+            break  # the corrections add nothing new: the single factor cannot take the residuals further
+        i, j = j, j + w.shape[1]
+        s[:, i:j] = sla.solve_triangular(c, w.T, trans="T").T
+        ks[:, i:j] = sla.solve_triangular(c, kw.T, trans="T").T
+        ms[:, i:j] = m @ s[:, i:j]
+        a = np.block([[a, s[:, :i].T @ ms[:, i:j]], [ms[:, i:j].T @ s[:, :i], s[:, i:j].T @ ms[:, i:j]]])
+        b = np.block([[b, s[:, :i].T @ ks[:, i:j]], [ks[:, i:j].T @ s[:, :i], s[:, i:j].T @ ks[:, i:j]]])
+    raise SolverError(f"pardiso-mixed: the Ritz pairs did not reach the double path's tolerance {tol:g} in "
+                      f"{MIXED_MAX_STEPS} refinement steps; use factorization method pardiso")
+
+
 def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor, group_rtol: float,
              tol_factor: float = 1.0, start: np.ndarray | None = None):
     """(λ, φ) unsorted, by block Lanczos from a seeded start (ARPACK's own is random per process,
@@ -445,6 +596,8 @@ def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor, group
     ``tol_factor`` × BLOCK_TOL or BLOCK_TOL_M. If it stagnates, ARPACK on the same operator
     (shift-invert for LU), which cannot tell where a group ends and is asked for two extra modes
     (at most n − 1 in all)."""
+    if factor.single is not None:
+        return _mixed_precision_modes(k, m, n_modes, factor.single, group_rtol, BLOCK_TOL * tol_factor)
     n = k.shape[0]
     if factor.forward is None:
         apply, inner, to_phi, tol = factor.solve, (lambda x: m @ x), None, BLOCK_TOL_M

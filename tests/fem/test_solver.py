@@ -12,7 +12,10 @@ import pytest
 from fem import solver
 from fem.attachment import BaseRegion, partition
 from fem.body import transmitter
+from fem.checks import self_checks
+from fem.errors import SolverError
 from fem.model import build_model
+from fem.modes import cantilever_modes
 from modal_data import degenerate_groups
 from modal_data.mac import PAIR_RTOL
 
@@ -62,7 +65,7 @@ def test_missing_fast_path_is_a_clear_error(blocks, method, monkeypatch):
         solver.factorize(blocks[0], method)
 
 
-@pytest.mark.parametrize("method", [m for m in METHODS if m in solver.OPTIONAL])
+@pytest.mark.parametrize("method", [m for m in METHODS if m in ("pardiso", "cholmod")])
 @pytest.mark.parametrize("dofs_per_node", [1, 6])
 def test_half_solves(blocks, method, dofs_per_node):
     """forward = L⁻¹ P, backward = Pᵀ L⁻ᵀ: backward ∘ forward = K⁻¹, and C = forward M backward
@@ -251,3 +254,46 @@ def test_lu_path_takes_a_semidefinite_mass():
     exact = sla.eigh(m.toarray(), k.toarray(), eigvals_only=True)[::-1][:3]  # μ = 1/λ, largest
     np.testing.assert_allclose(lam, 1.0 / exact, rtol=1e-10)
     np.testing.assert_allclose(phi.T @ (m @ phi), np.eye(3), atol=1e-10)
+
+
+MIXED = pytest.mark.skipif("pardiso-mixed" not in METHODS, reason="MKL (libmkl_rt) not installed")
+
+
+@pytest.fixture(scope="module")
+def solid_both():
+    """The coarse solid's cantilever modes with PARDISO in double and in mixed precision."""
+    model = build_model(transmitter(), "solid", "coarse")
+    return {m: cantilever_modes(model, n_modes=10, factor_method=m) for m in ("pardiso", "pardiso-mixed")}
+
+
+@MIXED
+def test_mixed_precision_meets_the_double_paths_bounds(solid_both):
+    """pardiso-mixed: the frequencies within the Ritz bound of the double path (each Ritz value
+    within BLOCK_TOL of an eigenvalue, relative), the same mode spaces, Φᵀ M Φ = I, the eigen
+    residual 10× inside the self-checks' 1e-8, every self-check passed, and Φ_R by the refined
+    solve equal to the double factor's."""
+    double, mixed = solid_both["pardiso"], solid_both["pardiso-mixed"]
+    assert mixed.factor_method == "pardiso-mixed" and mixed.n_modes == double.n_modes == 10
+    assert np.allclose(mixed.omega2, double.omega2, rtol=2 * solver.BLOCK_TOL, atol=0)
+    m_ii = double.part.M_II
+    assert np.linalg.svd(double.phi_E.T @ (m_ii @ mixed.phi_E), compute_uv=False).min() > 1 - 1e-9
+    checks = self_checks(mixed)
+    assert all(c["passed"] for c in checks.values()), checks
+    assert checks["eigen_residual_max_rel"]["value"] < 1e-9 and checks["orthonormality_max_abs"]["value"] < 1e-12
+    assert np.allclose(mixed.phi_R, double.phi_R, rtol=0, atol=1e-10 * np.abs(double.phi_R).max())
+
+
+@MIXED
+def test_mixed_precision_factor_refines_its_solves_and_refuses_what_it_cannot(blocks, monkeypatch):
+    k, m = blocks
+    f = solver.factorize(k, "pardiso-mixed", dofs_per_node=6)
+    assert f.forward is None and f.backward is None and f.single is not None  # no double half solves
+    b = np.random.default_rng(5).standard_normal((k.shape[0], 2))
+    assert np.linalg.norm(k @ f.solve(b) - b) / np.linalg.norm(b) < 1e-12  # single alone: ~1e-4
+    assert np.linalg.norm(k @ f.single.solve(b) - b) / np.linalg.norm(b) > 1e-9
+    monkeypatch.setattr(solver, "MIXED_MAX_STEPS", 1)
+    with pytest.raises(SolverError, match="too ill-conditioned for a single-precision factor"):
+        f.solve(b)
+    monkeypatch.setattr(solver, "MIXED_MAX_STEPS", 0)
+    with pytest.raises(SolverError, match="did not reach the double path's tolerance"):
+        solver.lowest_modes(k, m, 6, factor=f)
