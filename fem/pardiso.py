@@ -148,10 +148,8 @@ class PardisoCholesky:
     but only single-precision accuracy — a solve's backward error is of order ε₃₂ ≈ 6e-8 times
     a growth factor, so its relative residual ‖b − A x‖/‖b‖ is about ε₃₂ times A's conditioning
     (≈ 6e-5 on the 87 552-DOF tube's K_II, ≈ 6e-3 for its low modes' M φ), and iterative
-    refinement against the double-precision A converges by ≈ 1e-3 per step there. Nothing in
-    :mod:`fem.solver` uses it: refining the cantilever modes to the double path's accuracy cost
-    more than the cheaper factorization saved (docs/MEASUREMENTS.md, ``bench/solver_speed.py
-    --mixed``).
+    refinement against the double-precision A gains ≈ 3 digits per step there. It is the factor
+    of :mod:`fem.solver`'s ``pardiso-mixed``, which refines its solves and modes in double.
 
     ``solve(b)`` = A⁻¹ b, ``forward(b)`` = L⁻¹ P b, ``backward(y)`` = Pᵀ L⁻ᵀ y, for b of shape
     (n,) or (n, k), as float64. Raises fem.errors.SolverError with PARDISO's reason if the

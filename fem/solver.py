@@ -158,14 +158,13 @@ class Factor:
     ``backward(y)`` = Pᵀ L⁻ᵀ y (A⁻¹ = backward ∘ forward); they are None for an LU factor.
     A mixed-precision factor (``pardiso-mixed``) has neither: ``single`` is its single-precision
     :class:`fem.pardiso.PardisoCholesky` of A (``solve``, ``forward``, ``backward`` to single
-    accuracy), ``matrix`` the A that ``solve`` refines against."""
+    accuracy), and ``solve`` refines against A itself."""
 
     method: str
     solve: Callable[[np.ndarray], np.ndarray]
     forward: Callable[[np.ndarray], np.ndarray] | None = None
     backward: Callable[[np.ndarray], np.ndarray] | None = None
     single: object = None
-    matrix: sp.spmatrix | None = None
 
 
 def _run_length(a: sp.spmatrix, dofs_per_node: int) -> int:
@@ -264,7 +263,7 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
         return Factor(method, f.solve, f.forward, f.backward)
     if method == "pardiso-mixed":
         f = pardiso.PardisoCholesky(a, p, block=d, single=True)
-        return Factor(method, functools.partial(_refined_solve, a, f), single=f, matrix=a)
+        return Factor(method, functools.partial(_refined_solve, a, f), single=f)
     if method == "cholmod":
         f = _cholmod().cholesky(_symmetric_permutation(a, p), mode="supernodal", ordering_method="natural")
         perm = p[f.P()]  # A[perm][:, perm] = L Lᵀ (f.P() is the identity for the natural order)
@@ -329,6 +328,7 @@ def _refined_solve(a: sp.spmatrix, single, b: np.ndarray) -> np.ndarray:
     norm = np.linalg.norm(rhs, axis=0)
     norm[norm == 0.0] = 1.0
     x, r, last = np.zeros_like(rhs), rhs, np.inf
+    worst = np.inf
     for _ in range(MIXED_MAX_STEPS):
         x += _single_solve(single, r)
         r = rhs - a @ x
