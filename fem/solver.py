@@ -513,7 +513,7 @@ def _orthonormal(a: np.ndarray, inner: Callable[[np.ndarray], np.ndarray] | None
 def _mixed_precision_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, single, group_rtol: float, tol: float):
     """(λ, φ) unsorted for a ``pardiso-mixed`` factor (module docstring). Block Lanczos on the
     single-precision C̃ = L̃⁻¹ P M Pᵀ L̃⁻ᵀ to MIXED_LANCZOS_TOL (ARPACK on C̃ if it stagnates),
-    keeping the backward images S of its blocks (M S with them); then, in double with the true
+    keeping the backward images S of its blocks (and K S); then, in double with the true
     K and M, Rayleigh–Ritz on span S (Sᵀ M S y = θ Sᵀ K S y, λ = 1/θ; S is nearly K-orthonormal)
     and, while a wanted Ritz pair fails the double path's test ‖Kφ − λMφ‖_K⁻¹/√λ ≤ ``tol`` (its
     residual on C relative to μ = 1/λ; K⁻¹ applied by the single factor), the single-precision
@@ -525,17 +525,16 @@ def _mixed_precision_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, single,
     n = k.shape[0]
     keep = 2 * n_modes + 16 * BLOCK_SIZE  # the Lanczos basis kept (_block_lanczos's max_dim)
     width = keep + MIXED_MAX_STEPS * (n_modes + BLOCK_SIZE)
-    s, ks, ms = (np.empty((n, width), order="F") for _ in range(3))
+    s, ks = np.empty((n, width), order="F"), np.empty((n, width), order="F")  # S and K S
     used = 0
 
     def apply(z):  # (C̃ z, φ = Pᵀ L̃⁻ᵀ z), the images kept while there is room (no restart yet)
         nonlocal used
         phi = single.backward(z)
-        mphi = m @ phi
         if used + z.shape[1] <= keep:
-            s[:, used:used + z.shape[1]], ms[:, used:used + z.shape[1]] = phi, mphi
+            s[:, used:used + z.shape[1]] = phi
         used += z.shape[1]
-        return single.forward(mphi), phi
+        return single.forward(m @ phi), phi
 
     try:
         mu, phi = _block_lanczos(apply, n, n_modes, tol=MIXED_LANCZOS_TOL, group_rtol=group_rtol, images=True)
@@ -547,9 +546,9 @@ def _mixed_precision_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, single,
     j = used
     if used > keep:  # restarted (or ARPACK): the basis is the Ritz vectors' images alone
         j = phi.shape[1]
-        s[:, :j], ms[:, :j] = phi, m @ phi
+        s[:, :j] = phi
     ks[:, :j] = k @ s[:, :j]
-    a, b = s[:, :j].T @ ms[:, :j], s[:, :j].T @ ks[:, :j]
+    a, b = s[:, :j].T @ (m @ s[:, :j]), s[:, :j].T @ ks[:, :j]  # Sᵀ M S, Sᵀ K S, grown by blocks below
     for step in range(MIXED_MAX_STEPS + 1):
         theta, y = sla.eigh((a + a.T) / 2, (b + b.T) / 2)
         theta, y = theta[::-1], y[:, ::-1]
@@ -557,10 +556,9 @@ def _mixed_precision_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, single,
         edge = theta[n_modes - 1] * (1.0 - group_rtol) * (1.0 - MIXED_GROUP_MARGIN)
         count = n_modes + int(np.argmin(np.r_[theta[n_modes:] >= edge, False]))
         y, lam = y[:, :count], 1.0 / theta[:count]
-        phi, kphi, mphi = s[:, :j] @ y, ks[:, :j] @ y, ms[:, :j] @ y
-        scale = 1.0 / np.sqrt(np.einsum("ij,ij->j", phi, mphi))
-        phi, kphi, mphi = phi * scale, kphi * scale, mphi * scale
-        r = kphi - mphi * lam
+        y = y / np.sqrt(np.einsum("ij,ij->j", y, a @ y))  # φ = S y with φᵀ M φ = yᵀ (Sᵀ M S) y = 1
+        phi = s[:, :j] @ y
+        r = ks[:, :j] @ y - (m @ phi) * lam
         w = _single_solve(single, r)
         open_ = np.sqrt(np.abs(np.einsum("ij,ij->j", r, w)) / lam) > tol
         if not open_.any():
@@ -580,9 +578,9 @@ def _mixed_precision_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, single,
         i, j = j, j + w.shape[1]
         s[:, i:j] = sla.solve_triangular(c, w.T, trans="T").T
         ks[:, i:j] = sla.solve_triangular(c, kw.T, trans="T").T
-        ms[:, i:j] = m @ s[:, i:j]
-        a = np.block([[a, s[:, :i].T @ ms[:, i:j]], [ms[:, i:j].T @ s[:, :i], s[:, i:j].T @ ms[:, i:j]]])
-        b = np.block([[b, s[:, :i].T @ ks[:, i:j]], [ks[:, i:j].T @ s[:, :i], s[:, i:j].T @ ks[:, i:j]]])
+        am, bk = s[:, :j].T @ (m @ s[:, i:j]), s[:, :j].T @ ks[:, i:j]  # the new columns of Sᵀ M S, Sᵀ K S
+        a = np.block([[a, am[:i]], [am[:i].T, am[i:]]])
+        b = np.block([[b, bk[:i]], [bk[:i].T, bk[i:]]])
     raise SolverError(f"pardiso-mixed: the Ritz pairs did not reach the double path's tolerance {tol:g} in "
                       f"{MIXED_MAX_STEPS} refinement steps; use factorization method pardiso")
 
