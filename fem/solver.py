@@ -48,7 +48,10 @@ its ~1e-4 relative accuracy); its ``solve`` is iterative refinement against the 
 MIXED_SOLVE_RTOL. So it meets the same bounds as ``pardiso`` (frequencies within the Ritz
 residual bound BLOCK_TOL of an eigenvalue, the same eigen residuals and Φᵀ M Φ = I); it has
 no double-precision half solves (``forward``/``backward`` None, so :mod:`fem.assembled` takes
-its ``solve``).
+its ``solve``). A matrix too ill-conditioned for a single-precision factor is refused with a
+SolverError naming ``pardiso`` (the factorization fails, or a refinement stalls): e.g. the
+coarse solid on a 0.1 m × 10° elastic patch of 1e6 N/m³, the soft corner of the attachment
+fit's range.
 
 The same factor is reused for Φ_R = −K_II⁻¹ K_IA (Eq 12). The factorization uses every core;
 the Lanczos phase runs with every BLAS pool at one thread (two pools on two cores oversubscribe).
@@ -262,7 +265,11 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
         f = pardiso.PardisoCholesky(a, p, block=d)
         return Factor(method, f.solve, f.forward, f.backward)
     if method == "pardiso-mixed":
-        f = pardiso.PardisoCholesky(a, p, block=d, single=True)
+        try:
+            f = pardiso.PardisoCholesky(a, p, block=d, single=True)
+        except SolverError as e:  # e.g. a soft elastic patch's nearly singular K_II: error -13 here
+            raise SolverError(f"pardiso-mixed: the single-precision factorization failed ({e}): the matrix is too "
+                              f"ill-conditioned for a single-precision factor; use factorization method pardiso") from None
         return Factor(method, functools.partial(_refined_solve, a, f), single=f)
     if method == "cholmod":
         f = _cholmod().cholesky(_symmetric_permutation(a, p), mode="supernodal", ordering_method="natural")

@@ -297,3 +297,21 @@ def test_mixed_precision_factor_refines_its_solves_and_refuses_what_it_cannot(bl
     monkeypatch.setattr(solver, "MIXED_MAX_STEPS", 0)
     with pytest.raises(SolverError, match="did not reach the double path's tolerance"):
         solver.lowest_modes(k, m, 6, factor=f)
+
+
+@MIXED
+def test_mixed_precision_refuses_a_matrix_too_ill_conditioned_for_single_precision():
+    """An SPD matrix of condition ~1e10 (a grid Laplacian shifted to just below its lowest
+    eigenvalue): single precision cannot factor it usefully, and pardiso-mixed says so (at the
+    factorization or at the refined solve), naming the double path."""
+    import scipy.sparse as sp
+
+    n = 30
+    t = sp.diags([-1.0, 2.0, -1.0], [-1, 0, 1], shape=(n, n))
+    lap = (sp.kron(sp.eye(n), t) + sp.kron(t, sp.eye(n))).tocsr()
+    lowest = 8 * np.sin(np.pi / (2 * (n + 1))) ** 2  # the Laplacian's lowest eigenvalue (twice the 1-D one's)
+    a = (lap - (1 - 1e-9) * lowest * sp.eye(n * n)).tocsr()
+    with pytest.raises(SolverError, match="too ill-conditioned for a single-precision factor; use factorization method pardiso"):
+        solver.factorize(a, "pardiso-mixed").solve(np.ones(n * n))
+    x = solver.factorize(a, "pardiso").solve(np.ones(n * n))  # the double path still solves it
+    assert np.linalg.norm(a @ x - 1.0) / np.sqrt(n * n) < 1e-4
