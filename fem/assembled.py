@@ -59,8 +59,10 @@ built once per body (:class:`InteriorFactors`) and each placement costs a dense 
   above at a shift τ above the wanted roots, the roots of the model below τ number
   Σ_i N_i(τ) + the negative eigenvalues of the 6 × 6 Schur complement Σ_i R_i D_i(τ) R_iᵀ, where
   N_i(τ) counts body i's cantilever eigenvalues below τ (from the modes given, so τ lies below the
-  highest of them) and D_i(τ) = A_AA − A_IAᵀ A_II⁻¹ A_IA at A = K − τ M is placement-independent
-  (one LU of the indefinite K_II − τ M_II per body, :meth:`InteriorFactors.dynamic_stiffness`);
+  highest of them) and D_i(τ) = A_AA − A_IAᵀ A_II⁻¹ A_IA at A = K − τ M depends on the placement only
+  through the reference point's place in the body
+  (one LU of the indefinite K_II − τ M_II per body, :meth:`InteriorFactors.dynamic_stiffness`,
+  for every placement that puts the reference point at one place in the body);
   the Ritz intervals wholly below τ must be as many. This rests on the cantilever modes given
   being the lowest ones of their bodies, as every synthesis of them does."""
 
@@ -106,6 +108,10 @@ BASIS_DROP_RTOL = 1e-7
 COUNT_SHIFT_FRACTIONS = (0.8, 0.75, 0.85, 0.7, 0.9, 0.65)
 COUNT_CLEARANCE = 0.01
 COUNT_SOLVE_RTOL = 1e-8
+# A structural check, not part of any bound: each body's part of M φ from its basis (M_II V y + F
+# R ᵀ y_G) against the assembled M φ, relative; they differ by round-off (~1e-15) unless the
+# bases and the assembly disagree.
+MPHI_CHECK_RTOL = 1e-10
 
 
 @dataclass(frozen=True)
@@ -283,7 +289,7 @@ class InteriorFactors:
         self._entries = []  # (model, region, σ, method, Factor)
         self._parts = []  # (model, region, point, Partition)
         self._bases = []  # (CantileverModes, σ, method, InteriorBasis)
-        self._counts = []  # (CantileverModes, τ, (D(τ), N(τ)))
+        self._counts = []  # (CantileverModes, τ, point, (D(τ), N(τ)))
         self._orderings = []  # (model, region, superlu-nd fill ordering of its interior's pattern)
         self._couplings = []  # (model, region, σ, method, point, coupling())
         self.n_factorizations = 0
@@ -371,15 +377,16 @@ class InteriorFactors:
             self.basis_s += time.perf_counter() - t0
         return entry
 
-    def dynamic_stiffness(self, placed: Placement, part: Partition, modes, tau: float) -> tuple:
-        """(D(τ), N(τ)) of one body, reused for every placement: D(τ) = A_AA − A_IAᵀ A_II⁻¹ A_IA
-        with A = K − τ M (6 × 6, body components about the reference point; K_II − τ M_II
-        indefinite, LU by ``superlu-nd``), the body's share of the Schur complement onto the
-        reference DOF at τ; N(τ) the number of its cantilever eigenvalues (``modes``) below τ,
-        the negative eigenvalues of its K_II − τ M_II. D is None where that solve's relative
-        residual exceeds COUNT_SOLVE_RTOL (τ too near an eigenvalue of the interior)."""
-        for m, t, value in self._counts:
-            if t == tau and _same_modes(m, modes) and m.model is placed.model:
+    def dynamic_stiffness(self, placed: Placement, part: Partition, at: np.ndarray, modes, tau: float) -> tuple:
+        """(D(τ), N(τ)) of one body, reused for every placement that puts the reference point at
+        ``at`` (body frame, m): D(τ) = A_AA − A_IAᵀ A_II⁻¹ A_IA with A = K − τ M (6 × 6, body
+        components about that point; K_II − τ M_II indefinite, LU by ``superlu-nd``), the body's
+        share of the Schur complement onto the reference DOF at τ; N(τ) the number of its
+        cantilever eigenvalues (``modes``) below τ, the negative eigenvalues of its K_II − τ M_II.
+        D is None where that solve's relative residual exceeds COUNT_SOLVE_RTOL (τ too near an
+        eigenvalue of the interior)."""
+        for m, t, p, value in self._counts:
+            if t == tau and _same_modes(m, modes) and m.model is placed.model and np.abs(p - at).max() <= POINT_TOL_M:
                 return value
         t0 = time.perf_counter()
         a_ii = (part.K_II - tau * part.M_II).tocsr()
@@ -388,7 +395,7 @@ class InteriorFactors:
         exact = np.linalg.norm(a_ii @ x - a_ia) <= COUNT_SOLVE_RTOL * np.linalg.norm(a_ia)
         d = part.K_AA - tau * part.M_AA - a_ia.T @ x
         value = (0.5 * (d + d.T) if exact else None, int(np.sum(modes.omega2 < tau)))
-        self._counts.append((modes, tau, value))
+        self._counts.append((modes, tau, np.array(at, dtype=float), value))
         self.factor_s += time.perf_counter() - t0
         self.n_factorizations += 1
         return value
@@ -688,8 +695,8 @@ def free_free_ritz_modes(assembled: AssembledModel, n_elastic: int, interiors: I
     tau = _count_shift(body_modes)
     if tau is None:
         return lanczos("no count shift clear of the cantilever eigenvalues")
-    counts = [interiors.dynamic_stiffness(pl, part, modes, tau)
-              for pl, part, modes in zip(assembled.placements, assembled.parts, body_modes)]
+    counts = [interiors.dynamic_stiffness(pl, part, _body_point(assembled, i), modes, tau)
+              for i, (pl, part, modes) in enumerate(zip(assembled.placements, assembled.parts, body_modes))]
     if any(d is None for d, _ in counts):
         return lanczos("the count's interior solve at τ is not accurate")
     turns = [np.kron(np.eye(2), pl.rotation) for pl in assembled.placements]
@@ -801,7 +808,7 @@ def _certified_ritz_pairs(assembled: AssembledModel, bases, sigma: float, n_want
     for b, body, (load, load_image), lo, hi in zip(bases, bodies, loads, edges[:-1], edges[1:]):
         rigid = body[3].T @ y[n_b:]  # the reference node's motion, body components
         part_of_m_phi = _turned(body[2], m_phi[body[0]])
-        if np.linalg.norm(part_of_m_phi - b.m_vectors @ y[lo:hi] - load @ rigid) > 1e-10 * np.linalg.norm(part_of_m_phi):
+        if np.linalg.norm(part_of_m_phi - b.m_vectors @ y[lo:hi] - load @ rigid) > MPHI_CHECK_RTOL * np.linalg.norm(part_of_m_phi):
             raise _Uncertified("the interior bases' M φ differs from the assembled model's")
         inner.append(b.images @ y[lo:hi] + load_image @ rigid)
     x_ref, parts = _reference_solve(bodies, l_s, inner, m_phi[assembled.reference_dofs])

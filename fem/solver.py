@@ -517,7 +517,8 @@ def _orthonormal(a: np.ndarray, inner: Callable[[np.ndarray], np.ndarray] | None
     return q, bq, r
 
 
-def _mixed_precision_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, single, group_rtol: float, tol: float):
+def _mixed_precision_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, single, group_rtol: float, tol: float,
+                           start: np.ndarray | None = None):
     """(λ, φ) unsorted for a ``pardiso-mixed`` factor (module docstring). Block Lanczos on the
     single-precision C̃ = L̃⁻¹ P M Pᵀ L̃⁻ᵀ to MIXED_LANCZOS_TOL (ARPACK on C̃ if it stagnates),
     keeping the backward images S of its blocks (and K S); then, in double with the true
@@ -528,7 +529,8 @@ def _mixed_precision_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, single,
     ``n_modes`` wanted pairs, every further Ritz pair within MIXED_GROUP_MARGIN below the group
     window (``group_rtol``) of the last wanted one is refined too, and the window is applied to
     the refined values (the single-precision Lanczos's stop tolerance is wider than the window,
-    so it cannot decide a group). SolverError after MIXED_MAX_STEPS enlargements."""
+    so it cannot decide a group). ``start``: approximate φ for the Lanczos's first block (as for the
+    double path). SolverError after MIXED_MAX_STEPS enlargements."""
     n = k.shape[0]
     keep = 2 * n_modes + 16 * BLOCK_SIZE  # the Lanczos basis kept (_block_lanczos's max_dim)
     width = keep + MIXED_MAX_STEPS * (n_modes + BLOCK_SIZE)
@@ -544,7 +546,8 @@ def _mixed_precision_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, single,
         return single.forward(m @ phi), phi
 
     try:
-        mu, phi = _block_lanczos(apply, n, n_modes, tol=MIXED_LANCZOS_TOL, group_rtol=group_rtol, images=True)
+        mu, phi = _block_lanczos(apply, n, n_modes, tol=MIXED_LANCZOS_TOL, group_rtol=group_rtol, images=True,
+                                 start=None if start is None else single.forward(k @ start))  # z = L̃ᵀ P φ
     except _NotConverged:
         c = spla.LinearOperator((n, n), matvec=lambda z: apply(z.reshape(n, -1))[0], dtype=float)
         mu, z = spla.eigsh(c, k=min(n_modes + 2, n - 1), which="LA", v0=np.random.default_rng(0).standard_normal(n),
@@ -602,7 +605,9 @@ def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor, group
     (shift-invert for LU), which cannot tell where a group ends and is asked for two extra modes
     (at most n − 1 in all)."""
     if factor.single is not None:
-        return _mixed_precision_modes(k, m, n_modes, factor.single, group_rtol, BLOCK_TOL * tol_factor)
+        # every returned pair to BLOCK_TOL whatever tol_factor: the refinement stops right at its
+        # tolerance, where the Lanczos below overshoots it (a looser stop would loosen M_AE with it)
+        return _mixed_precision_modes(k, m, n_modes, factor.single, group_rtol, BLOCK_TOL, start)
     n = k.shape[0]
     if factor.forward is None:
         apply, inner, to_phi, tol = factor.solve, (lambda x: m @ x), None, BLOCK_TOL_M

@@ -267,17 +267,21 @@ def test_a_root_missing_from_the_bases_sends_the_placement_to_lanczos(coarse):
 
 def test_the_count_at_tau_matches_the_whole_models_roots_below_it(coarse, coarse_modes):
     """Sylvester's count of the roots below τ from the bodies' cantilever counts and the 6 × 6
-    Schur complement at τ equals the count of the whole-model Lanczos roots below τ."""
-    from fem.assembled import _count_shift
+    Schur complement at τ equals the count of the whole-model Lanczos roots below τ, with one
+    InteriorFactors for two gimbal angles and for placements that move the reference point in
+    the bodies (its D(τ) belongs to the point)."""
+    from fem.assembled import _body_point, _count_shift
     models, n = coarse
     interiors = InteriorFactors()
     tau = _count_shift(coarse_modes)
-    for a in (0.0, 90.0):
-        am = assemble_bodies(_gimbal(models, a), interiors=interiors)
-        parts = [interiors.dynamic_stiffness(pl, part, m, tau) for pl, part, m in zip(am.placements, am.parts,
-                                                                                    coarse_modes)]
+    moved = [Placement(models[0], np.eye(3), [-0.6, 0.2, -1.7]), Placement(models[1], TILT, TILT @ [2.4, -0.1, -2.3])]
+    for placed in (_gimbal(models, 0.0), _gimbal(models, 90.0), moved):
+        am = assemble_bodies(placed, interiors=interiors)
+        parts = [interiors.dynamic_stiffness(pl, part, _body_point(am, i), m, tau)
+                 for i, (pl, part, m) in enumerate(zip(am.placements, am.parts, coarse_modes))]
         turns = [np.kron(np.eye(2), pl.rotation) for pl in am.placements]
         schur = sum(r @ d @ r.T for r, (d, _) in zip(turns, parts))
         count = sum(c for _, c in parts) + int(np.sum(np.linalg.eigvalsh(schur) < 0))
         roots = free_free_modes(am, 4 * n).eigenvalues
         assert roots[-1] > tau and count == int(np.sum(roots < tau))
+    assert len(interiors._counts) == 4  # two points per body

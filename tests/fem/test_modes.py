@@ -112,11 +112,12 @@ def test_a_looser_lanczos_tolerance_keeps_the_frequencies_and_couplings():
     assert loose.mode_types == tight.mode_types
 
 
-@pytest.mark.parametrize("method", ["superlu-nd", "pardiso"])
+@pytest.mark.parametrize("method", ["superlu-nd", "pardiso", "pardiso-mixed"])
 def test_a_start_from_another_mesh_gives_the_same_modes_in_fewer_block_steps(method, monkeypatch):
     """The coarse mesh's modes interpolated to the default mesh (ModeSeed) as block Lanczos's
-    start, on the LU path (S = K⁻¹M) and the Cholesky one (C, the start mapped to Lᵀ P φ): the
-    same stop test, so the same modes to round-off, in fewer block steps."""
+    start, on the LU path (S = K⁻¹M), the Cholesky one (C, the start mapped to Lᵀ P φ) and the
+    mixed-precision one (its single-precision Lanczos started the same way): the same stop
+    test, so the same modes to round-off, in fewer block steps."""
     import fem.solver
 
     if method not in fem.solver.available_methods():
