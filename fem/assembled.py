@@ -108,8 +108,8 @@ BASIS_DROP_RTOL = 1e-7
 COUNT_SHIFT_FRACTIONS = (0.8, 0.75, 0.85, 0.7, 0.9, 0.65)
 COUNT_CLEARANCE = 0.01
 COUNT_SOLVE_RTOL = 1e-8
-# A structural check, not part of any bound: each body's part of M φ from its basis (M_II V y + F
-# R ᵀ y_G) against the assembled M φ, relative; they differ by round-off (~1e-15) unless the
+# A structural check, not part of any bound: each body's part of M φ from its basis (M_II V y +
+# F R_iᵀ y_G) against the assembled M φ, relative; they differ by round-off (~1e-15) unless the
 # bases and the assembly disagree.
 MPHI_CHECK_RTOL = 1e-10
 
@@ -143,6 +143,12 @@ class Placement:
         components (R on translations and, for 6-DOF nodes, on rotations)."""
         block = sp.block_diag([self.rotation] * (self.model.dofs_per_node // 3))
         return sp.kron(sp.identity(n_nodes, format="csr"), block, format="csr")
+
+    @property
+    def reference_turn(self) -> np.ndarray:
+        """The 6 × 6 turn of the reference DOF (tx, ty, tz, rx, ry, rz), body → global: R on
+        translations and on rotations."""
+        return np.kron(np.eye(2), self.rotation)
 
     def interior_turn(self, n_nodes: int) -> sp.csr_matrix | None:
         """:meth:`nodal_rotation`, or None where the body frame is parallel to the global one
@@ -217,7 +223,7 @@ class AssembledModel:
         dpn = pl.model.dofs_per_node
         out = np.zeros((pl.model.n_dof, vectors.shape[1]))
         out[p.interior] = pl.nodal_rotation(p.interior.size // dpn).T @ vectors[self.body_dofs(i)]
-        turn6 = np.kron(np.eye(2), pl.rotation)
+        turn6 = pl.reference_turn
         out[p.region_dofs] = p.G_region @ (turn6.T @ vectors[self.reference_dofs])
         return out.T.reshape(vectors.shape[1], -1, dpn)
 
@@ -239,7 +245,7 @@ def assemble_bodies(placements, reference_point=(0.0, 0.0, 0.0),
         at = pl.rotation.T @ (point - pl.translation)
         part = partition(pl.model, pl.region, at) if interiors is None else interiors.partition(pl.model, pl.region, at)
         turn = pl.interior_turn(part.interior.size // pl.model.dofs_per_node)
-        turn6 = sp.block_diag([pl.rotation] * 2).toarray()
+        turn6 = pl.reference_turn
         turned = {}
         for name in ("K", "M"):
             ii, ia, aa = (getattr(part, f"{name}_{block}") for block in ("II", "IA", "AA"))
@@ -367,8 +373,7 @@ class InteriorFactors:
         entry = next((b for m, sg, meth, b in self._bases if _same_modes(m, modes) and sg == sigma and meth == method),
                      None)
         if entry is None:
-            entry = InteriorBasis(modes.phi_E, part.M_II @ modes.phi_E, _inertia_load(placed.model, part, at), at,
-                                  float(modes.omega2.max()))
+            entry = InteriorBasis(modes.phi_E, part.M_II @ modes.phi_E, _inertia_load(placed.model, part, at), at)
             self._bases.append((modes, sigma, method, entry))
         if entry.n_blocks < n_blocks and not entry.exhausted:
             factor = self.body_factor(placed.model, placed.region, part, sigma, method)
@@ -400,7 +405,6 @@ class InteriorFactors:
         self.n_factorizations += 1
         return value
 
-
     def _nd_ordering(self, model: FEModel, region, a: sp.csr_matrix) -> tuple:
         """``superlu-nd``'s fill ordering of a body's interior matrix ``a``, computed once for all
         the interiors of one pattern: the same mesh and region (both bodies, both shifts)."""
@@ -431,16 +435,13 @@ class InteriorBasis:
     blocks of A_II⁻¹ M_II from A_II⁻¹ F, each deflated of all before it; ``stiffness`` Vᵀ K_II V
     and ``mass`` Vᵀ M_II V (≈ I); ``images`` A_II⁻¹ M_II V and ``load_image`` A_II⁻¹ F, with F
     (``inertia_load``) about ``point`` (body frame, m): each placement's residuals then need no
-    interior solve; ``top_omega2`` the largest cantilever eigenvalue given (rad²/s²);
-    ``exhausted``: the last block added nothing (V is invariant: exact)."""
+    interior solve; ``exhausted``: the last block added nothing (V is invariant: exact)."""
 
-    def __init__(self, phi_e: np.ndarray, m_phi_e: np.ndarray, inertia_load: np.ndarray, point: np.ndarray,
-                 top_omega2: float):
+    def __init__(self, phi_e: np.ndarray, m_phi_e: np.ndarray, inertia_load: np.ndarray, point: np.ndarray):
         self.vectors, self.m_vectors = phi_e, m_phi_e  # V and M_II V
         self.inertia_load, self.point = inertia_load, np.array(point, dtype=float)
         self._load = inertia_load  # the right-hand side of the next block: F, then M_II times the last block
         self._next = None  # A_II⁻¹ (self._load) where already solved: the last block's image
-        self.top_omega2 = top_omega2
         self.n_blocks = 0
         self.exhausted = False
         self.stiffness = self.mass = self.images = self.load_image = None
@@ -488,7 +489,7 @@ def _elimination(assembled: AssembledModel, sigma: float, interiors: InteriorFac
     for i, (pl, part) in enumerate(zip(assembled.placements, assembled.parts)):
         f, a_ia, w, full = interiors.coupling(pl, part, _body_point(assembled, i), sigma, method)
         coupled = w.T @ w if f.forward is not None else a_ia.T @ w
-        r6 = np.kron(np.eye(2), pl.rotation)
+        r6 = pl.reference_turn
         schur += r6 @ (part.K_AA - sigma * part.M_AA - coupled) @ r6.T
         turn = pl.interior_turn(part.interior.size // pl.model.dofs_per_node)
         turn_t = None if turn is None else turn.T.tocsr()
@@ -559,7 +560,7 @@ def _turned(turn, x):
 class FreeFreeModes:
     """The lowest roots of the assembled model, rigid ones included: ``eigenvalues`` λ = ω²
     (1/s², ascending; the rigid ones ≈ 0 and of either sign by round-off), ``modes``
-    (n_dof × k) M-orthonormal, global components; ``method`` how they were found;
+    (n_dof × k) M-orthonormal, global components; ``factor_method`` how they were found;
     ``eigenvalue_bound`` (1/s², per root, or None: the Lanczos solve's tolerance): a root of the
     model lies within it of each λ (:func:`free_free_ritz_modes`)."""
 
@@ -699,7 +700,7 @@ def free_free_ritz_modes(assembled: AssembledModel, n_elastic: int, interiors: I
               for i, (pl, part, modes) in enumerate(zip(assembled.placements, assembled.parts, body_modes))]
     if any(d is None for d, _ in counts):
         return lanczos("the count's interior solve at τ is not accurate")
-    turns = [np.kron(np.eye(2), pl.rotation) for pl in assembled.placements]
+    turns = [pl.reference_turn for pl in assembled.placements]
     schur = sum(r @ d @ r.T for r, (d, _) in zip(turns, counts))
     below_tau = sum(n for _, n in counts) + int(np.sum(np.linalg.eigvalsh(0.5 * (schur + schur.T)) < 0.0))
     n_wanted = N_RIGID + n_elastic

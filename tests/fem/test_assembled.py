@@ -279,7 +279,7 @@ def test_the_count_at_tau_matches_the_whole_models_roots_below_it(coarse, coarse
         am = assemble_bodies(placed, interiors=interiors)
         parts = [interiors.dynamic_stiffness(pl, part, _body_point(am, i), m, tau)
                  for i, (pl, part, m) in enumerate(zip(am.placements, am.parts, coarse_modes))]
-        turns = [np.kron(np.eye(2), pl.rotation) for pl in am.placements]
+        turns = [pl.reference_turn for pl in am.placements]
         schur = sum(r @ d @ r.T for r, (d, _) in zip(turns, parts))
         count = sum(c for _, c in parts) + int(np.sum(np.linalg.eigvalsh(schur) < 0))
         roots = free_free_modes(am, 4 * n).eigenvalues
