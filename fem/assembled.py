@@ -707,6 +707,8 @@ def free_free_ritz_modes(assembled: AssembledModel, n_elastic: int, interiors: I
     group_rtol = (1.0 + PAIR_RTOL) ** 2 - 1.0
     for pl, part in zip(assembled.placements, assembled.parts):  # the factorizations with all their threads
         interiors.body_factor(pl.model, pl.region, part, sigma, factor_method)
+    with threadpool_limits(limits=1, user_api="blas"):  # its six-column solves
+        elimination = _elimination(assembled, sigma, interiors, factor_method)
     n_blocks, built = KRYLOV_BLOCKS, None
     while True:
         with threadpool_limits(limits=1, user_api="blas"):  # block solves and small dense products
@@ -716,7 +718,6 @@ def free_free_ritz_modes(assembled: AssembledModel, n_elastic: int, interiors: I
             if sizes == built:
                 return lanczos(f"the bases stopped growing at {max(b.n_blocks for b in bases)} blocks")
             built = sizes
-            elimination = _elimination(assembled, sigma, interiors, factor_method)
             try:
                 theta, phi, bound, certified_below_tau = _certified_ritz_pairs(assembled, bases, sigma, n_wanted,
                                                                                group_rtol, tau, elimination)
