@@ -40,7 +40,9 @@ def mode_shapes(modal_set, path, n: int = 6):
         ax.tick_params(labelsize=6)
         ax.view_init(elev=18, azim=-60)
     fig.suptitle(f"{modal_set.name}: cantilever modes (clamped at A, base face)", fontsize=10)
-    fig.tight_layout()
+    # fixed margins (inches): tight_layout would draw every 3D axes once more to measure it
+    h = fig.get_figheight()
+    fig.subplots_adjust(left=0.01, right=0.96, bottom=0.55 / h, top=1 - 0.55 / h, wspace=0.12, hspace=0.22)
     fig.savefig(path, **SAVE)
     return path
 
