@@ -2,11 +2,11 @@
 take the test process) with SIGKILL at the k-th call of a dotted callable.
 
 The children are forked from one helper process per test process (a zygote) that imported the CLIs'
-modules once, with the modules the main job's stages import on first use (``Stage.modules``): a
-run costs its own work, not the 2–4 s of importing numpy, scipy, pandas, matplotlib and the report
-again. Each child is a fresh copy of that process (nothing carries over between runs); it installs
-the fault, then runs ``sys.exit(main(argv))`` as ``python -c`` would, with its stdin on /dev/null
-and its stdout and stderr in files."""
+modules once (and, before the main job's first run, the modules its stages import on first use,
+``Stage.modules``): a run costs its own work, not the 2–4 s of importing numpy, scipy, pandas,
+matplotlib and the report again. Each child is a fresh copy of that process (nothing carries over
+between runs); it installs the fault, then runs ``sys.exit(main(argv))`` as ``python -c`` would,
+with its stdin on /dev/null and its stdout and stderr in files."""
 
 import atexit
 import json
@@ -26,9 +26,13 @@ ZYGOTE = """
 import importlib, json, os, signal, sys
 for name in sys.argv[1:]:
     importlib.import_module(name)
-for stage in importlib.import_module("brm.pipeline").STAGES:  # what a main job imports on first use
-    for name in stage.modules:
-        importlib.import_module(name)
+
+
+def preload(main):  # before the main job's first run: the modules its stages import on first use
+    if main == "pipeline" and "brm.report.report" not in sys.modules:
+        for stage in importlib.import_module("brm.pipeline").STAGES:
+            for name in stage.modules:
+                importlib.import_module(name)
 
 
 def serve():
@@ -42,6 +46,7 @@ def serve():
         if "wait" in req:
             reply = os.waitpid(req["wait"], 0)[1]
         else:
+            preload(req["run"]["main"])
             pid = os.fork()
             if pid == 0:
                 return req["run"]

@@ -120,8 +120,18 @@ def coarse(request):
     return [build_model(transmitter(), family, "coarse"), build_model(receiver(), family, "coarse")], n
 
 
+@pytest.fixture(scope="module")
+def whole_models(coarse):
+    """{α (deg): (the assembled spacecraft, its whole-model Lanczos solve)} on the first method: the
+    reference of every method's solve through B* (the methods' whole-model solves agree to
+    round-off, tests/fem/test_solver.py)."""
+    models, n = coarse
+    return {a: (am, free_free_modes(am, n, factor_method=available_methods()[0]))
+            for a in GIMBAL_DEG for am in [assemble_bodies(_gimbal(models, a))]}
+
+
 @pytest.mark.parametrize("method", [m for m in available_methods() if m != "superlu-colamd"])
-def test_solve_through_the_reference_node_is_the_full_model(coarse, method):
+def test_solve_through_the_reference_node_is_the_full_model(coarse, whole_models, method):
     """At 0/45/90/135/180°, one interior factor per body (two in all, for five angles): the same
     count of roots, the elastic roots to 1e-8 relative, the same mode spaces (each of today's
     modes lies in the span of the new modes of its degenerate group: group MAC = 1), six rigid
@@ -129,8 +139,7 @@ def test_solve_through_the_reference_node_is_the_full_model(coarse, method):
     models, n = coarse
     interiors = InteriorFactors()
     for a in GIMBAL_DEG:
-        am = assemble_bodies(_gimbal(models, a))
-        full = free_free_modes(am, n, factor_method=method)
+        am, full = whole_models[a]
         new = free_free_modes(am, n, factor_method=method, interiors=interiors)
         assert new.eigenvalues.size == full.eigenvalues.size
         np.testing.assert_allclose(new.elastic_frequencies_hz, full.elastic_frequencies_hz, rtol=1e-8, atol=0)
@@ -189,7 +198,7 @@ def coarse_modes(coarse):
     return [cantilever_modes(m, n_modes=2 * n) for m in models]
 
 
-def test_ritz_roots_are_the_full_models_within_their_certified_bounds(coarse, coarse_modes):
+def test_ritz_roots_are_the_full_models_within_their_certified_bounds(coarse, coarse_modes, whole_models):
     """At 0/45/90/135/180°, one interior basis per body: the same count of roots as the
     whole-model Lanczos, the elastic roots to 1e-8 relative and inside each root's certified
     bound, the bound within RITZ_RTOL, the same mode spaces, six rigid roots."""
@@ -197,7 +206,7 @@ def test_ritz_roots_are_the_full_models_within_their_certified_bounds(coarse, co
     interiors = InteriorFactors()
     for a in GIMBAL_DEG:
         am = assemble_bodies(_gimbal(models, a), interiors=interiors)
-        full = free_free_modes(am, n)
+        full = whole_models[a][1]
         new = free_free_ritz_modes(am, n, interiors, coarse_modes)
         assert new.eigenvalue_bound is not None and "Ritz" in new.factor_method
         assert new.eigenvalues.size == full.eigenvalues.size
