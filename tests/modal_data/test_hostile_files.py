@@ -380,9 +380,10 @@ def test_type_confusion_at_every_key_path_is_a_finding_not_a_crash(written_fe_se
         if path[0] == "content_sha256":
             continue
         for value in TYPE_CONFUSION:
-            doc = json.loads(json.dumps(original))
+            doc = dict(original)
             node = doc
-            for k in path[:-1]:
+            for k in path[:-1]:  # a copy of each container on the path: the original stays as read
+                node[k] = dict(node[k]) if isinstance(node[k], dict) else list(node[k])
                 node = node[k]
             node[path[-1]] = value
             doc["content_sha256"] = content_digest(doc)
