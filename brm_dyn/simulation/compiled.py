@@ -12,6 +12,9 @@ after t, y, with ``control`` and ``held`` last) and stop early, with a status, w
 max_i |ω_c,i − ω_i| exceeds ``rate_limit`` (rad/s; inf for none) or after ``max_steps``
 accepted steps (the caller then checks its wall clock and calls again).
 Importing this module imports numba; brm_dyn.simulation.engagement imports it when it first integrates.
+The integrators' helpers are inlined into them (numba IR, ``inline="always"``): a helper of its own
+would be one more library that links ``derivative`` and has LLVM optimize it once more, the largest
+part of the first run's compile.
 """
 
 import numba
@@ -39,23 +42,23 @@ _E1, _E3, _E4, _E5, _E6, _E7 = (-71.0 / 57600.0, 71.0 / 16695.0, -71.0 / 1920.0,
                                 -22.0 / 525.0, 1.0 / 40.0)
 
 
-@numba.njit(cache=True)
+@numba.njit(inline="always")
 def _f(t, y, a):
     return derivative(t, y, a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12],
                       a[13], a[14], a[15], a[16], a[17])
 
 
-@numba.njit(cache=True)
+@numba.njit(inline="always")
 def _rate_error(y):
     return max(abs(y[OMEGA_C] - y[OMEGA]), abs(y[OMEGA_C + 1] - y[OMEGA + 1]), abs(y[OMEGA_C + 2] - y[OMEGA + 2]))
 
 
-@numba.njit(cache=True)
+@numba.njit(inline="always")
 def _rms(v):
     return np.sqrt(np.mean(v * v))
 
 
-@numba.njit(cache=True)
+@numba.njit(inline="always")
 def _initial_step(t0, y0, f0, rtol, atol, a):
     """scipy's select_initial_step for an order-4 error estimate."""
     scale = atol + np.abs(y0) * rtol
