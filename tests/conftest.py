@@ -3,7 +3,16 @@ modal sets without fem (``tests.fixtures.modal_sets``) and FE-like truss sets
 (``tests.fixtures.trusses``) and the thesis control study (``tests.fixtures.studies``), available to
 every test directory."""
 
+import os
 from pathlib import Path
+
+# Under -n (one worker per core), each worker's BLAS and OpenMP pools get one thread: with a
+# thread per core in each worker's pools, the workers' threads contend for the cores (OpenBLAS's
+# waiting threads spin; tests/fem/test_solver.py took twice the CPU). Set before numpy loads in
+# the worker; inherited by the processes the tests start.
+if "PYTEST_XDIST_WORKER" in os.environ:
+    for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(_var, "1")
 
 import pytest
 
