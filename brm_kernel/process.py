@@ -5,10 +5,14 @@ import ctypes
 import ctypes.util
 import multiprocessing
 import multiprocessing.forkserver
+import os
 import signal
 import sys
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
+# each worker's BLAS and OpenMP pools: one thread (the parallelism is across the workers and the
+# process that started them; more threads per process only contend for the cores)
+WORKER_THREADS = {name: "1" for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
 
 
 def die_with_parent() -> None:
@@ -26,16 +30,21 @@ def worker_context(preload=()) -> multiprocessing.context.BaseContext:
     ``preload`` in its own process, beside this one's work, and every worker forked from it
     starts with them imported. A server already running (started earlier in this process) is
     reused as it is. The server and its workers ignore Ctrl-C (SIGINT): this process handles it
-    and stops them, so none prints a traceback of its own."""
+    and stops them, so none prints a traceback of its own. They run their thread pools on one
+    thread each (WORKER_THREADS) unless the environment sets those variables."""
     context = multiprocessing.get_context("forkserver")
     context.set_forkserver_preload(list(preload))
     try:
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # inherited by the server at its start
     except ValueError:  # not the main thread: signals are the main thread's
         previous = None
+    unset = [name for name in WORKER_THREADS if name not in os.environ]
+    os.environ.update({name: WORKER_THREADS[name] for name in unset})  # the server's environment, not this process's
     try:
         multiprocessing.forkserver.ensure_running()
     finally:
+        for name in unset:
+            del os.environ[name]
         if previous is not None:
             signal.signal(signal.SIGINT, previous)
     return context

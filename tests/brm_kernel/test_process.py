@@ -27,3 +27,34 @@ def test_a_worker_starts_with_the_preloaded_modules_imported(tmp_path):
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, env=env)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[True, False]"
+
+
+def test_workers_run_their_thread_pools_on_one_thread_unless_the_environment_says(tmp_path):
+    """A worker's OMP/OpenBLAS/MKL thread counts are 1 (its numpy's BLAS too), the starting
+    process's environment is left as it was, and a count the user set reaches the worker as set."""
+    (tmp_path / "probe.py").write_text(textwrap.dedent("""
+        import os
+
+        def counts():
+            import numpy  # noqa: F401 — loads the BLAS the pools are read from
+            from threadpoolctl import threadpool_info
+            return ([os.environ.get(n) for n in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")],
+                    sorted({i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"}))
+    """))
+    script = textwrap.dedent("""
+        import os
+        from concurrent.futures import ProcessPoolExecutor
+        from brm_kernel.process import worker_context
+        from probe import counts
+
+        with ProcessPoolExecutor(1, mp_context=worker_context()) as pool:
+            print(pool.submit(counts).result(), os.environ.get("OPENBLAS_NUM_THREADS"))
+    """)
+    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), *sys.path])
+    for extra, expected in (({}, "(['1', '1', '1'], [1]) None"),
+                            ({"OMP_NUM_THREADS": "2"}, "(['2', '1', '1'], [1]) None")):
+        out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120,
+                             env={**env, **extra})
+        assert out.returncode == 0, out.stderr
+        assert out.stdout.strip() == expected
