@@ -76,7 +76,7 @@ def _tree_cpu(root: int, seen: dict) -> None:
 
 def main():
     args = sys.argv[1:]
-    methods = ["superlu-nd"] + [m for m in available_methods()[:1] if m in ("pardiso", "cholmod")]  # the plain install first
+    methods = ["superlu-nd"] + [m for m in available_methods()[:1] if m in ("pardiso-auto", "pardiso", "cholmod")]  # the plain install first
     if args[:1] == ["--paths"]:  # e.g. --paths superlu-mmd: only those
         methods, args = args[1].split(","), args[2:]
     columns, walls, cpus = {}, {}, {}

@@ -8,8 +8,9 @@ of times and ratios; asserts nothing.
 
 Usage: python bench/solver_speed.py [--quick | --target N | --lu N | --mixed N]
   --quick     the two smaller meshes of each family
-  --target N  only the target mesh: N rounds of CalculiX and each fast method (in an order that
-              rotates from round to round), interleaved
+  --target N  only the target mesh: N rounds of CalculiX and each fast method (``auto``, with
+              the factorization it used printed, then ``pardiso`` and ``cholmod`` where installed;
+              in an order that rotates from round to round), interleaved
               so that every ratio compares runs minutes apart (this machine's speed drifts up
               to 2× over an hour); prints each round and the median ratio
   --lu N      the plain install's path, old (SuperLU minimum degree, ARPACK shift-invert: the
@@ -18,10 +19,10 @@ Usage: python bench/solver_speed.py [--quick | --target N | --lu N | --mixed N]
               block Lanczos), N interleaved rounds on the default and fine solids and the
               90 240-DOF target (20, 20 and 10 modes): wall and process-CPU times of the
               factorization + solve, ratios old / each, the largest frequency difference
-  --mixed N   PARDISO in double against mixed precision (fem.solver's pardiso-mixed) on the
-              target, no CalculiX: N interleaved rounds in fresh processes, per method the
+  --mixed N   PARDISO in double against ``auto`` (on the target with MKL: fem.solver's
+              pardiso-auto, mixed precision) on the target, no CalculiX: N interleaved rounds in fresh processes, per method the
               phases' wall and CPU, system time, peak memory, the self-checks' values, the
-              frequencies' largest difference and the median solve ratio mixed / double
+              frequencies' largest difference and the median solve ratio auto / double
 """
 
 import json
@@ -41,7 +42,9 @@ CASES = {
               {"n_theta": 64, "n_r": 4, "n_z": 24}, {"n_theta": 64, "n_r": 4, "n_z": 28}],
 }
 TARGET = {"n_theta": 64, "n_r": 4, "n_z": 24}  # 90 240 DOF, the issue's ~90 000 (and PERF-NOTES' mesh)
-METHODS = tuple(m for m in available_methods() if m != "superlu-colamd")
+# ``auto`` as a user gets it (its result names the factorization used), then the explicit methods
+# but the one auto resolves to and scipy's default ordering
+METHODS = ("auto",) + tuple(m for m in available_methods() if m not in ("pardiso-auto", "superlu-colamd"))
 
 CHILD = r"""
 import json, resource, sys, time
@@ -79,7 +82,8 @@ usage = resource.getrusage(resource.RUSAGE_SELF)
 checks = {name: c["value"] for name, c in self_checks(res).items()}  # after the clock: not timed
 print(json.dumps({"n_dof": model.n_dof, "assemble": t1 - t0, "solve": t2 - t1, "cpu": c2 - c0, "solve_cpu": c2 - c1,
                   "phases": phases, "f1": res.frequencies_hz[0], "f": res.frequencies_hz.tolist(),
-                  "sys": usage.ru_stime, "peak_gib": usage.ru_maxrss / 2**20, "checks": checks}))
+                  "sys": usage.ru_stime, "peak_gib": usage.ru_maxrss / 2**20, "checks": checks,
+                  "used": res.factor_method}))
 """
 
 
@@ -118,7 +122,7 @@ def run_calculix(counts):
 
 def main(quick: bool) -> None:
     print(f"{'family':6s} {'counts':38s} {'method':12s} {'n_dof':>7s} {'assemble s':>10s} {'solve s':>8s} "
-          f"{'total s':>8s} {'peak GiB':>8s}  f1 Hz")
+          f"{'total s':>8s} {'peak GiB':>8s}  f1 Hz  (factorization used)")
     totals = {}
     for family, ladder in CASES.items():
         for counts in ladder[: 2 if quick else None]:
@@ -130,7 +134,7 @@ def main(quick: bool) -> None:
                 total = r["assemble"] + r["solve"]
                 totals[(family, json.dumps(counts), method)] = total
                 print(f"{family:6s} {counts!s:38s} {method:12s} {r['n_dof']:7d} {r['assemble']:10.2f} "
-                      f"{r['solve']:8.2f} {total:8.2f} {r['peak_gib']:8.2f}  {r['f1']:.5f}", flush=True)
+                      f"{r['solve']:8.2f} {total:8.2f} {r['peak_gib']:8.2f}  {r['f1']:.5f}  ({r['used']})", flush=True)
     if shutil.which("ccx"):
         counts = CASES["solid"][1] if quick else TARGET
         wall, _, peak = run_calculix(counts)
@@ -152,7 +156,7 @@ def target(rounds: int) -> None:
     of first touches of memory that the later ones do not (docs/MEASUREMENTS.md), so no side
     always takes that place."""
     counts = TARGET
-    fast = [m for m in METHODS if not m.startswith("superlu")]
+    fast = [m for m in METHODS if m in ("auto", "pardiso", "cholmod")]
     ratios = {m: [] for m in fast}
     cpu_ratios = {m: [] for m in fast}
     print(f"target mesh {counts}, {os.cpu_count()} cores: assemble + solve (s), peak (GiB), ratio to CalculiX in "
@@ -174,7 +178,8 @@ def target(rounds: int) -> None:
             ratios[m].append(total / wall)
             cpu_ratios[m].append(r["cpu"] / cpu)
             split = " / ".join(f"{w:.2f} ({c:.2f})" for w, c in (r["phases"][p] for p in ("factorize", "eigen")))
-            line += (f" | {m} {r['assemble']:.2f} + {r['solve']:.2f} = {total:.2f} s ({r['cpu']:.1f} s CPU) "
+            used = f" [{r['used']}]" if m == "auto" else ""
+            line += (f" | {m}{used} {r['assemble']:.2f} + {r['solve']:.2f} = {total:.2f} s ({r['cpu']:.1f} s CPU) "
                      f"{r['peak_gib']:.2f} GiB {total / wall:.2f}x ({r['cpu'] / cpu:.2f}x); {split}")
         print(line, flush=True)
     for m, rs in ratios.items():
@@ -215,13 +220,13 @@ def lu_old_new(rounds: int) -> None:
 
 
 def mixed(rounds: int) -> None:
-    """PARDISO in double against mixed precision (``pardiso-mixed``) on the target, 10 modes,
+    """PARDISO in double against ``auto`` (``pardiso-auto``: mixed precision there) on the target, 10 modes,
     rounds interleaved in fresh processes, the order alternating (the first large process after a
     pause pays its memory's first touches, docs/MEASUREMENTS.md): per method the assembly, the
     solve (factorization, eigen phase, the rest: Φ_R and Eq 13), process CPU and system time,
     peak memory and the self-checks' values; the frequencies' largest difference; the medians of
-    the solve's ratio mixed / double."""
-    pair = ("pardiso", "pardiso-mixed")
+    the solve's ratio auto / double."""
+    pair = ("pardiso", "auto")
     print(f"target mesh {TARGET}: assemble + solve = factorize + eigen + rest, wall (CPU) s; system s; peak GiB")
     ratios = ([], [])
     for k in range(rounds):
@@ -233,7 +238,8 @@ def mixed(rounds: int) -> None:
             print(f"round {k + 1}: {'; '.join(bad)}")
             return
         df = max(abs(a / b - 1) for a, b in zip(runs[pair[1]]["f"], runs[pair[0]]["f"]))
-        print(f"round {k + 1} (load {load:.1f}, order {', '.join(order)}): max |Δf|/f mixed − double {df:.1e}")
+        print(f"round {k + 1} (load {load:.1f}, order {', '.join(order)}): auto used {runs['auto']['used']}; "
+              f"max |Δf|/f auto − double {df:.1e}")
         for m in pair:
             r = runs[m]
             (fw, fc), (ew, ec) = r["phases"]["factorize"], r["phases"]["eigen"]
@@ -244,7 +250,7 @@ def mixed(rounds: int) -> None:
         ratios[0].append(runs[pair[1]]["solve"] / runs[pair[0]]["solve"])
         ratios[1].append(runs[pair[1]]["solve_cpu"] / runs[pair[0]]["solve_cpu"])
     for name, rs in zip(("wall", "CPU"), ratios):
-        print(f"solve mixed / double, {name}: median {sorted(rs)[len(rs) // 2]:.2f} ({', '.join(f'{x:.2f}' for x in rs)})")
+        print(f"solve auto / double, {name}: median {sorted(rs)[len(rs) // 2]:.2f} ({', '.join(f'{x:.2f}' for x in rs)})")
 
 
 if __name__ == "__main__":

@@ -80,7 +80,7 @@ from fem.checks import check_record
 from fem.errors import require
 from fem.model import FEModel, rigid_body_field
 from fem.scaling import differs_only_in_density
-from fem.solver import Factor, _with_partners, default_method, factorize, fill_ordering, lowest_modes
+from fem.solver import Factor, _with_partners, factorize, fill_ordering, kept_method, lowest_modes
 from modal_data.mac import PAIR_RTOL
 
 N_RIGID = 6
@@ -322,7 +322,8 @@ class InteriorFactors:
         part : ``partition(model, region, point)`` for any point (the interior blocks do not
             depend on it): K_II (N/m, N, N·m) and M_II (kg, kg·m, kg·m²).
         sigma : the shift σ (1/s²).
-        method : :func:`fem.solver.factorize` method.
+        method : :func:`fem.solver.factorize` method; ``auto``'s mixed precision is not taken for
+            a factor reused for this many solves (:func:`fem.solver.kept_method`).
 
         Returns
         -------
@@ -333,9 +334,9 @@ class InteriorFactors:
         t0 = time.perf_counter()
         a = (part.K_II - sigma * part.M_II).tocsr()
         # superlu-nd's ordering is ours and one for every interior of a pattern; PARDISO orders its node blocks itself
-        resolved = default_method() if method == "auto" else method
+        resolved = kept_method(method)
         ordering = self._nd_ordering(model, region, a) if resolved == "superlu-nd" else None
-        f = factorize(a, method, model.dofs_per_node, ordering=ordering)
+        f = factorize(a, resolved, model.dofs_per_node, ordering=ordering)
         self.factor_s += time.perf_counter() - t0
         self.n_factorizations += 1
         self._entries.append((model, region, sigma, method, f))

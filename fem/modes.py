@@ -172,11 +172,15 @@ def cantilever_modes(model: FEModel, region=None, n_modes: int = 10, point=(0.0,
         cut by it is returned whole).
     point : A in the body frame (m).
     dense : solve with LAPACK (small models; allows every mode).
-    factor_method : :func:`fem.solver.factorize` method (``auto``: the fastest installed).
+    factor_method : :func:`fem.solver.factorize` method (``auto``: the fastest installed; with
+        MKL, mixed precision on a large K_II and double where single precision refuses, the
+        result's ``factor_method`` saying which).
     ordering : a :func:`fem.solver.fill_ordering` of K_II's pattern to reuse (the same region
         kind on the same mesh), or of the model's K, which a clamped region's K_II is a principal
         sub-pattern of (:func:`fem.solver.restricted_ordering` then restricts it to the interior DOF).
-    keep_factor : return the factorization of K_II with the modes (for further solves with it).
+    keep_factor : return the factorization of K_II with the modes (for further solves with it;
+        a mixed-precision one refines each solve to double accuracy, which suits the few
+        multi-column solves of :func:`fem.reduced.spring_step_responses`).
     factor : a factorization of this K_II to reuse (a kept factor of the same model, region and
         point), instead of factorizing.
     tol_factor : loosens the eigen solve's stop tolerance by this factor

@@ -63,7 +63,8 @@ def _m_orthonormal(x: np.ndarray, m: sp.spmatrix, v: np.ndarray | None = None) -
 def springs_free_modes(model: FEModel, n_modes: int, factor_method: str = "auto", ordering=None) -> np.ndarray:
     """The lowest ``n_modes`` elastic modes of the free body (K φ = λ M φ, the six rigid motions
     excluded), M-orthonormal, (n_dof × n_modes): one factorization of K + σ M (σ =
-    SPRINGS_FREE_SHIFT) and a Lanczos solve. ``ordering``: a :func:`fem.solver.fill_ordering` of
+    SPRINGS_FREE_SHIFT) and a Lanczos solve (one use of the factor: ``auto``'s mixed precision
+    applies, with its fallback). ``ordering``: a :func:`fem.solver.fill_ordering` of
     K's pattern to reuse (K + σ M has it: M couples the DOF of element node pairs as K does)."""
     n_modes = require_count("n_modes", n_modes, 1)
     shifted = (model.K + SPRINGS_FREE_SHIFT * model.M).tocsr()

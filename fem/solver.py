@@ -37,7 +37,7 @@ group window of the last wanted one (``group_rtol``; the Ritz residual in the op
 inner product bounds the distance to an eigenvalue): a pair cut by ``n_modes`` is returned
 whole, and no extra mode is converged for nothing. If it stagnates, ARPACK on the same operator.
 
-``pardiso-mixed`` (an explicit choice, never ``auto``): PARDISO's Cholesky factor in single
+``pardiso-mixed`` (an explicit choice): PARDISO's Cholesky factor in single
 precision (half the factor's memory, a cheaper factorization and half solves), and double
 precision recovered against the true K and M: block Lanczos on the single-precision C̃ to
 MIXED_LANCZOS_TOL, then Rayleigh–Ritz in double on its whole basis, enlarged by the
@@ -52,6 +52,17 @@ its ``solve``). A matrix too ill-conditioned for a single-precision factor is re
 SolverError naming ``pardiso`` (the factorization fails, or a refinement stalls): e.g. the
 coarse solid on a 0.1 m × 10° elastic patch of 1e6 N/m³, the soft corner of the attachment
 fit's range.
+
+``pardiso-auto`` (what ``auto`` picks where MKL is installed): ``pardiso-mixed`` for a matrix
+of at least MIXED_MIN_DOF rows, where the single-precision factorization saves more than the
+refinement costs, else ``pardiso``; and where single precision refuses (the factorization, the
+eigen refinement or a refined solve), the double-precision ``pardiso`` factor of the same
+matrix from then on (:class:`FallbackFactor`). The Factor's ``method`` says which was used:
+``pardiso-mixed``, ``pardiso``, or ``pardiso (single precision refused: …)`` (``pardiso-mixed,
+then pardiso (…)`` where a result of the single factor came before the refusal), so a result's
+``factor_method`` names it. Where a factor is kept for many right-hand sides (:mod:`fem.assembled`'s
+interior factors), :func:`kept_method` takes ``pardiso`` instead: each refined solve costs about
+four single-precision ones, and the block elimination wants the double half solves.
 
 The same factor is reused for Φ_R = −K_II⁻¹ K_IA (Eq 12). The factorization uses every core;
 the Lanczos phase runs with every BLAS pool at one thread (two pools on two cores oversubscribe).
@@ -97,6 +108,10 @@ MIXED_LANCZOS_TOL = 1e-5
 MIXED_SOLVE_RTOL = 1e-13
 MIXED_SOLVE_STALL = 1e-10
 MIXED_MAX_STEPS = 10
+# ``pardiso-auto`` takes mixed precision from this many rows of the matrix up, double below: the
+# single-precision factorization saves less than the refinement costs on the 36 144- and
+# 59 712-DOF solids, more on the 87 552-DOF target (docs/MEASUREMENTS.md).
+MIXED_MIN_DOF = 80_000
 # Ritz values this far (relative) below the group window's edge are refined with the wanted ones,
 # so that the window is decided on double-precision values: the basis holds each Ritz pair of
 # the single-precision Lanczos to ~3e-8 of its double value on the tube.
@@ -105,6 +120,15 @@ MIXED_GROUP_MARGIN = 1e-3
 
 class _NotConverged(SolverError):
     """Block Lanczos reached BLOCK_MAX_STEPS without meeting BLOCK_TOL."""
+
+
+class SinglePrecisionRefused(SolverError):
+    """A single-precision factor cannot serve this matrix (``pardiso-mixed``): ``why`` says where;
+    the message names the double-precision method."""
+
+    def __init__(self, why: str):
+        super().__init__(f"pardiso-mixed: {why}; use factorization method pardiso")
+        self.why = why
 
 
 def _openblas_coretype() -> str | None:
@@ -143,14 +167,13 @@ def _cholmod():
     return cholmod
 
 
-METHODS = ("pardiso", "pardiso-mixed", "cholmod", "superlu-nd", "superlu-mmd", "superlu-colamd")
+METHODS = ("pardiso-auto", "pardiso", "pardiso-mixed", "cholmod", "superlu-nd", "superlu-mmd", "superlu-colamd")
+PARDISO = ("pardiso-auto", "pardiso", "pardiso-mixed")
 # the optional fast paths and what installs them
-OPTIONAL = {"pardiso": 'MKL (pip install -e ".[pardiso]", x86-64 only)',
-            "pardiso-mixed": 'MKL (pip install -e ".[pardiso]", x86-64 only)',
+OPTIONAL = {**{m: 'MKL (pip install -e ".[pardiso]", x86-64 only)' for m in PARDISO},
             "cholmod": 'scikit-sparse (pip install -e ".[cholmod]", needs libsuitesparse-dev)'}
 # the methods whose fill-reducing ordering fill_ordering computes (and factorize can reuse)
-PRE_ORDERED = ("pardiso", "pardiso-mixed", "cholmod", "superlu-nd")
-PARDISO = ("pardiso", "pardiso-mixed")
+PRE_ORDERED = PARDISO + ("cholmod", "superlu-nd")
 
 
 @dataclass(frozen=True)
@@ -161,7 +184,8 @@ class Factor:
     ``backward(y)`` = Pᵀ L⁻ᵀ y (A⁻¹ = backward ∘ forward); they are None for an LU factor.
     A mixed-precision factor (``pardiso-mixed``) has neither: ``single`` is its single-precision
     :class:`fem.pardiso.PardisoCholesky` of A (``solve``, ``forward``, ``backward`` to single
-    accuracy), and ``solve`` refines against A itself."""
+    accuracy), and ``solve`` refines against A itself. ``pardiso-auto``'s :class:`FallbackFactor`
+    has the same attributes."""
 
     method: str
     solve: Callable[[np.ndarray], np.ndarray]
@@ -238,9 +262,11 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
     Parameters
     ----------
     a : sparse symmetric positive-definite matrix (n × n).
-    method : ``auto`` (PARDISO, else CHOLMOD, where installed, else ``superlu-nd``), or one of
-        :data:`METHODS`; ``superlu-mmd`` and ``superlu-colamd`` (scipy's default) are baselines;
-        ``pardiso-mixed``: PARDISO in single precision, refined in double (module docstring).
+    method : ``auto`` (``pardiso-auto``, else CHOLMOD, where installed, else ``superlu-nd``), or
+        one of :data:`METHODS`; ``superlu-mmd`` and ``superlu-colamd`` (scipy's default) are
+        baselines; ``pardiso-mixed``: PARDISO in single precision, refined in double;
+        ``pardiso-auto``: that from MIXED_MIN_DOF rows up, else and where it refuses ``pardiso``
+        (module docstring).
     dofs_per_node : a's DOF are node-major runs of this many (as :mod:`fem.assembly` numbers
         them); PARDISO, CHOLMOD and ``superlu-nd`` then order the node graph.
     ordering : a :func:`fill_ordering` of a matrix with a's pattern, reused (its method then
@@ -248,9 +274,11 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
 
     Returns
     -------
-    Factor: ``solve(b)`` = a⁻¹ b, and the half solves for a Cholesky factor.
+    Factor (a :class:`FallbackFactor` for ``pardiso-auto`` from MIXED_MIN_DOF rows): ``solve(b)``
+    = a⁻¹ b, and the half solves for a Cholesky factor; ``method`` the one used.
 
-    Raises FEInputError for an unknown or uninstalled method, SolverError if PARDISO fails."""
+    Raises FEInputError for an unknown or uninstalled method, SolverError if PARDISO fails
+    (SinglePrecisionRefused where ``pardiso-mixed``'s single precision cannot serve a)."""
     method = ordering[0] if ordering is not None else _resolve(method)
     d = _run_length(a, dofs_per_node)
     if method in PRE_ORDERED:
@@ -261,16 +289,12 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
             p = None  # PARDISO orders the node blocks itself: fill_ordering's permutation, one analysis
         else:
             method, p = fill_ordering(a, method, dofs_per_node)
+    if method == "pardiso-auto":
+        return FallbackFactor(a, p, d) if a.shape[0] >= MIXED_MIN_DOF else _pardiso_factor(a, p, d)
     if method == "pardiso":
-        f = pardiso.PardisoCholesky(a, p, block=d)
-        return Factor(method, f.solve, f.forward, f.backward)
+        return _pardiso_factor(a, p, d)
     if method == "pardiso-mixed":
-        try:
-            f = pardiso.PardisoCholesky(a, p, block=d, single=True)
-        except SolverError as e:  # e.g. a soft elastic patch's nearly singular K_II: error -13 here
-            raise SolverError(f"pardiso-mixed: the single-precision factorization failed ({e}): the matrix is too "
-                              f"ill-conditioned for a single-precision factor; use factorization method pardiso") from None
-        return Factor(method, functools.partial(_refined_solve, a, f), single=f)
+        return _mixed_factor(a, p, d)
     if method == "cholmod":
         f = _cholmod().cholesky(_symmetric_permutation(a, p), mode="supernodal", ordering_method="natural")
         perm = p[f.P()]  # A[perm][:, perm] = L Lᵀ (f.P() is the identity for the natural order)
@@ -314,6 +338,75 @@ def factorize(a: sp.spmatrix, method: str = "auto", dofs_per_node: int = 1, orde
     return Factor(method, solve_lu)
 
 
+def _pardiso_factor(a: sp.csr_matrix, p: np.ndarray | None, d: int) -> Factor:
+    """``pardiso``'s Factor of ``a`` in the ordering ``p`` (None: PARDISO's own, of the node blocks
+    of d DOF)."""
+    f = pardiso.PardisoCholesky(a, p, block=d)
+    return Factor("pardiso", f.solve, f.forward, f.backward)
+
+
+def _mixed_factor(a: sp.csr_matrix, p: np.ndarray | None, d: int) -> Factor:
+    """``pardiso-mixed``'s Factor of ``a`` (as :func:`_pardiso_factor`); SinglePrecisionRefused
+    where the single-precision factorization fails."""
+    try:
+        f = pardiso.PardisoCholesky(a, p, block=d, single=True)
+    except SolverError as e:  # e.g. a soft elastic patch's nearly singular K_II: error -13 here
+        raise SinglePrecisionRefused(f"the single-precision factorization failed ({e}): the matrix is too "
+                                     f"ill-conditioned for a single-precision factor") from None
+    return Factor("pardiso-mixed", functools.partial(_refined_solve, a, f), single=f)
+
+
+class FallbackFactor:
+    """``pardiso-auto``'s factor of the SPD ``a`` (module docstring): ``pardiso-mixed``'s, and from
+    the first SinglePrecisionRefused on (its factorization, :func:`lowest_modes`' refinement of
+    the modes, or a refined :meth:`solve`) ``pardiso``'s, factored then. The attributes of a
+    :class:`Factor`, of the factor in use; ``method`` names it (``pardiso-mixed``, or
+    ``pardiso (single precision refused: why)``, ``pardiso-mixed, then pardiso (…)`` where
+    the single factor gave a result before), ``refused`` the reason or None."""
+
+    def __init__(self, a: sp.csr_matrix, p: np.ndarray | None, d: int):
+        self._matrix, self._used, self.refused = (a, p, d), False, None
+        try:
+            self._factor = _mixed_factor(a, p, d)
+        except SinglePrecisionRefused as e:
+            why = e.why
+        else:
+            return
+        self.fall_back(why)
+
+    def fall_back(self, why: str) -> None:
+        """Replace the single-precision factor by the double-precision one (``why``: the refusal)."""
+        self._factor, self.refused = None, why  # released before the double factor is made
+        self._factor = _pardiso_factor(*self._matrix)
+
+    def used(self) -> None:
+        """Record that a result came from the single-precision factor."""
+        self._used = self._used or self.refused is None
+
+    @property
+    def method(self) -> str:
+        if self.refused is None:
+            return "pardiso-mixed"
+        return f"{'pardiso-mixed, then ' if self._used else ''}pardiso (single precision refused: {self.refused})"
+
+    def __getattr__(self, name: str):
+        if name in ("forward", "backward", "single"):  # the factor in use's (None where it has none)
+            return getattr(self._factor, name)
+        raise AttributeError(name)
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        if self.refused is None:
+            try:
+                x = self._factor.solve(b)
+            except SinglePrecisionRefused as e:
+                why = e.why
+            else:
+                self.used()
+                return x
+            self.fall_back(why)
+        return self._factor.solve(b)
+
+
 def _single_solve(single, r: np.ndarray) -> np.ndarray:
     """``single``'s solve of the double-precision columns r, each scaled to its largest entry
     so that a small residual stays inside float32's range."""
@@ -345,9 +438,9 @@ def _refined_solve(a: sp.spmatrix, single, b: np.ndarray) -> np.ndarray:
         if worst > 0.1 * last:
             break
         last = worst
-    raise SolverError(f"pardiso-mixed: the refined solve stopped at a relative residual of {worst:.2g} (at most "
-                      f"{MIXED_SOLVE_STALL:g} allowed): the matrix is too ill-conditioned for a single-precision "
-                      f"factor; use factorization method pardiso")
+    raise SinglePrecisionRefused(f"the refined solve stopped at a relative residual of {worst:.2g} (at most "
+                                 f"{MIXED_SOLVE_STALL:g} allowed): the matrix is too ill-conditioned for a "
+                                 f"single-precision factor")
 
 
 @functools.cache
@@ -361,7 +454,8 @@ def one_blas_thread():
 
 def default_method() -> str:
     """What ``auto`` picks: the environment's ``BRM_FACTORIZATION`` when set (one of METHODS, e.g.
-    ``superlu-mmd`` to time the fallback on a machine that has MKL), else the fastest available."""
+    ``superlu-mmd`` to time the fallback on a machine that has MKL, ``pardiso`` for double
+    precision throughout), else the fastest available (``pardiso-auto`` where MKL is)."""
     chosen = os.environ.get("BRM_FACTORIZATION")
     if chosen is None:
         return available_methods()[0]
@@ -379,10 +473,20 @@ def factor_memory_message(method: str, a) -> str:
 
 
 def available_methods() -> list:
-    """The factorization methods usable on this machine, fastest first (``auto`` picks it), the
-    mixed-precision PARDISO (an explicit choice) after the double-precision one."""
-    usable = {"pardiso": pardiso.available(), "pardiso-mixed": pardiso.available(), "cholmod": _cholmod() is not None}
+    """The factorization methods usable on this machine, fastest first (``auto`` picks it):
+    ``pardiso-auto`` first, then its two precisions as explicit choices."""
+    usable = {**{m: pardiso.available() for m in PARDISO}, "cholmod": _cholmod() is not None}
     return [m for m in METHODS if usable.get(m, True)]
+
+
+def kept_method(method: str) -> str:
+    """The method for a factor kept and reused for many right-hand sides (:mod:`fem.assembled`'s
+    interior factors, solved for couplings, Krylov bases and every placement): ``auto`` or
+    ``pardiso-auto`` as ``pardiso`` where that is what they pick, as a mixed-precision factor
+    refines each solve (about four single-precision solves) and has no double half solves for
+    the block elimination; any other method as given (an explicit ``pardiso-mixed`` stays)."""
+    method = _resolve(method)
+    return "pardiso" if method == "pardiso-auto" else method
 
 
 def _block_lanczos(apply: Callable[[np.ndarray], np.ndarray], n: int, n_wanted: int,
@@ -591,8 +695,8 @@ def _mixed_precision_modes(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, single,
         am, bk = s[:, :j].T @ (m @ s[:, i:j]), s[:, :j].T @ ks[:, i:j]  # the new columns of Sᵀ M S, Sᵀ K S
         a = np.block([[a, am[:i]], [am[:i].T, am[i:]]])
         b = np.block([[b, bk[:i]], [bk[:i].T, bk[i:]]])
-    raise SolverError(f"pardiso-mixed: the Ritz pairs did not reach the double path's tolerance {tol:g} in "
-                      f"{MIXED_MAX_STEPS} refinement steps; use factorization method pardiso")
+    raise SinglePrecisionRefused(f"the Ritz pairs did not reach the double path's tolerance {tol:g} in "
+                                 f"{MIXED_MAX_STEPS} refinement steps")
 
 
 def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor, group_rtol: float,
@@ -603,11 +707,23 @@ def _lanczos(k: sp.spmatrix, m: sp.spmatrix, n_modes: int, factor: Factor, group
     inner product for a Cholesky factor, on S = K⁻¹ M in the M inner product for an LU one, to
     ``tol_factor`` × BLOCK_TOL or BLOCK_TOL_M. If it stagnates, ARPACK on the same operator
     (shift-invert for LU), which cannot tell where a group ends and is asked for two extra modes
-    (at most n − 1 in all)."""
+    (at most n − 1 in all). A mixed-precision factor: :func:`_mixed_precision_modes`; where it
+    refuses, a :class:`FallbackFactor` falls back to double precision and the modes are solved
+    on that."""
     if factor.single is not None:
         # every returned pair to BLOCK_TOL whatever tol_factor: the refinement stops right at its
         # tolerance, where the Lanczos below overshoots it (a looser stop would loosen M_AE with it)
-        return _mixed_precision_modes(k, m, n_modes, factor.single, group_rtol, BLOCK_TOL, start)
+        try:
+            modes = _mixed_precision_modes(k, m, n_modes, factor.single, group_rtol, BLOCK_TOL, start)
+        except SinglePrecisionRefused as e:
+            if not isinstance(factor, FallbackFactor):
+                raise
+            why = e.why
+        else:
+            if isinstance(factor, FallbackFactor):
+                factor.used()
+            return modes
+        factor.fall_back(why)
     n = k.shape[0]
     if factor.forward is None:
         apply, inner, to_phi, tol = factor.solve, (lambda x: m @ x), None, BLOCK_TOL_M
