@@ -159,6 +159,7 @@ def target(rounds: int) -> None:
     fast = [m for m in METHODS if m in ("auto", "pardiso", "cholmod")]
     ratios = {m: [] for m in fast}
     cpu_ratios = {m: [] for m in fast}
+    used = {m: set() for m in fast}  # the factorizations each one reported
     print(f"target mesh {counts}, {os.cpu_count()} cores: assemble + solve (s), peak (GiB), ratio to CalculiX in "
           f"the same round (wall; process CPU in brackets), our phases factorize / eigen as wall (CPU) s")
     sides = ["ccx"] + fast
@@ -178,13 +179,15 @@ def target(rounds: int) -> None:
             ratios[m].append(total / wall)
             cpu_ratios[m].append(r["cpu"] / cpu)
             split = " / ".join(f"{w:.2f} ({c:.2f})" for w, c in (r["phases"][p] for p in ("factorize", "eigen")))
-            used = f" [{r['used']}]" if m == "auto" else ""
-            line += (f" | {m}{used} {r['assemble']:.2f} + {r['solve']:.2f} = {total:.2f} s ({r['cpu']:.1f} s CPU) "
+            used[m].add(r["used"])
+            name = f"{m} [{r['used']}]" if m == "auto" else m
+            line += (f" | {name} {r['assemble']:.2f} + {r['solve']:.2f} = {total:.2f} s ({r['cpu']:.1f} s CPU) "
                      f"{r['peak_gib']:.2f} GiB {total / wall:.2f}x ({r['cpu'] / cpu:.2f}x); {split}")
         print(line, flush=True)
     for m, rs in ratios.items():
         if rs:
-            print(f"{m}: median ratio {sorted(rs)[len(rs) // 2]:.2f}x CalculiX wall, "
+            name = f"{m} ({', '.join(sorted(used[m]))})" if m == "auto" else m
+            print(f"{name}: median ratio {sorted(rs)[len(rs) // 2]:.2f}x CalculiX wall, "
                   f"{sorted(cpu_ratios[m])[len(rs) // 2]:.2f}x CPU (target 0.25x wall)")
 
 
