@@ -381,7 +381,7 @@ class FallbackFactor:
 
     def used(self) -> None:
         """Record that a result came from the single-precision factor."""
-        self._used = self._used or self.refused is None
+        self._used = True
 
     @property
     def method(self) -> str:
