@@ -52,7 +52,7 @@ from fem.solver import default_method
 from fem.scaling import cantilever_modes_shared, density_scaled_model
 from modal_data import read_collection, read_modal_set, write_collection, write_modal_set
 from brm_kernel.atomic import exclusive_lock, output_set
-from brm_kernel.process import die_with_parent, worker_context
+from brm_kernel.process import die_with_parent, one_thread_beside_workers, worker_context
 from modal_data.formats import FORMATS, export
 from brm_kernel.thesis import FIGURE12_NASTRAN_HZ
 from modal_data.thesis_sets import THESIS_DESCRIPTION, thesis_modal_sets
@@ -338,11 +338,13 @@ def run_stages(results: dict, stages=STAGES) -> dict:
     """Run ``stages`` in order on ``results`` (which holds what the first ones need: ``cfg``,
     ``exports``, ``timer``, ``skipped`` (studies left out) and ``cache`` (a brm.cache.StudyCache)),
     adding what each makes; a study whose inputs are unchanged is read from the cache instead, a
-    background stage runs in a worker process while the stages after it run here.
+    background stage runs in a worker process while the stages after it run here (this process's
+    BLAS and OpenMP pools then on one thread, as the workers': brm_kernel.process.WORKER_THREADS).
     Returns ``results``."""
     timer, cache, code, pending = results["timer"], results["cache"], None, {}
     background = [st for st in stages if st.background and st.name not in results["skipped"] and st.when(results["cfg"])]
-    with _Workers(background) as workers:
+    # beside background stages' workers, this process's thread pools on one thread, as theirs
+    with _Workers(background) as workers, one_thread_beside_workers() if background else nullcontext():
         results["workers"] = workers  # for a stage that hands part of its work to them
         for st in stages:
             waits = [bg for bg in pending if set(bg.makes) & set(st.needs)]

@@ -3,6 +3,7 @@ the process that started them."""
 
 import ctypes
 import ctypes.util
+from contextlib import contextmanager
 import multiprocessing
 import multiprocessing.forkserver
 import os
@@ -10,8 +11,9 @@ import signal
 import sys
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
-# each worker's BLAS and OpenMP pools: one thread (the parallelism is across the workers and the
-# process that started them; more threads per process only contend for the cores)
+# each worker's BLAS and OpenMP pools, and those of the process that started them while they run:
+# one thread (the parallelism is across the processes; more threads per process only contend for
+# the cores)
 WORKER_THREADS = {name: "1" for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
 
 
@@ -48,3 +50,16 @@ def worker_context(preload=()) -> multiprocessing.context.BaseContext:
         if previous is not None:
             signal.signal(signal.SIGINT, previous)
     return context
+
+
+@contextmanager
+def one_thread_beside_workers():
+    """This process's BLAS and OpenMP pools on one thread while the block runs (the process that
+    works beside its workers), unless the environment sets the counts (WORKER_THREADS)."""
+    if any(name in os.environ for name in WORKER_THREADS):
+        yield
+        return
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        yield

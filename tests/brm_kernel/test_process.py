@@ -1,5 +1,6 @@
 """Worker processes: forked from a server that imported their modules first."""
 
+import json
 import os
 import subprocess
 import sys
@@ -58,3 +59,32 @@ def test_workers_run_their_thread_pools_on_one_thread_unless_the_environment_say
                              env={**env, **extra})
         assert out.returncode == 0, out.stderr
         assert out.stdout.strip() == expected
+
+
+def test_beside_workers_this_process_runs_on_one_thread_and_gets_its_pools_back():
+    """one_thread_beside_workers: the BLAS pools at one thread inside the block and at their
+    count again after it (a fresh process whose environment sets no count); with a count set by
+    the user, left alone."""
+    script = textwrap.dedent("""
+        import json
+        import numpy  # noqa: F401 — loads the BLAS
+        from threadpoolctl import threadpool_info
+        from brm_kernel.process import one_thread_beside_workers
+
+        def blas():
+            return sorted({i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"})
+
+        before = blas()
+        with one_thread_beside_workers():
+            inside = blas()
+        print(json.dumps([before, inside, blas()]))
+    """)
+    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, env=env)
+    assert out.returncode == 0, out.stderr
+    before, inside, after = json.loads(out.stdout)
+    assert inside == [1] and after == before
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120,
+                         env={**env, "OPENBLAS_NUM_THREADS": "2", "MKL_NUM_THREADS": "2"})
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout) == [[2], [2], [2]]
