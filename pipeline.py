@@ -4,7 +4,7 @@
 import sys
 
 from brm.cli import start_workers
-from brm_kernel.cli import EXIT_INTERRUPTED
+from brm_kernel.cli import EXIT_INTERRUPTED, interrupted
 
 
 def main(argv=None) -> int:
@@ -12,7 +12,9 @@ def main(argv=None) -> int:
     start_workers("run")
     try:
         from brm.cli import run
-    except KeyboardInterrupt:  # Ctrl-C while the run's modules load: one line, as in the run itself
+    except (KeyboardInterrupt, ImportError) as e:  # Ctrl-C while the run's modules load: one line, as in the run
+        if not interrupted(e):
+            raise
         print("pipeline.py: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     return run.main(run.parse_args(sys.argv[1:] if argv is None else argv))

@@ -7,7 +7,7 @@ import importlib
 import sys
 
 from brm.cli import COMMANDS, start_workers
-from brm_kernel.cli import EXIT_INTERRUPTED, ArgumentParser
+from brm_kernel.cli import EXIT_INTERRUPTED, ArgumentParser, interrupted
 
 DESCRIPTION = "The Bifocal Relay Mirror FE modal pipeline: cantilever modes, coupling, free-free roots, control."
 
@@ -28,7 +28,9 @@ def main(argv=None, prog: str = "python -m brm", commands=None) -> int:
         start_workers(name)
         try:
             module = importlib.import_module(module_name)
-        except KeyboardInterrupt:  # Ctrl-C while the command's modules load: one line, as in the command itself
+        except (KeyboardInterrupt, ImportError) as e:  # Ctrl-C while the command's modules load: one line
+            if not interrupted(e):
+                raise
             print(f"{prog} {name}: interrupted", file=sys.stderr)
             return EXIT_INTERRUPTED
         sp = sub.add_parser(name, help=help_line, description=module.__doc__,

@@ -50,6 +50,19 @@ def _first_line(e: BaseException) -> str:
     return text.splitlines()[0] if text else type(e).__name__
 
 
+def interrupted(e: BaseException) -> bool:
+    """True if ``e`` is Ctrl-C (KeyboardInterrupt) or came of it: a KeyboardInterrupt that arrives
+    while a C extension module initializes surfaces as ``ImportError: initialization failed``
+    caused by it (e.g. matplotlib's ft2font)."""
+    seen = set()
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return False
+
+
 def log_name(prog: str) -> str:
     """The traceback log's file name for ``prog``: its first word without ``python -m`` and
     ``.py`` (``brm_dyn freefree`` -> ``brm_dyn-error.log``, ``pipeline.py`` -> ``pipeline-error.log``)."""
@@ -107,6 +120,9 @@ def run_cli(prog: str, body, *, input_errors: tuple = (), log_dir=None) -> int:
         print(f"{prog}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except Exception as e:
+        if interrupted(e):
+            print(f"{prog}: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
         log = _write_log(prog, log_dir)
         where = f"traceback in {log}" if log is not None else "the traceback could not be written anywhere"
         print(f"{prog}: internal error: {type(e).__name__}: {_first_line(e)} ({where})", file=sys.stderr)

@@ -74,3 +74,23 @@ def test_log_name_has_no_space(prog, name):
 def test_os_error_without_path_says_so():
     assert describe_os_error(OSError(errno.ENOSPC, "No space left on device")) == \
         "<no path given>: No space left on device (ENOSPC)"
+
+
+def _import_interrupted():
+    """An ImportError caused by Ctrl-C, as a C extension's module initialization raises it."""
+    try:
+        raise KeyboardInterrupt
+    except KeyboardInterrupt as interrupt:
+        raise ImportError("initialization failed") from interrupt
+
+
+def test_ctrl_c_inside_an_extension_import_is_an_interrupt_not_an_internal_error(tmp_path, capsys):
+    """matplotlib's ft2font interrupted by Ctrl-C while it initializes raised ImportError
+    "initialization failed" (from the KeyboardInterrupt): exit 130 and one line, no log; an
+    ImportError of its own is still an internal error."""
+    from brm_kernel.cli import EXIT_INTERRUPTED, interrupted
+
+    assert run_cli("prog", _import_interrupted, log_dir=tmp_path) == EXIT_INTERRUPTED
+    assert capsys.readouterr().err == "prog: interrupted\n" and not list(tmp_path.iterdir())
+    assert run_cli("prog", _raise(ImportError("no module named x")), log_dir=tmp_path) == EXIT_INTERNAL
+    assert not interrupted(ValueError("x")) and interrupted(KeyboardInterrupt())
