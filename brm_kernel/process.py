@@ -3,12 +3,12 @@ the process that started them."""
 
 import ctypes
 import ctypes.util
-from contextlib import contextmanager
 import multiprocessing
 import multiprocessing.forkserver
 import os
 import signal
 import sys
+from contextlib import contextmanager
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 # each worker's BLAS and OpenMP pools, and those of the process that started them while they run:

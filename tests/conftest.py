@@ -11,8 +11,10 @@ from pathlib import Path
 # waiting threads spin; tests/fem/test_solver.py took twice the CPU). Set before numpy loads in
 # the worker; inherited by the processes the tests start.
 if "PYTEST_XDIST_WORKER" in os.environ:
-    for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(_var, "1")
+    from brm_kernel.process import WORKER_THREADS  # imports no numpy
+
+    for _name, _count in WORKER_THREADS.items():
+        os.environ.setdefault(_name, _count)
 
 import pytest
 

@@ -23,16 +23,16 @@ REPO = Path(__file__).resolve().parents[1]
 PRELOADED = ("pipeline", "brm.__main__")  # the CLIs the fault tests drive
 
 ZYGOTE = """
-import importlib, json, os, signal, sys
+import functools, importlib, json, os, signal, sys
 for name in sys.argv[1:]:
     importlib.import_module(name)
 
 
-def preload(main):  # before the main job's first run: the modules its stages import on first use
-    if main == "pipeline" and "brm.report.report" not in sys.modules:
-        for stage in importlib.import_module("brm.pipeline").STAGES:
-            for name in stage.modules:
-                importlib.import_module(name)
+@functools.cache
+def stage_modules():  # before the main job's first run: the modules its stages import on first use
+    for stage in importlib.import_module("brm.pipeline").STAGES:
+        for name in stage.modules:
+            importlib.import_module(name)
 
 
 def serve():
@@ -46,7 +46,8 @@ def serve():
         if "wait" in req:
             reply = os.waitpid(req["wait"], 0)[1]
         else:
-            preload(req["run"]["main"])
+            if req["run"]["main"] == "pipeline":
+                stage_modules()
             pid = os.fork()
             if pid == 0:
                 return req["run"]
