@@ -23,7 +23,7 @@ import sys
 import threading
 import time
 from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
-from contextlib import contextmanager, nullcontext
+from contextlib import ExitStack, contextmanager, nullcontext
 from dataclasses import dataclass
 from typing import Callable
 from pathlib import Path
@@ -339,12 +339,11 @@ def run_stages(results: dict, stages=STAGES) -> dict:
     ``exports``, ``timer``, ``skipped`` (studies left out) and ``cache`` (a brm.cache.StudyCache)),
     adding what each makes; a study whose inputs are unchanged is read from the cache instead, a
     background stage runs in a worker process while the stages after it run here (this process's
-    BLAS and OpenMP pools then on one thread, as the workers': brm_kernel.process.WORKER_THREADS).
-    Returns ``results``."""
+    BLAS and OpenMP pools on one thread from the first job handed to a worker, as the workers':
+    brm_kernel.process.WORKER_THREADS). Returns ``results``."""
     timer, cache, code, pending = results["timer"], results["cache"], None, {}
     background = [st for st in stages if st.background and st.name not in results["skipped"] and st.when(results["cfg"])]
-    # beside background stages' workers, this process's thread pools on one thread, as theirs
-    with _Workers(background) as workers, one_thread_beside_workers() if background else nullcontext():
+    with _Workers(background) as workers:
         results["workers"] = workers  # for a stage that hands part of its work to them
         for st in stages:
             waits = [bg for bg in pending if set(bg.makes) & set(st.needs)]
@@ -423,23 +422,29 @@ class _Workers:
     """The worker processes of ``stages`` (the background stages that run), started on first use
     from a server started on entry, which imports brm.pipeline and the stages' ``modules`` while
     the first stages run here; stopped (their queued work cancelled) when the run leaves, however
-    it leaves; on Linux each worker is also killed when this process dies."""
+    it leaves; on Linux each worker is also killed when this process dies. From the first job
+    handed to them until then, this process's thread pools run on one thread, as theirs
+    (brm_kernel.process.one_thread_beside_workers)."""
 
     def __init__(self, stages):
         self.preload = [__name__, *(m for st in stages for m in st.modules)] if stages else []
         self.pool = self.context = None
+        self.beside, self.limited = ExitStack(), False  # the one-thread limit, once a job is handed over
         # hands each job to the pool: a worker's start waits for the server's imports, this process need not
         self.submitter = ThreadPoolExecutor(max_workers=1)
 
     def submit(self, fn, *args) -> Future:
-        """A Future of ``fn(*args)`` run in a worker."""
+        """A Future of ``fn(*args)`` run in a worker (the first submission comes from this
+        process's main thread: a stage's, or a background stage's own part)."""
+        if not self.limited:
+            self.beside.enter_context(one_thread_beside_workers())
+            self.limited = True
         job = Future()
 
         def hand_over():
             try:
                 if self.pool is None:
-                    self.pool = ProcessPoolExecutor(max_workers=2, mp_context=self.context or worker_context(),
-                                                    initializer=die_with_parent)
+                    self.pool = ProcessPoolExecutor(max_workers=2, mp_context=self.context, initializer=die_with_parent)
                 done = self.pool.submit(fn, *args)
             except BaseException as e:  # e.g. BrokenProcessPool: the stage that needs the job raises it
                 job.set_exception(e)
@@ -497,8 +502,8 @@ class _Workers:
         return out
 
     def __enter__(self):
-        if self.preload:
-            self.context = worker_context(self.preload)
+        # here on the main thread (it sets the server's environment): a server already running is reused
+        self.context = worker_context(self.preload)
         return self
 
     def __exit__(self, *exc):
@@ -510,6 +515,7 @@ class _Workers:
             # waited for even then (the killed workers end at once): the pool's own exit hook would
             # otherwise write to its closed wake-up pipe when this process ends
             self.pool.shutdown(wait=True, cancel_futures=True)
+        self.beside.close()
         return False
 
 

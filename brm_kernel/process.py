@@ -33,15 +33,17 @@ def worker_context(preload=()) -> multiprocessing.context.BaseContext:
     starts with them imported. A server already running (started earlier in this process) is
     reused as it is. The server and its workers ignore Ctrl-C (SIGINT): this process handles it
     and stops them, so none prints a traceback of its own. They run their thread pools on one
-    thread each (WORKER_THREADS) unless the environment sets those variables."""
+    thread each (WORKER_THREADS) unless the environment sets any of those variables (then the
+    environment decides, as in :func:`one_thread_beside_workers`); call it on the main thread."""
     context = multiprocessing.get_context("forkserver")
     context.set_forkserver_preload(list(preload))
     try:
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # inherited by the server at its start
     except ValueError:  # not the main thread: signals are the main thread's
         previous = None
-    unset = [name for name in WORKER_THREADS if name not in os.environ]
-    os.environ.update({name: WORKER_THREADS[name] for name in unset})  # the server's environment, not this process's
+    # the server's environment, not this process's; a count the user set (any of them) decides alone
+    unset = [] if any(name in os.environ for name in WORKER_THREADS) else list(WORKER_THREADS)
+    os.environ.update({name: WORKER_THREADS[name] for name in unset})
     try:
         multiprocessing.forkserver.ensure_running()
     finally:

@@ -29,6 +29,40 @@ def test_a_hand_off_finishes_with_its_jobs_results():
         assert workers.submit_stage(plain, {"base": 21}).result(timeout=120)[0] == 42
 
 
+def test_this_process_runs_on_one_thread_from_the_first_job_handed_over_to_the_run_s_end():
+    """In a fresh process whose environment sets no thread count: the BLAS pools at their count
+    on entry (no worker yet: a run whose studies are all cached keeps them), at one thread from
+    the first job (a stage's own submit, as the truth stage's, counts too) until the workers stop."""
+    import json
+    import os
+    import subprocess
+    import sys
+    import textwrap
+
+    script = textwrap.dedent("""
+        import json
+        import numpy  # noqa: F401 — loads the BLAS
+        from threadpoolctl import threadpool_info
+        from brm.pipeline import _Workers
+
+        def blas():
+            return sorted({i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"})
+
+        seen = [blas()]
+        with _Workers([]) as workers:
+            seen.append(blas())
+            assert workers.submit(pow, 2, 10).result(timeout=120) == 1024
+            seen.append(blas())
+        seen.append(blas())
+        print(json.dumps(seen))
+    """)
+    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, env=env)
+    assert out.returncode == 0, out.stderr
+    start, entered, working, left = json.loads(out.stdout)
+    assert entered == start and working == [1] and left == start
+
+
 def test_a_failing_job_fails_the_stage():
     with _Workers([]) as workers:
         with pytest.raises(ZeroDivisionError):

@@ -32,7 +32,8 @@ def test_a_worker_starts_with_the_preloaded_modules_imported(tmp_path):
 
 def test_workers_run_their_thread_pools_on_one_thread_unless_the_environment_says(tmp_path):
     """A worker's OMP/OpenBLAS/MKL thread counts are 1 (its numpy's BLAS too), the starting
-    process's environment is left as it was, and a count the user set reaches the worker as set."""
+    process's environment is left as it was, and where the user set a count the environment
+    reaches the worker as it is (none of the three added)."""
     (tmp_path / "probe.py").write_text(textwrap.dedent("""
         import os
 
@@ -54,7 +55,7 @@ def test_workers_run_their_thread_pools_on_one_thread_unless_the_environment_say
     env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
     env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), *sys.path])
     for extra, expected in (({}, "(['1', '1', '1'], [1]) None"),
-                            ({"OMP_NUM_THREADS": "2"}, "(['2', '1', '1'], [1]) None")):
+                            ({"OPENBLAS_NUM_THREADS": "2"}, "([None, '2', None], [2]) 2")):
         out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120,
                              env={**env, **extra})
         assert out.returncode == 0, out.stderr
