@@ -51,16 +51,14 @@ def _first_line(e: BaseException) -> str:
 
 
 def interrupted(e: BaseException) -> bool:
-    """True if ``e`` is Ctrl-C (KeyboardInterrupt) or came of it: a KeyboardInterrupt that arrives
-    while a C extension module initializes surfaces as ``ImportError: initialization failed``
-    caused by it (e.g. matplotlib's ft2font)."""
-    seen = set()
-    while e is not None and id(e) not in seen:
-        if isinstance(e, KeyboardInterrupt):
-            return True
-        seen.add(id(e))
-        e = e.__cause__ or e.__context__
-    return False
+    """True if ``e`` is Ctrl-C (KeyboardInterrupt) or the ImportError it becomes when it arrives
+    while a C extension module initializes (``initialization failed``, raised from it: e.g.
+    matplotlib's ft2font). Any other exception, even one raised while Ctrl-C was handled, is not:
+    it is a failure of its own and keeps its log."""
+    if isinstance(e, KeyboardInterrupt):
+        return True
+    cause = e.__cause__ or (None if e.__suppress_context__ else e.__context__)
+    return isinstance(e, ImportError) and isinstance(cause, KeyboardInterrupt)
 
 
 def log_name(prog: str) -> str:

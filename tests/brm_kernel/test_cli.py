@@ -94,3 +94,16 @@ def test_ctrl_c_inside_an_extension_import_is_an_interrupt_not_an_internal_error
     assert capsys.readouterr().err == "prog: interrupted\n" and not list(tmp_path.iterdir())
     assert run_cli("prog", _raise(ImportError("no module named x")), log_dir=tmp_path) == EXIT_INTERNAL
     assert not interrupted(ValueError("x")) and interrupted(KeyboardInterrupt())
+
+
+def _cleanup_fails_after_ctrl_c():
+    try:
+        raise KeyboardInterrupt
+    finally:
+        {}["missing"]  # a bug in the cleanup that runs on Ctrl-C
+
+
+def test_a_bug_in_the_cleanup_after_ctrl_c_is_an_internal_error_with_its_log(tmp_path, capsys):
+    assert run_cli("prog", _cleanup_fails_after_ctrl_c, log_dir=tmp_path) == EXIT_INTERNAL
+    err = capsys.readouterr().err
+    assert "internal error: KeyError" in err and (tmp_path / "prog-error.log").exists()
