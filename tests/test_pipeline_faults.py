@@ -13,6 +13,7 @@ import os
 import shutil
 import signal
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -22,7 +23,7 @@ from modal_data import read_collection
 from brm_kernel.atomic import exclusive_lock
 from tests.fixtures.outputs import without_wall_time
 from modal_data.validate import validate
-from tests.fault_injection import drive, popen
+from tests.fault_injection import REPO, drive, popen
 
 # the studies write no file of their own: an atomicity test runs only the stages that write
 BASE = ["--models", "beam", "--mesh", "coarse", "--quiet", "--skip", "convergence,control,truth"]
@@ -41,11 +42,14 @@ def _drive(out: Path, args, kill=None, rlimit_fsize=None, timeout=120):
 
 @pytest.fixture(scope="module")
 def versions(tmp_path_factory):
-    """The old and the new output ({"old"|"new": {"modal"|"report": snapshot}}) and the old tree."""
+    """The old and the new output ({"old"|"new": {"modal"|"report": snapshot}}) and the old tree,
+    each from a fresh ``python pipeline.py`` (not the zygote): the forked runs compared with them
+    must write what a fresh process writes."""
     refs = {}
     for label, args in (("old", OLD), ("new", NEW)):
         out = tmp_path_factory.mktemp(label)
-        r = _drive(out, args)
+        r = subprocess.run([sys.executable, "pipeline.py", "--out", str(out), *args], cwd=REPO, capture_output=True,
+                           text=True, timeout=300)
         assert r.returncode == 0, r.stderr
         refs[label] = {part: _snapshot(out / part) for part in ("modal", "report")}
         refs[f"{label}_tree"] = out
