@@ -375,9 +375,20 @@ class FallbackFactor:
         self.fall_back(why)
 
     def fall_back(self, why: str) -> None:
-        """Replace the single-precision factor by the double-precision one (``why``: the refusal)."""
+        """Replace the single-precision factor by the double-precision one (``why``: the refusal).
+        Where that factorization fails too, its SolverError is raised here and again by every
+        later use of this factor."""
         self._factor, self.refused = None, why  # released before the double factor is made
-        self._factor = _pardiso_factor(*self._matrix)
+        try:
+            self._factor = _pardiso_factor(*self._matrix)
+        except SolverError as e:
+            self._factor = e
+            raise
+
+    def _in_use(self):
+        if isinstance(self._factor, SolverError):  # the double factorization failed (fall_back)
+            raise self._factor
+        return self._factor
 
     def used(self) -> None:
         """Record that a result came from the single-precision factor."""
@@ -391,7 +402,7 @@ class FallbackFactor:
 
     def __getattr__(self, name: str):
         if name in ("forward", "backward", "single"):  # the factor in use's (None where it has none)
-            return getattr(self._factor, name)
+            return getattr(self._in_use(), name)
         raise AttributeError(name)
 
     def solve(self, b: np.ndarray) -> np.ndarray:
@@ -404,7 +415,7 @@ class FallbackFactor:
                 self.used()
                 return x
             self.fall_back(why)
-        return self._factor.solve(b)
+        return self._in_use().solve(b)
 
 
 def _single_solve(single, r: np.ndarray) -> np.ndarray:

@@ -105,3 +105,18 @@ def test_kept_factors_take_double_precision(monkeypatch):
         ["pardiso", "pardiso", "pardiso-mixed", "superlu-nd"]
     monkeypatch.setenv("BRM_FACTORIZATION", "pardiso-mixed")
     assert solver.kept_method("auto") == "pardiso-mixed"
+
+
+def test_a_failed_double_factorization_after_a_refusal_raises_its_error_at_every_use(shell_blocks, auto, monkeypatch):
+    """Where the double-precision factorization fails too (here: made to), the fallback raises its
+    SolverError, and so does every later use of the factor, not an AttributeError of a released one."""
+    k, _ = shell_blocks
+    f = solver.factorize(k, "auto", 6)
+
+    def no_memory(*args):
+        raise solver.SolverError("pardiso: out of memory (simulated)")
+
+    monkeypatch.setattr(solver, "_pardiso_factor", no_memory)
+    for use in (lambda: f.fall_back("forced"), lambda: f.single, lambda: f.forward, lambda: f.solve(np.ones(k.shape[0]))):
+        with pytest.raises(solver.SolverError, match="out of memory"):
+            use()
