@@ -53,6 +53,40 @@ def test_repeatable(blocks, method):
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
 
 
+def test_repeatable_with_the_thread_pools_at_the_machine_s_count():
+    """Under -n each test worker runs its pools on one thread (tests/conftest.py); here a fresh
+    process with the machine's counts (no *_NUM_THREADS): every method's two solves of the coarse
+    solid bit-identical, and equal to its one-thread solve to round-off."""
+    import json
+    import textwrap
+
+    script = textwrap.dedent("""
+        import json
+        import numpy as np
+        from threadpoolctl import threadpool_limits
+        from fem import solver
+        from fem.body import transmitter
+        from fem.model import build_model
+        from fem.modes import cantilever_modes
+
+        model = build_model(transmitter(), "solid", "coarse")
+        out = {}
+        for method in solver.available_methods():
+            a, b = (cantilever_modes(model, n_modes=6, factor_method=method) for _ in range(2))
+            with threadpool_limits(limits=1):
+                c = cantilever_modes(model, n_modes=6, factor_method=method)
+            out[method] = [bool(np.array_equal(a.omega2, b.omega2) and np.array_equal(a.M_AE, b.M_AE)),
+                           float(np.abs(c.omega2 / a.omega2 - 1).max())]
+        print(json.dumps(out))
+    """)
+    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300, env=env)
+    assert r.returncode == 0, r.stderr
+    for method, (repeated, one_thread_rel) in json.loads(r.stdout).items():
+        assert repeated, method
+        assert one_thread_rel < 1e-10, (method, one_thread_rel)
+
+
 def test_unknown_method(blocks):
     with pytest.raises(ValueError, match="factorization method"):
         solver.factorize(blocks[0], "magic")
