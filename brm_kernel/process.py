@@ -41,24 +41,28 @@ def worker_context(preload=()) -> multiprocessing.context.BaseContext:
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # inherited by the server at its start
     except ValueError:  # not the main thread: signals are the main thread's
         previous = None
-    # the server's environment, not this process's; a count the user set (any of them) decides alone
-    unset = [] if any(name in os.environ for name in WORKER_THREADS) else list(WORKER_THREADS)
-    os.environ.update({name: WORKER_THREADS[name] for name in unset})
+    injected = {} if _counts_set() else WORKER_THREADS  # the server's environment, not this process's
+    os.environ.update(injected)
     try:
         multiprocessing.forkserver.ensure_running()
     finally:
-        for name in unset:
+        for name in injected:
             del os.environ[name]
         if previous is not None:
             signal.signal(signal.SIGINT, previous)
     return context
 
 
+def _counts_set() -> bool:
+    """Whether the environment sets any of WORKER_THREADS' counts: then it decides them alone."""
+    return any(name in os.environ for name in WORKER_THREADS)
+
+
 @contextmanager
 def one_thread_beside_workers():
     """This process's BLAS and OpenMP pools on one thread while the block runs (the process that
     works beside its workers), unless the environment sets the counts (WORKER_THREADS)."""
-    if any(name in os.environ for name in WORKER_THREADS):
+    if _counts_set():
         yield
         return
     from threadpoolctl import threadpool_limits

@@ -7,6 +7,7 @@ import operator
 import pytest
 
 from brm.pipeline import HandOff, _Workers
+from tests.fixtures.threads import env_without_thread_counts
 
 
 def own_part(needs):
@@ -34,7 +35,6 @@ def test_this_process_runs_on_one_thread_from_the_first_job_handed_over_to_the_r
     on entry (no worker yet: a run whose studies are all cached keeps them), at one thread from
     the first job (a stage's own submit, as the truth stage's, counts too) until the workers stop."""
     import json
-    import os
     import subprocess
     import sys
     import textwrap
@@ -56,8 +56,8 @@ def test_this_process_runs_on_one_thread_from_the_first_job_handed_over_to_the_r
         seen.append(blas())
         print(json.dumps(seen))
     """)
-    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
-    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, env=env)
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120,
+                         env=env_without_thread_counts())
     assert out.returncode == 0, out.stderr
     start, entered, working, left = json.loads(out.stdout)
     assert entered == start and working == [1] and left == start

@@ -6,6 +6,8 @@ import subprocess
 import sys
 import textwrap
 
+from tests.fixtures.threads import env_without_thread_counts
+
 
 def test_a_worker_starts_with_the_preloaded_modules_imported(tmp_path):
     """In a fresh process (the forkserver is one per process): a module named in ``preload`` is
@@ -52,7 +54,7 @@ def test_workers_run_their_thread_pools_on_one_thread_unless_the_environment_say
         with ProcessPoolExecutor(1, mp_context=worker_context()) as pool:
             print(pool.submit(counts).result(), os.environ.get("OPENBLAS_NUM_THREADS"))
     """)
-    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    env = env_without_thread_counts()
     env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), *sys.path])
     for extra, expected in (({}, "(['1', '1', '1'], [1]) None"),
                             ({"OPENBLAS_NUM_THREADS": "2"}, "([None, '2', None], [2]) 2")):
@@ -80,7 +82,7 @@ def test_beside_workers_this_process_runs_on_one_thread_and_gets_its_pools_back(
             inside = blas()
         print(json.dumps([before, inside, blas()]))
     """)
-    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    env = env_without_thread_counts()
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, env=env)
     assert out.returncode == 0, out.stderr
     before, inside, after = json.loads(out.stdout)

@@ -18,6 +18,7 @@ from fem.model import build_model
 from fem.modes import cantilever_modes
 from modal_data import degenerate_groups
 from modal_data.mac import PAIR_RTOL
+from tests.fixtures.threads import env_without_thread_counts
 
 METHODS = solver.available_methods()
 PAIR_WINDOW = (1.0 + PAIR_RTOL) ** 2 - 1.0  # the pair window on λ = ω², as fem.assembled and fem.modes use it
@@ -79,7 +80,7 @@ def test_repeatable_with_the_thread_pools_at_the_machine_s_count():
                            float(np.abs(c.omega2 / a.omega2 - 1).max())]
         print(json.dumps(out))
     """)
-    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    env = env_without_thread_counts()
     r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300, env=env)
     assert r.returncode == 0, r.stderr
     for method, (repeated, one_thread_rel) in json.loads(r.stdout).items():
